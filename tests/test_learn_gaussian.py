@@ -9,6 +9,8 @@ from hypothesis import strategies as st
 
 import bprog
 from bprog.errors import DataError
+from bprog.learn import parameter_count
+from bprog.spec import dump_spec
 
 SPEC = """
 variables:
@@ -159,3 +161,123 @@ def test_gaussian_of_labels_is_a_located_error():
     spec = SPEC.replace("P(B): uniform", "P(B): {learn: {form: gaussian}}").replace("UNSEEN", "uniform")
     with pytest.raises(bprog.SpecError, match=r"<string>:9: learn P\(B\): a gaussian needs numeric Left variables"):
         bprog.read_spec(spec)
+
+
+# -- tied covariance and trimming ----------------------------------------------
+
+def learned_term(form: str, data: dict, term: str = "P(X | B)") -> bprog.forms.Form:
+    return bprog.learn(small({term: form}), data).terms[0]
+
+
+def test_tied_covariance_is_the_pooled_within_cell_covariance_by_hand():
+    data = {"B": ["u", "u", "u", "v", "v"], "X": [1, 2, 6, 4, 8], "Y": [0] * 5, "D": [0] * 5}
+    term = learned_term("{learn: {form: gaussian, min_sd: 0.01, covariance: tied}}", data)
+    # u: mean 3, squared deviations 4 + 1 + 9; v: mean 6, squared deviations 4 + 4 -> (14 + 8) / 5 for both cells
+    np.testing.assert_allclose(term.mean[:, 0], [3.0, 6.0])
+    np.testing.assert_allclose(term.cov[:, 0, 0], [22 / 5, 22 / 5])
+
+
+def test_tied_covariance_equals_numpy_on_two_dimensions_and_floors_once():
+    data = random_columns(3)
+    term = learned_term("{learn: {form: gaussian, min_sd: 0.01, covariance: tied}}", data, "P(X Y | B)")
+    scatter = np.zeros((2, 2))
+    for b in ("u", "v"):
+        rows = data["B"] == b
+        xy = np.stack([data["X"][rows], data["Y"][rows]]).astype(float)
+        scatter += np.cov(xy, bias=True) * rows.sum()
+    np.testing.assert_allclose(term.cov[0], scatter / len(data["B"]), rtol=1e-10)
+    np.testing.assert_array_equal(term.cov[0], term.cov[1])
+    # a floor above the pooled spread raises it, the same for every cell
+    floored = learned_term("{learn: {form: gaussian, min_sd: 100, covariance: tied}}", data, "P(X Y | B)")
+    np.testing.assert_allclose(floored.cov[0], np.eye(2) * 100**2, rtol=1e-9)
+    np.testing.assert_array_equal(floored.cov[0], floored.cov[1])
+
+
+def test_tied_covariance_with_pooled_unseen_cells_and_its_parameter_count():
+    data = {"B": ["u", "u", "u"], "X": [1, 2, 6], "Y": [0] * 3, "D": [0] * 3}
+    prog = small({"P(X | B)": "{learn: {form: gaussian, min_sd: 0.01, covariance: tied, unseen: pooled}}"})
+    learned = bprog.learn(prog, data)
+    term = learned.terms[0]
+    np.testing.assert_allclose(term.mean[:, 0], [3.0, 3.0])
+    np.testing.assert_allclose(term.cov[:, 0, 0], [14 / 3, 14 / 3])
+    # BIC counts a mean per cell and one variance: 2 + 1
+    full = bprog.learn(small({"P(X | B)": "{learn: {form: gaussian, min_sd: 0.01}}"}), data)
+    assert parameter_count(learned)[0] == parameter_count(full)[0] - 1 == 3
+
+
+def test_trim_drops_samples_far_from_the_cell_median_by_hand():
+    data = {"B": ["u"] * 5 + ["v"] * 3, "X": [0, 0, 1, 1, 9, 5, 6, 20], "Y": [0] * 8, "D": [0] * 8}
+    term = learned_term("{learn: {form: gaussian, min_sd: 0.01, trim: 3}}", data)
+    # u: total distance to the samples 0, 0, 1, 1, 9 is 11 from 0 and 10 from 1, so the median is 1;
+    # 9 is 8 away -> dropped; 0, 0, 1, 1: mean 0.5, variance 0.25
+    np.testing.assert_allclose(term.mean[:, 0], [0.5, 5.5])
+    # v: median 6, 20 is 14 away -> dropped; 5, 6: mean 5.5, variance 0.25
+    np.testing.assert_allclose(term.cov[:, 0, 0], [0.25, 0.25])
+    assert term.provenance.trimmed == 2
+    assert "trimmed 2 of 8 samples" in term.comment
+
+
+def test_trim_measures_circular_distances_around_the_circle():
+    # D is circular with period 12: 6, -5, -4 are neighbours of 5; a linear trim would drop them
+    data = {"B": ["u"] * 5, "X": [0] * 5, "Y": [0] * 5, "D": [5, 5, 6, -5, 0]}
+    term = learned_term("{learn: {form: gaussian, min_sd: 0.01, trim: 2}}", data, "P(D | B)")
+    # median 5 (total wrapped distance 0+0+1+2+5 = 8); 0 is 5 away -> dropped; 5, 5, 6, 7 (= -5): circular mean ~5.71
+    assert term.provenance.trimmed == 1
+    angles = 2 * np.pi * np.array([5, 5, 6, 7]) / 12
+    expected = np.angle(np.exp(1j * angles).sum()) * 12 / (2 * np.pi)
+    assert term.mean[0, 0] == pytest.approx(expected)
+
+
+def test_trim_of_one_variable_keeps_the_joint_estimate_of_the_others():
+    data = random_columns(4)
+    data["X"][:5] = 20  # far from the u/v medians of X in most draws
+    term = learned_term("{learn: {form: gaussian, min_sd: 0.01, trim: {X: 6}}}", data, "P(X Y | B)")
+    for i, b in enumerate(["u", "v"]):
+        rows = data["B"] == b
+        x, y = data["X"][rows].astype(float), data["Y"][rows].astype(float)
+        centre = min(np.unique(x), key=lambda c: (np.abs(x - c).sum(), c))
+        keep = np.abs(x - centre) <= 6
+        xy = np.stack([x[keep], y[keep]])
+        np.testing.assert_allclose(term.mean[i], xy.mean(axis=1), rtol=1e-12)
+        np.testing.assert_allclose(term.cov[i], np.cov(xy, bias=True), rtol=1e-9)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10**6), st.integers(1, 120), st.integers(0, 120))
+def test_trimmed_tied_learning_in_chunks_equals_one_shot(seed, n, cut):
+    data = random_columns(seed, n)
+    prog = small({"P(X Y | B)": "{learn: {form: gaussian, trim: {X: 4}, covariance: tied, unseen: pooled}}",
+                  "P(D | B)": "{learn: {form: gaussian, trim: 2}}"})
+    one_shot = bprog.learn(prog, data)
+    session = bprog.learning(prog)
+    for part in (slice(0, cut), slice(cut, None)):
+        session = session.update({k: v[part] for k, v in data.items()})
+    chunked = session.finalize()
+    for a, b in zip(one_shot.terms[:2], chunked.terms[:2]):
+        np.testing.assert_array_equal(a.mean, b.mean)
+        np.testing.assert_array_equal(a.cov, b.cov)
+
+
+def test_tied_and_trim_settings_save_and_reload():
+    form = "{learn: {form: gaussian, min_sd: 0.5, covariance: tied, trim: {X: 3}, unseen: pooled}}"
+    prog = small({"P(X Y | B)": form})
+    assert prog.terms[0].config.covariance == "tied" and dict(prog.terms[0].config.trim) == {"X": 3.0}
+    text = dump_spec(prog)
+    assert "covariance: tied" in text and "trim: {X: 3" in text.replace("3.0", "3")
+    again = bprog.read_spec(text)
+    assert again.terms[0].config == prog.terms[0].config
+    learned = bprog.learn(prog, random_columns(5))
+    assert "(gaussian, min_sd X 0.5, Y 0.5, covariance tied, trim X 3, unseen pooled)" in dump_spec(learned)
+
+
+@pytest.mark.parametrize("form, message", [
+    ("{learn: {form: gaussian, covariance: diagonal}}", r"<string>:\d+: learn P\(X\): covariance must be one of "
+                                                        r"full, tied, got 'diagonal'"),
+    ("{learn: {form: gaussian, trim: 0}}", r"learn P\(X\): trim must be a positive number, got 0"),
+    ("{learn: {form: gaussian, trim: {Y: 1}}}", r"learn P\(X\): trim: 'Y' is not a Left variable; valid: X"),
+    ("{learn: {form: gaussian, trim: [1]}}", r"learn P\(X\): trim is a number, or a mapping of Left variables"),
+    ("{learn: {form: table, trim: 1}}", r"unknown key 'trim' \(trim is for gaussian forms\)"),
+])
+def test_tied_and_trim_errors_are_located(form, message):
+    with pytest.raises(bprog.SpecError, match=message):
+        small({"P(X)": form})

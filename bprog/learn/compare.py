@@ -175,6 +175,9 @@ def form_parameters(form: Form) -> int | None:
         return (product_size(form.scope.left) - 1) * cells
     if isinstance(form, Gaussian):
         k = len(form.scope.left)
+        provenance = getattr(form, "provenance", None)
+        if provenance is not None and provenance.config.covariance == "tied":
+            return k * cells + k * (k + 1) // 2  # a mean per cell, one covariance
         return (k + k * (k + 1) // 2) * cells
     if isinstance(form, (Uniform, Deterministic)):
         return 0

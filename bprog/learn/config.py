@@ -13,8 +13,11 @@
 Keys: ``form`` (table or gaussian, required); ``data`` (a CSV file, relative to
 the spec); ``unseen`` (uniform, pooled or error); for tables ``prior``
 (laplace or none) or ``alpha`` (a Dirichlet pseudo-count); for gaussians
-``min_sd`` (a number, or one number per Left variable); ``lagged`` (build the
-records from a time series first, see :mod:`bprog.learn.lagged`).
+``min_sd`` (a number, or one number per Left variable), ``covariance`` (full:
+one per cell; tied: one shared by all cells) and ``trim`` (a number, or one
+number per Left variable: samples farther than that from their cell's median
+are left out); ``lagged`` (build the records from a time series first, see
+:mod:`bprog.learn.lagged`).
 """
 
 from __future__ import annotations
@@ -31,7 +34,9 @@ FAMILIES = ("gaussian", "table")
 UNSEEN = ("error", "pooled", "uniform")
 PRIORS = {"laplace": 1.0, "none": 0.0}
 COMMON_KEYS = ("form", "data", "unseen", "lagged")
-FAMILY_KEYS = {"table": ("prior", "alpha"), "gaussian": ("min_sd",)}
+FAMILY_KEYS = {"table": ("prior", "alpha"), "gaussian": ("min_sd", "covariance", "trim")}
+COVARIANCES = ("full", "tied")
+MAX_TRIM_STATISTICS = 20_000_000  # cells x values of the trimmed variables
 LAG_KEYS = ("state", "action", "lag", "suffix", "segment", "include_end")
 
 
@@ -39,12 +44,16 @@ LAG_KEYS = ("state", "action", "lag", "suffix", "segment", "include_end")
 class LearnConfig:
     """How to learn one term. ``alpha`` is the Dirichlet pseudo-count (tables);
     ``min_sd`` maps Left variable names to their floor (gaussians; missing
-    names get half their domain's grid step)."""
+    names get half their domain's grid step); ``covariance`` is ``full`` (one
+    per cell) or ``tied`` (one for all cells); ``trim`` maps Left variable names
+    to the largest distance from the cell's median a sample may have (gaussians)."""
 
     family: str
     alpha: float = 1.0
     prior: str | None = "laplace"  # how the prior was written: laplace, none, or None for alpha
     min_sd: Mapping[str, float] = field(default_factory=dict)
+    covariance: str = "full"
+    trim: Mapping[str, float] = field(default_factory=dict)
     unseen: str = "uniform"
     data: str | None = None
     lag: Lag | None = None
@@ -55,6 +64,10 @@ class LearnConfig:
             how = f"prior {self.prior}" if self.prior else f"alpha {self.alpha:g}"
         else:
             how = "min_sd " + (", ".join(f"{k} {v:g}" for k, v in self.min_sd.items()) or "default")
+            if self.covariance != "full":
+                how += f", covariance {self.covariance}"
+            if self.trim:
+                how += ", trim " + ", ".join(f"{k} {v:g}" for k, v in self.trim.items())
         lag = f", lag {self.lag.lag}" if self.lag else ""
         return f"{self.family}, {how}, unseen {self.unseen}{lag}"
 
@@ -67,8 +80,13 @@ class LearnConfig:
                 spec["prior"] = self.prior
             else:
                 spec["alpha"] = self.alpha
-        elif self.min_sd:
-            spec["min_sd"] = dict(self.min_sd)
+        else:
+            if self.min_sd:
+                spec["min_sd"] = dict(self.min_sd)
+            if self.covariance != "full":
+                spec["covariance"] = self.covariance
+            if self.trim:
+                spec["trim"] = dict(self.trim)
         spec["unseen"] = self.unseen
         if self.lag is not None:
             spec["lagged"] = _lag_spec(self.lag)
@@ -97,8 +115,15 @@ def read_config(scope: Scope, params: Any, ctx: BuildContext) -> LearnConfig:
     if family == "table":
         fields.update(_read_prior(params, ctx, what))
     else:
-        fields["min_sd"] = _read_min_sd(params.get("min_sd"), scope, params, ctx, what)
+        fields["min_sd"] = _read_per_left("min_sd", params, scope, ctx, what)
+        fields["trim"] = _read_per_left("trim", params, scope, ctx, what)
+        covariance = params.get("covariance", "full")
+        if covariance not in COVARIANCES:
+            raise ctx.error(f"{what}: covariance must be one of {', '.join(COVARIANCES)}, got {covariance!r}",
+                            params, "covariance")
+        fields["covariance"] = covariance
         _check_gaussian_scope(scope, ctx, what)
+        _check_trim_size(scope, fields["trim"], params, ctx, what)
     unseen = params.get("unseen", "uniform")
     if unseen not in UNSEEN:
         raise ctx.error(f"{what}: unseen must be one of {', '.join(UNSEEN)}, got {unseen!r}", params, "unseen")
@@ -128,23 +153,38 @@ def _read_prior(params: Any, ctx: BuildContext, what: str) -> dict[str, Any]:
     return {"alpha": PRIORS[prior], "prior": prior}
 
 
-def _read_min_sd(raw: Any, scope: Scope, params: Any, ctx: BuildContext, what: str) -> dict[str, float]:
+def _read_per_left(key: str, params: Any, scope: Scope, ctx: BuildContext, what: str) -> dict[str, float]:
+    """``min_sd`` or ``trim``: one positive number for every Left variable, or a mapping of some to numbers."""
+    raw = params.get(key)
     if raw is None:
         return {}
     names = [v.name for v in scope.left]
     if _is_number(raw):
         values = {n: raw for n in names}
     elif isinstance(raw, dict):
-        for key in raw:
-            if key not in names:
-                raise ctx.error(f"{what}: min_sd: {key!r} is not a Left variable; valid: {', '.join(names)}", raw, key)
+        for name in raw:
+            if name not in names:
+                raise ctx.error(f"{what}: {key}: {name!r} is not a Left variable; valid: {', '.join(names)}",
+                                raw, name)
         values = dict(raw)
     else:
-        raise ctx.error(f"{what}: min_sd is a number, or a mapping of Left variables to numbers", params, "min_sd")
+        raise ctx.error(f"{what}: {key} is a number, or a mapping of Left variables to numbers", params, key)
     for name, value in values.items():
         if not _is_number(value) or not 0 < value < float("inf"):
-            raise ctx.error(f"{what}: min_sd must be a positive number, got {value!r}", params, "min_sd")
+            raise ctx.error(f"{what}: {key} must be a positive number, got {value!r}", params, key)
     return {n: float(v) for n, v in values.items()}
+
+
+def _check_trim_size(scope: Scope, trim: Mapping[str, float], params: Any, ctx: BuildContext, what: str) -> None:
+    """Trimming keeps statistics per value of the trimmed (and circular) variables; refuse sizes that cannot fit."""
+    if not trim:
+        return
+    size = 1
+    for var in scope.right + tuple(v for v in scope.left if v.circular or v.name in trim):
+        size *= var.card
+    if size > MAX_TRIM_STATISTICS:
+        raise ctx.error(f"{what}: trim keeps statistics per cell and per value of {', '.join(trim)}: {size:,} of "
+                        f"them, more than {MAX_TRIM_STATISTICS:,}; trim fewer variables", params, "trim")
 
 
 def _check_gaussian_scope(scope: Scope, ctx: BuildContext, what: str) -> None:

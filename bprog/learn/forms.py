@@ -55,6 +55,7 @@ class Provenance:
     sources: tuple[str, ...]
     rows: int
     cell_counts: np.ndarray
+    trimmed: int = 0  # samples left out by ``trim`` (gaussians)
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,6 +83,9 @@ def provenance_comment(scope: Scope, prov: Provenance) -> str:
     """``learned (table, prior laplace, ...) from log.csv: 500 rows`` and the samples per cell."""
     sources = ", ".join(dict.fromkeys(prov.sources)) or "(no data)"
     lines = [f"learned ({prov.config.describe()}) from {sources}: {prov.rows} rows"]
+    if prov.config.trim:
+        lines.append(f"trimmed {prov.trimmed} of {int(prov.cell_counts.sum())} samples "
+                     f"(farther than trim from their cell's median)")
     lines += cell_count_lines(scope, prov.cell_counts)
     empty = int((prov.cell_counts == 0).sum())
     if empty:

@@ -26,10 +26,24 @@ domain with sd 1000 times the domain's width (uniform over the domain within
 1e-6); ``pooled`` gives the estimate from all samples pooled over the cells
 (floored likewise); ``error`` refuses, naming the empty cells.
 
+**Trimming** (``trim``, per Left variable): in each cell, the samples whose
+value of a trimmed variable is farther than its ``trim`` from the cell's
+median of that variable are left out of the cell's estimates (mean, covariance
+and pooled estimates). The median is the sample value with the least total
+distance to the cell's samples (the lowest such value on ties; on a circular
+variable distances are wrapped), so every cell keeps at least one sample.
+
+**Tied covariance** (``covariance: tied``): one covariance for every cell, the
+pooled within-cell maximum-likelihood covariance sum_c n_c cov_c / sum_c n_c
+(each cell's deviations from its own mean), floored once; means stay per cell.
+With ``unseen: pooled`` an unseen cell gets the pooled mean and the tied
+covariance.
+
 Sufficient statistics (exact, and merged by addition): per cell and per
-configuration q of the circular Left variables, the count, the sum of the
-linear Left values, and the sum of their outer products. Linear values are
-shifted by a reference point of their domain so the sums stay small.
+configuration q of the *grouped* Left variables (circular or trimmed), the
+count, the sum of the other Left values, and the sum of their outer products.
+Those values are shifted by a reference point of their domain so the sums
+stay small.
 """
 
 from __future__ import annotations
@@ -50,7 +64,7 @@ UNIFORM_WIDTHS = 1000.0
 
 @dataclass(frozen=True, eq=False)
 class GaussianStats:
-    """``count`` (cells, Q); ``sums`` (cells, Q, m); ``outer`` (cells, Q, m, m); Q circular configurations."""
+    """``count`` (cells, Q); ``sums`` (cells, Q, m); ``outer`` (cells, Q, m, m); Q grouped configurations."""
 
     count: np.ndarray
     sums: np.ndarray
@@ -78,12 +92,14 @@ class GaussianLearner:
     config: LearnConfig
 
     @cached_property
-    def circular(self) -> tuple[Variable, ...]:
-        return tuple(v for v in self.scope.left if v.circular)
+    def grouped(self) -> tuple[Variable, ...]:
+        """Left variables whose statistics are kept per value: circular ones (circular mean) and trimmed ones."""
+        return tuple(v for v in self.scope.left if v.circular or v.name in self.config.trim)
 
     @cached_property
     def linear(self) -> tuple[Variable, ...]:
-        return tuple(v for v in self.scope.left if not v.circular)
+        """The other Left variables, summed."""
+        return tuple(v for v in self.scope.left if v not in self.grouped)
 
     @cached_property
     def references(self) -> np.ndarray:
@@ -94,17 +110,17 @@ class GaussianLearner:
         return int(np.prod([v.card for v in self.scope.right]))
 
     @property
-    def n_circular(self) -> int:
-        return int(np.prod([v.card for v in self.circular]))
+    def n_grouped(self) -> int:
+        return int(np.prod([v.card for v in self.grouped]))
 
     def empty(self) -> GaussianStats:
-        cells, q, m = self.n_cells, self.n_circular, len(self.linear)
+        cells, q, m = self.n_cells, self.n_grouped, len(self.linear)
         return GaussianStats(np.zeros((cells, q), dtype=np.int64), np.zeros((cells, q, m)),
                              np.zeros((cells, q, m, m)), tuple(v.card for v in self.scope.right))
 
     def accumulate(self, stats: GaussianStats, batch: Batch) -> GaussianStats:
-        group = flat_index(batch, self.scope.right) * self.n_circular + flat_index(batch, self.circular)
-        size = self.n_cells * self.n_circular
+        group = flat_index(batch, self.scope.right) * self.n_grouped + flat_index(batch, self.grouped)
+        size = self.n_cells * self.n_grouped
         m = len(self.linear)
         y = [v.points[batch[v.name]] - ref for v, ref in zip(self.linear, self.references)]
         count = np.bincount(group, minlength=size)
@@ -114,7 +130,7 @@ class GaussianLearner:
             sums[:, a] = np.bincount(group, weights=y[a], minlength=size)
             for b in range(a, m):
                 outer[:, a, b] = outer[:, b, a] = np.bincount(group, weights=y[a] * y[b], minlength=size)
-        cells, q = self.n_cells, self.n_circular
+        cells, q = self.n_cells, self.n_grouped
         batch_stats = GaussianStats(count.reshape(cells, q), sums.reshape(cells, q, m),
                                     outer.reshape(cells, q, m, m), stats.right_shape, len(group))
         return stats.merge(batch_stats)
@@ -122,16 +138,23 @@ class GaussianLearner:
     def finalize(self, stats: GaussianStats, sources: tuple[str, ...] = ()) -> LearnedGaussian:
         cells = stats.cell_counts
         empty = check_unseen(self.scope, self.config, cells, sources).reshape(-1)
-        mean, cov = self.floored(*self.moments(stats))
+        kept = self.trimmed(stats)
+        mean, cov = self.moments(kept)
+        tied = None
+        if self.config.covariance == "tied" and not empty.all():
+            tied = floor_covariance(self.tied(kept, cov)[None], self.floors())[0]
+            cov = np.broadcast_to(tied, cov.shape)
+        mean, cov = self.floored(mean, cov)
         if empty.any():
-            mean[empty], cov[empty] = self._unseen(stats)
+            mean[empty], cov[empty] = self._unseen(kept, tied)
         k = len(self.scope.left)
         # C order, as the spec reader builds them, so a saved and reloaded form computes bit for bit the same
         mean = np.ascontiguousarray(mean.reshape(stats.right_shape + (k,)))
         cov = np.ascontiguousarray(cov.reshape(stats.right_shape + (k, k)))
         mean.setflags(write=False)
         cov.setflags(write=False)
-        return LearnedGaussian(self.scope, mean, cov, Provenance(self.config, sources, stats.rows, cells))
+        trimmed = int(stats.count.sum() - kept.count.sum())
+        return LearnedGaussian(self.scope, mean, cov, Provenance(self.config, sources, stats.rows, cells, trimmed))
 
     # -- estimates ---------------------------------------------------------
     def moments(self, stats: GaussianStats) -> tuple[np.ndarray, np.ndarray]:
@@ -139,46 +162,78 @@ class GaussianLearner:
         count = stats.count.astype(float)
         n = count.sum(axis=1)
         inv_n = np.divide(1.0, n, out=np.zeros_like(n), where=n > 0)
-        values = self._circular_values()  # (Q, c)
-        c_mean, dev = self._circular_moments(count, values)  # (cells, c), (cells, Q, c)
+        g_mean, dev = self._grouped_moments(count, inv_n)  # (cells, g), (cells, Q, g)
         l_mean = stats.sums.sum(axis=1) * inv_n[:, None]  # shifted by the references
         centred = stats.sums - count[:, :, None] * l_mean[:, None, :]  # (cells, Q, m)
-        cc = np.einsum("nq,nqa,nqb->nab", count, dev, dev) * inv_n[:, None, None]
-        cl = np.einsum("nqa,nqb->nab", dev, centred) * inv_n[:, None, None]
+        gg = np.einsum("nq,nqa,nqb->nab", count, dev, dev) * inv_n[:, None, None]
+        gl = np.einsum("nqa,nqb->nab", dev, centred) * inv_n[:, None, None]
         ll = stats.outer.sum(axis=1) * inv_n[:, None, None] - np.einsum("na,nb->nab", l_mean, l_mean)
-        c, m = len(self.circular), len(self.linear)
-        block = np.zeros((len(n), c + m, c + m))
-        block[:, :c, :c], block[:, :c, c:], block[:, c:, :c], block[:, c:, c:] = cc, cl, np.swapaxes(cl, 1, 2), ll
+        g, m = len(self.grouped), len(self.linear)
+        block = np.zeros((len(n), g + m, g + m))
+        block[:, :g, :g], block[:, :g, g:], block[:, g:, :g], block[:, g:, g:] = gg, gl, np.swapaxes(gl, 1, 2), ll
         order = self._left_order()
-        mean = np.concatenate([c_mean, l_mean + self.references], axis=1)[:, order]
+        mean = np.concatenate([g_mean, l_mean + self.references], axis=1)[:, order]
         return mean, block[:, order][:, :, order]
 
-    def _circular_values(self) -> np.ndarray:
-        """The values of the circular Left variables in each circular configuration, shape (Q, c)."""
-        cards = tuple(v.card for v in self.circular)
-        combos = np.unravel_index(np.arange(self.n_circular), cards) if cards else ()
-        return np.stack([v.points[i] for v, i in zip(self.circular, combos)], axis=1) if cards \
-            else np.zeros((1, 0))
+    def _grouped_values(self) -> np.ndarray:
+        """The values of the grouped Left variables in each grouped configuration, shape (Q, g)."""
+        return np.stack([v.points[i] for v, i in zip(self.grouped, self._grouped_indices())], axis=1) \
+            if self.grouped else np.zeros((1, 0))
 
-    def _circular_moments(self, count: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        means, devs = [], []
-        for j, var in enumerate(self.circular):
-            period, start = var.period, var.points[0]
-            angle = 2 * np.pi * (values[:, j] - start) / period
-            direction = np.arctan2(count @ np.sin(angle), count @ np.cos(angle))
-            low = start - period / (2 * var.card)  # half a step below the first value
-            mean = low + np.mod(start + direction * period / (2 * np.pi) - low, period)
-            means.append(mean)
-            devs.append(wrap(values[None, :, j] - mean[:, None], period))
+    def _grouped_indices(self) -> tuple[np.ndarray, ...]:
+        """For each grouped variable, the index of its value in each grouped configuration, shape (Q,)."""
+        return np.unravel_index(np.arange(self.n_grouped), tuple(v.card for v in self.grouped))
+
+    def _grouped_moments(self, count: np.ndarray, inv_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per cell, the mean of each grouped variable (circular mean if circular) and each configuration's
+        deviation from it (wrapped if circular)."""
+        values = self._grouped_values()
         cells, q = count.shape
-        if not means:
+        if not self.grouped:
             return np.zeros((cells, 0)), np.zeros((cells, q, 0))
+        means, devs = [], []
+        for j, var in enumerate(self.grouped):
+            if var.circular:
+                period, start = var.period, var.points[0]
+                angle = 2 * np.pi * (values[:, j] - start) / period
+                direction = np.arctan2(count @ np.sin(angle), count @ np.cos(angle))
+                low = start - period / (2 * var.card)  # half a step below the first value
+                mean = low + np.mod(start + direction * period / (2 * np.pi) - low, period)
+                dev = wrap(values[None, :, j] - mean[:, None], period)
+            else:
+                mean = (count @ values[:, j]) * inv_n
+                dev = np.broadcast_to(values[None, :, j] - mean[:, None], (cells, q))
+            means.append(mean)
+            devs.append(dev)
         return np.stack(means, axis=1), np.stack(devs, axis=2)
 
+    def trimmed(self, stats: GaussianStats) -> GaussianStats:
+        """The statistics without the samples farther than ``trim`` from their cell's median (module docstring)."""
+        if not self.config.trim:
+            return stats
+        keep = np.ones(stats.count.shape, dtype=bool)
+        for var, index in zip(self.grouped, self._grouped_indices()):
+            limit = self.config.trim.get(var.name)
+            if limit is None:
+                continue
+            distance = value_distance(var)  # (card, card)
+            onehot = np.eye(var.card)[index]  # (Q, card)
+            marginal = stats.count @ onehot  # (cells, card): samples per value of var
+            cost = np.where(marginal > 0, marginal @ distance, np.inf)  # total distance to each sample value
+            centre = np.argmin(cost, axis=1)  # the lowest minimiser; a cell without samples keeps index 0
+            keep &= distance[index[None, :], centre[:, None]] <= limit
+        return GaussianStats(np.where(keep, stats.count, 0), stats.sums * keep[..., None],
+                             stats.outer * keep[..., None, None], stats.right_shape, stats.rows)
+
+    def tied(self, stats: GaussianStats, cov: np.ndarray) -> np.ndarray:
+        """The pooled within-cell covariance: the cells' ML covariances weighted by their sample counts."""
+        n = stats.count.sum(axis=1).astype(float)
+        return np.einsum("c,cab->ab", n, cov) / n.sum()
+
     def _left_order(self) -> list[int]:
-        """Positions in (circular..., linear...) of each Left variable in scope order."""
-        grouped = list(self.circular) + list(self.linear)
-        return [next(i for i, g in enumerate(grouped) if g is v) for v in self.scope.left]
+        """Positions in (grouped..., linear...) of each Left variable in scope order."""
+        ordered = list(self.grouped) + list(self.linear)
+        return [next(i for i, g in enumerate(ordered) if g is v) for v in self.scope.left]
 
     def floors(self) -> np.ndarray:
         return np.array([self.config.min_sd.get(v.name, default_floor(v)) for v in self.scope.left])
@@ -186,10 +241,10 @@ class GaussianLearner:
     def floored(self, mean: np.ndarray, cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return mean, floor_covariance(cov, self.floors())
 
-    def _unseen(self, stats: GaussianStats) -> tuple[np.ndarray, np.ndarray]:
+    def _unseen(self, stats: GaussianStats, tied: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         if self.config.unseen == "pooled":
             mean, cov = self.floored(*self.moments(stats.pooled()))
-            return mean[0], cov[0]
+            return mean[0], (cov[0] if tied is None else tied)
         left = self.scope.left
         width = np.array([v.period if v.circular else np.ptp(v.points) + grid_step(v) for v in left])
         centre = np.array([v.points[0] if v.circular else (v.points.min() + v.points.max()) / 2 for v in left])
@@ -200,6 +255,12 @@ def wrap(diff: np.ndarray, period: float) -> np.ndarray:
     """A difference of angles wrapped into [-period/2, period/2)."""
     half = period / 2
     return np.mod(diff + half, period) - half
+
+
+def value_distance(var: Variable) -> np.ndarray:
+    """|a - b| between every two values of a numeric variable, wrapped on a circular one; shape (card, card)."""
+    diff = var.points[:, None] - var.points[None, :]
+    return np.abs(wrap(diff, var.period) if var.circular else diff)
 
 
 def grid_step(var: Variable) -> float:
