@@ -63,10 +63,13 @@ class ExperimentConfig:
 
 
 def quick(config: ExperimentConfig) -> ExperimentConfig:
-    """The same experiment, shortened to run within a minute (CI, ``make demo``)."""
+    """The same experiment, shortened to run within a minute (CI, ``make demo``).
+
+    The learning data are the paper's (5 minutes of exploration per Prox value,
+    about 2 s of simulation); fewer dt values, goals, and minutes of behaviour.
+    """
     return replace(
         config,
-        exploration_steps=1200,
         dts_ms=(100, 300, 600, 900),
         goals_per_dt=24,
         behaviour_steps=600,

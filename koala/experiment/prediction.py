@@ -9,11 +9,13 @@ Prox' = Prox.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 import bprog
 from bprog.data import Data
-from bprog.learn import learn, lagged
+from bprog.learn import Unlearned, find_term, learn, lagged
 
 STATE = ("Dir", "Prox")
 ACTION = ("Rot",)
@@ -35,6 +37,19 @@ def unchanged_fraction(records: Data) -> float:
 def learn_prediction(program: bprog.Program, records: Data) -> bprog.Program:
     """The map with its prediction term learned from the records."""
     return learn(program, records, terms=["Dir_next"])
+
+
+def paper_literal(program: bprog.Program) -> bprog.Program:
+    """The map with the prediction term declared as the paper learns it: one ML covariance per cell, no trimming.
+
+    The specs tie the covariance across cells and trim records far from their
+    cell's median; this undoes both (same floors, same unseen policy) so the
+    report can show what they change.
+    """
+    index = find_term(program, "Dir_next")
+    term = program.terms[index]
+    config = getattr(term, "config", None) or term.provenance.config
+    return program.replace_terms({index: Unlearned(term.scope, replace(config, covariance="full", trim={}))})
 
 
 def prediction_grid(program: bprog.Program, direction: int, prox: int, rot: int) -> np.ndarray:

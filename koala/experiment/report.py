@@ -12,6 +12,14 @@ def _pct(x: float | None) -> str:
     return "n/a" if x is None else f"{100 * x:.1f}%"
 
 
+def _versus(paper: float, ours: float) -> str:
+    return "above" if paper > ours else "below" if paper < ours else "equal to"
+
+
+def _ci(summary: dict[str, Any]) -> str:
+    return f"{_pct(summary['ci95'][0])}–{_pct(summary['ci95'][1])}"
+
+
 def write_report(path: Path, results: dict[str, Any], config: ExperimentConfig) -> None:
     path.write_text("\n".join(report_lines(results, config)) + "\n")
 
@@ -20,7 +28,8 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
     main = str(config.main_dt_ms)
     figs = r.get("figures", {})
     fig = lambda name, alt: f"![{alt}]({figs[name]})" if name in figs else f"*(figure {name}: matplotlib not installed)*"  # noqa: E731
-    tg, tgc = r["turn_to_goal"], r["turn_to_goal_circular"]
+    tg, tgc, lit = r["turn_to_goal"], r["turn_to_goal_circular"], r["turn_to_goal_literal"]
+    trimmed = r["prediction_trimmed"]
     loc = r["localisation"]
     lines = [
         "# The Koala experiment, reproduced in simulation",
@@ -40,6 +49,8 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
         f"(95% CI {_pct(tg[main]['ci95'][0])}–{_pct(tg[main]['ci95'][1])}, {tg[main]['goals']} goals) |",
         f"| the same with Dir circular (beyond the paper) | — | {_pct(tgc[main]['success'])} "
         f"(95% CI {_pct(tgc[main]['ci95'][0])}–{_pct(tgc[main]['ci95'][1])}) |",
+        f"| turn to a goal, the paper's literal estimator (a covariance per cell, nothing trimmed) | roughly 90% | "
+        f"{_pct(lit['plain']['success'])} (circular Dir {_pct(lit['circular']['success'])}) |",
         f"| coverage of (Dir, Prox, Rot) by obstacle avoidance | 18.8% in 5 min | "
         f"{_pct(r['coverage']['obstacle_avoidance'])} in {r['coverage']['minutes']:.1f} min |",
         f"| coverage by one random-exploration phase | (not given) | {_pct(r['coverage']['random'])} in "
@@ -74,7 +85,10 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
         f"{config.exploration_steps * 0.1 / 60:.1f}-minute phase per Prox value. The (Dir, Prox) recorded are the "
         "robot's own localisation. For each dt, records (Dir, Prox, Rot, Dir', Prox') are rebuilt from pairs of samples "
         "dt apart with the same Rot over the whole span, and P(Dir' Prox' | Dir Prox Rot) is learned as one 2-D "
-        "Gaussian per (Dir, Prox, Rot).",
+        "Gaussian per (Dir, Prox, Rot): each with its own mean, all with one shared (tied) covariance, leaving out "
+        f"the records whose Dir' is more than 3 sectors from their cell's median ({trimmed['plain']['trimmed']} of "
+        f"{trimmed['plain']['records']} at dt = {main} ms with Dir as in the paper, {trimmed['circular']['trimmed']} "
+        "with Dir circular). Section 4 says why, and what the paper's literal estimator gives.",
         "",
         fig("fig4_prediction", "Fig. 4"),
         "",
@@ -116,12 +130,30 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
         "",
         fig("turn_to_goal", "turn to goal"),
         "",
-        f"At dt = {main} ms, declaring Dir circular changes the success rate by {100 * gain:+.1f} points. The paper "
-        "blames its failures on the Gaussians ignoring that Dir is an angle (Section IV-A): with a plain Gaussian, "
-        "a cell whose next locations straddle the −5/6 boundary learns a mean in the middle of the domain and a "
-        "large deviation, and then wins the comparison for every distant goal, so the robot stalls or oscillates "
-        "at the back. Where the two differ from the paper's 90%, that is the reason; smaller dt work worse, as the "
-        "paper says, because too many records show no change.",
+        f"At dt = {main} ms, declaring Dir circular changes the success rate by {100 * gain:+.1f} points. Smaller dt "
+        "work worse, as the paper says, because too many records show no change.",
+        "",
+        "**The estimator.** The paper computes each (Dir, Prox, Rot) cell's mean and deviation from that cell's "
+        "records alone. Far from their means, Gaussians compare by distance to the goal only if they are equally "
+        "wide: a cell a little wider than the others wins the comparison for every distant goal, and a few records "
+        "make a cell wide. With Dir as in the paper the commonest such record is a turn across the −5/6 seam (or a "
+        "localisation draw on its other side), 11 units from its cell's other records: the cell learns a displaced "
+        "mean and a large deviation, wins every distant goal, and the robot oscillates between −5 and 6 at its back. "
+        "This is the failure the paper names (Dir is an angle). The specs therefore tie the covariance across cells "
+        "and trim records more than 3 sectors from their cell's median. Both estimators, on the same records and "
+        f"the same goals at dt = {main} ms:",
+        "",
+        "| prediction term learned with | Dir as in the paper | 95% CI | Dir circular | 95% CI |",
+        "|---|---:|---|---:|---|",
+        f"| the specs: tied covariance, trim 3 | {_pct(tg[main]['success'])} | {_ci(tg[main])} | "
+        f"{_pct(tgc[main]['success'])} | {_ci(tgc[main])} |",
+        f"| the paper: a covariance per cell, no trim | {_pct(lit['plain']['success'])} | {_ci(lit['plain'])} | "
+        f"{_pct(lit['circular']['success'])} | {_ci(lit['circular'])} |",
+        "",
+        f"With Dir as in the paper, the paper's roughly 90% is {_versus(0.9, lit['plain']['success'])} the literal "
+        f"estimator's rate here and {_versus(0.9, tg[main]['success'])} the specs'. How many seam records land in "
+        "a cell decides the literal estimator's rate, and our simulated localisation and turning need not match "
+        "the real robot's there.",
         "",
         "## 5. Behaviours with translation 20 (Section IV-B)",
         "",
@@ -142,7 +174,7 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
     lines += [
         "",
         "Left and right wall following are mirror images, but the Dir domain is not: the −5/6 boundary lies at the "
-        "robot's rear left (−165°), so the left-hand behaviours meet the plain Gaussians' wrap problem more often.",
+        "robot's rear left (−165°), so the left-hand behaviours cross it more often; compare their rows.",
         "",
     ]
     for name in r["behaviours"]:

@@ -16,13 +16,14 @@ from typing import Any
 import numpy as np
 
 import bprog
+from bprog.learn import find_term
 
 from koala.behaviour import load_behaviour
 from koala.progress import Progress
 from koala.recording import CsvRecorder
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.exploration import coverage, learning_series, run_exploration
-from koala.experiment.prediction import learn_prediction, records_for, unchanged_fraction
+from koala.experiment.prediction import learn_prediction, paper_literal, records_for, unchanged_fraction
 from koala.experiment.sensor import learn_sensor_model, record_sensor_data
 from koala.experiment.trials import run_behaviour, turn_to_goal, wilson
 
@@ -68,19 +69,28 @@ def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None)
                 learned[kind][dt] = learn_prediction(sensed[kind], records)
             b.advance()
     main = {kind: learned[kind][config.main_dt_ms] for kind in learned}
+    results["prediction_trimmed"] = {kind: _trimmed(program) for kind, program in main.items()}
     _save_maps(main, out / "learned", config)
 
-    # 4a. Turn to a goal, for every dt, plain and circular Dir.
+    # 4a. Turn to a goal, for every dt, plain and circular Dir; at the main dt also with the paper's literal
+    # estimator (a covariance per cell, no trimming), to show what the specs' tied covariance and trim change.
     turn = load_behaviour(config.behaviours / "turn_to_goal.yaml")
-    results["turn_to_goal"], results["turn_to_goal_circular"] = {}, {}
+    results["turn_to_goal"], results["turn_to_goal_circular"], results["turn_to_goal_literal"] = {}, {}, {}
     trial_seed = rng.integers(1 << 62)
-    with bar("turn to goal", 2 * len(config.dts_ms)) as b:
+    main_records = records_for(series, config.lag_of(config.main_dt_ms))
+    literal = {kind: learn_prediction(paper_literal(sensed[kind]), main_records) for kind in learned}
+    with bar("turn to goal", 2 * len(config.dts_ms) + 2) as b:
         for dt in config.dts_ms:
             for kind, key in (("plain", "turn_to_goal"), ("circular", "turn_to_goal_circular")):
                 outcomes = turn_to_goal(learned[kind][dt], turn, config.goals_per_dt, config.goal_period_steps,
                                         np.random.default_rng(trial_seed + dt))  # same goals for both maps
                 results[key][str(dt)] = _goal_summary(outcomes)
                 b.advance()
+        for kind, program in literal.items():
+            outcomes = turn_to_goal(program, turn, config.goals_per_dt, config.goal_period_steps,
+                                    np.random.default_rng(trial_seed + config.main_dt_ms))
+            results["turn_to_goal_literal"][kind] = {"dt_ms": config.main_dt_ms, **_goal_summary(outcomes)}
+            b.advance()
 
     # 4b. Behaviours with translation, on the maps learned at the main dt (same start and seed for both).
     results["behaviours"], results["behaviours_circular"] = {}, {}
@@ -146,6 +156,12 @@ def _goal_summary(outcomes) -> dict[str, Any]:
     return {"success": held / n if n else 0.0, "goals": n, "ci95": [low, high], "reached": reached / n if n else 0.0,
             "median_seconds_to_reach": float(np.median(times)) * 0.1 if times else None,
             "failures": [[o.start, o.goal] for o in outcomes if not o.held][:20]}
+
+
+def _trimmed(program: bprog.Program) -> dict[str, int]:
+    """How many records the prediction term's ``trim`` left out, of how many."""
+    provenance = program.terms[find_term(program, "Dir_next")].provenance
+    return {"trimmed": provenance.trimmed, "records": int(provenance.cell_counts.sum())}
 
 
 def _behaviour_summary(run: dict[str, Any]) -> dict[str, Any]:

@@ -105,6 +105,11 @@ def test_reproduce_end_to_end(tmp_path):
             entry = saved[key][dt]
             assert entry["goals"] == 4 and 0 <= entry["success"] <= 1
             assert entry["ci95"][0] <= entry["success"] <= entry["ci95"][1]
+    for kind in ("plain", "circular"):  # the paper's literal estimator, at the main dt, on the same goals
+        entry = saved["turn_to_goal_literal"][kind]
+        assert entry["dt_ms"] == 900 and entry["goals"] == 4 and 0 <= entry["success"] <= 1
+        trimmed = saved["prediction_trimmed"][kind]
+        assert 0 <= trimmed["trimmed"] < trimmed["records"] == saved["records"]["900"]
     assert set(saved["coverage"]) >= {"random", "obstacle_avoidance"}
     assert all(0 < v <= 1 for k, v in saved["coverage"].items() if k != "minutes")
     assert set(saved["behaviours_circular"]) == set(saved["behaviours"])
@@ -116,6 +121,7 @@ def test_reproduce_end_to_end(tmp_path):
     assert saved["behaviours"]["ball_pushing"]["ball_pushed_m"] >= 0
     report = (tmp_path / "report.md").read_text()
     assert "| turn to a goal at dt = 900 ms | roughly 90% |" in report
+    assert "| the paper: a covariance per cell, no trim |" in report
     assert "18.8%" in report
     for figure in results["figures"].values():
         assert (tmp_path / figure).stat().st_size > 1000
