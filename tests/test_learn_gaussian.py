@@ -281,3 +281,30 @@ def test_tied_and_trim_settings_save_and_reload():
 def test_tied_and_trim_errors_are_located(form, message):
     with pytest.raises(bprog.SpecError, match=message):
         small({"P(X)": form})
+
+
+def test_unseen_pooled_over_a_right_variable_by_hand():
+    spec = """
+variables: {A: [a1, a2], B: [u, v], X: {range: [0, 20]}}
+decomposition: [P(A), P(B), P(X | A B)]
+forms:
+  P(A): uniform
+  P(B): uniform
+  P(X | A B): {learn: {form: gaussian, min_sd: 0.01, unseen: UNSEEN, covariance: COV}}
+"""
+    data = {"A": ["a1", "a1", "a2"], "B": ["u", "u", "u"], "X": [1, 3, 10]}
+    full = bprog.learn(bprog.read_spec(spec.replace("UNSEEN", "{pooled: [B]}").replace("COV", "full")), data)
+    term = full.terms[2]
+    # (a1, v) gets the samples of A=a1: 1, 3 -> mean 2, variance 1; (a2, v) those of A=a2: one 10 -> floored
+    assert term.mean[0, 1, 0] == pytest.approx(2.0) and term.cov[0, 1, 0, 0] == pytest.approx(1.0)
+    assert term.mean[1, 1, 0] == pytest.approx(10.0) and term.cov[1, 1, 0, 0] == pytest.approx(0.01**2)
+    tied = bprog.learn(bprog.read_spec(spec.replace("UNSEEN", "{pooled: [B]}").replace("COV", "tied")), data)
+    # tied: within-cell variance (1 + 1 + 0) / 3 for every cell; the unseen means as above
+    np.testing.assert_allclose(tied.terms[2].cov[..., 0, 0], np.full((2, 2), 2 / 3))
+    np.testing.assert_allclose(tied.terms[2].mean[..., 0], [[2.0, 2.0], [10.0, 10.0]])
+    # pooled over A instead: (a1, v) and (a2, v) have no B=v samples anywhere -> all samples: mean 14/3
+    over_a = bprog.learn(bprog.read_spec(spec.replace("UNSEEN", "{pooled: [A]}").replace("COV", "full")), data)
+    np.testing.assert_allclose(over_a.terms[2].mean[:, 1, 0], [14 / 3, 14 / 3])
+    text = dump_spec(bprog.read_spec(spec.replace("UNSEEN", "{pooled: [B]}").replace("COV", "full")))
+    assert "unseen:\n        pooled: [B]" in text
+    assert bprog.read_spec(text).terms[2].config.pool == ("B",)

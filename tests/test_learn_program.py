@@ -158,7 +158,7 @@ forms:
     ("{learn: {form: table, prior: laplace, alpha: 2}}", r"give either prior \(laplace or none\) or alpha"),
     ("{learn: {form: table, alpha: -1}}", r"alpha must be a number >= 0, got -1"),
     ("{learn: {form: table, prior: jeffreys}}", r"prior must be one of laplace, none \(or give alpha\)"),
-    ("{learn: {form: table, unseen: zero}}", r"unseen must be one of error, pooled, uniform, got 'zero'"),
+    ("{learn: {form: table, unseen: zero}}", r"unseen must be one of error, pooled, uniform \(or \{pooled: \[Right variables\]\}\), got 'zero'"),
     ("{learn: {form: table, data: 3}}", r"data is the path of a CSV file, got 3"),
     ("{learn: {form: table, data: none.csv}}", r".*none.csv: no such file"),
     ("{learn: {form: table, lagged: {lag: 2}}}", r"lagged: missing 'state'"),

@@ -123,3 +123,35 @@ def test_merged_sessions_equal_one_shot():
     one_shot = bprog.learn(prog, columns())
     for a, b in zip(one_shot.terms, merged.terms):
         np.testing.assert_array_equal(a.probs, b.probs)
+
+
+def test_unseen_pooled_over_some_right_variables_by_hand():
+    # P(C | A B), alpha 0.5. Seen cells: (no, 0), (no, 1), (yes, 0), (yes, 2). Unseen: (no, 2) and (yes, 1).
+    # Pooled over B, (no, 2) gets the counts of A=no: lo 2, mid 1, hi 2 -> (2.5, 1.5, 2.5) / 6.5;
+    # (yes, 1) gets those of A=yes: lo 1, mid 3, hi 1 -> (1.5, 3.5, 1.5) / 6.5.
+    term = bprog.learn(program("{pooled: [B]}"), columns()).terms[2]
+    np.testing.assert_allclose(term.probs[0, 2], np.array([2.5, 1.5, 2.5]) / 6.5)
+    np.testing.assert_allclose(term.probs[1, 1], np.array([1.5, 3.5, 1.5]) / 6.5)
+    # Pooled over A, (no, 2) gets B=2's counts (mid 3, hi 1, all from A=yes) and (yes, 1) gets B=1's (hi 2)
+    term = bprog.learn(program("{pooled: [A]}"), columns()).terms[2]
+    np.testing.assert_allclose(term.probs[0, 2], np.array([0.5, 3.5, 1.5]) / 5.5)
+    np.testing.assert_allclose(term.probs[1, 1], np.array([0.5, 0.5, 2.5]) / 3.5)
+    assert "unseen pooled over A" in term.comment
+
+
+def test_unseen_pooled_over_falls_back_to_all_samples():
+    rows = [r for r in ROWS if r[0] == "no"]  # nothing for A=yes at any B
+    term = bprog.learn(program("{pooled: [B]}"), columns(rows)).terms[2]
+    everything = bprog.learn(program("pooled"), columns(rows)).terms[2]
+    np.testing.assert_allclose(term.probs[1], everything.probs[1])
+    np.testing.assert_allclose(term.probs[0, 2], np.array([2.5, 1.5, 2.5]) / 6.5)  # A=no, B=2 from A=no
+
+
+@pytest.mark.parametrize("unseen, message", [
+    ("{pooled: [C]}", r"unseen: pooled: 'C' is not a Right variable; valid: A, B"),
+    ("{pooled: []}", r"unseen as a mapping is \{pooled: \[some Right variables\]\}"),
+    ("{pool: [A]}", r"unseen as a mapping is \{pooled: \[some Right variables\]\}"),
+])
+def test_unseen_pooled_over_errors_are_located(unseen, message):
+    with pytest.raises(bprog.SpecError, match=r"<string>:\d+: learn P\(C \| A B\): " + message):
+        program(unseen)

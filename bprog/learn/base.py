@@ -70,3 +70,14 @@ def check_unseen(scope: Scope, config: LearnConfig, cell_counts: np.ndarray, sou
     if empty.all() and config.unseen == "pooled":
         raise DataError(f"{where}: no samples at all, so there is nothing to pool for unseen cells")
     return empty
+
+
+def pool_axes(scope: Scope, config: LearnConfig) -> tuple[int, ...]:
+    """The Right axes an unseen cell's ``pooled`` estimate sums over: the ``pool`` variables, or all."""
+    names = [v.name for v in scope.right]
+    return tuple(names.index(n) for n in config.pool) if config.pool else tuple(range(len(names)))
+
+
+def pooled_over(values: np.ndarray, axes: tuple[int, ...]) -> np.ndarray:
+    """``values`` (leading axes: the Right variables) summed over ``axes``, broadcast back to every cell."""
+    return np.broadcast_to(values.sum(axis=axes, keepdims=True), values.shape)

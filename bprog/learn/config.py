@@ -11,7 +11,8 @@
         lagged: {state: [Dir, Prox], action: [Rot], lag: 9}
 
 Keys: ``form`` (table or gaussian, required); ``data`` (a CSV file, relative to
-the spec); ``unseen`` (uniform, pooled or error); for tables ``prior``
+the spec); ``unseen`` (uniform, pooled, ``{pooled: [some Right variables]}``
+or error); for tables ``prior``
 (laplace or none) or ``alpha`` (a Dirichlet pseudo-count); for gaussians
 ``min_sd`` (a number, or one number per Left variable), ``covariance`` (full:
 one per cell; tied: one shared by all cells) and ``trim`` (a number, or one
@@ -55,6 +56,7 @@ class LearnConfig:
     covariance: str = "full"
     trim: Mapping[str, float] = field(default_factory=dict)
     unseen: str = "uniform"
+    pool: tuple[str, ...] = ()  # unseen: {pooled: [...]}: pool over these Right variables only (empty: all)
     data: str | None = None
     lag: Lag | None = None
 
@@ -69,7 +71,8 @@ class LearnConfig:
             if self.trim:
                 how += ", trim " + ", ".join(f"{k} {v:g}" for k, v in self.trim.items())
         lag = f", lag {self.lag.lag}" if self.lag else ""
-        return f"{self.family}, {how}, unseen {self.unseen}{lag}"
+        unseen = f"pooled over {' '.join(self.pool)}" if self.pool else self.unseen
+        return f"{self.family}, {how}, unseen {unseen}{lag}"
 
     def to_spec(self) -> dict[str, Any]:
         spec: dict[str, Any] = {"form": self.family}
@@ -87,7 +90,7 @@ class LearnConfig:
                 spec["covariance"] = self.covariance
             if self.trim:
                 spec["trim"] = dict(self.trim)
-        spec["unseen"] = self.unseen
+        spec["unseen"] = {"pooled": list(self.pool)} if self.pool else self.unseen
         if self.lag is not None:
             spec["lagged"] = _lag_spec(self.lag)
         return spec
@@ -124,10 +127,7 @@ def read_config(scope: Scope, params: Any, ctx: BuildContext) -> LearnConfig:
         fields["covariance"] = covariance
         _check_gaussian_scope(scope, ctx, what)
         _check_trim_size(scope, fields["trim"], params, ctx, what)
-    unseen = params.get("unseen", "uniform")
-    if unseen not in UNSEEN:
-        raise ctx.error(f"{what}: unseen must be one of {', '.join(UNSEEN)}, got {unseen!r}", params, "unseen")
-    fields["unseen"] = unseen
+    fields["unseen"], fields["pool"] = _read_unseen(params, scope, ctx, what)
     if "data" in params:
         if not isinstance(params["data"], str) or not params["data"].strip():
             raise ctx.error(f"{what}: data is the path of a CSV file, got {params['data']!r}", params, "data")
@@ -135,6 +135,27 @@ def read_config(scope: Scope, params: Any, ctx: BuildContext) -> LearnConfig:
     if "lagged" in params:
         fields["lag"] = _read_lag(params["lagged"], params, ctx, what)
     return LearnConfig(**fields)
+
+
+def _read_unseen(params: Any, scope: Scope, ctx: BuildContext, what: str) -> tuple[str, tuple[str, ...]]:
+    """``unseen``: a policy name, or ``{pooled: [Right variables]}`` to pool over those only."""
+    unseen = params.get("unseen", "uniform")
+    if isinstance(unseen, dict):
+        names = [v.name for v in scope.right]
+        pool = unseen.get("pooled")
+        if list(unseen) != ["pooled"] or not isinstance(pool, list) or not pool \
+                or not all(isinstance(n, str) for n in pool):
+            raise ctx.error(f"{what}: unseen as a mapping is {{pooled: [some Right variables]}}, e.g. "
+                            f"{{pooled: [{names[-1] if names else 'B'}]}}", params, "unseen")
+        for name in pool:
+            if name not in names:
+                raise ctx.error(f"{what}: unseen: pooled: {name!r} is not a Right variable; valid: "
+                                f"{', '.join(names) or '(none)'}", unseen, "pooled")
+        return "pooled", tuple(dict.fromkeys(pool))
+    if unseen not in UNSEEN:
+        raise ctx.error(f"{what}: unseen must be one of {', '.join(UNSEEN)} (or {{pooled: [Right variables]}}), "
+                        f"got {unseen!r}", params, "unseen")
+    return unseen, ()
 
 
 def _read_prior(params: Any, ctx: BuildContext, what: str) -> dict[str, Any]:

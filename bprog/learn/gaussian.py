@@ -24,7 +24,9 @@ needs no floor is left exactly as estimated.
 **Unseen cells** (``unseen``): ``uniform`` gives a Gaussian centred on the
 domain with sd 1000 times the domain's width (uniform over the domain within
 1e-6); ``pooled`` gives the estimate from all samples pooled over the cells
-(floored likewise); ``error`` refuses, naming the empty cells.
+(floored likewise); ``{pooled: [V...]}`` the estimate from the samples of the
+cells that differ from it only in V... (from all samples if those are empty
+too); ``error`` refuses, naming the empty cells.
 
 **Trimming** (``trim``, per Left variable): in each cell, the samples whose
 value of a trimmed variable is farther than its ``trim`` from the cell's
@@ -55,7 +57,7 @@ import numpy as np
 
 from ..forms.base import Scope
 from ..variables import Variable
-from .base import Batch, check_unseen, flat_index
+from .base import Batch, check_unseen, flat_index, pool_axes, pooled_over
 from .config import LearnConfig
 from .forms import LearnedGaussian, Provenance
 
@@ -146,7 +148,8 @@ class GaussianLearner:
             cov = np.broadcast_to(tied, cov.shape)
         mean, cov = self.floored(mean, cov)
         if empty.any():
-            mean[empty], cov[empty] = self._unseen(kept, tied)
+            fill_mean, fill_cov = self._unseen(kept, tied)
+            mean[empty], cov[empty] = fill_mean[empty], fill_cov[empty]
         k = len(self.scope.left)
         # C order, as the spec reader builds them, so a saved and reloaded form computes bit for bit the same
         mean = np.ascontiguousarray(mean.reshape(stats.right_shape + (k,)))
@@ -242,13 +245,30 @@ class GaussianLearner:
         return mean, floor_covariance(cov, self.floors())
 
     def _unseen(self, stats: GaussianStats, tied: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """What an unseen cell gets, for every cell: mean (cells, k) and covariance (cells, k, k)."""
+        k, cells = len(self.scope.left), self.n_cells
         if self.config.unseen == "pooled":
-            mean, cov = self.floored(*self.moments(stats.pooled()))
-            return mean[0], (cov[0] if tied is None else tied)
+            every_mean, every_cov = self.floored(*self.moments(stats.pooled()))
+            pooled = self._pooled(stats, pool_axes(self.scope, self.config))
+            mean, cov = self.floored(*self.moments(pooled))
+            seen = pooled.count.sum(axis=1) > 0  # else no cell around it has samples either: pool them all
+            mean = np.where(seen[:, None], mean, every_mean[0])
+            cov = np.where(seen[:, None, None], cov, every_cov[0]) if tied is None else np.broadcast_to(tied, cov.shape)
+            return mean, cov
         left = self.scope.left
         width = np.array([v.period if v.circular else np.ptp(v.points) + grid_step(v) for v in left])
         centre = np.array([v.points[0] if v.circular else (v.points.min() + v.points.max()) / 2 for v in left])
-        return centre, np.diag((UNIFORM_WIDTHS * width) ** 2)
+        return (np.broadcast_to(centre, (cells, k)),
+                np.broadcast_to(np.diag((UNIFORM_WIDTHS * width) ** 2), (cells, k, k)))
+
+    def _pooled(self, stats: GaussianStats, axes: tuple[int, ...]) -> GaussianStats:
+        """Each cell's statistics replaced by those summed over the cells that differ from it only on ``axes``."""
+        shape = stats.right_shape
+
+        def pool(a: np.ndarray) -> np.ndarray:
+            return pooled_over(a.reshape(shape + a.shape[1:]), axes).reshape(a.shape)
+
+        return GaussianStats(pool(stats.count), pool(stats.sums), pool(stats.outer), shape, stats.rows)
 
 
 def wrap(diff: np.ndarray, period: float) -> np.ndarray:

@@ -8,7 +8,9 @@ the Left configurations l, n(r) samples in all and K Left configurations:
 ``alpha`` = 1 is Laplace's rule (``prior: laplace``), 0 is maximum likelihood
 (``prior: none``). A cell without samples follows ``unseen``: ``uniform``
 gives 1/K, ``pooled`` gives the same formula applied to the counts pooled
-over all cells (the Left marginal), ``error`` refuses.
+over all cells (the Left marginal), ``{pooled: [V...]}`` to the counts of the
+cells that differ from it only in V... (all cells if those are empty too),
+``error`` refuses.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..forms.base import Scope
-from .base import Batch, check_unseen, flat_index
+from .base import Batch, check_unseen, flat_index, pool_axes, pooled_over
 from .config import LearnConfig
 from .forms import LearnedTable, Provenance
 
@@ -63,17 +65,20 @@ class TableLearner:
         left_axes = tuple(range(stats.counts.ndim - n_left, stats.counts.ndim))
         probs = dirichlet_mean(stats.counts, self.config.alpha, left_axes)
         if empty.any():
-            probs[empty] = self._unseen_row(stats, left_axes)
+            probs[empty] = self._unseen_rows(stats, left_axes)[empty]
         probs = np.ascontiguousarray(probs)
         probs.setflags(write=False)
         return LearnedTable(self.scope, probs, Provenance(self.config, sources, stats.rows, cells))
 
-    def _unseen_row(self, stats: TableStats, left_axes: tuple[int, ...]) -> np.ndarray:
+    def _unseen_rows(self, stats: TableStats, left_axes: tuple[int, ...]) -> np.ndarray:
+        """What an unseen cell gets, for every cell (shape of the counts)."""
         left_shape = tuple(v.card for v in self.scope.left)
-        if self.config.unseen == "pooled":
-            pooled = stats.counts.sum(axis=tuple(range(len(self.scope.right))))
-            return dirichlet_mean(pooled, self.config.alpha, tuple(range(pooled.ndim)))
-        return np.full(left_shape, 1.0 / int(np.prod(left_shape)))
+        if self.config.unseen != "pooled":
+            return np.full(stats.counts.shape, 1.0 / int(np.prod(left_shape)))
+        every = pooled_over(stats.counts, tuple(range(len(self.scope.right))))
+        counts = pooled_over(stats.counts, pool_axes(self.scope, self.config))
+        seen = counts.sum(axis=left_axes, keepdims=True) > 0
+        return dirichlet_mean(np.where(seen, counts, every), self.config.alpha, left_axes)
 
 
 def dirichlet_mean(counts: np.ndarray, alpha: float, left_axes: tuple[int, ...]) -> np.ndarray:
