@@ -88,7 +88,8 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
         "Gaussian per (Dir, Prox, Rot): each with its own mean, all with one shared (tied) covariance, leaving out "
         f"the records whose Dir' is more than 3 sectors from their cell's median ({trimmed['plain']['trimmed']} of "
         f"{trimmed['plain']['records']} at dt = {main} ms with Dir as in the paper, {trimmed['circular']['trimmed']} "
-        "with Dir circular). Section 4 says why, and what the paper's literal estimator gives.",
+        "with Dir circular); a (Dir, Prox, Rot) never seen gets the mean of the same (Dir, Rot) at the other Prox "
+        "values. Section 4 says why, and what the paper's literal estimator gives.",
         "",
         fig("fig4_prediction", "Fig. 4"),
         "",
@@ -115,6 +116,7 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
         "## 4. Turn to a goal (Section IV-A)",
         "",
         f"Turning in place near a wall, a new random goal Dir' every {config.goal_period_steps * 0.1:g} s (Prox' = Prox). "
+        "The goals are shared out over three placements, one at each Prox value, each from a random Dir. "
         "A goal counts as reached and held when the true Dir reaches it within the 10 s, never leaves it by more than "
         "one sector afterwards, and is at the goal when the next goal is given.",
         "",
@@ -126,12 +128,14 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
         lines.append(f"| {dt} | {_pct(a['success'])} | {_pct(a['ci95'][0])}–{_pct(a['ci95'][1])} | "
                      f"{_pct(c['success'])} | {_pct(c['ci95'][0])}–{_pct(c['ci95'][1])} | {a['goals']} |")
     gain = tgc[main]["success"] - tg[main]["success"]
+    by_prox = lambda summary: ", ".join(f"Prox {p}: {_pct(v)}" for p, v in summary.get("success_by_prox", {}).items())  # noqa: E731
     lines += [
         "",
         fig("turn_to_goal", "turn to goal"),
         "",
-        f"At dt = {main} ms, declaring Dir circular changes the success rate by {100 * gain:+.1f} points. Smaller dt "
-        "work worse, as the paper says, because too many records show no change.",
+        f"At dt = {main} ms, declaring Dir circular changes the success rate by {100 * gain:+.1f} points "
+        f"(by placement, Dir as in the paper {by_prox(tg[main])}; circular {by_prox(tgc[main])}). Smaller dt work "
+        "worse, as the paper says, because too many records show no change.",
         "",
         "**The estimator.** The paper computes each (Dir, Prox, Rot) cell's mean and deviation from that cell's "
         "records alone. Far from their means, Gaussians compare by distance to the goal only if they are equally "

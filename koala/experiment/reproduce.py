@@ -153,8 +153,11 @@ def _goal_summary(outcomes) -> dict[str, Any]:
     reached = sum(o.reached for o in outcomes)
     low, high = wilson(held, n)
     times = [o.steps_to_reach for o in outcomes if o.reached]
+    by_prox = {str(p): [o.held for o in outcomes if o.prox == p] for p in sorted({o.prox for o in outcomes
+                                                                                   if o.prox is not None})}
     return {"success": held / n if n else 0.0, "goals": n, "ci95": [low, high], "reached": reached / n if n else 0.0,
             "median_seconds_to_reach": float(np.median(times)) * 0.1 if times else None,
+            "success_by_prox": {p: sum(h) / len(h) for p, h in by_prox.items()},
             "failures": [[o.start, o.goal] for o in outcomes if not o.held][:20]}
 
 

@@ -8,7 +8,7 @@ control loop, speaking the Koala protocol to the simulated firmware.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable
 
 import numpy as np
@@ -21,7 +21,7 @@ from koala.errors import PlacementError
 from koala.exploration import ground_truth_columns
 from koala.firmware import SimulatedKoala
 from koala.robot import KoalaRobot
-from koala.sim import DIR_VALUES, Arena, Simulator
+from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator
 from koala.experiment.records import MemoryRecorder, TeeRecorder
 
 ARENAS: dict[str, Callable[[], Arena]] = {
@@ -76,6 +76,7 @@ class GoalOutcome:
     reached: bool
     held: bool  # reached, then never more than one sector away, and at the goal at the end
     steps_to_reach: int | None
+    prox: int | None = None  # the Prox the robot was placed at, when known
 
 
 def judge_window(dirs: np.ndarray, goal: int) -> GoalOutcome:
@@ -91,14 +92,28 @@ def judge_window(dirs: np.ndarray, goal: int) -> GoalOutcome:
 
 def turn_to_goal(program: bprog.Program, behaviour: Behaviour, goals: int, period: int,
                  rng: np.random.Generator) -> list[GoalOutcome]:
-    """Random goals every ``period`` steps for a robot turning in place in front of a wall."""
+    """Random goals every ``period`` steps for a robot turning in place in front of a wall.
+
+    The goals are shared out over three placements, one at each Prox value
+    (the robot turns in place, so Prox stays what it was placed at), each
+    starting at a random Dir; the outcomes come in placement order.
+    """
+    outcomes: list[GoalOutcome] = []
+    for prox, count in enumerate(np.diff(np.linspace(0, goals, len(PROX_VALUES) + 1).round().astype(int))):
+        if count:
+            outcomes += _goals_at(program, behaviour, int(prox), int(count), period, rng)
+    return outcomes
+
+
+def _goals_at(program: bprog.Program, behaviour: Behaviour, prox: int, goals: int, period: int,
+              rng: np.random.Generator) -> list[GoalOutcome]:
     sim = Simulator(Arena.single_wall(), rng=rng.spawn(1)[0])
-    sim.place_at_location(int(rng.choice(DIR_VALUES)), int(rng.integers(0, 3)))
+    sim.place_at_location(int(rng.choice(DIR_VALUES)), prox)
     schedule = [int(g) for g in rng.choice(DIR_VALUES, size=goals)]
     policy = GoalSchedule(behaviour.policy(program, rng, {"goal": schedule[0]}), schedule, period)
     columns = run_policy(sim, policy, goals * period)
     dirs = columns["dir"].astype(int)
-    return [judge_window(dirs[k * period:(k + 1) * period], schedule[k]) for k in range(goals)]
+    return [replace(judge_window(dirs[k * period:(k + 1) * period], schedule[k]), prox=prox) for k in range(goals)]
 
 
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:

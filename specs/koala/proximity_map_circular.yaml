@@ -26,14 +26,15 @@ forms:
     # One 2-D Gaussian per (Dir, Prox, Rot): its own mean, and one covariance shared by all cells (tied), so that
     # far from the means the comparison of P(Rot | ...) is decided by which mean is nearer the goal (Section IV-A).
     # trim: a record whose Dir_next is more than 3 sectors from its cell's median is left out (a localisation
-    # error, or on plain Dir a turn across the -5/6 seam). min_sd: floors (grid units). An unseen cell gets the
-    # pooled mean. docs/koala-experiment.md compares this with the paper's literal estimator (per-cell covariance).
+    # error, or on plain Dir a turn across the -5/6 seam). min_sd: floors (grid units). An unseen (Dir, Prox, Rot)
+    # gets the mean of the same (Dir, Rot) at the other Prox values (turning in place moves Dir alike at any
+    # distance). docs/koala-experiment.md compares this with the paper's literal estimator (per-cell covariance).
     learn:
       form: gaussian
       min_sd: {Dir_next: 0.5, Prox_next: 0.3}
       covariance: tied
       trim: {Dir_next: 3}
-      unseen: pooled
+      unseen: {pooled: [Prox]}
 questions:
   localisation: P(Dir Prox | Px0 Px1 Px2 Px3 Px4 Px5 Px6 Px7 Px8 Px9 Px10 Px11 Px12 Px13 Px14 Px15)
   behaviour: P(Rot | Dir Prox Dir_next Prox_next)

@@ -80,6 +80,18 @@ def test_coverage_by_hand():
     assert coverage(*zip(*all_cells)) == 1.0
 
 
+def test_turn_to_goal_shares_the_goals_over_one_placement_per_prox(learned_koala):
+    from koala.behaviour import load_behaviour
+    from koala.experiment.trials import turn_to_goal
+
+    turn = load_behaviour(learned_koala["config"].behaviours / "turn_to_goal.yaml")
+    outcomes = turn_to_goal(learned_koala["circular"], turn, goals=4, period=20, rng=np.random.default_rng(5))
+    assert [o.prox for o in outcomes] == [0, 1, 1, 2]  # 4 goals over 3 placements: 1, 2, 1
+    assert all(-5 <= o.start <= 6 and -5 <= o.goal <= 6 for o in outcomes)
+    again = turn_to_goal(learned_koala["circular"], turn, goals=4, period=20, rng=np.random.default_rng(5))
+    assert again == outcomes  # seeded: the same goals, placements and outcomes
+
+
 def test_wilson_interval():
     low, high = wilson(9, 10)  # textbook: 9/10 -> (0.596, 0.982)
     assert low == pytest.approx(0.5958, abs=1e-3) and high == pytest.approx(0.9821, abs=1e-3)
@@ -105,6 +117,7 @@ def test_reproduce_end_to_end(tmp_path):
             entry = saved[key][dt]
             assert entry["goals"] == 4 and 0 <= entry["success"] <= 1
             assert entry["ci95"][0] <= entry["success"] <= entry["ci95"][1]
+            assert set(entry["success_by_prox"]) == {"0", "1", "2"}
     for kind in ("plain", "circular"):  # the paper's literal estimator, at the main dt, on the same goals
         entry = saved["turn_to_goal_literal"][kind]
         assert entry["dt_ms"] == 900 and entry["goals"] == 4 and 0 <= entry["success"] <= 1
