@@ -16,6 +16,13 @@ def _versus(paper: float, ours: float) -> str:
     return "above" if paper > ours else "below" if paper < ours else "equal to"
 
 
+def _overlap(a: dict[str, Any], b: dict[str, Any]) -> str:
+    """Whether two rates' 95% intervals overlap, in words."""
+    if a["ci95"][0] <= b["ci95"][1] and b["ci95"][0] <= a["ci95"][1]:
+        return "the two 95% intervals overlap, so this run cannot tell the two apart"
+    return "the two 95% intervals do not overlap"
+
+
 def _ci(summary: dict[str, Any]) -> str:
     return f"{_pct(summary['ci95'][0])}–{_pct(summary['ci95'][1])}"
 
@@ -134,8 +141,9 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
         fig("turn_to_goal", "turn to goal"),
         "",
         f"At dt = {main} ms, declaring Dir circular changes the success rate by {100 * gain:+.1f} points "
-        f"(by placement, Dir as in the paper {by_prox(tg[main])}; circular {by_prox(tgc[main])}). Smaller dt work "
-        "worse, as the paper says, because too many records show no change.",
+        f"(by placement, Dir as in the paper {by_prox(tg[main])}; circular {by_prox(tgc[main])}); "
+        f"{_overlap(tg[main], tgc[main])}. Smaller dt work worse, as the paper says, because too many records show "
+        "no change.",
         "",
         "**The estimator.** The paper computes each (Dir, Prox, Rot) cell's mean and deviation from that cell's "
         "records alone. Far from their means, Gaussians compare by distance to the goal only if they are equally "

@@ -174,3 +174,11 @@ def test_cli_errors_are_one_line(args, message, tmp_path):
     assert out.returncode == 1
     assert message in out.stderr and "Traceback" not in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+def test_report_says_whether_two_rates_can_be_told_apart():
+    from koala.experiment.report import _overlap
+
+    assert "do not overlap" in _overlap({"ci95": [0.50, 0.69]}, {"ci95": [0.70, 0.90]})
+    assert "cannot tell" in _overlap({"ci95": [0.50, 0.70]}, {"ci95": [0.70, 0.90]})  # touching counts
+    assert "cannot tell" in _overlap({"ci95": [0.80, 0.95]}, {"ci95": [0.60, 0.85]})
