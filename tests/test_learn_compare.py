@@ -9,6 +9,7 @@ import pytest
 
 import bprog
 from bprog.errors import DataError, QuestionError
+from bprog.forms.gaussian import Gaussian
 from bprog.learn import Comparison, parameter_count
 
 SPEC = """
@@ -51,7 +52,13 @@ def test_parameters_and_bic():
     gaussian = bprog.read_spec("variables: {X: {range: [0, 4]}, Y: {range: [0, 4]}, C: [a, b, c]}\n"
                                "decomposition: [P(C), P(X Y | C)]\n"
                                "forms: {P(C): uniform, P(X Y | C): {gaussian: {mean: [2, 2], sd: [1, 1]}}}\n")
-    assert parameter_count(gaussian)[0] == 3 * (2 + 3)  # per value of C: 2 means, 3 covariances
+    assert parameter_count(gaussian)[0] == 2 + 3  # mean and sd written once: the same for every value of C
+    per_cell = gaussian.replace_terms({1: Gaussian(gaussian.terms[1].scope, np.array([[2, 2], [2, 2], [1, 2]]),
+                                                   np.array([np.eye(2), np.eye(2), 2 * np.eye(2)]))})
+    assert parameter_count(per_cell)[0] == 3 * (2 + 3)  # per value of C: 2 means, 3 covariances
+    tied = gaussian.replace_terms({1: Gaussian(gaussian.terms[1].scope, np.array([[2, 2], [2, 2], [1, 2]]),
+                                               np.array([np.eye(2)] * 3))})
+    assert parameter_count(tied)[0] == 3 * 2 + 3
 
 
 def test_compare_names_the_winners():

@@ -200,9 +200,17 @@ def test_tied_covariance_with_pooled_unseen_cells_and_its_parameter_count():
     term = learned.terms[0]
     np.testing.assert_allclose(term.mean[:, 0], [3.0, 3.0])
     np.testing.assert_allclose(term.cov[:, 0, 0], [14 / 3, 14 / 3])
-    # BIC counts a mean per cell and one variance: 2 + 1
-    full = bprog.learn(small({"P(X | B)": "{learn: {form: gaussian, min_sd: 0.01}}"}), data)
-    assert parameter_count(learned)[0] == parameter_count(full)[0] - 1 == 3
+    # the unseen cell's mean is the seen one's: one mean and one variance in all, counted once each
+    assert parameter_count(learned)[0] == 2
+    # BIC counts a mean per cell and one variance when tied; a mean and a variance per cell when not
+    both = {"B": ["u", "u", "u", "v", "v"], "X": [1, 2, 6, 4, 8], "Y": [0] * 5, "D": [0] * 5}
+    assert parameter_count(bprog.learn(prog, both))[0] == 2 + 1
+    full = small({"P(X | B)": "{learn: {form: gaussian, min_sd: 0.01}}"})
+    assert parameter_count(bprog.learn(full, both))[0] == 2 * 2
+    # a saved tied term writes its variance once, and counts the same after reloading
+    text = dump_spec(bprog.learn(prog, both))
+    assert "sd: 2.0976" in text
+    assert parameter_count(bprog.read_spec(text))[0] == 3
 
 
 def test_trim_drops_samples_far_from_the_cell_median_by_hand():
@@ -308,3 +316,33 @@ forms:
     text = dump_spec(bprog.read_spec(spec.replace("UNSEEN", "{pooled: [B]}").replace("COV", "full")))
     assert "unseen:\n        pooled: [B]" in text
     assert bprog.read_spec(text).terms[2].config.pool == ("B",)
+
+
+def test_two_trimmed_variables_are_trimmed_in_turn_and_keep_a_sample():
+    # X alone: 0, 4, 2, 4 -> total distances 10 from 0, 6 from 2, 6 from 4: median 2 (first of the tie); only
+    # (2, 1) is within 1. Y's median is then taken over what is kept: 1. Medians taken separately (2 and 3)
+    # would have kept nothing.
+    data = {"B": ["u"] * 4, "X": [0, 4, 2, 4], "Y": [3, 3, 1, 3], "D": [0] * 4}
+    term = learned_term("{learn: {form: gaussian, min_sd: 0.01, trim: {X: 1, Y: 1}, covariance: tied}}", data,
+                        "P(X Y | B)")
+    assert term.provenance.trimmed == 3
+    np.testing.assert_allclose(term.mean[0], [2.0, 1.0])
+    np.testing.assert_allclose(term.cov[0], np.eye(2) * 0.01**2)  # one sample: the floor
+
+
+def test_trim_ties_follow_the_domain_order_and_distances_are_compared_within_rounding():
+    spec = """
+variables: {B: [u, v], Z: {values: [0.4, 0.0, 0.1, 0.2, 0.3]}}
+decomposition: [P(B), P(Z | B)]
+forms:
+  P(B): uniform
+  P(Z | B): {learn: {form: gaussian, min_sd: 0.01, trim: TRIM}}
+"""
+    # u: 0.4 and 0.0 tie (total distance 0.4 each); 0.4 comes first in the domain, so with trim 0.1 only it stays
+    # v: median 0.1, and 0.4 is 0.3 away -- 0.30000000000000004 in floating point, kept by a trim of 0.3
+    data = {"B": ["u", "u", "v", "v", "v", "v"], "Z": [0.4, 0.0, 0.1, 0.1, 0.1, 0.4]}
+    term = bprog.learn(bprog.read_spec(spec.replace("TRIM", "0.1")), data).terms[1]
+    assert term.mean[0, 0] == pytest.approx(0.4)
+    term = bprog.learn(bprog.read_spec(spec.replace("TRIM", "0.3")), data).terms[1]
+    assert term.mean[1, 0] == pytest.approx(0.175)
+    assert term.provenance.trimmed == 1  # only u's 0.0 (0.4 away from 0.4)

@@ -48,12 +48,27 @@ class Gaussian(Form):
         n_right = len(right)
         return np.transpose(table, tuple(range(n_right, table.ndim)) + tuple(range(n_right)))
 
+    @property
+    def shared_mean(self) -> bool:
+        """True when every Right configuration has the same mean: it is written, and counted, once."""
+        flat = self.mean.reshape(-1, len(self.scope.left))
+        return bool(np.all(flat == flat[0]))
+
+    @property
+    def shared_covariance(self) -> bool:
+        """True when every Right configuration has the same covariance (a tied one): it is written, and counted, once."""
+        k = len(self.scope.left)
+        flat = self.cov.reshape(-1, k, k)
+        return bool(np.all(flat == flat[0]))
+
     def to_spec(self) -> Any:
-        right = self.scope.right
-        if len(self.scope.left) == 1:
-            params = {"mean": nested_spec(self.mean[..., 0], right), "sd": nested_spec(np.sqrt(self.cov[..., 0, 0]), right)}
+        right, k = self.scope.right, len(self.scope.left)
+        mean, mean_right = (self.mean.reshape(-1, k)[0], ()) if self.shared_mean else (self.mean, right)
+        cov, cov_right = (self.cov.reshape(-1, k, k)[0], ()) if self.shared_covariance else (self.cov, right)
+        if k == 1:
+            params = {"mean": nested_spec(mean[..., 0], mean_right), "sd": nested_spec(np.sqrt(cov[..., 0, 0]), cov_right)}
         else:
-            params = {"mean": nested_spec(self.mean, right), "cov": nested_spec(self.cov, right)}
+            params = {"mean": nested_spec(mean, mean_right), "cov": nested_spec(cov, cov_right)}
         return {"gaussian": params}
 
 

@@ -6,8 +6,10 @@ the program -- ``sum_rows log P(search = row | known = row)`` for a question
 with natural logarithms. Its BIC score is ``loglik - params * ln(N) / 2`` for
 N records (higher is better; -2 times it is the textbook BIC), where
 ``params`` counts the free parameters of the program's forms: (K - 1) per cell
-of a table with K Left configurations, k + k(k+1)/2 per cell of a
-k-dimensional gaussian, none for uniform and deterministic forms.
+of a table with K Left configurations; for a k-dimensional gaussian, k per
+cell for the means and k(k+1)/2 per cell for the covariances, either counted
+once when it is the same in every cell (a tied covariance, or one written once
+in the spec); none for uniform and deterministic forms.
 
 Score held-out data (not the data the programs learned from) to compare
 generalisation; BIC is meant for the training data.
@@ -175,10 +177,9 @@ def form_parameters(form: Form) -> int | None:
         return (product_size(form.scope.left) - 1) * cells
     if isinstance(form, Gaussian):
         k = len(form.scope.left)
-        provenance = getattr(form, "provenance", None)
-        if provenance is not None and provenance.config.covariance == "tied":
-            return k * cells + k * (k + 1) // 2  # a mean per cell, one covariance
-        return (k + k * (k + 1) // 2) * cells
+        means = 1 if form.shared_mean else cells
+        covariances = 1 if form.shared_covariance else cells  # a tied covariance counts once
+        return k * means + k * (k + 1) // 2 * covariances
     if isinstance(form, (Uniform, Deterministic)):
         return 0
     counted = getattr(form, "parameter_count", None)

@@ -204,8 +204,10 @@ def _check_trim_size(scope: Scope, trim: Mapping[str, float], params: Any, ctx: 
     for var in scope.right + tuple(v for v in scope.left if v.circular or v.name in trim):
         size *= var.card
     if size > MAX_TRIM_STATISTICS:
-        raise ctx.error(f"{what}: trim keeps statistics per cell and per value of {', '.join(trim)}: {size:,} of "
-                        f"them, more than {MAX_TRIM_STATISTICS:,}; trim fewer variables", params, "trim")
+        grouped = [v.name for v in scope.left if v.circular or v.name in trim]
+        raise ctx.error(f"{what}: trim keeps statistics per cell and per value of {', '.join(grouped)} (the trimmed "
+                        f"and circular Left variables): {size:,} of them, more than {MAX_TRIM_STATISTICS:,}; trim "
+                        "fewer variables", params, "trim")
 
 
 def _check_gaussian_scope(scope: Scope, ctx: BuildContext, what: str) -> None:

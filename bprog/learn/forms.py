@@ -89,7 +89,8 @@ def provenance_comment(scope: Scope, prov: Provenance) -> str:
     lines += cell_count_lines(scope, prov.cell_counts)
     empty = int((prov.cell_counts == 0).sum())
     if empty:
-        lines.append(f"{empty} cells without data (unseen: {prov.config.unseen})")
+        unseen = f"pooled over {' '.join(prov.config.pool)}" if prov.config.pool else prov.config.unseen
+        lines.append(f"{empty} cells without data (unseen: {unseen})")
     return "\n".join(lines)
 
 

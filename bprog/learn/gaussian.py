@@ -29,11 +29,14 @@ cells that differ from it only in V... (from all samples if those are empty
 too); ``error`` refuses, naming the empty cells.
 
 **Trimming** (``trim``, per Left variable): in each cell, the samples whose
-value of a trimmed variable is farther than its ``trim`` from the cell's
-median of that variable are left out of the cell's estimates (mean, covariance
-and pooled estimates). The median is the sample value with the least total
-distance to the cell's samples (the lowest such value on ties; on a circular
-variable distances are wrapped), so every cell keeps at least one sample.
+value of a trimmed variable is farther than its ``trim`` (within rounding)
+from the cell's median of that variable are left out of the cell's estimates
+(mean, covariance and pooled estimates). The median is the sample value with
+the least total distance to the cell's samples (the first such value in the
+domain's order on ties; on a circular variable distances are wrapped).
+Several trimmed variables are trimmed one after the other, in Left order,
+each median taken over the samples still kept, so every cell with samples
+keeps at least one.
 
 **Tied covariance** (``covariance: tied``): one covariance for every cell, the
 pooled within-cell maximum-likelihood covariance sum_c n_c cov_c / sum_c n_c
@@ -151,7 +154,7 @@ class GaussianLearner:
             fill_mean, fill_cov = self._unseen(kept, tied)
             mean[empty], cov[empty] = fill_mean[empty], fill_cov[empty]
         k = len(self.scope.left)
-        # C order, as the spec reader builds them, so a saved and reloaded form computes bit for bit the same
+        # C order, as the spec reader builds them (a saved and reloaded form has the same layout)
         mean = np.ascontiguousarray(mean.reshape(stats.right_shape + (k,)))
         cov = np.ascontiguousarray(cov.reshape(stats.right_shape + (k, k)))
         mean.setflags(write=False)
@@ -221,10 +224,10 @@ class GaussianLearner:
                 continue
             distance = value_distance(var)  # (card, card)
             onehot = np.eye(var.card)[index]  # (Q, card)
-            marginal = stats.count @ onehot  # (cells, card): samples per value of var
+            marginal = np.where(keep, stats.count, 0) @ onehot  # (cells, card): kept samples per value of var
             cost = np.where(marginal > 0, marginal @ distance, np.inf)  # total distance to each sample value
-            centre = np.argmin(cost, axis=1)  # the lowest minimiser; a cell without samples keeps index 0
-            keep &= distance[index[None, :], centre[:, None]] <= limit
+            centre = np.argmin(cost, axis=1)  # the first minimiser; a cell without samples keeps index 0
+            keep &= distance[index[None, :], centre[:, None]] <= limit * (1 + 1e-9)  # within rounding
         return GaussianStats(np.where(keep, stats.count, 0), stats.sums * keep[..., None],
                              stats.outer * keep[..., None, None], stats.right_shape, stats.rows)
 
