@@ -26,8 +26,9 @@ forms:
     # far from the means the comparison of P(Rot | ...) is decided by which mean is nearer the goal (Section IV-A).
     # trim: a record whose Dir_next is more than 3 sectors from its cell's median is left out (a localisation
     # error, or on plain Dir a turn across the -5/6 seam). min_sd: floors (grid units). An unseen (Dir, Prox, Rot)
-    # gets the mean of the same (Dir, Rot) at the other Prox values (turning in place moves Dir alike at any
-    # distance). docs/koala-experiment.md compares this with the paper's literal estimator (per-cell covariance).
+    # gets the mean of the same (Dir, Rot) at the other Prox values: its Dir' is learned from the same turn, its
+    # Prox' is their average, so it seldom wins a goal at the same Prox (the robot prefers an action it has seen).
+    # docs/koala-experiment.md compares this with the paper's literal estimator (per-cell covariance).
     learn:
       form: gaussian
       min_sd: {Dir_next: 0.5, Prox_next: 0.3}
