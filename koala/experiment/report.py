@@ -12,6 +12,23 @@ def _pct(x: float | None) -> str:
     return "n/a" if x is None else f"{100 * x:.1f}%"
 
 
+def _estimator_words(trimmed: dict[str, Any], main: str) -> str:
+    """The prediction term's estimator, in words, from the settings the specs learned it with."""
+    plain = trimmed["plain"]
+    words = "each with its own mean, all with one shared (tied) covariance" if plain["covariance"] == "tied" \
+        else "each with its own mean and covariance"
+    for name, limit in plain["trim"].items():
+        words += (f", leaving out the records whose {name.replace('_next', chr(39))} is more than {limit:g} from "
+                  f"their cell's median ({plain['trimmed']} of {plain['records']} at dt = {main} ms with Dir as in "
+                  f"the paper, {trimmed['circular']['trimmed']} with Dir circular)")
+    if plain["pool"]:
+        words += (f"; a (Dir, Prox, Rot) never seen gets the estimate pooled over the other values of "
+                  f"{', '.join(plain['pool'])}.")
+    else:
+        words += f"; a (Dir, Prox, Rot) never seen gets the {plain['unseen']} estimate."
+    return words
+
+
 def _versus(paper: float, ours: float) -> str:
     return "above" if paper > ours else "below" if paper < ours else "equal to"
 
@@ -92,11 +109,8 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
         f"{config.exploration_steps * 0.1 / 60:.1f}-minute phase per Prox value. The (Dir, Prox) recorded are the "
         "robot's own localisation. For each dt, records (Dir, Prox, Rot, Dir', Prox') are rebuilt from pairs of samples "
         "dt apart with the same Rot over the whole span, and P(Dir' Prox' | Dir Prox Rot) is learned as one 2-D "
-        "Gaussian per (Dir, Prox, Rot): each with its own mean, all with one shared (tied) covariance, leaving out "
-        f"the records whose Dir' is more than 3 sectors from their cell's median ({trimmed['plain']['trimmed']} of "
-        f"{trimmed['plain']['records']} at dt = {main} ms with Dir as in the paper, {trimmed['circular']['trimmed']} "
-        "with Dir circular); a (Dir, Prox, Rot) never seen gets the mean of the same (Dir, Rot) at the other Prox "
-        "values. Section 4 says why, and what the paper's literal estimator gives.",
+        f"Gaussian per (Dir, Prox, Rot): {_estimator_words(trimmed, main)} Section 4 says why, and what the paper's "
+        "literal estimator gives.",
         "",
         fig("fig4_prediction", "Fig. 4"),
         "",
@@ -151,13 +165,12 @@ def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:
         "make a cell wide. With Dir as in the paper the commonest such record is a turn across the −5/6 seam (or a "
         "localisation draw on its other side), 11 units from its cell's other records: the cell learns a displaced "
         "mean and a large deviation, wins every distant goal, and the robot oscillates between −5 and 6 at its back. "
-        "This is the failure the paper names (Dir is an angle). The specs therefore tie the covariance across cells "
-        "and trim records more than 3 sectors from their cell's median. Both estimators, on the same records and "
-        f"the same goals at dt = {main} ms:",
+        f"This is the failure the paper names (Dir is an angle). The specs learn it as {trimmed['plain']['settings']}. "
+        f"Both estimators, on the same records and the same goals at dt = {main} ms:",
         "",
         "| prediction term learned with | Dir as in the paper | 95% CI | Dir circular | 95% CI |",
         "|---|---:|---|---:|---|",
-        f"| the specs: tied covariance, trim 3 | {_pct(tg[main]['success'])} | {_ci(tg[main])} | "
+        f"| the specs ({trimmed['plain']['settings']}) | {_pct(tg[main]['success'])} | {_ci(tg[main])} | "
         f"{_pct(tgc[main]['success'])} | {_ci(tgc[main])} |",
         f"| the paper: a covariance per cell, no trim | {_pct(lit['plain']['success'])} | {_ci(lit['plain'])} | "
         f"{_pct(lit['circular']['success'])} | {_ci(lit['circular'])} |",

@@ -161,10 +161,13 @@ def _goal_summary(outcomes) -> dict[str, Any]:
             "failures": [[o.start, o.goal] for o in outcomes if not o.held][:20]}
 
 
-def _trimmed(program: bprog.Program) -> dict[str, int]:
-    """How many records the prediction term's ``trim`` left out, of how many."""
+def _trimmed(program: bprog.Program) -> dict[str, Any]:
+    """How the prediction term was learned, and how many records its ``trim`` left out, of how many."""
     provenance = program.terms[find_term(program, "Dir_next")].provenance
-    return {"trimmed": provenance.trimmed, "records": int(provenance.cell_counts.sum())}
+    config = provenance.config
+    return {"trimmed": provenance.trimmed, "records": int(provenance.cell_counts.sum()),
+            "settings": config.describe(), "covariance": config.covariance, "trim": dict(config.trim),
+            "unseen": config.unseen, "pool": list(config.pool)}
 
 
 def _behaviour_summary(run: dict[str, Any]) -> dict[str, Any]:

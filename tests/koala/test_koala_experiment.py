@@ -123,6 +123,8 @@ def test_reproduce_end_to_end(tmp_path):
         assert entry["dt_ms"] == 900 and entry["goals"] == 4 and 0 <= entry["success"] <= 1
         trimmed = saved["prediction_trimmed"][kind]
         assert 0 <= trimmed["trimmed"] < trimmed["records"] == saved["records"]["900"]
+        assert trimmed["covariance"] == "tied" and trimmed["trim"] == {"Dir_next": 3.0}  # as the specs declare
+        assert f"The specs learn it as {trimmed['settings']}." in (tmp_path / "report.md").read_text()
     assert set(saved["coverage"]) >= {"random", "obstacle_avoidance"}
     assert all(0 < v <= 1 for k, v in saved["coverage"].items() if k != "minutes")
     assert set(saved["behaviours_circular"]) == set(saved["behaviours"])
