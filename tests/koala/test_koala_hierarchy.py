@@ -121,8 +121,8 @@ def test_latent_abstraction_equals_the_abstraction_and_brute_force():
     for v1, v2 in itertools.product(s1, s2):
         brute = []
         for m in MAPS.values():  # P_i(s1 s2) = sum_L P_i(L) P_i(s1 | L) P_i(s2 | L), by enumeration
-            brute.append(sum(m["prior"][k] * m[f"s1{l}"][s1.index(v1)] * m[f"s2{l}"][s2.index(v2)]
-                             for k, l in enumerate("ab")))
+            brute.append(sum(m["prior"][k] * m[f"s1{latent}"][s1.index(v1)] * m[f"s2{latent}"][s2.index(v2)]
+                             for k, latent in enumerate("ab")))
         expected = np.array(brute) / sum(brute)
         got = latent.ask(f"P(Place | S1={v1} S2={v2})").probs
         assert np.allclose(got, expected, atol=1e-12)
