@@ -346,3 +346,19 @@ forms:
     term = bprog.learn(bprog.read_spec(spec.replace("TRIM", "0.3")), data).terms[1]
     assert term.mean[1, 0] == pytest.approx(0.175)
     assert term.provenance.trimmed == 1  # only u's 0.0 (0.4 away from 0.4)
+
+
+def test_trim_refuses_statistics_too_large_to_keep():
+    spec = """
+variables: {B: [u, v], X: {range: [0, 5000]}, Y: {range: [0, 5000]}}
+decomposition: [P(B), P(X Y | B)]
+forms:
+  P(B): uniform
+  P(X Y | B): {learn: {form: gaussian, trim: TRIM}}
+"""
+    # per cell (2) and per value of X and Y (5001 each): 50,020,002 statistics
+    with pytest.raises(bprog.SpecError, match=r"<string>:6: learn P\(X Y \| B\): trim keeps statistics per cell and "
+                                              r"per value of X, Y \(the trimmed and circular Left variables\): "
+                                              r"50,020,002 of them, more than 20,000,000; trim fewer variables"):
+        bprog.read_spec(spec.replace("TRIM", "3"))
+    assert bprog.read_spec(spec.replace("TRIM", "{X: 3}")).terms[1].config.trim == {"X": 3.0}  # 10,002: fine

@@ -23,12 +23,13 @@ are left out); ``lagged`` (build the records from a time series first, see
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from ..errors import DataError
 from ..forms.base import BuildContext, Scope
-from ..variables import _is_number
+from ..variables import Variable, _is_number
 from .lagged import Lag
 
 FAMILIES = ("gaussian", "table")
@@ -196,16 +197,20 @@ def _read_per_left(key: str, params: Any, scope: Scope, ctx: BuildContext, what:
     return {n: float(v) for n, v in values.items()}
 
 
+def grouped_left(scope: Scope, trim: Mapping[str, float]) -> tuple[Variable, ...]:
+    """The Left variables a gaussian learner keeps statistics for per value: the circular and the trimmed ones."""
+    return tuple(v for v in scope.left if v.circular or v.name in trim)
+
+
 def _check_trim_size(scope: Scope, trim: Mapping[str, float], params: Any, ctx: BuildContext, what: str) -> None:
     """Trimming keeps statistics per value of the trimmed (and circular) variables; refuse sizes that cannot fit."""
     if not trim:
         return
-    size = 1
-    for var in scope.right + tuple(v for v in scope.left if v.circular or v.name in trim):
-        size *= var.card
+    grouped = grouped_left(scope, trim)
+    size = math.prod(v.card for v in scope.right + grouped)
     if size > MAX_TRIM_STATISTICS:
-        grouped = [v.name for v in scope.left if v.circular or v.name in trim]
-        raise ctx.error(f"{what}: trim keeps statistics per cell and per value of {', '.join(grouped)} (the trimmed "
+        names = ", ".join(v.name for v in grouped)
+        raise ctx.error(f"{what}: trim keeps statistics per cell and per value of {names} (the trimmed "
                         f"and circular Left variables): {size:,} of them, more than {MAX_TRIM_STATISTICS:,}; trim "
                         "fewer variables", params, "trim")
 

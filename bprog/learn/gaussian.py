@@ -61,7 +61,7 @@ import numpy as np
 from ..forms.base import Scope
 from ..variables import Variable
 from .base import Batch, check_unseen, flat_index, pool_axes, pooled_over
-from .config import LearnConfig
+from .config import LearnConfig, grouped_left
 from .forms import LearnedGaussian, Provenance
 
 UNIFORM_WIDTHS = 1000.0
@@ -99,7 +99,7 @@ class GaussianLearner:
     @cached_property
     def grouped(self) -> tuple[Variable, ...]:
         """Left variables whose statistics are kept per value: circular ones (circular mean) and trimmed ones."""
-        return tuple(v for v in self.scope.left if v.circular or v.name in self.config.trim)
+        return grouped_left(self.scope, self.config.trim)
 
     @cached_property
     def linear(self) -> tuple[Variable, ...]:
@@ -145,11 +145,12 @@ class GaussianLearner:
         empty = check_unseen(self.scope, self.config, cells, sources).reshape(-1)
         kept = self.trimmed(stats)
         mean, cov = self.moments(kept)
-        tied = None
         if self.config.covariance == "tied" and not empty.all():
-            tied = floor_covariance(self.tied(kept, cov)[None], self.floors())[0]
-            cov = np.broadcast_to(tied, cov.shape)
-        mean, cov = self.floored(mean, cov)
+            tied = floor_covariance(self.tied(kept, cov)[None], self.floors())[0]  # floored once, for every cell
+            cov = np.array(np.broadcast_to(tied, cov.shape))
+        else:
+            tied = None
+            mean, cov = self.floored(mean, cov)
         if empty.any():
             fill_mean, fill_cov = self._unseen(kept, tied)
             mean[empty], cov[empty] = fill_mean[empty], fill_cov[empty]
@@ -251,13 +252,13 @@ class GaussianLearner:
         """What an unseen cell gets, for every cell: mean (cells, k) and covariance (cells, k, k)."""
         k, cells = len(self.scope.left), self.n_cells
         if self.config.unseen == "pooled":
-            every_mean, every_cov = self.floored(*self.moments(stats.pooled()))
             pooled = self._pooled(stats, pool_axes(self.scope, self.config))
-            mean, cov = self.floored(*self.moments(pooled))
-            seen = pooled.count.sum(axis=1) > 0  # else no cell around it has samples either: pool them all
-            mean = np.where(seen[:, None], mean, every_mean[0])
-            cov = np.where(seen[:, None, None], cov, every_cov[0]) if tied is None else np.broadcast_to(tied, cov.shape)
-            return mean, cov
+            mean, cov = self.moments(pooled)
+            lonely = pooled.count.sum(axis=1) == 0  # no cell around it has samples either: pool them all
+            if lonely.any():
+                every_mean, every_cov = self.moments(stats.pooled())
+                mean[lonely], cov[lonely] = every_mean[0], every_cov[0]
+            return mean, (floor_covariance(cov, self.floors()) if tied is None else np.broadcast_to(tied, cov.shape))
         left = self.scope.left
         width = np.array([v.period if v.circular else np.ptp(v.points) + grid_step(v) for v in left])
         centre = np.array([v.points[0] if v.circular else (v.points.min() + v.points.max()) / 2 for v in left])
