@@ -18,7 +18,7 @@ def _estimator_words(trimmed: dict[str, Any], main: str) -> str:
     words = "each with its own mean, all with one shared (tied) covariance" if plain["covariance"] == "tied" \
         else "each with its own mean and covariance"
     for name, limit in plain["trim"].items():
-        words += (f", leaving out the records whose {name.replace('_next', chr(39))} is more than {limit:g} from "
+        words += (f", leaving out the records whose {name.removesuffix('_next')}' is more than {limit:g} from "
                   f"their cell's median ({plain['trimmed']} of {plain['records']} at dt = {main} ms with Dir as in "
                   f"the paper, {trimmed['circular']['trimmed']} with Dir circular)")
     if plain["pool"]:

@@ -69,7 +69,7 @@ def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None)
                 learned[kind][dt] = learn_prediction(sensed[kind], records)
             b.advance()
     main = {kind: learned[kind][config.main_dt_ms] for kind in learned}
-    results["prediction_trimmed"] = {kind: _trimmed(program) for kind, program in main.items()}
+    results["prediction_trimmed"] = {kind: _prediction_settings(program) for kind, program in main.items()}
     _save_maps(main, out / "learned", config)
 
     # 4a. Turn to a goal, for every dt, plain and circular Dir; at the main dt also with the paper's literal
@@ -161,7 +161,7 @@ def _goal_summary(outcomes) -> dict[str, Any]:
             "failures": [[o.start, o.goal] for o in outcomes if not o.held][:20]}
 
 
-def _trimmed(program: bprog.Program) -> dict[str, Any]:
+def _prediction_settings(program: bprog.Program) -> dict[str, Any]:
     """How the prediction term was learned, and how many records its ``trim`` left out, of how many."""
     provenance = program.terms[find_term(program, "Dir_next")].provenance
     config = provenance.config
