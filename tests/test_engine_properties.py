@@ -117,3 +117,25 @@ def test_compiled_and_uncompiled_answers_agree(case):
         return
     fresh = Program(program.name, program.variables, program.terms).ask(text)
     np.testing.assert_allclose(fresh.probs, compiled.probs, rtol=0, atol=1e-12)
+
+
+def test_oracle_keeps_products_below_the_smallest_double():
+    """A case that once failed: P(V1=2 | V0=1) P(V4=3 | V0=1) = 2.2e-302 * 1.1e-157 underflows as a
+    product of floats, so a float oracle called the row impossible. In log space it is the only possible row."""
+    v0, v1, v4 = (Variable(n, tuple(range(c))) for n, c in (("V0", 2), ("V1", 3), ("V4", 4)))
+    p0 = np.array([0.5, 0.5])
+    p1 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 2.22507386e-302]])
+    p1[1, 0] = 1.0 - p1[1, 2]
+    p4 = np.array([[1.0, 0.0, 0.0, 0.0], [1.0 - 1.09144156e-157, 0.0, 0.0, 1.09144156e-157]])
+    program = Program("underflow", {"V0": v0, "V1": v1, "V4": v4},
+                      (Table(Scope((v0,)), p0), Table(Scope((v1,), (v0,)), p1), Table(Scope((v4,), (v0,)), p4)))
+    # V4=3 forces V0=1; then V1 is 0 with weight 1 - 2.2e-302 (= 1 in doubles) and 2 with weight 2.2e-302.
+    expected = np.array([[0.0, 1.0 - 2.22507386e-302], [0.0, 0.0], [0.0, 2.22507386e-302]])  # axes V1, V0
+    np.testing.assert_allclose(enumerate_answer(program, ["V1", "V0"], {"V4": 3}), expected, rtol=1e-12, atol=0)
+    from bprog.oracle import enumerate_log_answer
+    log = enumerate_log_answer(program, ["V1", "V0"], {"V4": 3})
+    assert log[2, 1] == pytest.approx(np.log(2.22507386e-302), rel=1e-12)
+    for tabulate, log_space in STRATEGIES:
+        answer = program.question(["V1", "V0"], ["V4"], tabulate=tabulate, log_space=log_space)(V4=3)
+        np.testing.assert_allclose(answer.probs, expected, rtol=1e-9, atol=0)
+        assert answer.log_probs[2, 1] == pytest.approx(np.log(2.22507386e-302), rel=1e-9)
