@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import bprog  # noqa: E402
-from bprog.oracle import enumerate_answer  # noqa: E402
+from bprog.engine.oracle import enumerate_answer  # noqa: E402
 from bprog.program import Program  # noqa: E402
 
 CASES = [

@@ -20,6 +20,12 @@ class Distribution:
     probs: np.ndarray
     known: dict[str, Value] = field(default_factory=dict)
     log_probs: np.ndarray | None = None  # exact log-probabilities, where probs underflow to 0
+    # How good an approximate answer is (None for exact answers): sampling methods give a standard
+    # error per entry (shaped like probs); loopy belief propagation whether it converged and its last change.
+    method: str = "exact"
+    stderr: np.ndarray | None = None
+    converged: bool | None = None
+    change: float | None = None
 
     def log_prob(self, value: Value | tuple[Value, ...]) -> float:
         """log P(value): finite even when the probability itself underflows to 0."""
@@ -65,15 +71,34 @@ class Distribution:
         return [self._unflatten(int(i)) for i in np.atleast_1d(picks)]
 
     def expectation(self) -> float | tuple[float, ...]:
-        """The mean of each numeric searched variable."""
+        """The mean of each numeric searched variable; for a circular one, the circular mean.
+
+        The circular mean is the angle of the probability-weighted sum of unit
+        vectors, in value units, within [lo - step/2, hi + step/2) for values lo..hi:
+        a posterior symmetric about 0 gives 0, one split between the two ends of
+        the range gives the wrap point between them.
+        """
         means = []
         for axis, var in enumerate(self.variables):
             if not var.numeric:
                 raise BprogError(f"expectation needs numbers; {var.name} has labels ({var.describe()})")
-            other = tuple(i for i in range(self.probs.ndim) if i != axis)
-            marginal = self.probs.sum(axis=other) if other else self.probs
-            means.append(float(marginal @ var.points))
+            marginal = self._marginal_of(axis)
+            means.append(_circular_mean(var, marginal) if var.circular else float(marginal @ var.points))
         return means[0] if len(means) == 1 else tuple(means)
+
+    def circular_spread(self) -> float | tuple[float, ...]:
+        """1 - the mean resultant length, for each circular searched variable (0: all mass on one value)."""
+        spreads = []
+        for axis, var in enumerate(self.variables):
+            if not var.circular or not var.numeric:
+                raise BprogError(f"circular_spread needs circular numeric variables; {var.name} is not circular")
+            c, s = _resultant(var, self._marginal_of(axis))
+            spreads.append(float(1.0 - np.hypot(c, s)))
+        return spreads[0] if len(spreads) == 1 else tuple(spreads)
+
+    def _marginal_of(self, axis: int) -> np.ndarray:
+        other = tuple(i for i in range(self.probs.ndim) if i != axis)
+        return self.probs.sum(axis=other) if other else self.probs
 
     def entropy(self, base: float = 2.0) -> float:
         """Shannon entropy, in bits by default."""
@@ -136,6 +161,37 @@ class ConditionalTable:
                 svals = {n: _plain(v.values[i]) for n, v, i in zip(names, self.variables, scombo)}
                 rows.append({**gvals, **svals, "p": float(sub[scombo])})
         return {"search": names, "known": {k: _plain(v) for k, v in self.known.items()}, "rows": rows}
+
+
+@dataclass(frozen=True, eq=False)
+class MostProbable:
+    """The most probable configuration of the searched variables given the evidence, and its probability.
+
+    ``p`` is P(best | evidence), with the free variables summed out (marginal MAP).
+    """
+
+    variables: tuple[Variable, ...]
+    values: dict[str, Value]
+    p: float
+    log_p: float
+    known: dict[str, Value] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"search": [v.name for v in self.variables], "known": {k: _plain(v) for k, v in self.known.items()},
+                "best": {k: _plain(v) for k, v in self.values.items()}, "p": self.p}
+
+
+def _resultant(var: Variable, marginal: np.ndarray) -> tuple[float, float]:
+    angles = 2.0 * np.pi * (var.points - var.points[0]) / var.period
+    return float(marginal @ np.cos(angles)), float(marginal @ np.sin(angles))
+
+
+def _circular_mean(var: Variable, marginal: np.ndarray) -> float:
+    c, s = _resultant(var, marginal)
+    step = var.period / var.card
+    turns = np.arctan2(s, c) / (2.0 * np.pi) * var.period  # offset from the first value, in value units
+    offset = round(turns + step / 2.0, 9) % var.period - step / 2.0
+    return float(var.points[0] + offset)
 
 
 def _plain(value: Value) -> Any:

@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import difflib
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import numpy as np
+
 from .distribution import ConditionalTable, Distribution
+from .engine.ancestral import ancestral_sample
+from .engine.plan import TermShape
 from .errors import QuestionError
 from .forms import Form
-from .question import Question
+from .question import Question, draw_request
 from .syntax import QuestionText, parse_question
 from .variables import Variable
 
@@ -22,6 +27,8 @@ class Program:
     ``terms`` are forms bound to their scopes; together they define the joint
     distribution as the product of the terms. ``questions`` maps names to
     question texts. ``extras`` keeps sections other layers understand (map roles).
+    ``memory`` is the budget of its questions in bytes (None: 2 GiB; see
+    :mod:`bprog.engine.budget`).
     """
 
     name: str
@@ -30,6 +37,7 @@ class Program:
     questions: Mapping[str, str] = field(default_factory=dict)
     source: str = "<program>"
     extras: Mapping[str, Any] = field(default_factory=dict)
+    memory: int | None = None
     _compiled: dict = field(default_factory=dict, repr=False, compare=False)
 
     def variable(self, name: str) -> Variable:
@@ -45,17 +53,23 @@ class Program:
                 return form
         raise QuestionError(unknown_name_message(name, list(self.variables)))
 
+    @cached_property
+    def term_shapes(self) -> tuple[TermShape, ...]:
+        """The decomposition's structure, as planning sees it (names only)."""
+        return tuple(TermShape(tuple(v.name for v in t.scope.left), tuple(v.name for v in t.scope.right))
+                     for t in self.terms)
+
     def question(self, search: Sequence[str], known: Sequence[str] = (), tabulate: bool | None = None,
-                 log_space: bool = False) -> Question:
+                 log_space: bool = False, memory: int | str | None = None) -> Question:
         """Compile P(search | known) once (cached per program).
 
-        ``tabulate`` (default: decided by size) keeps every answer from the
-        second call on, when the Known variables have few configurations;
-        ``log_space`` forces log-space execution (see :class:`Question`).
+        ``tabulate`` True computes every answer now (one lookup per call after), False never,
+        None (default) does when the Known variables have few configurations;
+        ``log_space`` forces log-space execution; ``memory`` the budget (see :class:`Question`).
         """
-        key = (tuple(search), tuple(known), tabulate, log_space)
+        key = (tuple(search), tuple(known), tabulate, log_space, memory)
         if key not in self._compiled:
-            self._compiled[key] = Question(self, search, known, tabulate, log_space)
+            self._compiled[key] = Question(self, search, known, tabulate, log_space, memory)
         return self._compiled[key]
 
     def parse(self, text: str) -> QuestionText:
@@ -63,12 +77,17 @@ class Program:
         text = self.questions.get(text.strip(), text)
         return parse_question(text)
 
-    def ask(self, text: str, **evidence: Any) -> Distribution | ConditionalTable:
+    def ask(self, text: str, likelihood: Mapping[str, Any] | None = None, method: str | None = None,
+            samples: int | None = None, rng: np.random.Generator | None = None,
+            **evidence: Any) -> Distribution | ConditionalTable:
         """Answer a question written as text (or a named question), e.g. ``P(Rain | Wet=wet)``.
 
         Extra evidence may be passed as keyword arguments for Known variables
         written without a value. If any Known variable stays unbound, the
-        answer is the whole conditional table.
+        answer is the whole conditional table. ``likelihood`` adds soft
+        evidence ``{"Var": {"label": weight, ...}}`` on any variable that is not
+        hard evidence. ``method`` ``"lbp"``, ``"gibbs"`` or ``"importance"``
+        answers approximately (``samples`` and ``rng`` for the sampling methods).
         """
         parsed = self.parse(text)
         bound: dict[str, Any] = {}
@@ -80,10 +99,24 @@ class Program:
             if name not in parsed.known_names:
                 raise QuestionError(f"{name} is not a Known variable of {text!r}")
             bound[name] = value
-        q = self.question(parsed.search, parsed.known_names)
+        if method not in (None, "exact"):
+            if len(bound) != len(parsed.known):
+                raise QuestionError(f"method={method!r} answers with every Known variable given a value")
+            from .approximate import ask_approximately
+
+            return ask_approximately(self, parsed.search, bound, likelihood, method, samples, rng)
+        q = self.question(parsed.search, parsed.known_names, tabulate=False)
         if len(bound) == len(parsed.known):
-            return q(**bound)
+            return q(likelihood=likelihood, **bound)
+        if likelihood:
+            raise QuestionError("soft evidence (likelihood=) needs every Known variable given a value")
         return q.table(**bound)
+
+    def sample(self, n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """``n`` joint draws of every variable from the program (ancestral sampling): name -> array."""
+        drawn = ancestral_sample(self.term_shapes, [t.log_table for t in self.terms], draw_request(n, rng), rng)
+        return {name: np.asarray(var.values, dtype=None if var.numeric else object)[drawn[name]]
+                for name, var in self.variables.items()}
 
     def replace_terms(self, replacements: Mapping[int, Form], **changes: Any) -> "Program":
         """A new program with some terms' forms replaced (same scopes)."""
@@ -93,7 +126,7 @@ class Program:
                 raise ValueError(f"replacement for {terms[index].scope.text()} has scope {form.scope.text()}")
             terms[index] = form
         fields = dict(name=self.name, variables=self.variables, terms=tuple(terms), questions=self.questions,
-                      source=self.source, extras=self.extras)
+                      source=self.source, extras=self.extras, memory=self.memory)
         fields.update(changes)
         return Program(**fields)
 

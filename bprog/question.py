@@ -1,31 +1,61 @@
-"""A compiled question: a plan bound to the program, answered on evidence rows."""
+"""A compiled question: planned from structure, bound to the program's tables, answered on evidence rows.
+
+``P(search | known)`` is planned once (:mod:`bprog.engine.plan`), checked
+against the memory budget, and bound to the terms' tables under a semiring
+(linear space where nothing can underflow, log space otherwise). Answers come
+from that one executor; the most probable configuration (:meth:`Question.best`)
+and exact joint samples (:meth:`Question.sample`) from a plan that also
+eliminates the searched variables, by max-product or sum-product with a
+backward pass, so neither ever builds the joint of the searched variables.
+Soft evidence (``likelihood=``) adds one weight factor per variable.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
-from .distribution import ConditionalTable, Distribution
-from .errors import EvidenceError, ImpossibleEvidence, QuestionError
-from .linear import linear_plan
+from .distribution import ConditionalTable, Distribution, MostProbable
+from .engine.backward import backward_sample, most_probable
+from .engine.bind import Bound, bind
+from .engine.budget import check, parse_memory, rows_per_chunk
+from .engine.execute import run
+from .engine.plan import Mode, Plan, TermShape, plan
+from .engine.semiring import LINEAR, LOG, linear_is_safe
+from .engine.tabulate import AnswerTable, configurations, tabulate as tabulate_answers, worth_tabulating
+from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError
 from .logspace import log_normalise
-from .plan import Plan, compile_plan
-from .tabulate import AnswerTable, configurations, tabulate, worth_tabulating
 from .variables import Value, Variable
 
 if TYPE_CHECKING:
     from .program import Program
+
+Likelihood = Mapping[str, Any]  # variable -> {label: weight}, a weight vector, or (batch) a (rows, card) array
+MAX_DRAWS = 10_000_000  # joint samples drawn in one call
+ADVICE = ("ask for the most probable values instead (best / --best), fewer or smaller search variables, "
+          "an approximate method (method= / --method), or a larger memory budget (memory= / --memory)")
+
+
+@dataclass(frozen=True)
+class _Compiled:
+    """One plan of a question, bound to the program's tables (built when first needed)."""
+
+    plan: Plan
+    bound: Bound
 
 
 class Question:
     """P(search | known), compiled once; evidence values arrive at each call."""
 
     def __init__(self, program: "Program", search: Sequence[str], known: Sequence[str],
-                 tabulate: bool | None = None, log_space: bool = False) -> None:
-        """``tabulate``: None decides by size; True/False force or forbid tabulated answers.
-        ``log_space``: always execute in log space (by default a plan that cannot underflow runs in
-        linear space, one einsum per step; see :mod:`bprog.linear`)."""
+                 tabulate: bool | None = None, log_space: bool = False, memory: int | str | None = None) -> None:
+        """``tabulate``: True tabulates every answer now, False never; None (default) tabulates now when the
+        Known variables have few configurations (see :mod:`bprog.engine.tabulate`).
+        ``log_space``: always execute in log space (by default a plan that cannot underflow runs in linear
+        space, one einsum per step). ``memory``: the budget (bytes, or ``"512M"``, ``"2G"``); default the
+        program's, 2 GiB unless loaded with another."""
         search, known = tuple(search), tuple(known)
         if not search:
             raise QuestionError("a question needs at least one searched variable")
@@ -39,28 +69,44 @@ class Question:
         self.program = program
         self.search: tuple[Variable, ...] = tuple(program.variable(n) for n in search)
         self.known: tuple[Variable, ...] = tuple(program.variable(n) for n in known)
-        self.plan: Plan = compile_plan(program.variables, program.terms, search, known)
-        self._linear = None if log_space else linear_plan(self.plan, [program.terms[i].log_table
-                                                                       for i in self.plan.kept])
+        self.memory = parse_memory(program.memory if memory is None else memory)
+        self._log_space = log_space
         self._shape = tuple(v.card for v in self.search)
-        self._answers: AnswerTable | None = None
+        self._plans: dict[tuple[str, tuple[str, ...]], _Compiled] = {}  # by (mode, soft-evidence variables)
+        self.plan: Plan = self._compiled("answer").plan
         self._tabulate = worth_tabulating(self.plan) if tabulate is None else bool(tabulate)
-        self._forced = tabulate is True
-        self._uses = 0
+        self._answers: AnswerTable | None = None
+        if self._tabulate:
+            check(f"{self.text}, tabulated for all {self.plan.configurations:,} Known configurations",
+                  self.plan.configurations * self.plan.answer_size, self.memory, "ask with tabulate=False")
+            self._answers = tabulate_answers(self.known, self.log_weights)
 
-    def _table_for(self, rows: int) -> AnswerTable | None:
-        """The tabulated answers, built on the second use (a one-off question never pays for them),
-        at once for a batch at least as long as the table, or always when forced."""
-        self._uses += 1
-        if self._answers is None and self._tabulate:
-            if self._forced or self._uses > 1 or rows >= self.plan.configurations:
-                self._answers = tabulate(self.plan, self.log_weights)
-        return self._answers
+    # -- compiling ---------------------------------------------------------
+    def _compiled(self, mode: Mode, soft: tuple[str, ...] = ()) -> _Compiled:
+        key = (mode, soft)
+        found = self._plans.get(key)
+        if found is None:
+            program = self.program
+            shapes = program.term_shapes
+            cards = {n: v.card for n, v in program.variables.items()}
+            planned = plan(shapes, cards, [v.name for v in self.search], [v.name for v in self.known], soft, mode)
+            what = self.text if mode == "answer" else f"{self.text} ({'most probable values' if mode == 'max' else 'sampling'})"
+            check(what, planned.largest, self.memory, ADVICE)
+            tables = {i: program.terms[i].log_table for i in planned.kept}  # a term pruned away is never read
+            linear = mode == "answer" and not self._log_space and linear_is_safe(list(tables.values()), planned)
+            found = _Compiled(planned, bind(planned, tables, LINEAR if linear else LOG))
+            self._plans[key] = found
+        return found
 
     @property
     def answers(self) -> AnswerTable | None:
         """Every answer, if tabulated (see ``tabulate`` in :meth:`Program.question`)."""
         return self._answers
+
+    @property
+    def linear(self) -> bool:
+        """True when answers are computed in linear space (a bound proves they cannot underflow)."""
+        return not self._compiled("answer").bound.semiring.log
 
     @property
     def text(self) -> str:
@@ -72,21 +118,20 @@ class Question:
         return f"<Question {self.text}>"
 
     def explain(self) -> str:
-        strategy = ("answers tabulated for all Known configurations from the second use on" if self._tabulate
+        strategy = ("answers tabulated for all Known configurations at compile time" if self._tabulate
                     else "answers computed per evidence row")
-        space = "linear space (cannot underflow), one einsum per step" if self._linear else "log space"
-        return self.plan.explain() + f"\nstrategy: {strategy}\nexecution: {space}"
+        space = "linear space (cannot underflow), one einsum per step" if self.linear else "log space"
+        return explain_plan(self.plan, self.program) + f"\nstrategy: {strategy}\nexecution: {space}"
 
-    def __call__(self, **evidence: Value) -> Distribution:
-        if len(evidence) != len(self.known):
-            self._check_names(evidence)
-        try:
-            index = [_index_of(v, evidence[v.name]) for v in self.known]
-        except KeyError:
-            self._check_names(evidence)
-            raise
+    # -- answering -----------------------------------------------------------
+    def __call__(self, likelihood: Likelihood | None = None, **evidence: Value) -> Distribution:
+        index = self._indices_of(evidence)
         known = {v.name: v.values[i] for v, i in zip(self.known, index)}
-        answers = self._table_for(1)
+        if likelihood:
+            soft = self._soft(likelihood, 1)
+            log_probs = self._answer(_columns(self.known, index), 1, lambda row: known, soft)[0]
+            return self._distribution(log_probs.reshape(self._shape), known)
+        answers = self._answers
         if answers is not None:
             row = 0
             for i, stride in zip(index, answers.strides):
@@ -95,31 +140,34 @@ class Question:
                 raise ImpossibleEvidence(known)
             return Distribution(self.search, answers.probs[row].reshape(self._shape), known,
                                 answers.log_probs[row].reshape(self._shape))
-        columns = {v.name: np.array([i], dtype=np.intp) for v, i in zip(self.known, index)}
-        log_probs = self._answer(columns, 1, lambda row: known)[0].reshape(self._shape)
-        with np.errstate(under="ignore"):
-            probs = np.exp(log_probs)
-        return Distribution(self.search, probs, known, log_probs)
+        log_probs = self._answer(_columns(self.known, index), 1, lambda row: known)[0].reshape(self._shape)
+        return self._distribution(log_probs, known)
 
-    def batch(self, columns: Mapping[str, Any]) -> np.ndarray:
-        """Answer N evidence rows at once: shape (N, |S1|*...*|Sk|), row-major over the searched domains."""
+    def batch(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
+        """Answer N evidence rows at once: shape (N, |S1|*...*|Sk|), row-major over the searched domains.
+
+        ``likelihood`` gives soft evidence: per variable a weight vector for every row, or a (N, card) array.
+        """
         self._check_names(columns)
         indices = {v.name: v.indices(columns[v.name]) for v in self.known}
         lengths = {len(ix) for ix in indices.values()}
+        if likelihood:
+            lengths |= {len(w) for w in self._soft(likelihood, None).values() if len(w) > 1}
         if len(lengths) > 1:
             raise EvidenceError(f"evidence columns have different lengths: {sorted(lengths)}")
         rows = lengths.pop() if lengths else 1
         values = {v.name: np.asarray(columns[v.name]).reshape(-1) for v in self.known}
         evidence_of = lambda row: {n: _item(c[row]) for n, c in values.items()}  # noqa: E731
-        answers = self._table_for(rows)
-        if answers is not None:
+        answers = self._answers
+        if answers is not None and not likelihood:
             flat = answers.rows_of(indices)
             impossible = np.flatnonzero(~answers.possible[flat])
             if impossible.size:
                 row = int(impossible[0])
                 raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
             return answers.probs[flat]
-        log_probs = self._answer(indices, rows, evidence_of)
+        soft = self._soft(likelihood, rows) if likelihood else None
+        log_probs = self._answer(indices, rows, evidence_of, soft)
         with np.errstate(under="ignore"):
             return np.exp(log_probs).reshape(rows, -1)
 
@@ -127,6 +175,11 @@ class Question:
         """P(search | given, bound) for every configuration of the unbound known variables."""
         self._check_subset(bound)
         given = tuple(v for v in self.known if v.name not in bound)
+        count = 1
+        for v in given:
+            count *= v.card
+        check(f"{self.text} for all {count:,} configurations of {' '.join(v.name for v in given)}",
+              count * self.plan.answer_size, self.memory, "give values for more of the Known variables")
         count, columns = configurations(given)
         for var in self.known:
             if var.name in bound:
@@ -140,21 +193,111 @@ class Question:
         shape = tuple(v.card for v in given) + tuple(v.card for v in self.search)
         return ConditionalTable(given, self.search, probs.reshape(shape), possible.reshape(shape[: len(given)]), known)
 
-    def log_weights(self, indices: dict[str, np.ndarray], rows: int) -> np.ndarray:
-        """Unnormalised log-weights of the searched values for rows of evidence indices."""
-        if self._linear is None:
-            return self.plan.run(indices, rows)
-        with np.errstate(divide="ignore"):
-            return np.log(self._linear.run(indices, rows))
+    def best(self, likelihood: Likelihood | None = None, **evidence: Value) -> MostProbable:
+        """The most probable configuration of the searched variables and P(it | evidence).
 
-    def _answer(self, indices: dict[str, np.ndarray], rows: int, evidence_of) -> np.ndarray:
+        Max-product elimination with the free variables summed out first (exact marginal MAP);
+        the joint of the searched variables is never built. Ties go to the first configuration
+        in the elimination's order.
+        """
+        index = self._indices_of(evidence)
+        known = {v.name: v.values[i] for v, i in zip(self.known, index)}
+        columns = _columns(self.known, index)
+        soft = self._soft(likelihood, 1) if likelihood else None
+        names = tuple(sorted(soft)) if soft else ()
+        log_z = self._log_evidence(columns, soft, names)
+        if not np.isfinite(log_z):
+            raise ImpossibleEvidence(known)
+        compiled = self._compiled("max", names)
+        top, records = run(compiled.bound, columns, 1, soft)
+        chosen = most_probable(compiled.plan, records, 1)
+        values = {v.name: v.values[int(chosen[v.name][0])] for v in self.search}
+        log_p = float(top.reshape(-1)[0]) - log_z
+        return MostProbable(self.search, values, float(np.exp(log_p)), log_p, known)
+
+    def sample(self, n: int, rng: np.random.Generator, likelihood: Likelihood | None = None,
+               **evidence: Value) -> dict[str, np.ndarray]:
+        """``n`` exact joint draws from P(search | evidence): name -> array of ``n`` values.
+
+        Forward filtering (sum-product over the plan, keeping each searched variable's table),
+        then backward sampling; the joint of the searched variables is never built.
+        """
+        n = draw_request(n, rng)
+        index = self._indices_of(evidence)
+        known = {v.name: v.values[i] for v, i in zip(self.known, index)}
+        columns = _columns(self.known, index)
+        soft = self._soft(likelihood, 1) if likelihood else None
+        names = tuple(sorted(soft)) if soft else ()
+        compiled = self._compiled("sum", names)
+        check(f"{n:,} draws of {self.text}", n * (len(self.search) + max(v.card for v in self.search)),
+              self.memory, "draw fewer at a time")
+        log_z, records = run(compiled.bound, columns, 1, soft)
+        if not np.isfinite(log_z.reshape(-1)[0]):
+            raise ImpossibleEvidence(known)
+        drawn = backward_sample(compiled.plan, records, compiled.bound.semiring, n, rng)
+        return {v.name: _values_at(v, drawn[v.name]) for v in self.search}
+
+    def log_weights(self, indices: dict[str, np.ndarray], rows: int,
+                    soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
+        """Unnormalised log-weights of the searched values for rows of evidence indices."""
+        names = tuple(sorted(soft)) if soft else ()
+        compiled = self._compiled("answer", names)
+        step = rows_per_chunk(compiled.plan.largest, self.memory)
+        if rows <= step:
+            out, _ = run(compiled.bound, indices, rows, soft)
+            return compiled.bound.semiring.to_log(out)
+        parts = []
+        for start in range(0, rows, step):
+            part = {n: ix[start:start + step] for n, ix in indices.items()}
+            part_soft = {n: w if len(w) == 1 else w[start:start + step] for n, w in soft.items()} if soft else None
+            out, _ = run(compiled.bound, part, min(step, rows - start), part_soft)
+            parts.append(compiled.bound.semiring.to_log(out))
+        return np.concatenate(parts)
+
+    def _log_evidence(self, columns, soft, names) -> float:
+        compiled = self._compiled("sum", names)
+        log_z, _ = run(compiled.bound, columns, 1, soft)
+        return float(compiled.bound.semiring.to_log(log_z).reshape(-1)[0])
+
+    def _answer(self, indices: dict[str, np.ndarray], rows: int, evidence_of,
+                soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
         """Normalised log-probabilities (rows, *search cards); raises on impossible rows."""
-        log_probs, possible = log_normalise(self.log_weights(indices, rows))
+        log_probs, possible = log_normalise(self.log_weights(indices, rows, soft))
         bad = np.flatnonzero(~possible)
         if bad.size:
             row = int(bad[0])
             raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
         return log_probs
+
+    def _distribution(self, log_probs: np.ndarray, known: dict[str, Value]) -> Distribution:
+        with np.errstate(under="ignore"):
+            probs = np.exp(log_probs)
+        return Distribution(self.search, probs, known, log_probs)
+
+    # -- evidence ------------------------------------------------------------
+    def _indices_of(self, evidence: Mapping[str, Value]) -> list[int]:
+        if len(evidence) != len(self.known):
+            self._check_names(evidence)
+        try:
+            return [_index_of(v, evidence[v.name]) for v in self.known]
+        except KeyError:
+            self._check_names(evidence)
+            raise
+
+    def _soft(self, likelihood: Likelihood, rows: int | None) -> dict[str, np.ndarray]:
+        """Soft evidence as weight rows (1 or ``rows``, card) per variable, validated."""
+        if not isinstance(likelihood, Mapping):
+            raise EvidenceError("likelihood: expected a mapping of variable names to weights, e.g. "
+                                "{'Var': {'a': 0.8, 'b': 0.2}}")
+        known = {v.name for v in self.known}
+        out = {}
+        for name, weights in likelihood.items():
+            var = self.program.variable(name)
+            if name in known:
+                raise EvidenceError(f"likelihood for {name}: {name} is hard evidence in {self.text}; "
+                                    "a variable takes a value or a likelihood, not both")
+            out[name] = soft_weights(var, weights, rows)
+        return out
 
     def _check_names(self, given: Mapping[str, Any]) -> None:
         expected = {v.name for v in self.known}
@@ -169,6 +312,74 @@ class Question:
         extra = sorted(set(given) - {v.name for v in self.known})
         if extra:
             raise EvidenceError(f"{self.text}: {', '.join(extra)} not known in this question")
+
+
+def draw_request(n: Any, rng: Any) -> int:
+    """``n`` as a draw count, after checking it and the generator (one clear error for each)."""
+    if not isinstance(rng, np.random.Generator):
+        raise BprogError("sampling needs rng=numpy.random.default_rng(seed) (a numpy.random.Generator)")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_DRAWS:
+        raise BprogError(f"sampling: the number of draws must be a whole number from 1 to {MAX_DRAWS:,}, got {n!r:.40}")
+    return int(n)
+
+
+def soft_weights(var: Variable, weights: Any, rows: int | None = None) -> np.ndarray:
+    """Validated soft-evidence weights for ``var``: an array (1 or rows, card), finite, >= 0, no row all zero.
+
+    ``weights`` is ``{value: weight}`` (values left out weigh 0), a sequence of ``card`` weights,
+    or (for a batch of ``rows``) an array (rows, card).
+    """
+    if isinstance(weights, Mapping):
+        arr = np.zeros(var.card)
+        for value, w in weights.items():
+            arr[var.index(value)] = _weight(var, w)
+        arr = arr[None, :]
+    else:
+        try:
+            arr = np.array(weights, dtype=float)
+        except (TypeError, ValueError):
+            raise EvidenceError(f"likelihood for {var.name}: expected {{value: weight}} or {var.card} "
+                                f"numbers, got {weights!r:.80}") from None
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != var.card or (rows is not None and arr.shape[0] not in (1, rows)):
+            want = f"{var.card} weights" + (f" (or a ({rows}, {var.card}) array)" if rows and rows > 1 else "")
+            raise EvidenceError(f"likelihood for {var.name}: expected {want}, got shape {arr.shape}")
+    if not np.isfinite(arr).all() or (arr < 0).any():
+        raise EvidenceError(f"likelihood for {var.name}: weights must be finite and non-negative")
+    if (arr.sum(axis=1) == 0).any():
+        raise EvidenceError(f"likelihood for {var.name}: the weights are all zero"
+                            + (f" (row {int(np.flatnonzero(arr.sum(axis=1) == 0)[0])})" if len(arr) > 1 else ""))
+    return arr
+
+
+def _weight(var: Variable, w: Any) -> float:
+    if isinstance(w, bool) or not isinstance(w, (int, float, np.integer, np.floating)):
+        raise EvidenceError(f"likelihood for {var.name}: a weight must be a number, got {w!r:.40}")
+    return float(w)
+
+
+def explain_plan(planned: Plan, program: "Program") -> str:
+    names = lambda vs: " ".join(vs) or "-"  # noqa: E731
+    pruned = ", ".join(program.terms[i].scope.text() for i in planned.pruned)
+    return "\n".join([
+        f"search: {names(planned.search)}",
+        f"known:  {names(planned.known)}",
+        f"free:   {names(planned.free)}",
+        f"pruned terms (barren): {pruned or '-'}",
+        f"elimination order: {names(planned.order)}",
+        f"steps: {len(planned.steps)}",
+        f"largest intermediate table: {planned.largest} entries",
+        f"cost per evidence row: about {planned.cost} operations",
+    ])
+
+
+def _columns(known: tuple[Variable, ...], index: list[int]) -> dict[str, np.ndarray]:
+    return {v.name: np.array([i], dtype=np.intp) for v, i in zip(known, index)}
+
+
+def _values_at(var: Variable, indices: np.ndarray) -> np.ndarray:
+    return np.asarray(var.values, dtype=object if not var.numeric else None)[indices]
 
 
 def _index_of(var: Variable, value: Any) -> int:

@@ -91,7 +91,7 @@ def test_indexed_family_and_override():
     # the four sensor terms are sliced by one gather (a grouped slice), in both execution spaces
     for log_space in (False, True):
         q = prog.question(["Pos"], list(obs), log_space=log_space)
-        assert [(sl.grouped, sl.known) for sl in q.plan.slices.values()] == [(True, ("S0", "S1", "S2", "S3"))]
+        assert [(src.grouped, src.known) for src in q.plan.sources.values() if src.known] == [(True, ("S0", "S1", "S2", "S3"))]
         np.testing.assert_allclose(q(**obs).probs, expected, atol=1e-12)
 
 
@@ -134,7 +134,8 @@ def test_named_question_and_explain(sprinkler):
 
 def test_barren_terms_are_pruned(sprinkler):
     q = sprinkler.question(["Rain"], [])
-    assert q.plan.pruned == ("P(Sprinkler | Cloudy)", "P(Wet | Sprinkler Rain)")
+    assert [sprinkler.terms[i].scope.text() for i in q.plan.pruned] == ["P(Sprinkler | Cloudy)", "P(Wet | Sprinkler Rain)"]
+    assert "pruned terms (barren): P(Sprinkler | Cloudy), P(Wet | Sprinkler Rain)" in q.explain()
     assert q()["yes"] == pytest.approx(0.5 * 0.2 + 0.5 * 0.8, abs=1e-12)
 
 
@@ -147,18 +148,21 @@ def test_impossible_evidence_is_named(sprinkler):
     assert info.value.row == 1
 
 
-def test_answers_are_tabulated_from_the_second_use():
+def test_tabulation_is_an_explicit_choice():
     prog = bprog.load(EX / "sprinkler.yaml")
-    q = prog.question(["Rain"], ["Wet"])
-    first = q(Wet="wet")
-    assert q.answers is None  # a one-off question pays for no table
-    second = q(Wet="wet")
-    assert q.answers is not None and q.answers.probs.shape == (2, 2)
-    np.testing.assert_allclose(second.probs, first.probs, atol=1e-15)
-    assert "tabulated" in q.explain() and "execution: linear space" in q.explain()
+    tabulated = prog.question(["Rain"], ["Wet"], tabulate=True)
+    assert tabulated.answers is not None and tabulated.answers.probs.shape == (2, 2)  # built when compiled
     never = prog.question(["Rain"], ["Wet"], tabulate=False)
-    never(Wet="dry"), never(Wet="dry")
     assert never.answers is None
+    never(Wet="dry"), never(Wet="dry")
+    assert never.answers is None  # asking again changes nothing
+    for wet in ("wet", "dry"):
+        np.testing.assert_allclose(tabulated(Wet=wet).probs, never(Wet=wet).probs, rtol=0, atol=1e-15)
+    assert "tabulated" in tabulated.explain() and "execution: linear space" in tabulated.explain()
+    assert "per evidence row" in never.explain()
+    # by default a question tabulates when its Known space is small; ask() compiles a question that does not
+    assert prog.question(["Rain"], ["Wet"]).answers is not None
+    assert prog.question(["Rain"], ["Wet"], tabulate=False) is never
 
 
 def test_batch_of_labels_in_any_container(sprinkler):

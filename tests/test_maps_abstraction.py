@@ -17,7 +17,7 @@ import pytest
 
 import bprog
 from bprog.maps import BayesianMap, MapError, abstract
-from bprog.oracle import enumerate_answer, joint_probability
+from bprog.engine.oracle import enumerate_answer, joint_probability
 
 from conftest import SPECS
 

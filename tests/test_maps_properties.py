@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 import bprog
 from bprog import BayesianMap
-from bprog.oracle import enumerate_answer
+from bprog.engine.oracle import enumerate_answer
 
 
 def random_map(draw, name: str, loc: int, per: int, prefix: str) -> bprog.Program:

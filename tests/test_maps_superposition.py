@@ -13,7 +13,7 @@ import pytest
 
 import bprog
 from bprog.maps import BayesianMap, MapError, superpose
-from bprog.oracle import enumerate_answer
+from bprog.engine.oracle import enumerate_answer
 
 from conftest import SPECS
 

@@ -20,7 +20,6 @@ from ..forms.question import IMPOSSIBLE, Answers, Reference, impossible_rows, su
 from ..program import Program, unknown_name_message
 from .roles import question_text
 from ..syntax import parse_question
-from ..tabulate import tabulate
 from ..variables import Variable
 
 MAX_ANSWERS = 1 << 22  # Known configurations x searched configurations kept for one sub-question
@@ -42,8 +41,8 @@ def answers_of(program: Program, search: Sequence[str], known: Sequence[str],
     if size > MAX_ANSWERS:  # checked before compiling: a plan with no evidence is folded at compile time
         raise SubQuestionError(f"{question_text(search, known)} of {program.name!r} has {size:.3g} answers to "
                                f"keep (at most {MAX_ANSWERS}); ask about fewer or smaller variables")
-    q = program.question(search, known)
-    table = tabulate(q.plan)
+    q = program.question(search, known, tabulate=True)
+    table = q.answers
     local = lambda vs: tuple(v.with_name(rename.get(v.name, v.name)) for v in vs)  # noqa: E731
     shape = tuple(v.card for v in q.known + q.search)
     return Answers(local(q.search), local(q.known), table.log_probs.reshape(shape),

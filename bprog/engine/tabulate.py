@@ -1,0 +1,73 @@
+"""Answers tabulated for every Known configuration: answering is then one lookup per row.
+
+Tabulation is an explicit choice of a question (``tabulate=`` in
+:meth:`bprog.Program.question`): when the Known variables have few joint
+configurations (a controller asking P(Rot | Dir Prox Dir_next Prox_next), a
+network queried on a handful of evidence variables), the compiled plan is run
+once on every configuration when the question is compiled, and the normalised
+answers are kept. It is the plan/execute split taken to its end: everything
+that does not depend on the evidence *values* is done before they arrive.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..logspace import log_normalise
+from ..variables import Variable
+from .plan import Plan
+
+MAX_ENTRIES = 1 << 18  # answers kept by default: configurations x searched size
+MAX_WORK = 1 << 23  # plan cost x configurations spent tabulating by default
+
+
+@dataclass(frozen=True)
+class AnswerTable:
+    """Normalised answers for every Known configuration, rows in row-major order of the Known domains."""
+
+    known: tuple[Variable, ...]
+    strides: tuple[int, ...]
+    log_probs: np.ndarray  # (configurations, searched size); -inf rows where impossible
+    probs: np.ndarray
+    possible: np.ndarray  # (configurations,) bool
+
+    def rows_of(self, indices: dict[str, np.ndarray]) -> np.ndarray:
+        flat = np.zeros(len(next(iter(indices.values()))) if indices else 1, dtype=np.intp)
+        for var, stride in zip(self.known, self.strides):
+            flat += stride * indices[var.name]
+        return flat
+
+
+def worth_tabulating(plan: Plan) -> bool:
+    """The default: tabulate when the table is small and cheap to build."""
+    configs = plan.configurations
+    return configs * plan.answer_size <= MAX_ENTRIES and configs * max(plan.cost, 1) <= MAX_WORK
+
+
+def configurations(variables: tuple[Variable, ...]) -> tuple[int, dict[str, np.ndarray]]:
+    """Every joint configuration of ``variables``, row-major: (count, index column per variable)."""
+    cards = [v.card for v in variables]
+    count = math.prod(cards)
+    grids = np.indices(cards).reshape(len(cards), -1) if cards else np.zeros((0, 1), dtype=np.intp)
+    return count, {v.name: grids[i].astype(np.intp) for i, v in enumerate(variables)}
+
+
+def tabulate(known: tuple[Variable, ...], log_weights: Callable[[dict[str, np.ndarray], int], np.ndarray]) -> AnswerTable:
+    """Run ``log_weights(evidence, rows)`` on every Known configuration and keep the normalised answers."""
+    configs, evidence = configurations(known)
+    log_w = log_weights(evidence, configs).reshape(configs, -1)
+    log_probs, possible = log_normalise(log_w)
+    with np.errstate(under="ignore"):
+        probs = np.exp(log_probs)
+    strides = []
+    acc = 1
+    for var in reversed(known):
+        strides.append(acc)
+        acc *= var.card
+    for arr in (log_probs, probs, possible):
+        arr.setflags(write=False)
+    return AnswerTable(known, tuple(reversed(strides)), log_probs, probs, possible)
