@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Callable
 
 from .errors import SpecError
-from .program import Program
+from .program import Program, with_memory
 from .spec import load as load_spec
 
 Loader = Callable[[Path], Program]
@@ -22,8 +22,13 @@ LOADERS: dict[str, str] = {  # suffix -> "module:function", imported only when u
 }
 
 
-def load_any(path: str | Path) -> Program:
-    path = Path(path)
+def load_any(path: str | Path, memory: int | str | None = None) -> Program:
+    """The program in ``path``; ``memory`` is its questions' budget (see :mod:`bprog.engine.budget`)."""
+    program = _load_by_suffix(Path(path))
+    return program if memory is None else with_memory(program, memory)
+
+
+def _load_by_suffix(path: Path) -> Program:
     suffix = path.suffix.lower()
     if suffix in ("", ".yaml", ".yml"):
         return load_spec(path)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import difflib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -12,6 +12,7 @@ import numpy as np
 
 from .distribution import ConditionalTable, Distribution
 from .engine.ancestral import ancestral_sample
+from .engine.budget import parse_memory
 from .engine.plan import TermShape
 from .errors import QuestionError
 from .forms import Form
@@ -146,3 +147,8 @@ def unknown_name_message(name: str, known: list[str]) -> str:
     hint = f" (did you mean {', '.join(close)}?)" if close else ""
     shown = ", ".join(known) if len(known) <= 30 else ", ".join(known[:30]) + f", ... ({len(known)} in all)"
     return f"unknown variable {name!r}{hint}; known: {shown}"
+
+
+def with_memory(program: Program, memory: int | str) -> Program:
+    """The program with another memory budget for its questions (checked and parsed here)."""
+    return replace(program, memory=parse_memory(memory), _compiled={})

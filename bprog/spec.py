@@ -14,7 +14,7 @@ import yaml
 
 from .errors import BprogError, QuestionError, SpecError
 from .forms import BuildContext, Form, FormRegistry, Scope, default_registry
-from .program import Program, unknown_name_message
+from .program import Program, unknown_name_message, with_memory
 from .syntax import NAME, expand_term, parse_question, parse_term
 from .variables import Variable, _is_number
 from .yamlsrc import LList, LMap, load_yaml
@@ -342,8 +342,13 @@ def read_spec(text: str, source: str = "<string>", directory: Path | None = None
     return reader.read()
 
 
-def load(path: str | Path, registry: FormRegistry | None = None) -> Program:
-    """Load a spec file into a :class:`Program`."""
+def load(path: str | Path, registry: FormRegistry | None = None, memory: int | str | None = None) -> Program:
+    """Load a spec file into a :class:`Program`; ``memory`` is its questions' budget (``"512M"``, ``"2G"``, bytes)."""
+    program = _load(Path(path), registry)
+    return program if memory is None else with_memory(program, memory)
+
+
+def _load(path: Path, registry: FormRegistry | None) -> Program:
     path = Path(path)
     try:
         text = path.read_text()

@@ -1,13 +1,19 @@
-"""bprog ask SPEC QUESTION [--json]: answer one question."""
+"""bprog ask SPEC QUESTION [--best | --method M] [--json] [--memory SIZE]: answer one question."""
 
 from __future__ import annotations
 
 import argparse
 import json
 
-from ..format import render
+import numpy as np
+
+from ..engine.budget import parse_memory
+from ..errors import QuestionError
+from ..format import render, render_rows
 from ..loading import load_any
 from . import Command
+
+METHODS = ("exact", "lbp", "gibbs", "importance")
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -15,16 +21,47 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("question", help="e.g. 'P(Rain | Wet=wet)', or a name from the spec's questions")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--limit", type=int, default=40, help="rows shown at most in the table (default 40)")
+    parser.add_argument("--best", action="store_true",
+                        help="the most probable values of the searched variables and their probability "
+                             "(max-product: never builds their joint)")
+    parser.add_argument("--memory", default=None, metavar="SIZE",
+                        help="memory budget of the question, e.g. 512M or 4G (default 2G); a question over it is refused")
+    parser.add_argument("--method", choices=METHODS, default="exact",
+                        help="exact (default), or an approximate method: lbp, gibbs, importance")
+    parser.add_argument("--samples", type=int, default=None, help="samples for gibbs and importance")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the random generator (default 0)")
 
 
 def run(args: argparse.Namespace) -> int:
-    program = load_any(args.spec)
-    answer = program.ask(args.question)
+    memory = parse_memory(args.memory) if args.memory is not None else None  # checked before loading
+    program = load_any(args.spec, memory=memory)
+    if args.best:
+        if args.method != "exact":
+            raise QuestionError("--best is exact (max-product); it does not take --method")
+        best = best_of(program, args.question)
+        if args.json:
+            print(json.dumps(best.to_json()))
+        else:
+            names = [v.name for v in best.variables]
+            print(render_rows(names, [([best.values[n] for n in names], best.p)]))
+        return 0
+    rng = np.random.default_rng(args.seed) if args.method in ("gibbs", "importance") else None
+    answer = program.ask(args.question, method=args.method, samples=args.samples, rng=rng)
     if args.json:
         print(json.dumps(answer.to_json()))
     else:
         print(render(answer, args.limit))
     return 0
+
+
+def best_of(program, text: str):
+    """The most probable configuration for a question text whose Known variables all have values."""
+    parsed = program.parse(text)
+    missing = [name for name, value in parsed.known if value is None]
+    if missing:
+        raise QuestionError(f"--best needs a value for every Known variable; no value for: {' '.join(missing)}")
+    evidence = {name: program.variable(name).parse(value) for name, value in parsed.known}
+    return program.question(parsed.search, parsed.known_names, tabulate=False).best(**evidence)
 
 
 COMMAND = Command("ask", "answer a question P(Search | Known)", configure, run)

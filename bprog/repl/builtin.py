@@ -41,6 +41,7 @@ if TYPE_CHECKING:
     from .session import Session
 
 _ASSIGNMENT = re.compile(r"^(?P<name>[A-Za-z_][A-Za-z0-9_']*)=(?P<value>[^\s=]+)$")
+_SOFT = re.compile(r"(?P<name>[A-Za-z_][A-Za-z0-9_']*)~\{(?P<weights>[^{}]*)\}")
 
 
 class Quit(Exception):
@@ -56,32 +57,53 @@ def ask(session: "Session", args: str) -> Reply:
 def best(session: "Session", args: str) -> Reply:
     if not args:
         raise ReplError("expected: best P(Search | Known)")
-    return best_reply(single(session.ask(args), "best"))
+    return best_reply(session.best(args))
 
 
 def draw(session: "Session", args: str) -> Reply:
     count, *question = args.split(None, 1) or [""]
     if not count.isdigit() or int(count) < 1 or not question:
         raise ReplError("expected: draw N P(Search | Known), with N a whole number >= 1")
-    answer = single(session.ask(question[0]), "draw")
-    return draws_reply(answer, answer.draw(session.rng, int(count)), session.options.limit)
+    q, evidence, drawn = session.draw(int(count), question[0])
+    return draws_reply(q, evidence, drawn, session.options.limit)
 
 
 def given(session: "Session", args: str) -> Reply:
+    text = args.strip()
+    soft = []
+    for match in _SOFT.finditer(text):
+        soft.append((match["name"], _weights(match["name"], match["weights"])))
+    text = _SOFT.sub(" ", text)
     assignments = []
-    for word in re.split(r"[\s,]+", args.strip()) if args.strip() else []:
+    for word in re.split(r"[\s,]+", text.strip()) if text.strip() else []:
         match = _ASSIGNMENT.match(word)
         if not match:
-            raise ReplError(f"expected NAME=VALUE, got {word!r}")
+            raise ReplError(f"expected NAME=VALUE or NAME~{{value: weight, ...}}, got {word!r}")
         assignments.append((match["name"], match["value"]))
-    if assignments:
-        session.give(assignments)
-    return Reply(evidence_text(session.evidence))
+    if assignments or soft:
+        session.give(assignments, soft)
+    return Reply(evidence_text(session.evidence, session.soft))
+
+
+def _weights(name: str, text: str) -> dict[str, float]:
+    """``a: 0.8, b: 0.2`` -> {"a": 0.8, "b": 0.2} (values as written, weights as numbers)."""
+    weights: dict[str, float] = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        value, colon, weight = item.rpartition(":")
+        try:
+            if not colon or not value.strip():
+                raise ValueError
+            weights[value.strip()] = float(weight)
+        except ValueError:
+            raise ReplError(f"{name}~{{...}}: expected value: weight pairs, got {item!r}") from None
+    if not weights:
+        raise ReplError(f"{name}~{{}}: give at least one value: weight pair")
+    return weights
 
 
 def clear(session: "Session", args: str) -> Reply:
     session.clear(args.split())
-    return Reply(evidence_text(session.evidence))
+    return Reply(evidence_text(session.evidence, session.soft))
 
 
 def show_vars(session: "Session", args: str) -> Reply:
@@ -188,7 +210,8 @@ BUILTINS: tuple[ReplCommand, ...] = (
                 complete_question),
     ReplCommand("draw", "N P(Search | Known)", "N values drawn at random (seeded: see --seed)", draw,
                 complete_draw),
-    ReplCommand("given", "[NAME=VALUE ...]", "add evidence that stays for later questions; alone: show it",
+    ReplCommand("given", "[NAME=VALUE ...]",
+                "add evidence that stays for later questions (soft: NAME~{VALUE: WEIGHT, ...}); alone: show it",
                 given, complete_given),
     ReplCommand("clear", "[NAME ...]", "drop the named evidence, or all of it", clear, complete_evidence),
     ReplCommand("vars", "", "the variables and their values", show_vars),

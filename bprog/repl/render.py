@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Sequence
 
-from ..distribution import ConditionalTable, Distribution
+from ..distribution import ConditionalTable, Distribution, MostProbable
 from ..format import render, render_rows
 from ..program import Program
+from ..question import Question
 from ..variables import Value
 from .table import Reply, ReplError
 
@@ -37,21 +38,24 @@ def single(answer: Distribution | ConditionalTable, command: str) -> Distributio
     return answer
 
 
-def best_reply(answer: Distribution) -> Reply:
-    value = answer.best()
-    values = value if len(answer.variables) > 1 else (value,)
-    p = answer[value]
-    data = _header(answer) | {"best": {**_named(answer.names, values), "p": p}}
-    return Reply(render_rows(list(answer.names), [(list(values), p)]), data)
+def best_reply(best: MostProbable) -> Reply:
+    names = [v.name for v in best.variables]
+    values = [best.values[n] for n in names]
+    data = best.to_json()
+    data = {"search": data["search"], "known": data["known"], "best": {**data["best"], "p": best.p}}
+    return Reply(render_rows(names, [(values, best.p)]), data)
 
 
-def draws_reply(answer: Distribution, draws: list[Any], limit: int | None) -> Reply:
-    rows = [list(d) if len(answer.variables) > 1 else [d] for d in draws]
+def draws_reply(question: Question, evidence: Mapping[str, Value], drawn: Mapping[str, Any],
+                limit: int | None) -> Reply:
+    names = [v.name for v in question.search]
+    rows = [list(row) for row in zip(*(drawn[n] for n in names))]
     shown = rows if limit is None else rows[:limit]
-    text = columns(shown, answer.names)
+    text = columns(shown, names)
     if len(shown) < len(rows):
         text += f"\n... {len(rows) - len(shown)} more draws not shown"
-    data = _header(answer) | {"draws": [_named(answer.names, row) for row in rows]}
+    data = {"search": names, "known": {k: plain(v) for k, v in evidence.items()},
+            "draws": [_named(names, row) for row in rows]}
     return Reply(text, data)
 
 
@@ -75,12 +79,10 @@ def questions_text(program: Program) -> str:
     return columns([[name, text] for name, text in program.questions.items()])
 
 
-def evidence_text(evidence: Mapping[str, Value]) -> str:
-    return "evidence: " + (" ".join(f"{k}={v}" for k, v in evidence.items()) or "(none)")
-
-
-def _header(answer: Distribution) -> dict[str, Any]:
-    return {"search": list(answer.names), "known": {k: plain(v) for k, v in answer.known.items()}}
+def evidence_text(evidence: Mapping[str, Value], soft: Mapping[str, Mapping[Value, float]] | None = None) -> str:
+    words = [f"{k}={v}" for k, v in evidence.items()]
+    words += [f"{k}~{{{', '.join(f'{v}: {w:g}' for v, w in weights.items())}}}" for k, weights in (soft or {}).items()]
+    return "evidence: " + (" ".join(words) or "(none)")
 
 
 def _named(names: Sequence[str], values: Sequence[Value]) -> dict[str, Any]:

@@ -12,17 +12,18 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from ..distribution import ConditionalTable, Distribution
+from ..distribution import ConditionalTable, Distribution, MostProbable
 from ..errors import ImpossibleEvidence
 from ..loading import load_any
 from ..program import Program
-from ..question import Question
+from ..question import Question, soft_weights
 from ..syntax import QuestionText
 from ..variables import Value
 from .table import ReplError
 
 DEFAULT_SEED = 0
 DEFAULT_LIMIT = 40
+MAX_DRAWS = 100_000  # draws shown (or printed as JSON) by one ``draw``
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,7 @@ class Session:
     loader: Callable[[str], Program] = load_any
     programs: dict[str, Program] = field(default_factory=dict)
     evidence_by_alias: dict[str, dict[str, Value]] = field(default_factory=dict)
+    soft_by_alias: dict[str, dict[str, dict[Value, float]]] = field(default_factory=dict)
     current: str | None = None
 
     # -- programs ----------------------------------------------------------
@@ -61,6 +63,7 @@ class Session:
         """Register (or replace) a program under ``alias`` and make it current; its evidence starts empty."""
         self.programs[alias] = program
         self.evidence_by_alias[alias] = {}
+        self.soft_by_alias[alias] = {}
         self.current = alias
 
     def use(self, alias: str) -> None:
@@ -82,24 +85,46 @@ class Session:
             return {}
         return dict(self.evidence_by_alias[self.current])
 
-    def give(self, assignments: list[tuple[str, str]]) -> None:
-        """Add evidence ``NAME=VALUE`` (values as written); refuse it whole if impossible."""
+    @property
+    def soft(self) -> Mapping[str, dict[Value, float]]:
+        """Standing soft evidence: variable -> {value: weight}."""
+        if self.current is None:
+            return {}
+        return dict(self.soft_by_alias[self.current])
+
+    def give(self, assignments: list[tuple[str, str]], soft: list[tuple[str, dict[str, float]]] = ()) -> None:
+        """Add evidence ``NAME=VALUE`` and soft evidence ``NAME~{value: weight, ...}`` (values as written);
+        refuse it whole if impossible. A variable holds a value or a likelihood: the newer replaces the older."""
         program = self.program
         merged = dict(self.evidence)
+        likelihood = dict(self.soft)
         for name, text in assignments:
             merged[name] = program.variable(name).parse(text)
-        check_possible(program, merged)
+            likelihood.pop(name, None)
+        for name, weights in soft:
+            var = program.variable(name)
+            parsed = {var.parse(text): w for text, w in weights.items()}
+            soft_weights(var, parsed)  # finite, non-negative, not all zero: or a clear error
+            likelihood[name] = parsed
+            merged.pop(name, None)
+        check_possible(program, merged, likelihood)
         self.evidence_by_alias[self.current] = merged
+        self.soft_by_alias[self.current] = likelihood
 
     def clear(self, names: list[str]) -> None:
         """Drop the named evidence, or all of it."""
         kept = dict(self.evidence)
         for name in names:
-            if name not in kept:
-                raise ReplError(f"no evidence on {name!r}; given: {', '.join(kept) or '(none)'}")
-            del kept[name]
+            if name not in kept and name not in self.soft:
+                given = list(kept) + list(self.soft)
+                raise ReplError(f"no evidence on {name!r}; given: {', '.join(given) or '(none)'}")
+            kept.pop(name, None)
+        soft = dict(self.soft)
+        for name in names:
+            soft.pop(name, None)
         if self.current is not None:
             self.evidence_by_alias[self.current] = kept if names else {}
+            self.soft_by_alias[self.current] = soft if names else {}
 
     # -- questions ---------------------------------------------------------
     def merged(self, text: str) -> tuple[QuestionText, str, dict[str, Value]]:
@@ -116,28 +141,55 @@ class Session:
         full = f"P({search} | {' '.join(known)})" if known else f"P({search})"
         return parsed, full, extra
 
+    def likelihood(self, parsed: QuestionText) -> dict[str, dict[Value, float]]:
+        """The standing soft evidence a question receives: all of it but on variables it names as Known."""
+        return {n: w for n, w in self.soft.items() if n not in parsed.known_names}
+
     def ask(self, text: str) -> Distribution | ConditionalTable:
-        _, full, extra = self.merged(text)
-        return self.program.ask(full, **extra)
+        parsed, full, extra = self.merged(text)
+        return self.program.ask(full, likelihood=self.likelihood(parsed) or None, **extra)
 
     def question(self, text: str) -> Question:
         """The compiled question (for ``explain``), evidence names included."""
         parsed, _, extra = self.merged(text)
-        return self.program.question(parsed.search, parsed.known_names + tuple(extra))
+        return self.program.question(parsed.search, parsed.known_names + tuple(extra), tabulate=False)
+
+    def _bound(self, text: str, command: str) -> tuple[Question, dict[str, Value], dict]:
+        """The compiled question, every Known value (or a ReplError naming the missing ones), soft evidence."""
+        parsed, _, extra = self.merged(text)
+        missing = [n for n, v in parsed.known if v is None and n not in extra]
+        if missing:
+            raise ReplError(f"{command} needs a value for every Known variable; no value for: {' '.join(missing)}")
+        values = {n: self.program.variable(n).parse(v) for n, v in parsed.known if v is not None}
+        return self.question(text), {**values, **extra}, self.likelihood(parsed)
+
+    def best(self, text: str) -> MostProbable:
+        """The most probable values by max-product, never the joint of the searched variables."""
+        question, evidence, likelihood = self._bound(text, "best")
+        return question.best(likelihood=likelihood or None, **evidence)
+
+    def draw(self, count: int, text: str) -> tuple[Question, dict[str, Value], dict[str, np.ndarray]]:
+        """``count`` exact joint draws (forward filtering, backward sampling) from the session's generator."""
+        if count > MAX_DRAWS:
+            raise ReplError(f"draw: at most {MAX_DRAWS:,} draws at a time, asked for {count:,}")
+        question, evidence, likelihood = self._bound(text, "draw")
+        return question, evidence, question.sample(count, self.rng, likelihood=likelihood or None, **evidence)
 
 
-def check_possible(program: Program, evidence: Mapping[str, Value]) -> None:
+def check_possible(program: Program, evidence: Mapping[str, Value],
+                   likelihood: Mapping[str, dict[Value, float]] | None = None) -> None:
     """Raise ImpossibleEvidence if P(evidence) = 0, by asking the program one question.
 
     With a variable left free, asking P(free | evidence) raises by itself; with
     every variable given, P(last | the others) must give ``last`` its value a
     probability above zero.
     """
-    if not evidence:
+    if not evidence and not likelihood:
         return
     free = [n for n in program.variables if n not in evidence]
     if free:
-        program.ask(f"P({free[0]} | {' '.join(evidence)})", **evidence)
+        known = f" | {' '.join(evidence)}" if evidence else ""
+        program.ask(f"P({free[0]}{known})", likelihood=likelihood or None, **evidence)
         return
     *others, last = list(evidence)
     known = f" | {' '.join(others)}" if others else ""
