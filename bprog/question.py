@@ -12,19 +12,20 @@ Soft evidence (``likelihood=``) adds one weight factor per variable.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Literal, Mapping, Sequence
 
 import numpy as np
 
 from .distribution import ConditionalTable, Distribution, MostProbable
 from .engine.backward import backward_sample, most_probable
 from .engine.bind import Bound, bind
-from .engine.budget import check, parse_memory, rows_per_chunk
+from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
 from .engine.execute import run
 from .engine.plan import Mode, Plan, TermShape, plan
 from .engine.semiring import LINEAR, LOG, linear_is_safe
-from .engine.tabulate import AnswerTable, configurations, tabulate as tabulate_answers, worth_tabulating
+from .engine.tabulate import MAX_ENTRIES, AnswerTable, configurations, tabulate as tabulate_answers, worth_tabulating
 from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError
 from .logspace import log_normalise
 from .variables import Value, Variable
@@ -72,9 +73,17 @@ class Question:
         self.memory = parse_memory(program.memory if memory is None else memory)
         self._log_space = log_space
         self._shape = tuple(v.card for v in self.search)
-        self._plans: dict[tuple[str, tuple[str, ...]], _Compiled] = {}  # by (mode, soft-evidence variables)
-        self.plan: Plan = self._compiled("answer").plan
-        self._tabulate = worth_tabulating(self.plan) if tabulate is None else bool(tabulate)
+        self._plans: dict[tuple[str, tuple[str, ...]], Plan] = {}  # by (mode, soft-evidence variables)
+        self._bound: dict[tuple[str, tuple[str, ...]], _Compiled] = {}
+        # Compile the answers now when they fit the budget (so a term that cannot be used fails here);
+        # otherwise answering is refused, while best() and sample() may still fit.
+        fits = table_bytes(math.prod(self._shape)) <= self.memory and table_bytes(self.plan.largest) <= self.memory
+        if fits:
+            self._compiled("answer")
+        if tabulate is None:  # the default: tabulate a small answer table
+            small = math.prod(v.card for v in self.search + self.known) <= MAX_ENTRIES
+            tabulate = small and fits and worth_tabulating(self.plan)
+        self._tabulate = bool(tabulate)
         self._answers: AnswerTable | None = None
         if self._tabulate:
             check(f"{self.text}, tabulated for all {self.plan.configurations:,} Known configurations",
@@ -82,20 +91,40 @@ class Question:
             self._answers = tabulate_answers(self.known, self.log_weights)
 
     # -- compiling ---------------------------------------------------------
-    def _compiled(self, mode: Mode, soft: tuple[str, ...] = ()) -> _Compiled:
+    @property
+    def plan(self) -> Plan:
+        """The plan of the answers (structure only; planned when first needed)."""
+        return self._planned("answer")
+
+    def _planned(self, mode: Mode | Literal["evidence"], soft: tuple[str, ...] = ()) -> Plan:
+        """The plan of one mode, from the program's structure alone (cheap; nothing allocated).
+
+        ``evidence`` plans log P(evidence): nothing searched, so every term the evidence does not need is pruned.
+        """
         key = (mode, soft)
         found = self._plans.get(key)
         if found is None:
+            cards = {n: v.card for n, v in self.program.variables.items()}
+            search = [] if mode == "evidence" else [v.name for v in self.search]
+            found = plan(self.program.term_shapes, cards, search, [v.name for v in self.known], soft,
+                         "sum" if mode == "evidence" else mode)
+            self._plans[key] = found
+        return found
+
+    def _compiled(self, mode: Mode | Literal["evidence"], soft: tuple[str, ...] = ()) -> _Compiled:
+        """The plan of one mode, checked against the memory budget and bound to the tables."""
+        key = (mode, soft)
+        found = self._bound.get(key)
+        if found is None:
+            planned = self._planned(mode, soft)
+            what = {"answer": self.text, "max": f"{self.text} (most probable values)",
+                    "sum": f"{self.text} (sampling)", "evidence": f"P({' '.join(v.name for v in self.known)})"}[mode]
+            check(what, planned.largest, self.memory, ADVICE if mode == "answer" else "ask about fewer variables")
             program = self.program
-            shapes = program.term_shapes
-            cards = {n: v.card for n, v in program.variables.items()}
-            planned = plan(shapes, cards, [v.name for v in self.search], [v.name for v in self.known], soft, mode)
-            what = self.text if mode == "answer" else f"{self.text} ({'most probable values' if mode == 'max' else 'sampling'})"
-            check(what, planned.largest, self.memory, ADVICE)
             tables = {i: program.terms[i].log_table for i in planned.kept}  # a term pruned away is never read
             linear = mode == "answer" and not self._log_space and linear_is_safe(list(tables.values()), planned)
             found = _Compiled(planned, bind(planned, tables, LINEAR if linear else LOG))
-            self._plans[key] = found
+            self._bound[key] = found
         return found
 
     @property
@@ -120,7 +149,10 @@ class Question:
     def explain(self) -> str:
         strategy = ("answers tabulated for all Known configurations at compile time" if self._tabulate
                     else "answers computed per evidence row")
-        space = "linear space (cannot underflow), one einsum per step" if self.linear else "log space"
+        if table_bytes(self.plan.largest) > self.memory:
+            space = f"refused: over the memory budget of {show_bytes(self.memory)} (best and sample may still fit)"
+        else:
+            space = "linear space (cannot underflow), one einsum per step" if self.linear else "log space"
         return explain_plan(self.plan, self.program) + f"\nstrategy: {strategy}\nexecution: {space}"
 
     # -- answering -----------------------------------------------------------
@@ -255,7 +287,8 @@ class Question:
         return np.concatenate(parts)
 
     def _log_evidence(self, columns, soft, names) -> float:
-        compiled = self._compiled("sum", names)
+        """log P(evidence): every other variable summed out (barren ones pruned away)."""
+        compiled = self._compiled("evidence", names)
         log_z, _ = run(compiled.bound, columns, 1, soft)
         return float(compiled.bound.semiring.to_log(log_z).reshape(-1)[0])
 

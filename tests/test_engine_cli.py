@@ -81,3 +81,50 @@ def test_spec_error_is_located(tmp_path):
     out = bprog("check", str(bad))
     assert out.returncode == 2
     assert out.stderr.strip() == f"bprog: {bad}:4: decomposition[0]: unknown variable 'B'; known: A"
+
+
+def _limited(max_bytes: int):
+    """A preexec_fn capping the child's address space: an allocation of the refused size would fail in it."""
+    import resource
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (max_bytes, max_bytes))
+    return limit
+
+
+def test_ask_best_prints_the_configuration_and_its_probability():
+    out = bprog("ask", SPRINKLER, "P(Rain Sprinkler | Wet=wet)", "--best")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines()[0].split() == ["Rain", "Sprinkler", "P"]
+    assert out.stdout.splitlines()[1].split()[:3] == ["yes", "no", "0.570"]
+    data = json.loads(bprog("ask", SPRINKLER, "P(Rain Sprinkler | Wet=wet)", "--best", "--json").stdout)
+    assert set(data) == {"search", "known", "best", "p"}
+    assert data["search"] == ["Rain", "Sprinkler"] and data["known"] == {"Wet": "wet"}
+    assert data["best"] == {"Rain": "yes", "Sprinkler": "no"}
+    rain_wet = 0.5 * 0.2 * (0.5 * 0.9 + 0.5 * 0.99) + 0.5 * 0.8 * (0.9 * 0.9 + 0.1 * 0.99)
+    dry_wet = 0.5 * 0.8 * (0.5 * 0.0 + 0.5 * 0.9) + 0.5 * 0.2 * (0.9 * 0.0 + 0.1 * 0.9)
+    assert data["p"] == pytest.approx((0.5 * 0.2 * 0.5 * 0.9 + 0.5 * 0.8 * 0.9 * 0.9) / (rain_wet + dry_wet), rel=1e-12)
+
+
+def test_ask_best_needs_every_known_value():
+    out = bprog("ask", SPRINKLER, "P(Rain | Wet)", "--best")
+    assert out.returncode == 2
+    assert out.stderr == "bprog: --best needs a value for every Known variable; no value for: Wet\n"
+
+
+def test_a_question_over_the_memory_budget_is_one_line_and_allocates_nothing(tmp_path):
+    spec = tmp_path / "big.yaml"
+    spec.write_text("variables:\n  X: {range: [0, 999], count: 4}\ndecomposition: ['P(X[i]) for i in 0..3']\n"
+                    "forms:\n  'P(X[i]) for i in 0..3': uniform\n")
+    out = subprocess.run([sys.executable, "-m", "bprog.cli", "ask", str(spec), "P(X0 X1 X2 X3)"], capture_output=True,
+                         text=True, cwd=ROOT, timeout=60, preexec_fn=_limited(3 * 1024**3))
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr.count("\n") == 1 and "Traceback" not in out.stderr
+    assert out.stderr.startswith("bprog: P(X0 X1 X2 X3) needs a table of 1,000,000,000,000 entries")
+    assert "over the memory budget of 2 GiB" in out.stderr and "--best" in out.stderr
+    small = bprog("ask", str(spec), "P(X0 X1)", "--memory", "8M")
+    assert small.returncode == 2 and "over the memory budget of 8 MiB" in small.stderr
+    best = bprog("ask", str(spec), "P(X0 X1 X2 X3)", "--best", "--json")
+    assert best.returncode == 0 and json.loads(best.stdout)["p"] == pytest.approx(1e-12, rel=1e-9)
+    bad = bprog("ask", str(spec), "P(X0)", "--memory", "lots")
+    assert bad.returncode == 2 and bad.stderr.startswith("bprog: memory: expected a size such as 512M")

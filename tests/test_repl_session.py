@@ -132,3 +132,33 @@ def test_run_lines_counts_failures_and_goes_on(session):
     assert err.getvalue().splitlines() == ["error: unknown command 'bogus'; type 'help' for the list"]
     assert out.getvalue().splitlines()[-4:] == ["Cloudy      no, yes", "Rain        no, yes", "Sprinkler   no, yes",
                                                 "Wet         dry, wet   given wet"]
+
+
+def run_commands(session: Session, text: str) -> str:
+    out, err = io.StringIO(), io.StringIO()
+    run_lines(session, default_table(), io.StringIO(text), Streams(out, err))
+    return out.getvalue() + err.getvalue()
+
+
+def test_soft_evidence_stands_like_evidence_and_weighs_the_answer(session):
+    out = run_commands(session, "given Wet=wet Cloudy~{yes: 0.9, no: 0.1}\n")
+    assert "evidence: Wet=wet Cloudy~{yes: 0.9, no: 0.1}" in out
+    expected = session.program.ask("P(Rain | Wet=wet)", likelihood={"Cloudy": {"yes": 0.9, "no": 0.1}})
+    assert session.ask("P(Rain)")["yes"] == pytest.approx(expected["yes"], rel=1e-12)
+    assert session.best("P(Rain)").p == pytest.approx(expected["yes"], rel=1e-12)
+    assert session.ask("P(Rain | Cloudy=no)")["yes"] == pytest.approx(RAIN_WET_CLEAR_SKY)  # the question wins
+    session.give([("Cloudy", "no")])  # a value replaces the likelihood
+    assert session.soft == {} and session.evidence == {"Wet": "wet", "Cloudy": "no"}
+    for bad, message in (("Cloudy~{yes: -1}", "finite and non-negative"), ("Cloudy~{yes: 0}", "all zero"),
+                         ("Cloudy~{sunny: 1}", "'sunny' is not a value of Cloudy"), ("Cloudy~{yes}", "value: weight")):
+        assert message in run_commands(session, f"given {bad}\n"), bad
+
+
+def test_draw_samples_the_joint_and_refuses_too_many(session):
+    out = run_commands(session, "draw 4 P(Rain Sprinkler | Wet=wet)\n")
+    rows = out.splitlines()
+    assert rows[0].split() == ["Rain", "Sprinkler"] and len(rows) == 5
+    assert all(set(r.split()) <= {"yes", "no"} for r in rows[1:])
+    assert "at most 100,000 draws at a time, asked for 1,000,000,000" in run_commands(
+        session, "draw 1000000000 P(Rain | Wet=wet)\n")
+    assert "needs a value for every Known variable; no value for: Wet" in run_commands(session, "best P(Rain | Wet)\n")

@@ -257,8 +257,12 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
 
     steps: list[Step] = []
     next_id = len(sources)
+    holding: dict[str, dict[int, None]] = {}  # variable -> live factors over it, in creation order
+    for fid, vs in live.items():
+        for v in vs:
+            holding.setdefault(v, {})[fid] = None
     for var, reduce in phases:
-        inputs = tuple(fid for fid, vs in live.items() if var in vs)
+        inputs = tuple(holding.pop(var, {}))
         union = _union(inputs, factor_vars)
         out_vars = tuple(v for v in union if v != var)
         record = reduce != "sum" or mode == "sum" and var in search_set
@@ -266,7 +270,12 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
         factor_vars[next_id] = out_vars
         for fid in inputs:
             live.pop(fid)
+            for v in factor_vars[fid]:
+                if v != var:
+                    holding[v].pop(fid, None)
         live[next_id] = set(out_vars)
+        for v in out_vars:
+            holding[v][next_id] = None
         next_id += 1
     final_vars = search if mode == "answer" else ()
     steps.append(_step(tuple(live), final_vars, None, None, next_id, factor_vars, cards, False))

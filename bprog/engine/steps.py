@@ -48,8 +48,10 @@ def execute_step(step: BoundStep, arrays: dict[int, np.ndarray], records: dict[i
         return
     table = semiring.combine(step, inputs)
     if s.reduce == "max":
-        records[s.output] = np.argmax(table, axis=step.axis + 1)
-        arrays[s.output] = np.max(table, axis=step.axis + 1)
+        argmax = np.argmax(table, axis=step.axis + 1)
+        records[s.output] = argmax
+        arrays[s.output] = np.take_along_axis(table, np.expand_dims(argmax, step.axis + 1), step.axis + 1
+                                              ).squeeze(step.axis + 1)
     else:
         records[s.output] = table
         arrays[s.output] = semiring.reduce(table, step.axis, "sum")
