@@ -3,7 +3,8 @@
 - A ```yaml block whose first line is ``# file: NAME`` is written to NAME.
 - A ```console block holds ``$ COMMAND`` lines, each followed by its expected
   output (stdout then stderr); ``bprog``/``koala`` run as this interpreter's modules.
-- A ```python block is executed; it should assert what it shows.
+- A ```python block is executed; it should assert what it shows. The blocks of
+  one doc share one namespace, as a reader's session would.
 All run in one working folder, in document order.
 """
 
@@ -51,6 +52,7 @@ def run_command(command: str, cwd: Path, timeout: float = 120) -> str:
 def run_doc(path: Path, workdir: Path) -> int:
     """Run every example; raise AssertionError naming the doc line on a mismatch. Returns examples run."""
     count = 0
+    namespace: dict = {"__name__": "__doc_example__"}
     for block in blocks(path.read_text()):
         where = f"{path.name}:{block.line}"
         if block.lang == "yaml" and block.text.startswith("# file:"):
@@ -71,7 +73,7 @@ def run_doc(path: Path, workdir: Path) -> int:
             old = Path.cwd()
             os.chdir(workdir)
             try:
-                exec(code, {"__name__": "__doc_example__"})
+                exec(code, namespace)
             finally:
                 os.chdir(old)
             count += 1
