@@ -107,7 +107,7 @@ class Question:
             cards = {n: v.card for n, v in self.program.variables.items()}
             search = [] if mode == "evidence" else [v.name for v in self.search]
             found = plan(self.program.term_shapes, cards, search, [v.name for v in self.known], soft,
-                         "sum" if mode == "evidence" else mode)
+                         "sum" if mode == "evidence" else mode, positive=self._positive)
             self._plans[key] = found
         return found
 
@@ -126,6 +126,13 @@ class Question:
             found = _Compiled(planned, bind(planned, tables, LINEAR if linear else LOG))
             self._bound[key] = found
         return found
+
+    def _positive(self, i: int) -> bool:
+        """Whether term ``i``'s table has no zero (an unusable term counts as not: it is then kept, and says why)."""
+        try:
+            return bool(np.isfinite(self.program.terms[i].log_table).all())
+        except BprogError:
+            return False
 
     @property
     def answers(self) -> AnswerTable | None:
@@ -399,7 +406,7 @@ def explain_plan(planned: Plan, program: "Program") -> str:
         f"search: {names(planned.search)}",
         f"known:  {names(planned.known)}",
         f"free:   {names(planned.free)}",
-        f"pruned terms (barren): {pruned or '-'}",
+        f"pruned terms (barren, or cut off from the search by the evidence): {pruned or '-'}",
         f"elimination order: {names(planned.order)}",
         f"steps: {len(planned.steps)}",
         f"largest intermediate table: {planned.largest} entries",

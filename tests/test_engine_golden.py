@@ -135,7 +135,7 @@ def test_named_question_and_explain(sprinkler):
 def test_barren_terms_are_pruned(sprinkler):
     q = sprinkler.question(["Rain"], [])
     assert [sprinkler.terms[i].scope.text() for i in q.plan.pruned] == ["P(Sprinkler | Cloudy)", "P(Wet | Sprinkler Rain)"]
-    assert "pruned terms (barren): P(Sprinkler | Cloudy), P(Wet | Sprinkler Rain)" in q.explain()
+    assert "pruned terms (barren, or cut off from the search by the evidence): P(Sprinkler | Cloudy), P(Wet | Sprinkler Rain)" in q.explain()
     assert q()["yes"] == pytest.approx(0.5 * 0.2 + 0.5 * 0.8, abs=1e-12)
 
 

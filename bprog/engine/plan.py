@@ -23,7 +23,7 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass
-from typing import Literal, Mapping, Sequence
+from typing import Callable, Literal, Mapping, Sequence
 
 Mode = Literal["answer", "max", "sum"]
 MODES: tuple[str, ...] = ("answer", "max", "sum")
@@ -97,7 +97,7 @@ class Plan:
     steps: tuple[Step, ...]
     final: int
     kept: tuple[int, ...]
-    pruned: tuple[int, ...]
+    pruned: tuple[int, ...]  # barren terms, and parts cut off from the searched variables by the evidence
     largest: int
     cost: int
 
@@ -229,13 +229,54 @@ def _step(inputs: tuple[int, ...], union: tuple[str, ...], eliminate: str | None
     return Step(inputs, union, tuple(perms), tuple(shapes), eliminate, reduce, output, size, record)
 
 
+def detached(terms: Sequence[TermShape], kept: Sequence[int], known: set[str], search: set[str],
+             soft: set[str]) -> list[list[int]]:
+    """Groups of kept terms cut off from every searched variable by the evidence (d-separated from it).
+
+    Slicing the Known variables splits the kept terms into parts joined by
+    their other variables; a part with no searched variable (and no soft
+    evidence) multiplies every answer by the same number per evidence row.
+    """
+    parent: dict[str, str] = {}
+
+    def root(v: str) -> str:
+        while parent.setdefault(v, v) != v:
+            parent[v] = parent[parent[v]]
+            v = parent[v]
+        return v
+
+    for ti in kept:
+        names = [n for n in terms[ti].names if n not in known]
+        for other in names[1:]:
+            parent[root(other)] = root(names[0])
+    anchored = {root(v) for v in search | soft}
+    parts: dict[str, list[int]] = {}
+    for ti in kept:
+        names = [n for n in terms[ti].names if n not in known]
+        key = root(names[0]) if names else f"#{ti}"  # a term over Known variables only is a part of its own
+        if key not in anchored:
+            parts.setdefault(key, []).append(ti)
+    return list(parts.values())
+
+
 def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[str], known: Sequence[str] = (),
-         soft: Sequence[str] = (), mode: Mode = "answer") -> Plan:
-    """Plan P(search | known [, soft evidence on ``soft``]) from the terms' structure and the cardinalities."""
+         soft: Sequence[str] = (), mode: Mode = "answer", positive: Callable[[int], bool] | None = None) -> Plan:
+    """Plan P(search | known [, soft evidence on ``soft``]) from the terms' structure and the cardinalities.
+
+    ``positive(i)`` says whether term ``i``'s table has no zero: the one question the planner asks of the
+    numbers. In ``answer`` mode a part of the program that the evidence cuts off from the searched
+    variables only scales the answer, so it is dropped when all its terms are positive (it can then never
+    make the evidence impossible, which keeping it would report).
+    """
     search, known, soft = tuple(search), tuple(known), tuple(soft)
     search_set, known_set = set(search), set(known)
     free = tuple(n for n in cards if n not in search_set and n not in known_set)
     kept, pruned = prune_barren(terms, set(free) - set(soft))
+    if mode == "answer" and positive is not None:
+        drop = {ti for part in detached(terms, kept, known_set, search_set, set(soft))
+                if all(positive(ti) for ti in part) for ti in part}
+        if drop:
+            kept, pruned = [ti for ti in kept if ti not in drop], sorted(set(pruned) | drop)
 
     sources: dict[int, Source] = {}
     factor_vars: dict[int, tuple[str, ...]] = {}
