@@ -18,6 +18,7 @@ from .variables import Variable
 from .data import Data, as_data, iter_csv, read_csv
 from .learn import Comparison, Lag, Learning, NotLearnedError, Score, compare, lagged, learn, learning, score
 from .maps import BayesianMap, abstract, superpose
+from .yamlsrc import LMap, load_yaml
 
 _INTEROP = ("example_network", "from_pgmpy", "from_pyagrum", "to_pgmpy", "to_pyagrum")
 
@@ -36,5 +37,6 @@ __all__ = [
     "ImpossibleEvidence", "Program", "Question", "QuestionError", "Scope", "SpecError", "Variable",
     "default_registry", "load", "read_spec",
     "Comparison", "Data", "Lag", "Learning", "NotLearnedError", "Score", "as_data", "compare", "iter_csv", "lagged",
-    "learn", "learning", "BayesianMap", "abstract", "superpose", "read_csv", "score", *_INTEROP,
+    "learn", "learning", "BayesianMap", "abstract", "superpose", "read_csv", "score", "LMap", "load_yaml",
+    *_INTEROP,
 ]

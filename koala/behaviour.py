@@ -34,8 +34,7 @@ from typing import Any, Mapping
 import numpy as np
 
 import bprog
-from bprog.errors import SpecError
-from bprog.yamlsrc import LMap, load_yaml
+from bprog import LMap, SpecError, load_yaml
 
 from koala.adapter import Action, Readings
 from koala.motion import DEFAULT_ROT_GAIN, wheel_speeds

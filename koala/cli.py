@@ -19,7 +19,7 @@ import time
 from collections.abc import Sequence
 from typing import NoReturn
 
-from bprog.errors import BprogError
+from bprog import BprogError
 
 from koala.adapter import RealClock, run_loop
 from koala.errors import KoalaError, ProtocolError

@@ -14,8 +14,8 @@ from dataclasses import replace
 import numpy as np
 
 import bprog
-from bprog.data import Data
-from bprog.learn import Unlearned, find_term, learn, lagged
+from bprog import Data, lagged, learn
+from bprog.learn import Unlearned, find_term
 
 STATE = ("Dir", "Prox")
 ACTION = ("Rot",)

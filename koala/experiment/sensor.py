@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 import bprog
-from bprog.learn import learn
+from bprog import learn
 
 from koala.errors import PlacementError
 from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator

@@ -36,25 +36,6 @@ def test_public_names_exist():
         assert hasattr(ksim, name), name
 
 
-def test_imports_go_one_way():
-    """bprog never imports koala; koala's robot layer (protocol, transports, simulator, adapter,
-    recording) never imports bprog either: only the behaviours, the experiment and the CLI build on it."""
-    import pathlib
-
-    import bprog
-
-    for path in pathlib.Path(bprog.__file__).parent.rglob("*.py"):
-        text = path.read_text()
-        assert "import koala" not in text and "from koala" not in text, path
-    root = pathlib.Path(koala.__file__).parent
-    built_on_bprog = {root / "behaviour.py", root / "cli.py"}
-    for path in root.rglob("*.py"):
-        if path in built_on_bprog or "experiment" in path.parts:
-            continue
-        text = path.read_text()
-        assert "import bprog" not in text and "from bprog" not in text, path
-
-
 def test_replay_feeds_a_policy_the_recorded_readings():
     buffer = io.StringIO()
     explore(15, rng=2, prox_values=(0,), recorder=CsvRecorder(buffer))

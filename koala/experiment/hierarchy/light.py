@@ -20,8 +20,7 @@ from typing import Any
 import numpy as np
 
 import bprog
-from bprog.data import Data
-from bprog.learn import lagged, learn
+from bprog import Data, lagged, learn
 
 from koala.adapter import Action, Readings
 from koala.behaviour import Behaviour, BehaviourPolicy

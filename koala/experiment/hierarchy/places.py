@@ -21,7 +21,7 @@ from typing import Any, Mapping
 import numpy as np
 
 import bprog
-from bprog.learn import learn
+from bprog import learn
 
 from koala.behaviour import Behaviour, load_behaviour
 from koala.sim import Simulator
