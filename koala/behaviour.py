@@ -37,6 +37,7 @@ import bprog
 from bprog import LMap, SpecError, load_yaml
 
 from koala.adapter import Action, Readings
+from koala.errors import BehaviourError
 from koala.motion import DEFAULT_ROT_GAIN, wheel_speeds
 
 KEYS = ("behaviour", "description", "map", "localisation", "question", "translation", "choose", "localise",
@@ -96,12 +97,12 @@ class Behaviour:
         params = params or {}
         missing = [p for p in self.params if p not in params]
         if missing:
-            raise bprog.BprogError(f"behaviour {self.name} needs the parameter(s) {', '.join(missing)}")
+            raise BehaviourError(f"behaviour {self.name} needs the parameter(s) {', '.join(missing)}", self.source)
         for rule in self.rules:
             if rule.matches(location):
                 return rule.goal(location, params)
         shown = " ".join(f"{k}={v}" for k, v in location.items())
-        raise bprog.BprogError(f"{self.source}: no goal rule of {self.name} matches {shown}")
+        raise BehaviourError(f"no goal rule of {self.name} matches {shown}", self.source)
 
     def load_map(self) -> bprog.Program:
         return bprog.load(self.map_path)
@@ -171,7 +172,7 @@ def _reading_of(name: str, behaviour: Behaviour) -> tuple[str, int]:
         if name.startswith(prefix) and rest.isdigit() and int(rest) < 16:
             return kind, int(rest)
     shown = ", ".join(f"{p}0..{p}15 ({k})" for p, k in behaviour.sensors)
-    raise bprog.BprogError(f"{behaviour.source}: perception variable {name} is not a Koala reading; valid: {shown}")
+    raise BehaviourError(f"perception variable {name} is not a Koala reading; valid: {shown}", behaviour.source)
 
 
 def check_binding(behaviour: Behaviour, location: tuple[str, ...], search: tuple[str, ...],
@@ -180,48 +181,57 @@ def check_binding(behaviour: Behaviour, location: tuple[str, ...], search: tuple
     goal_vars = {n for n in known if n not in location}
     where = behaviour.source
     if search != (behaviour.action,):
-        raise bprog.BprogError(f"{where}: the behaviour question must search the action {behaviour.action}, "
-                               f"not {' '.join(search)}")
+        raise BehaviourError(f"the behaviour question must search the action {behaviour.action}, "
+                             f"not {' '.join(search)}", where)
     for rule in behaviour.rules:
         for cond in rule.when:
             if cond.variable not in location:
-                raise SpecError(f"goal: 'when' tests {cond.variable}, not a location variable; valid: "
+                raise BehaviourError(f"goal: 'when' tests {cond.variable}, not a location variable; valid: "
                                 f"{', '.join(location)}", where, rule.line)
         set_vars = {name for name, _, _ in rule.set}
         if set_vars != goal_vars or all(kind == "free" for _, kind, _ in rule.set):
-            raise SpecError(f"goal: 'set' must give exactly {', '.join(sorted(goal_vars))} (a value, or free), "
+            raise BehaviourError(f"goal: 'set' must give exactly {', '.join(sorted(goal_vars))} (a value, or free), "
                             f"not all free; got {', '.join(sorted(set_vars)) or 'nothing'}", where, rule.line)
         for name, kind, arg in rule.set:
             if kind == "same" and arg not in location:
-                raise SpecError(f"goal: {{same: {arg}}} is not a location variable; valid: {', '.join(location)}",
+                raise BehaviourError(f"goal: {{same: {arg}}} is not a location variable; valid: {', '.join(location)}",
                                 where, rule.line)
 
 
 def load_behaviour(path: str | Path) -> Behaviour:
-    """Read and validate a behaviour spec (located errors, like bprog specs)."""
+    """Read and validate a behaviour spec; every fault in it is a located :class:`BehaviourError`."""
+    try:
+        doc, path = _document(path)
+    except SpecError as exc:  # the file cannot be read, or is not YAML (bprog's reader says where)
+        raise BehaviourError(exc.message, exc.source, exc.line) from None
+    return _read(doc, str(path), path.parent)
+
+
+def _document(path: str | Path) -> tuple[Any, Path]:
+    """The behaviour file's YAML nodes (with their lines), read as bprog reads a spec."""
     path = Path(path)
     try:
         text = path.read_text()
     except OSError as exc:
         raise SpecError(f"cannot read the behaviour: {exc.strerror or exc}", str(path)) from None
     doc = load_yaml(text, str(path))
-    return _read(doc, str(path), path.parent)
+    return doc, path
 
 
 def _read(doc: Any, source: str, directory: Path) -> Behaviour:
-    def fail(message: str, key: Any = None, container: Any = None) -> SpecError:
+    def fail(message: str, key: Any = None, container: Any = None) -> BehaviourError:
         container = doc if container is None else container
         line = container.line_of(key) if key is not None and hasattr(container, "line_of") else getattr(container, "line", None)
-        return SpecError(message, source, line)
+        return BehaviourError(message, source, line)
 
     if not isinstance(doc, LMap):
-        raise SpecError("a behaviour is a mapping with keys: " + ", ".join(KEYS), source, 1)
+        raise BehaviourError("a behaviour is a mapping with keys: " + ", ".join(KEYS), source, 1)
     for key in doc:
         if key not in KEYS:
             raise fail(f"unknown key {key!r}; valid: {', '.join(KEYS)}", key)
     for key in ("behaviour", "map", "question", "goal"):
         if key not in doc:
-            raise SpecError(f"missing key {key!r}", source, doc.line)
+            raise BehaviourError(f"missing key {key!r}", source, doc.line)
     translation = doc.get("translation", 0)
     if isinstance(translation, bool) or not isinstance(translation, int):
         raise fail("translation must be an integer number of speed units", "translation")
@@ -256,14 +266,14 @@ def _sensors(doc: Any, fail) -> tuple[tuple[str, str], ...]:
 
 def _rule(raw: Any, line: int, params: list[str], source: str) -> Rule:
     if not isinstance(raw, dict) or "set" not in raw or set(raw) - {"when", "set"}:
-        raise SpecError("a goal rule is {when: {...}, set: {...}} (when may be left out)", source, line)
+        raise BehaviourError("a goal rule is {when: {...}, set: {...}} (when may be left out)", source, line)
     when = raw.get("when") or {}
     if not isinstance(when, dict):
-        raise SpecError("when: expected a mapping of location variables to values", source, line)
+        raise BehaviourError("when: expected a mapping of location variables to values", source, line)
     conditions = tuple(Condition(str(k), _values(v, source, when.line_of(k))) for k, v in when.items())
     setting = raw["set"]
     if not isinstance(setting, dict) or not setting:
-        raise SpecError("set: expected a mapping of goal variables to values", source, line)
+        raise BehaviourError("set: expected a mapping of goal variables to values", source, line)
     out = []
     for name, value in setting.items():
         at = setting.line_of(name)
@@ -274,10 +284,10 @@ def _rule(raw: Any, line: int, params: list[str], source: str) -> Rule:
         elif isinstance(value, dict) and len(value) == 1 and next(iter(value)) in ("same", "param"):
             kind, arg = next(iter(value.items()))
             if kind == "param" and arg not in params:
-                raise SpecError(f"set: parameter {arg!r} is not declared under params", source, at)
+                raise BehaviourError(f"set: parameter {arg!r} is not declared under params", source, at)
             out.append((str(name), kind, arg))
         else:
-            raise SpecError(f"set: {name}: expected a number, {{same: Var}}, {{param: name}} or free, got {value!r}",
+            raise BehaviourError(f"set: {name}: expected a number, {{same: Var}}, {{param: name}} or free, got {value!r}",
                             source, at)
     return Rule(conditions, tuple(out), line)
 
@@ -286,10 +296,10 @@ def _values(raw: Any, source: str, line: int) -> frozenset:
     if isinstance(raw, dict) and set(raw) == {"range"}:
         lo_hi = raw["range"]
         if not (isinstance(lo_hi, list) and len(lo_hi) == 2 and all(isinstance(x, int) for x in lo_hi)):
-            raise SpecError("when: range is [low, high] with two integers", source, line)
+            raise BehaviourError("when: range is [low, high] with two integers", source, line)
         return frozenset(range(lo_hi[0], lo_hi[1] + 1))
     if isinstance(raw, dict) and set(raw) == {"in"} and isinstance(raw["in"], list):
         return frozenset(raw["in"])
     if isinstance(raw, (int, float, str)) and not isinstance(raw, bool):
         return frozenset([raw])
-    raise SpecError(f"when: expected a value, {{range: [lo, hi]}} or {{in: [...]}}, got {raw!r}", source, line)
+    raise BehaviourError(f"when: expected a value, {{range: [lo, hi]}} or {{in: [...]}}, got {raw!r}", source, line)

@@ -1,7 +1,10 @@
 """The ``koala`` command: simulate, calibrate, check a serial link, drive a robot.
 
-A thin layer on the public API. Every error is one line on stderr and exit
-status 1, never a traceback.
+A thin layer on the public API. A fault in what the user gave (a koala error:
+a behaviour spec, a serial link, an argument; a bprog error from a map; a file
+that cannot be read or written) is one line on stderr and exit status 2,
+never a traceback. Anything else is a bug in koala: one line asking for a bug
+report, exit status 1, and the traceback only with ``koala --debug ...``.
 
     koala sim --steps 3000 --out log.csv         random exploration, 3 Prox phases
     koala calibrate --samples 50 --out cal.csv   supervised sensor-model placements
@@ -22,7 +25,7 @@ from typing import NoReturn
 from bprog import BprogError
 
 from koala.adapter import RealClock, run_loop
-from koala.errors import KoalaError, ProtocolError
+from koala.errors import BehaviourError, CommandLineError, KoalaError, ProtocolError
 from koala.exploration import RandomRotPolicy, explore, record_placements
 from koala.recording import CsvRecorder
 from koala.robot import KoalaRobot
@@ -30,39 +33,61 @@ from koala.sim import Arena, Simulator
 from koala.transport import SerialTransport
 
 
+USER_ERROR = 2
+BUG = 1
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
-        self.exit(1, f"koala: {message}\n")
+        self.exit(USER_ERROR, f"koala: {message}\n")
 
 
-def _nonneg_int(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+def _at_least(low: int):
+    """An argparse type: an integer no smaller than ``low``, checked before any work."""
+
+    def parse(text: str) -> int:
+        value = int(text)
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
+        return value
+
+    parse.__name__ = "int"  # argparse names the type in its "invalid int value" message
+    return parse
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {value}")
     return value
+
+
+_nonneg_int = _at_least(0)
+_positive_int = _at_least(1)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="koala", description="The Koala robot: simulator, serial protocol, control loop.")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     sim = sub.add_parser("sim", help="random-exploration run in the simulator, recorded to CSV")
     sim.add_argument("--steps", type=_nonneg_int, required=True, help="control steps (100 ms) per Prox phase; 3000 = 5 min")
     sim.add_argument("--out", required=True, help="CSV log to write")
-    sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument("--seed", type=_nonneg_int, default=0)
     sim.add_argument("--prox", type=int, nargs="+", default=[0, 1, 2], choices=[0, 1, 2], help="phases to run")
     sim.add_argument("--translation", type=int, default=0, help="translation speed units (paper: 0)")
-    sim.add_argument("--hold", type=int, default=10, help="steps each random Rot is held (paper: 10 = 1 s)")
+    sim.add_argument("--hold", type=_positive_int, default=10, help="steps each random Rot is held (paper: 10 = 1 s)")
     sim.add_argument("--ambient", action="store_true", help="also record the ambient-light sensors")
 
     cal = sub.add_parser("calibrate", help="supervised sensor placements: readings per (Dir, Prox)")
-    cal.add_argument("--samples", type=_nonneg_int, default=50)
+    cal.add_argument("--samples", type=_positive_int, default=50)
     cal.add_argument("--out", required=True)
-    cal.add_argument("--seed", type=int, default=0)
+    cal.add_argument("--seed", type=_nonneg_int, default=0)
 
     check = sub.add_parser("protocol-check", help="send B, N, H to a serial Koala and print the replies")
     check.add_argument("--port", required=True)
-    check.add_argument("--timeout", type=float, default=0.5, help="seconds per reply")
+    check.add_argument("--timeout", type=_positive_float, default=0.5, help="seconds per reply")
 
     run = sub.add_parser("run", help="run a behaviour spec (or the random behaviour) on a robot or in the simulator")
     run.add_argument("behaviour", nargs="?", default="random",
@@ -76,13 +101,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                      help="a behaviour parameter, e.g. goal=-5 for turn_to_goal")
     run.add_argument("--out", help="CSV log to write")
-    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--seed", type=_nonneg_int, default=0)
     run.add_argument("--translation", type=int, default=0, help="for the random behaviour")
-    run.add_argument("--timeout", type=float, default=0.5)
+    run.add_argument("--timeout", type=_positive_float, default=0.5)
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's experiment in the simulator, with a report")
     rep.add_argument("--out", required=True, help="folder for report.md, results.json, figures, data, learned maps")
-    rep.add_argument("--seed", type=int, default=0)
+    rep.add_argument("--seed", type=_nonneg_int, default=0)
     rep.add_argument("--quick", action="store_true", help="shorter phases (about a minute)")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     return parser
@@ -98,15 +123,30 @@ def main(argv: Sequence[str] | None = None) -> int:
             "run": _run,
             "reproduce": _reproduce,
         }[args.command](args)
-    except BprogError as exc:
-        print(f"koala {args.command}: {exc}", file=sys.stderr)
-        return 1
-    except (KoalaError, OSError, ValueError) as exc:
-        print(f"koala {args.command}: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 1
+    except (KoalaError, BprogError, OSError) as exc:
+        _say(args.command, _user_message(exc))
+        return USER_ERROR
     except KeyboardInterrupt:
-        print(f"koala {args.command}: interrupted", file=sys.stderr)
-        return 1
+        _say(args.command, "interrupted")
+        return 130
+    except Exception as exc:
+        if args.debug:
+            raise
+        _say(args.command, f"internal error, please report it as a bug (rerun with --debug for the traceback): "
+                           f"{type(exc).__name__}: {exc}")
+        return BUG
+
+
+def _user_message(exc: BaseException) -> str:
+    """A located spec error or a command-line mistake reads as it is; other faults say what kind they are."""
+    if isinstance(exc, (BprogError, BehaviourError, CommandLineError)):
+        return str(exc)
+    return f"{type(exc).__name__}: {exc}"
+
+
+def _say(command: str, message: str) -> None:
+    """One line on stderr, whatever the message holds."""
+    print(f"koala {command}: {' '.join(message.split())}", file=sys.stderr)
 
 
 def _sim(args: argparse.Namespace) -> int:
@@ -189,7 +229,7 @@ def _behaviour(name: str):
         path = SPECS / "behaviours" / f"{name}.yaml"
         if not path.exists():
             names = sorted(p.stem for p in (SPECS / "behaviours").glob("*.yaml"))
-            raise BprogError(f"no behaviour {name!r}; valid: random, {', '.join(names)}, or a spec file")
+            raise CommandLineError(f"no behaviour {name!r}; valid: random, {', '.join(names)}, or a spec file")
     return load_behaviour(path)
 
 
@@ -199,8 +239,8 @@ def _learned_map(path: str):
     import bprog
 
     if not Path(path).exists():
-        raise BprogError(f"no learned map at {path}: run `koala reproduce --out report/` (or `make demo`) first, "
-                         "or give --map")
+        raise CommandLineError(f"no learned map at {path}: run `koala reproduce --out report/` (or `make demo`) "
+                               "first, or give --map")
     return bprog.load(path)
 
 
@@ -211,9 +251,9 @@ def _params(items: list[str]) -> dict[str, int]:
         try:
             params[name] = int(value)
         except ValueError:
-            raise BprogError(f"--param {item!r}: expected NAME=INTEGER") from None
+            raise CommandLineError(f"--param {item!r}: expected NAME=INTEGER") from None
         if not sep or not name:
-            raise BprogError(f"--param {item!r}: expected NAME=INTEGER")
+            raise CommandLineError(f"--param {item!r}: expected NAME=INTEGER")
     return params
 
 

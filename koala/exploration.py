@@ -17,6 +17,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from koala.adapter import Action, Readings, SimulatedClock, run_loop
+from koala.errors import PlacementError
 from koala.firmware import SimulatedKoala
 from koala.motion import DEFAULT_ROT_GAIN, ROT_VALUES, wheel_speeds
 from koala.recording import CsvRecorder
@@ -117,14 +118,14 @@ def record_placement(sim: Simulator, direction: int, prox: int, samples: int = 5
 
     ``placement`` goes to :meth:`Simulator.place_at_location` (``along``,
     ``bearing_offset``, ``distance_offset``...). Returns an int array
-    (samples, 16). Raises :class:`ValueError` if another obstacle makes the
+    (samples, 16). Raises :class:`~koala.errors.PlacementError` if another obstacle makes the
     ground truth differ from the request.
     """
     if samples < 1:
         raise ValueError("samples must be at least 1")
     truth = sim.place_at_location(direction, prox, **placement)
     if (truth.dir, truth.prox) != (direction, prox):
-        raise ValueError(f"placement for Dir={direction}, Prox={prox} gives Dir={truth.dir}, Prox={truth.prox}")
+        raise PlacementError(f"placement for Dir={direction}, Prox={prox} gives Dir={truth.dir}, Prox={truth.prox}")
     sim.set_speeds(0, 0)
     readings = np.empty((samples, 16), dtype=np.int64)
     for k in range(samples):

@@ -16,6 +16,8 @@ from typing import IO
 
 import numpy as np
 
+from koala.errors import LogError
+
 
 class CsvRecorder:
     """Write records (mappings of column name to value) to a CSV file, flushing each."""
@@ -78,11 +80,11 @@ def read_log(source: str | Path | IO[str]) -> dict[str, np.ndarray]:
     try:
         header = next(reader)
     except StopIteration:
-        raise ValueError("empty log: no header row") from None
+        raise LogError("empty log: no header row") from None
     rows = list(reader)
     for number, row in enumerate(rows, start=2):
         if len(row) != len(header):
-            raise ValueError(f"log line {number}: {len(row)} fields, header has {len(header)}")
+            raise LogError(f"log line {number}: {len(row)} fields, header has {len(header)}")
     columns = list(zip(*rows)) if rows else [()] * len(header)
     return {name: _column(values) for name, values in zip(header, columns)}
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from koala.errors import KoalaError
+from koala.errors import KoalaError, LogError
 from koala.recording import read_log
 
 
@@ -28,7 +28,7 @@ class ReplayRobot:
         try:
             self._proximity = np.column_stack([columns[f"px{i}"] for i in range(16)]).astype(np.int64)
         except KeyError as exc:
-            raise ValueError(f"log has no proximity column {exc.args[0]}") from None
+            raise LogError(f"log has no proximity column {exc.args[0]}") from None
         has_ambient = all(f"amb{i}" in columns for i in range(16))
         self._ambient = (
             np.column_stack([columns[f"amb{i}"] for i in range(16)]).astype(np.int64) if has_ambient else None
@@ -49,7 +49,7 @@ class ReplayRobot:
 
     def read_ambient(self) -> np.ndarray:
         if self._ambient is None:
-            raise ValueError("replay log has no ambient columns")
+            raise LogError("replay log has no ambient columns")
         return self._ambient[max(self._row - 1, 0)].copy()
 
     def set_speeds(self, left: int, right: int) -> None:

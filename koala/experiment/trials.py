@@ -17,7 +17,7 @@ import bprog
 
 from koala.adapter import Action, Readings, SimulatedClock, run_loop
 from koala.behaviour import Behaviour, BehaviourPolicy
-from koala.errors import PlacementError
+from koala.errors import ArenaError, PlacementError
 from koala.exploration import ground_truth_columns
 from koala.firmware import SimulatedKoala
 from koala.robot import KoalaRobot
@@ -36,7 +36,7 @@ def arena_named(name: str) -> Arena:
     try:
         return ARENAS[name]()
     except KeyError:
-        raise bprog.BprogError(f"unknown arena {name!r}; valid: {', '.join(ARENAS)}") from None
+        raise ArenaError(f"unknown arena {name!r}; valid: {', '.join(ARENAS)}") from None
 
 
 def run_policy(sim: Simulator, policy: Callable[[Readings, float], Action], steps: int,
@@ -142,7 +142,7 @@ def random_start(sim: Simulator, rng: np.random.Generator, margin: float = 0.45,
             continue
         if sim.ground_truth().distance >= margin:
             return
-    raise bprog.BprogError("could not find a free start pose in the arena")
+    raise PlacementError(f"no free start pose in the arena after {tries} tries")
 
 
 def start_near_ball(sim: Simulator, rng: np.random.Generator, distance: float = 0.45, spread_deg: float = 60.0,
@@ -158,7 +158,7 @@ def start_near_ball(sim: Simulator, rng: np.random.Generator, distance: float = 
         except PlacementError:
             continue
         return
-    raise bprog.BprogError("could not place the robot near the ball")
+    raise PlacementError(f"could not place the robot near the ball in {tries} tries")
 
 
 def default_start(sim: Simulator, rng: np.random.Generator) -> None:

@@ -7,6 +7,7 @@ import pytest
 import bprog
 from conftest import SPECS
 from koala.behaviour import load_behaviour
+from koala.errors import BehaviourError, KoalaError
 
 BEHAVIOURS = SPECS / "koala" / "behaviours"
 ALL = ("turn_to_goal", "obstacle_avoidance", "wall_following_right", "wall_following_left", "ball_pushing",
@@ -66,10 +67,26 @@ def test_ball_pushing_and_turn_to_goal_goals():
 def test_behaviour_spec_errors_are_located(tmp_path, text, line, message):
     path = tmp_path / "b.yaml"
     path.write_text(text)
-    with pytest.raises(bprog.SpecError) as info:
+    with pytest.raises(BehaviourError) as info:
         load_behaviour(path)
-    assert info.value.line == line
-    assert message in str(info.value)
+    assert info.value.line == line and info.value.source == str(path)
+    assert str(info.value).startswith(f"{path}:{line}: ") and message in str(info.value)
+    assert not isinstance(info.value, bprog.BprogError)  # koala's own error, not bprog's
+
+
+def test_an_unreadable_or_broken_behaviour_file_is_a_behaviour_error(tmp_path):
+    with pytest.raises(BehaviourError, match=r"missing\.yaml: cannot read the behaviour"):
+        load_behaviour(tmp_path / "missing.yaml")
+    (tmp_path / "broken.yaml").write_text("behaviour: b\ngoal: [\n")
+    with pytest.raises(BehaviourError) as info:
+        load_behaviour(tmp_path / "broken.yaml")
+    assert info.value.source == str(tmp_path / "broken.yaml") and info.value.line is not None
+
+
+def test_a_missing_parameter_or_unmatched_location_is_a_koala_error():
+    turn = load_behaviour(BEHAVIOURS / "turn_to_goal.yaml")
+    with pytest.raises(KoalaError, match="needs the parameter"):
+        turn.goal({"Dir": 0, "Prox": 1})
 
 
 def test_a_map_not_learned_yet_is_refused_clearly():
@@ -88,7 +105,7 @@ def test_rules_must_set_exactly_the_goal_variables(tmp_path, learned_koala):
     path = BEHAVIOURS.parent / "behaviours" / "obstacle_avoidance.yaml"
     (tmp_path / "b.yaml").write_text(spec.replace("../proximity_map.yaml", str(path.parent.parent / "proximity_map.yaml")))
     behaviour = load_behaviour(tmp_path / "b.yaml")
-    with pytest.raises(bprog.SpecError, match=r"'set' must give exactly Dir_next, Prox_next \(a value, or free\), not all free; got Dir_next"):
+    with pytest.raises(BehaviourError, match=r"'set' must give exactly Dir_next, Prox_next \(a value, or free\), not all free; got Dir_next"):
         behaviour.policy(learned_koala["plain"], np.random.default_rng(0))
 
 

@@ -108,11 +108,40 @@ def test_read_log_reports_ragged_rows(tmp_path):
         ["bogus"],
         ["protocol-check", "--port", "/dev/definitely-not-a-port"],
         ["sim", "--steps", "1", "--out", "/nonexistent-dir/x.csv"],
+        ["sim", "--steps", "1", "--out", "x.csv", "--hold", "0"],
+        ["sim", "--steps", "1", "--out", "x.csv", "--seed", "-1"],
+        ["calibrate", "--samples", "0", "--out", "x.csv"],
+        ["protocol-check", "--port", "/dev/ttyUSB0", "--timeout", "0"],
     ],
 )
-def test_cli_errors_are_one_line_exit_1(argv):
+def test_cli_errors_are_one_line_exit_2(argv):
     proc = subprocess.run([sys.executable, "-m", "koala.cli", *argv], capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 1
+    assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1
     assert "Traceback" not in proc.stderr
     assert proc.stderr.startswith("koala")
+
+
+def test_a_bug_is_one_line_asking_for_a_report_and_debug_shows_it(monkeypatch, capsys, tmp_path):
+    import koala.cli
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("an internal fault")
+
+    monkeypatch.setattr(koala.cli, "explore", broken)
+    argv = ["sim", "--steps", "1", "--out", str(tmp_path / "x.csv")]
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "report it as a bug" in err and "RuntimeError: an internal fault" in err
+    with pytest.raises(RuntimeError, match="an internal fault"):
+        main(["--debug", *argv])
+
+
+def test_a_wrong_behaviour_spec_is_one_located_line_exit_2(tmp_path, capsys):
+    path = tmp_path / "b.yaml"
+    path.write_text("behaviour: b\nmap: ../proximity_map.yaml\nquestion: behaviour\nspeed: 3\ngoal:\n"
+                    "  - set: {Dir_next: 0}\n")
+    assert main(["run", str(path), "--sim", "--steps", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err == f"koala run: {path}:4: unknown key 'speed'; valid: " + err.split("valid: ", 1)[1]
+    assert err.count("\n") == 1

@@ -173,7 +173,7 @@ def test_cli_run_a_behaviour_in_the_simulator(tmp_path, learned_koala):
 ])
 def test_cli_errors_are_one_line(args, message, tmp_path):
     out = koala(*args, cwd=tmp_path)
-    assert out.returncode == 1
+    assert out.returncode == 2
     assert message in out.stderr and "Traceback" not in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
 
@@ -184,3 +184,21 @@ def test_report_says_whether_two_rates_can_be_told_apart():
     assert "do not overlap" in _overlap({"ci95": [0.50, 0.69]}, {"ci95": [0.70, 0.90]})
     assert "cannot tell" in _overlap({"ci95": [0.50, 0.70]}, {"ci95": [0.70, 0.90]})  # touching counts
     assert "cannot tell" in _overlap({"ci95": [0.80, 0.95]}, {"ci95": [0.60, 0.85]})
+
+
+def test_the_experiments_own_faults_are_koala_errors():
+    import bprog
+    from koala.errors import ArenaError, PlacementError
+    from koala.experiment.hierarchy.light import light_dir
+    from koala.experiment.trials import arena_named, random_start
+    from koala.sim import Arena, Box, Simulator
+
+    with pytest.raises(ArenaError, match="unknown arena 'moon'; valid: single_wall, box_room, ball_room, lamp_room"):
+        arena_named("moon")
+    with pytest.raises(ArenaError, match="no lamp"):
+        light_dir(Simulator(Arena.single_wall(), rng=0))
+    # the only poses 0.45 m from the room's walls are inside the box in its middle
+    tiny = Simulator(Arena.box_room(1.0, 1.0, obstacles=(Box((0.5, 0.5), (0.4, 0.4)),)), rng=0)
+    with pytest.raises(PlacementError, match="no free start pose in the arena after 5 tries") as info:
+        random_start(tiny, np.random.default_rng(0), tries=5)
+    assert not isinstance(info.value, bprog.BprogError)

@@ -24,6 +24,7 @@ from bprog import Data, lagged, learn
 
 from koala.adapter import Action, Readings
 from koala.behaviour import Behaviour, BehaviourPolicy
+from koala.errors import ArenaError
 from koala.sim import Arena, Box, Light, Simulator
 from koala.sim.location import clockwise_bearing, dir_of_bearing
 from koala.experiment.sensor import draw_rows
@@ -49,7 +50,7 @@ def lamp_arena(lamp: tuple[float, float] = (2.25, 1.0)) -> Arena:
 
 def lamp_of(sim: Simulator) -> Light:
     if not sim.arena.lights:
-        raise bprog.BprogError("the arena has no lamp: the light direction is undefined")
+        raise ArenaError("the arena has no lamp: the light direction is undefined")
     return sim.arena.lights[0]
 
 

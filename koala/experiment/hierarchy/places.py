@@ -143,11 +143,12 @@ def reach_place(program: bprog.Program, executor: Executor, localiser: PlaceLoca
 
 
 def run_abstraction(config: ExperimentConfig, proximity: bprog.Program, light: bprog.Program,
-                    both: bprog.Program, rng: np.random.Generator, data: Mapping[str, np.ndarray] | None = None
+                    both: bprog.Program, rng: np.random.Generator, data: Mapping[str, np.ndarray]
                     ) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Learn the places map, count its transitions, run the abstract behaviour to the lamp; results and runs."""
-    if data is None:
-        raise bprog.BprogError("run_abstraction needs the recorded light-map data (columns with px, amb, truth)")
+    """Learn the places map, count its transitions, run the abstract behaviour to the lamp; results and runs.
+
+    ``data`` are the light map's recorded columns (readings, ground truth): the places' sub-maps learn from them.
+    """
     sensed = learn_place_sensors(bprog.load(PLACES_SPEC), data)
     localiser = PlaceLocaliser(sensed)
     maps = {"obstacle_avoidance": proximity, "wall_following_right": proximity, "phototaxis_avoiding": both,

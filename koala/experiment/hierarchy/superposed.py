@@ -54,7 +54,7 @@ def west_start(sim: Simulator, rng: np.random.Generator, tries: int = 200) -> No
         except PlacementError:
             continue
         return
-    raise bprog.BprogError("could not place the robot in the west of the arena")
+    raise PlacementError(f"could not place the robot in the west of the arena in {tries} tries")
 
 
 def run_trial(contender: Contender, steps: int, seed: int, stop_within: float | None = None) -> dict[str, Any]:
