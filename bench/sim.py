@@ -16,7 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from koala.exploration import explore
+from koala.random_behaviour import explore
 from koala.motion import wheel_speeds
 from koala.recording import CsvRecorder
 from koala.sim import Arena, Simulator

@@ -7,18 +7,32 @@ The public surface:
   and the :class:`Robot` protocol;
 * the simulator: :mod:`koala.sim` (:class:`~koala.sim.Simulator`,
   :class:`~koala.sim.Arena`, ...);
-* the control loop: :func:`run_loop` with :class:`RealClock` or
-  :class:`SimulatedClock`, policies returning :class:`Action`;
-* data: :class:`CsvRecorder`, :func:`read_log`, :func:`explore`,
-  :func:`record_placement`, :func:`record_placements`, :class:`ReplayRobot`;
-* motor variables: :func:`wheel_speeds` (Rot, Trans -> left, right).
+* the control loop (:mod:`koala.control`): :func:`run_loop` with
+  :class:`RealClock` or :class:`SimulatedClock`, policies returning
+  :class:`Action`;
+* records (:mod:`koala.recording`): the :class:`Recorder` protocol,
+  :class:`CsvRecorder`, :class:`MemoryRecorder`, :class:`TeeRecorder`,
+  :func:`read_log`; :class:`ReplayRobot` plays a log back;
+* the paper's data-gathering runs: the random behaviour
+  (:mod:`koala.random_behaviour`: :class:`RandomRotPolicy`, :func:`explore`)
+  and the supervised placements (:mod:`koala.calibration`:
+  :func:`record_placement`, :func:`record_placements`);
+* motor variables: :func:`wheel_speeds` (Rot, Trans -> left, right);
+* errors: :class:`KoalaError` and its subclasses (:mod:`koala.errors`).
+
+Behaviours as specs (:mod:`koala.behaviour`) and the experiment
+(:mod:`koala.experiment`) build on bprog; nothing above does.
 """
 
-from koala.adapter import Action, Clock, LoopResult, Readings, RealClock, SimulatedClock, run_loop, stop_motors
+from koala.control import Action, Clock, LoopResult, Readings, RealClock, SimulatedClock, run_loop, stop_motors
 from koala.errors import (
+    ArenaError,
+    BehaviourError,
     CommandError,
+    CommandLineError,
     CommandRejected,
     KoalaError,
+    LogError,
     MalformedReply,
     PartialReply,
     PlacementError,
@@ -28,32 +42,40 @@ from koala.errors import (
     WrongReplyLetter,
     WrongValueCount,
 )
-from koala.exploration import RandomRotPolicy, explore, ground_truth_columns, record_placement, record_placements
+from koala.calibration import record_placement, record_placements
 from koala.firmware import SimulatedKoala
 from koala.motion import DEFAULT_ROT_GAIN, SPEED_UNIT_MPS, turn_rate, wheel_speeds
-from koala.recording import CsvRecorder, read_log
+from koala.random_behaviour import RandomRotPolicy, explore
+from koala.recording import CsvRecorder, MemoryRecorder, Recorder, TeeRecorder, read_log
 from koala.replay import ReplayExhausted, ReplayRobot
 from koala.robot import KoalaRobot, Robot
+from koala.sim import ground_truth_columns
 from koala.transport import SerialTransport, Transport
 
 __all__ = [
     "DEFAULT_ROT_GAIN",
     "SPEED_UNIT_MPS",
     "Action",
+    "ArenaError",
+    "BehaviourError",
     "Clock",
     "CommandError",
+    "CommandLineError",
     "CommandRejected",
     "CsvRecorder",
     "KoalaError",
     "KoalaRobot",
     "LoopResult",
+    "LogError",
     "MalformedReply",
+    "MemoryRecorder",
     "PartialReply",
     "PlacementError",
     "ProtocolError",
     "RandomRotPolicy",
     "Readings",
     "RealClock",
+    "Recorder",
     "ReplayExhausted",
     "ReplayRobot",
     "ReplyTimeout",
@@ -61,6 +83,7 @@ __all__ = [
     "SerialTransport",
     "SimulatedClock",
     "SimulatedKoala",
+    "TeeRecorder",
     "Transport",
     "TransportError",
     "WrongReplyLetter",

@@ -36,7 +36,7 @@ import numpy as np
 import bprog
 from bprog import LMap, SpecError, load_yaml
 
-from koala.adapter import Action, Readings
+from koala.control import Action, Readings
 from koala.errors import BehaviourError
 from koala.motion import DEFAULT_ROT_GAIN, wheel_speeds
 

@@ -24,9 +24,10 @@ from typing import NoReturn
 
 from bprog import BprogError
 
-from koala.adapter import RealClock, run_loop
+from koala.control import RealClock, run_loop
 from koala.errors import BehaviourError, CommandLineError, KoalaError, ProtocolError
-from koala.exploration import RandomRotPolicy, explore, record_placements
+from koala.calibration import record_placements
+from koala.random_behaviour import RandomRotPolicy, explore
 from koala.recording import CsvRecorder
 from koala.robot import KoalaRobot
 from koala.sim import Arena, Simulator

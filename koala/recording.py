@@ -1,8 +1,13 @@
-"""CSV logs of a run: one row per control step, flushed as written.
+"""Recorders of a run, one record (column name -> value) per control step, and reading logs back.
 
-A crash loses at most the row being written. Columns are fixed by the first
-record (or given up front); a later record with other columns is an error,
-so a log never silently changes shape.
+* :class:`CsvRecorder`: a CSV log, flushed as written. A crash loses at most
+  the row being written. Columns are fixed by the first record (or given up
+  front); a later record with other columns is an error, so a log never
+  silently changes shape. :func:`read_log` reads it back as columns.
+* :class:`MemoryRecorder`: keeps the records, as numpy columns on demand.
+* :class:`TeeRecorder`: writes each record to several recorders at once.
+
+The control loop takes any :class:`Recorder`.
 """
 
 from __future__ import annotations
@@ -12,11 +17,44 @@ import io
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import IO
+from typing import IO, Protocol
 
 import numpy as np
 
 from koala.errors import LogError
+
+
+class Recorder(Protocol):
+    """Where the control loop writes each step's record."""
+
+    def write(self, record: Mapping[str, object]) -> None: ...
+
+
+class MemoryRecorder:
+    """Keeps every record; :meth:`columns` turns them into numpy columns."""
+
+    def __init__(self) -> None:
+        self.records: list[dict[str, object]] = []
+
+    def write(self, record: Mapping[str, object]) -> None:
+        self.records.append(dict(record))
+
+    def columns(self) -> dict[str, np.ndarray]:
+        if not self.records:
+            return {}
+        names = list(self.records[0])
+        return {name: np.array([r[name] for r in self.records]) for name in names}
+
+
+class TeeRecorder:
+    """Writes each record to every recorder given (e.g. memory and a flushed CSV log); ``None`` is skipped."""
+
+    def __init__(self, *recorders: Recorder | None) -> None:
+        self.recorders = [r for r in recorders if r is not None]
+
+    def write(self, record: Mapping[str, object]) -> None:
+        for recorder in self.recorders:
+            recorder.write(record)
 
 
 class CsvRecorder:

@@ -16,10 +16,9 @@ import numpy as np
 
 import bprog
 
-from koala.exploration import explore
-from koala.recording import CsvRecorder
+from koala.random_behaviour import explore
+from koala.recording import CsvRecorder, MemoryRecorder, TeeRecorder
 from koala.experiment.config import ExperimentConfig
-from koala.experiment.records import MemoryRecorder, TeeRecorder
 from koala.experiment.sensor import SENSORS, confusion, localise
 
 

@@ -1,8 +1,8 @@
 """Phase 4: running behaviours in the simulator and measuring them (Section IV).
 
 Every run goes through the same stack as a real robot: the behaviour policy
-(localise, pick the goal, ask P(Rot | ...), draw) inside the adapter's
-control loop, speaking the Koala protocol to the simulated firmware.
+(localise, pick the goal, ask P(Rot | ...), draw) inside the control loop
+(:mod:`koala.control`), speaking the Koala protocol to the simulated firmware.
 """
 
 from __future__ import annotations
@@ -15,14 +15,13 @@ import numpy as np
 
 import bprog
 
-from koala.adapter import Action, Readings, SimulatedClock, run_loop
+from koala.control import Action, Readings, SimulatedClock, run_loop
 from koala.behaviour import Behaviour, BehaviourPolicy
 from koala.errors import ArenaError, PlacementError
-from koala.exploration import ground_truth_columns
 from koala.firmware import SimulatedKoala
+from koala.recording import MemoryRecorder, Recorder, TeeRecorder
 from koala.robot import KoalaRobot
-from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator
-from koala.experiment.records import MemoryRecorder, TeeRecorder
+from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator, ground_truth_columns
 
 ARENAS: dict[str, Callable[[], Arena]] = {
     "single_wall": Arena.single_wall,
@@ -40,7 +39,8 @@ def arena_named(name: str) -> Arena:
 
 
 def run_policy(sim: Simulator, policy: Callable[[Readings, float], Action], steps: int,
-               recorder: Any = None, observe: Callable[[Simulator], dict] | None = None) -> dict[str, np.ndarray]:
+               recorder: Recorder | None = None, observe: Callable[[Simulator], dict] | None = None
+               ) -> dict[str, np.ndarray]:
     """Run ``policy`` for ``steps`` control periods through firmware, protocol and loop; the records as columns.
 
     Each record holds the ground truth; ``observe(sim)`` adds more columns (e.g. the light's direction).
@@ -171,7 +171,7 @@ def default_start(sim: Simulator, rng: np.random.Generator) -> None:
 
 def run_behaviour(program: bprog.Program, behaviour: Behaviour, steps: int, rng: np.random.Generator,
                   arena: Arena | None = None, start: Callable[[Simulator], None] | None = None,
-                  recorder: Any = None) -> dict[str, Any]:
+                  recorder: Recorder | None = None) -> dict[str, Any]:
     """Run a behaviour and measure it: collisions per minute, time at the intended location, trajectory."""
     sim = Simulator(arena or arena_named(behaviour.arena), rng=rng.spawn(1)[0])
     (start or (lambda s: default_start(s, rng)))(sim)

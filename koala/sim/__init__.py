@@ -11,7 +11,7 @@ from koala.sim.location import (
     pose_facing_wall,
 )
 from koala.sim.params import AmbientParams, IRParams, KoalaParams, SensorMount
-from koala.sim.simulator import Pose, Simulator
+from koala.sim.simulator import Pose, Simulator, ground_truth_columns
 
 __all__ = [
     "DIR_VALUES",
@@ -31,5 +31,6 @@ __all__ = [
     "Wall",
     "bearing_of_dir",
     "dir_of_bearing",
+    "ground_truth_columns",
     "pose_facing_wall",
 ]

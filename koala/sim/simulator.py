@@ -385,6 +385,22 @@ class Simulator:
         return Location(dir_of_bearing(bearing), self.bins.prox(distance), distance, bearing)
 
 
+def ground_truth_columns(sim: Simulator) -> dict[str, object]:
+    """The simulator's ground truth and pose, as log columns."""
+    truth = sim.ground_truth()
+    x, y, heading = sim.pose
+    return {
+        "dir": truth.dir,
+        "prox": truth.prox,
+        "distance": round(truth.distance, 6),
+        "bearing": round(truth.bearing, 6),
+        "x": round(x, 6),
+        "y": round(y, 6),
+        "heading": round(heading, 6),
+        "collisions": sim.collisions,
+    }
+
+
 def _integrate(pose: Pose, v: float, omega: float, dt: float) -> Pose:
     """Exact differential-drive motion over ``dt`` at forward speed v and CCW turn rate omega."""
     x, y, heading = pose

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from koala.cli import main
-from koala.exploration import RandomRotPolicy, explore, record_placement, record_placements
+from koala.calibration import record_placement, record_placements
+from koala.random_behaviour import RandomRotPolicy, explore
 from koala.recording import CsvRecorder, read_log
 from koala.sim import Arena, Simulator
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import koala
-from koala.adapter import SimulatedClock, run_loop
-from koala.exploration import explore
+from koala.control import SimulatedClock, run_loop
+from koala.random_behaviour import explore
 from koala.recording import CsvRecorder, read_log
 from koala.replay import ReplayExhausted, ReplayRobot
 from koala.robot import Robot

@@ -22,7 +22,7 @@ import numpy as np
 import bprog
 from bprog import Data, lagged, learn
 
-from koala.adapter import Action, Readings
+from koala.control import Action, Readings
 from koala.behaviour import Behaviour, BehaviourPolicy
 from koala.errors import ArenaError
 from koala.sim import Arena, Box, Light, Simulator

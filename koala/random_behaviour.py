@@ -1,28 +1,25 @@
-"""The paper's data-gathering runs in the simulator.
+"""The paper's initial "random" behaviour (Section III-C), and its exploration runs in the simulator.
 
-* :func:`explore`: the initial "random" behaviour of Section III-C. Rot is
-  drawn uniformly from {-1, 0, +1} and held for 1 s, samples every 100 ms,
-  zero translation, one phase per Prox value with the robot placed at that
-  Prox's nominal distance from a long wall. Everything goes through the
-  protocol (simulated firmware, :class:`~koala.robot.KoalaRobot`,
-  :func:`~koala.adapter.run_loop`), exactly as on the robot.
-* :func:`record_placement` / :func:`record_placements`: the supervised
-  sensor-model data (50 readings per (Dir, Prox) placement).
+:class:`RandomRotPolicy` draws Rot uniformly from {-1, 0, +1} and holds it
+for 1 s. :func:`explore` runs it with samples every 100 ms, zero translation,
+one phase per Prox value with the robot placed at that Prox's nominal
+distance from a long wall. Everything goes through the protocol (simulated
+firmware, :class:`~koala.robot.KoalaRobot`, :func:`~koala.control.run_loop`),
+exactly as on the robot.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
-from koala.adapter import Action, Readings, SimulatedClock, run_loop
-from koala.errors import PlacementError
+from koala.control import Action, Readings, SimulatedClock, run_loop
 from koala.firmware import SimulatedKoala
 from koala.motion import DEFAULT_ROT_GAIN, ROT_VALUES, wheel_speeds
-from koala.recording import CsvRecorder
+from koala.recording import Recorder
 from koala.robot import KoalaRobot
-from koala.sim import DIR_VALUES, PROX_VALUES, Arena, KoalaParams, LocationBins, Simulator
+from koala.sim import DIR_VALUES, PROX_VALUES, Arena, KoalaParams, LocationBins, Simulator, ground_truth_columns
 
 
 class RandomRotPolicy:
@@ -58,7 +55,7 @@ def explore(
     *,
     rng: np.random.Generator | int = 0,
     prox_values: Sequence[int] = PROX_VALUES,
-    recorder: CsvRecorder | None = None,
+    recorder: Recorder | None = None,
     params: KoalaParams | None = None,
     bins: LocationBins | None = None,
     hold_steps: int = 10,
@@ -95,50 +92,3 @@ def explore(
         )
         rows += steps
     return rows
-
-
-def ground_truth_columns(sim: Simulator) -> dict[str, object]:
-    """The simulator's ground truth and pose, as log columns."""
-    truth = sim.ground_truth()
-    x, y, heading = sim.pose
-    return {
-        "dir": truth.dir,
-        "prox": truth.prox,
-        "distance": round(truth.distance, 6),
-        "bearing": round(truth.bearing, 6),
-        "x": round(x, 6),
-        "y": round(y, 6),
-        "heading": round(heading, 6),
-        "collisions": sim.collisions,
-    }
-
-
-def record_placement(sim: Simulator, direction: int, prox: int, samples: int = 50, **placement: float) -> np.ndarray:
-    """Place the robot at (Dir, Prox) from wall 0 and take ``samples`` readings, 100 ms apart.
-
-    ``placement`` goes to :meth:`Simulator.place_at_location` (``along``,
-    ``bearing_offset``, ``distance_offset``...). Returns an int array
-    (samples, 16). Raises :class:`~koala.errors.PlacementError` if another obstacle makes the
-    ground truth differ from the request.
-    """
-    if samples < 1:
-        raise ValueError("samples must be at least 1")
-    truth = sim.place_at_location(direction, prox, **placement)
-    if (truth.dir, truth.prox) != (direction, prox):
-        raise PlacementError(f"placement for Dir={direction}, Prox={prox} gives Dir={truth.dir}, Prox={truth.prox}")
-    sim.set_speeds(0, 0)
-    readings = np.empty((samples, 16), dtype=np.int64)
-    for k in range(samples):
-        readings[k] = sim.read_proximity()
-        sim.advance()
-    return readings
-
-
-def record_placements(
-    sim: Simulator,
-    samples: int = 50,
-    directions: Iterable[int] = DIR_VALUES,
-    prox_values: Iterable[int] = PROX_VALUES,
-) -> dict[tuple[int, int], np.ndarray]:
-    """:func:`record_placement` for every (Dir, Prox) pair: the supervised sensor-model data."""
-    return {(d, p): record_placement(sim, d, p, samples) for p in prox_values for d in directions}

@@ -20,7 +20,7 @@ from typing import Protocol
 import numpy as np
 
 from koala.errors import KoalaError
-from koala.recording import CsvRecorder
+from koala.recording import Recorder
 from koala.robot import Robot
 from koala.sim import Simulator
 
@@ -107,7 +107,7 @@ def run_loop(
     steps: int,
     period: float = CONTROL_PERIOD,
     ambient: bool = False,
-    recorder: CsvRecorder | None = None,
+    recorder: Recorder | None = None,
     observe: Observer | None = None,
     stop_at_end: bool = True,
 ) -> LoopResult:

@@ -7,7 +7,7 @@ import io
 import numpy as np
 import pytest
 
-from koala.adapter import Action, Readings, RealClock, SimulatedClock, run_loop, stop_motors
+from koala.control import Action, Readings, RealClock, SimulatedClock, run_loop, stop_motors
 from koala.errors import PartialReply, ProtocolError, ReplyTimeout
 from koala.firmware import SimulatedKoala
 from koala.recording import CsvRecorder, read_log
