@@ -54,10 +54,6 @@ class ExperimentConfig:
     abstract_trials: int = 20
     abstract_steps: int = 12  # abstract steps allowed to reach the target place
 
-    @property
-    def period_s(self) -> float:
-        return 0.1
-
     def lag_of(self, dt_ms: int) -> int:
         return int(round(dt_ms / 100))
 

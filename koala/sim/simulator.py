@@ -334,10 +334,6 @@ class Simulator:
         dist, _ = geo.closest_points_on_segments(ball, seg.start, seg.end)
         return self.arena.ball.radius - float(dist.min())
 
-    def _clearance(self) -> float:
-        """Distance from the robot centre to the nearest obstacle surface (inf if none)."""
-        return self._nearest()[0]
-
     def _nearest(self) -> tuple[float, np.ndarray | None]:
         centre = np.array(self._pose[:2])
         best, point = math.inf, None

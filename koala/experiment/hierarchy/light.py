@@ -9,7 +9,8 @@ paper's proximity sensor terms are from supervised placements; the robot
 then localises LightDir with them, and the prediction term
 P(LightDir' | LightDir Rot) is learned from the localised series with a
 short lag (obstacle avoidance redraws Rot every step, so a long lag with
-"the same Rot over the span" leaves few records; see :func:`lag_counts`).
+"the same Rot over the span" leaves few records; phase 5 counts them for
+every lag it tries, :data:`koala.experiment.hierarchy.run.LAG_CHOICES`).
 """
 
 from __future__ import annotations
@@ -137,11 +138,6 @@ def light_series(localised: np.ndarray, columns: dict[str, np.ndarray]) -> dict[
 def light_records(series: dict[str, np.ndarray], lag: int) -> Data:
     """(LightDir, Rot, LightDir_next) records ``lag`` samples apart, same Rot over the span, never across runs."""
     return lagged(series, ["LightDir"], ["Rot"], lag=lag, segment="run")
-
-
-def lag_counts(series: dict[str, np.ndarray], lags: tuple[int, ...] = (1, 2, 3, 5, 9)) -> dict[str, int]:
-    """How many records each lag leaves: Rot is redrawn every 100 ms, so long lags keep few."""
-    return {str(lag): light_records(series, lag).rows for lag in lags}
 
 
 def learn_light_prediction(program: bprog.Program, records: Data) -> bprog.Program:
