@@ -291,9 +291,9 @@ def _reproduce(args: argparse.Namespace) -> int:
     out = Path(args.out)
     results = reproduce(config, out)
     main_dt = str(config.main_dt_ms)
-    print(f"turn to goal at {main_dt} ms: {results['turn_to_goal'][main_dt]['success']:.0%} "
-          f"(circular Dir: {results['turn_to_goal_circular'][main_dt]['success']:.0%}); "
-          f"localisation {results['localisation_accuracy']:.0%}; {results['seconds']:.0f} s")
+    print(f"turn to goal at {main_dt} ms: {results.turn_to_goal[main_dt].success:.0%} "
+          f"(circular Dir: {results.turn_to_goal_circular[main_dt].success:.0%}); "
+          f"localisation {results.localisation.accuracy:.0%}; {results.seconds:.0f} s")
     print(f"report: {out / 'report.md'}")
     return 0
 

@@ -19,6 +19,7 @@ import bprog
 from koala.random_behaviour import explore
 from koala.recording import CsvRecorder, MemoryRecorder, TeeRecorder
 from koala.experiment.config import ExperimentConfig
+from koala.experiment.results import Localisation
 from koala.experiment.sensor import SENSORS, confusion, localise
 
 
@@ -41,7 +42,7 @@ def readings_of(columns: dict[str, np.ndarray]) -> np.ndarray:
 
 
 def learning_series(program: bprog.Program, columns: dict[str, np.ndarray], rng: np.random.Generator,
-                    mode: str = "draw") -> tuple[dict[str, np.ndarray], dict[str, object]]:
+                    mode: str = "draw") -> tuple[dict[str, np.ndarray], Localisation]:
     """The series (Dir, Prox, Rot, phase) as the robot perceives it, and the localisation confusion."""
     est_dir, est_prox = localise(program, readings_of(columns), rng, mode)
     series = {"Dir": est_dir, "Prox": est_prox, "Rot": columns["rot"].astype(int), "phase": columns["phase"]}

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -11,8 +11,10 @@ import bprog
 
 from koala.sim import DIR_VALUES
 from koala.experiment.config import ExperimentConfig
+from koala.experiment.hierarchy.run import HierarchyRuns
 from koala.experiment.prediction import behaviour_answer, prediction_grid
-from koala.experiment.trials import arena_named
+from koala.experiment.results import ExperimentResults, GoalSummary, Localisation
+from koala.experiment.trials import BehaviourRun, arena_named
 
 
 def _pyplot():
@@ -38,9 +40,13 @@ def _saver(plt, folder: Path, written: dict[str, str]):
     return save
 
 
-def draw_figures(folder: Path, maps: dict[str, bprog.Program], results: dict[str, Any],
-                 runs: dict[str, dict[str, Any]], config: ExperimentConfig) -> dict[str, str]:
-    """Write every figure; returns {name: file name relative to the report}. Empty without matplotlib."""
+def draw_figures(folder: Path, maps: dict[str, bprog.Program], results: ExperimentResults,
+                 runs: dict[str, BehaviourRun], hierarchy_runs: HierarchyRuns | None,
+                 config: ExperimentConfig) -> dict[str, str]:
+    """Write every figure (the hierarchy's too, given its runs); returns {name: file relative to the report}.
+
+    Empty without matplotlib.
+    """
     plt = _pyplot()
     if plt is None:
         return {}
@@ -49,11 +55,16 @@ def draw_figures(folder: Path, maps: dict[str, bprog.Program], results: dict[str
 
     save(_fig4(plt, maps["plain"], config), "fig4_prediction")
     save(_fig5(plt, maps["plain"], config), "fig5_behaviour")
-    save(_fig7(plt, results), "fig7_unchanged")
-    save(_turn(plt, results), "turn_to_goal")
-    save(_confusion(plt, results["localisation"]), "localisation_confusion")
+    save(_fig7(plt, results.fig7), "fig7_unchanged")
+    save(_turn(plt, {"Dir as in the paper": results.turn_to_goal, "Dir circular": results.turn_to_goal_circular}),
+         "turn_to_goal")
+    save(_confusion(plt, results.localisation), "localisation_confusion")
     for name, run in runs.items():
         save(_trajectory(plt, name, run), f"trajectory_{name}")
+    if hierarchy_runs is not None and results.hierarchy is not None:
+        from koala.experiment.hierarchy.figures import draw
+
+        draw(plt, results.hierarchy, hierarchy_runs, save)
     return written
 
 
@@ -85,10 +96,10 @@ def _fig5(plt, program: bprog.Program, config: ExperimentConfig):
     return fig
 
 
-def _fig7(plt, results: dict[str, Any]):
-    dts = sorted(int(k) for k in results["fig7"])
+def _fig7(plt, fig7: Mapping[str, float]):
+    dts = sorted(int(k) for k in fig7)
     fig, ax = plt.subplots(figsize=(5, 3.2))
-    ax.plot([d / 100 for d in dts], [results["fig7"][str(d)] for d in dts], "o-", label="this simulation")
+    ax.plot([d / 100 for d in dts], [fig7[str(d)] for d in dts], "o-", label="this simulation")
     ax.plot([1], [0.70], "s", color="tab:red", label="paper: about 70% at 100 ms")
     ax.set_xlabel("dt (x 100 ms)")
     ax.set_ylabel("fraction with Dir'=Dir, Prox'=Prox")
@@ -98,12 +109,13 @@ def _fig7(plt, results: dict[str, Any]):
     return fig
 
 
-def _turn(plt, results: dict[str, Any]):
+def _turn(plt, curves: Mapping[str, Mapping[str, GoalSummary]]):
+    """One curve of success against dt per label."""
     fig, ax = plt.subplots(figsize=(5.5, 3.4))
-    for key, label in (("turn_to_goal", "Dir as in the paper"), ("turn_to_goal_circular", "Dir circular")):
-        dts = sorted(int(k) for k in results[key])
-        rates = np.array([results[key][str(d)]["success"] for d in dts])
-        ci = np.array([results[key][str(d)]["ci95"] for d in dts])
+    for label, by_dt in curves.items():
+        dts = sorted(int(k) for k in by_dt)
+        rates = np.array([by_dt[str(d)].success for d in dts])
+        ci = np.array([by_dt[str(d)].ci95 for d in dts])
         ax.errorbar(dts, rates, yerr=[rates - ci[:, 0], ci[:, 1] - rates], fmt="o-", capsize=3, label=label)
     ax.plot([900], [0.90], "s", color="tab:red", label="paper: about 90% at 900 ms")
     ax.set_xlabel("dt of the learned prediction term (ms)")
@@ -114,8 +126,8 @@ def _turn(plt, results: dict[str, Any]):
     return fig
 
 
-def _confusion(plt, confusion: dict[str, Any]):
-    matrix = np.array(confusion["dir_matrix"], dtype=float)
+def _confusion(plt, confusion: Localisation):
+    matrix = np.array(confusion.dir_matrix, dtype=float)
     matrix /= np.maximum(matrix.sum(axis=1, keepdims=True), 1)
     fig, ax = plt.subplots(figsize=(4.2, 3.6))
     ax.imshow(matrix, cmap="Blues", vmin=0, vmax=1)
@@ -123,37 +135,23 @@ def _confusion(plt, confusion: dict[str, Any]):
     ax.set_yticks(range(12), DIR_VALUES, fontsize=7)
     ax.set_xlabel("localised Dir")
     ax.set_ylabel("true Dir")
-    ax.set_title(f"Localisation during exploration (accuracy {confusion['accuracy']:.0%})", fontsize=9)
+    ax.set_title(f"Localisation during exploration (accuracy {confusion.accuracy:.0%})", fontsize=9)
     return fig
 
 
-def _trajectory(plt, name: str, run: dict[str, Any]):
+def _trajectory(plt, name: str, run: BehaviourRun):
     behaviour_arena = arena_named("ball_room" if name.startswith("ball") else "box_room")
     fig, ax = plt.subplots(figsize=(5, 3.6))
     segments = behaviour_arena.segments
     for start, end in zip(segments.start, segments.end):
         ax.plot([start[0], end[0]], [start[1], end[1]], color="black", lw=2)
-    path = run["trajectory"]
+    path = run.trajectory
     ax.scatter(path[:, 0], path[:, 1], c=np.arange(len(path)), cmap="plasma", s=2)
     ax.plot(path[0, 0], path[0, 1], "go", label="start")
-    if "ball_start" in run:
-        ax.add_patch(plt.Circle(run["ball_start"], 0.1, fill=False, ls="--", color="gray"))
-        ax.add_patch(plt.Circle(run["ball_end"], 0.1, color="tab:orange", alpha=0.7))
+    if run.ball_start is not None:
+        ax.add_patch(plt.Circle(run.ball_start, 0.1, fill=False, ls="--", color="gray"))
+        ax.add_patch(plt.Circle(run.ball_end, 0.1, color="tab:orange", alpha=0.7))
     ax.set_aspect("equal")
-    ax.set_title(f"{name.replace('_', ' ')}: {run['minutes']:.1f} min, {run['collisions']} collisions", fontsize=9)
+    ax.set_title(f"{name.replace('_', ' ')}: {run.minutes:.1f} min, {run.collisions} collisions", fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
     return fig
-
-
-def draw_hierarchy_figures(folder: Path, results: dict[str, Any], runs: dict[str, Any]) -> dict[str, str]:
-    """Phase 5's figures (koala.experiment.hierarchy.figures); empty without matplotlib."""
-    plt = _pyplot()
-    if plt is None:
-        return {}
-    from koala.experiment.hierarchy.figures import draw
-
-    written: dict[str, str] = {}
-    save = _saver(plt, folder, written)
-
-    draw(plt, folder, results, runs, save)
-    return written

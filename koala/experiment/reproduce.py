@@ -2,14 +2,19 @@
 
 Results go to ``OUT/results.json`` and ``OUT/report.md`` with PNG figures;
 the data recorded go to ``OUT/data/`` and the learned maps to
-``OUT/learned/`` so that ``bprog ask`` and the REPL can question them.
+``OUT/learned/`` so that ``bprog ask`` and the REPL can question them. Each
+phase below is one function of the config and the run's generator, called in
+a fixed order (the generator's draws, and so the results, depend on it); the
+run's measures are gathered once into an
+:class:`~koala.experiment.results.ExperimentResults`.
 """
 
 from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict
+from collections.abc import Callable
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,78 +28,130 @@ from koala.progress import Progress
 from koala.recording import CsvRecorder
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.exploration import coverage, learning_series, run_exploration
+from koala.experiment.hierarchy import run_hierarchy
 from koala.experiment.prediction import learn_prediction, paper_literal, records_for, unchanged_fraction
+from koala.experiment.report import write_report
+from koala.experiment.results import (BehaviourSummary, Coverage, ExperimentResults, GoalSummary, Localisation,
+                                      PredictionSettings)
 from koala.experiment.sensor import learn_sensor_model, record_sensor_data
-from koala.experiment.trials import run_behaviour, turn_to_goal, wilson
+from koala.experiment.trials import BehaviourRun, goal_summary, run_behaviour, turn_to_goal
 
 BEHAVIOURS = ("obstacle_avoidance", "wall_following_right", "wall_following_left", "ball_pushing",
               "ball_avoidance", "ball_orbiting")
+KINDS = ("plain", "circular")  # the map with Dir as in the paper, and with Dir circular
+
+Maps = dict[str, bprog.Program]  # by kind
+Bar = Callable[[str, int], Progress]
 
 
-def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None) -> dict[str, Any]:
+def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None) -> ExperimentResults:
     """Run the experiment; write results.json, report.md, figures, data and learned maps under ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     for sub in ("data", "learned", "figures"):
         (out / sub).mkdir(exist_ok=True)
     rng = np.random.default_rng(config.seed)
     started = time.perf_counter()
-    results: dict[str, Any] = {"config": _config_json(config)}
-    bar = lambda label, total: Progress(label, total, enabled=progress)  # noqa: E731
+    bar: Bar = lambda label, total: Progress(label, total, enabled=progress)  # noqa: E731
+    sensed = _sensor_model(config, rng, out, bar)
+    series, localisation = _exploration(config, sensed, rng, out, bar)
+    learned, fig7, records = _prediction_terms(config, series, sensed, bar)
+    main = {kind: learned[kind][config.main_dt_ms] for kind in KINDS}
+    _save_maps(main, out / "learned", config)
+    turn, turn_circular, literal = _turn_to_goal(config, learned, sensed, series, rng, bar)
+    behaviours, behaviours_circular, runs = _behaviours(config, main, rng, out, bar)
+    hierarchy, hierarchy_runs = None, None
+    if config.hierarchy:  # 5. The hierarchy (Section V-B): light map, superposition, abstraction.
+        with bar("hierarchy of maps", 1):
+            hierarchy, hierarchy_runs = run_hierarchy(config, main["plain"], rng, out / "learned")
+    results = ExperimentResults(
+        localisation=localisation, fig7=fig7, records=records,
+        prediction_trimmed={kind: _prediction_settings(program) for kind, program in main.items()},
+        turn_to_goal=turn, turn_to_goal_circular=turn_circular, turn_to_goal_literal=literal,
+        behaviours=behaviours, behaviours_circular=behaviours_circular,
+        coverage=_coverage(config, series, runs["obstacle_avoidance"]), hierarchy=hierarchy,
+        seconds=time.perf_counter() - started)
+    if config.figures:
+        from koala.experiment.figures import draw_figures
 
-    # 1. Sensor model, supervised.
+        with bar("figures", 1):
+            results = replace(results, figures=draw_figures(out / "figures", main, results, runs, hierarchy_runs,
+                                                            config))
+    _write_results(out, config, results)
+    write_report(out / "report.md", results, config)
+    return results
+
+
+def _sensor_model(config: ExperimentConfig, rng: np.random.Generator, out: Path, bar: Bar) -> Maps:
+    """1. The sensor model, supervised: both maps with their 16 sensor terms learned from placements."""
     with bar("sensor model", 1):
         sensor_data = record_sensor_data(config, rng)
         _write_csv(out / "data" / "sensor_placements.csv", sensor_data)
         maps = {"plain": bprog.load(config.map_spec), "circular": bprog.load(config.circular_map_spec)}
-        sensed = {kind: learn_sensor_model(prog, sensor_data) for kind, prog in maps.items()}
+        return {kind: learn_sensor_model(prog, sensor_data) for kind, prog in maps.items()}
 
-    # 2. Random exploration, localised as the robot does.
+
+def _exploration(config: ExperimentConfig, sensed: Maps, rng: np.random.Generator, out: Path, bar: Bar
+                 ) -> tuple[dict[str, np.ndarray], Localisation]:
+    """2. Random exploration, localised as the robot does: the series learned from, and how well it localised."""
     with bar("random exploration", 1):
         log = run_exploration(config, rng, out / "data" / "exploration.csv")
         series, confusion = learning_series(sensed["plain"], log, rng, config.localise)
         _write_csv(out / "data" / "exploration_series.csv", series)
-    results["localisation"] = confusion
-    results["localisation_accuracy"] = confusion["accuracy"]
+    return series, confusion
 
-    # 3. Prediction terms for every dt, and Fig. 7.
-    learned: dict[str, dict[int, bprog.Program]] = {"plain": {}, "circular": {}}
-    results["fig7"] = {}
-    results["records"] = {}
+
+def _prediction_terms(config: ExperimentConfig, series: dict[str, np.ndarray], sensed: Maps, bar: Bar
+                      ) -> tuple[dict[str, dict[int, bprog.Program]], dict[str, float], dict[str, int]]:
+    """3. Prediction terms for every dt (by kind, then dt), and Fig. 7: the unchanged fraction and the records."""
+    learned: dict[str, dict[int, bprog.Program]] = {kind: {} for kind in KINDS}
+    fig7: dict[str, float] = {}
+    counts: dict[str, int] = {}
     with bar("learning prediction terms", len(config.dts_ms)) as b:
         for dt in config.dts_ms:
             records = records_for(series, config.lag_of(dt))
-            results["fig7"][str(dt)] = unchanged_fraction(records)
-            results["records"][str(dt)] = records.rows
+            fig7[str(dt)] = unchanged_fraction(records)
+            counts[str(dt)] = records.rows
             for kind in learned:
                 learned[kind][dt] = learn_prediction(sensed[kind], records)
             b.advance()
-    main = {kind: learned[kind][config.main_dt_ms] for kind in learned}
-    results["prediction_trimmed"] = {kind: _prediction_settings(program) for kind, program in main.items()}
-    _save_maps(main, out / "learned", config)
+    return learned, fig7, counts
 
-    # 4a. Turn to a goal, for every dt, plain and circular Dir; at the main dt also with the paper's literal
-    # estimator (a covariance per cell, no trimming), to show what the specs' tied covariance and trim change.
+
+def _turn_to_goal(config: ExperimentConfig, learned: dict[str, dict[int, bprog.Program]], sensed: Maps,
+                  series: dict[str, np.ndarray], rng: np.random.Generator, bar: Bar
+                  ) -> tuple[dict[str, GoalSummary], dict[str, GoalSummary], dict[str, GoalSummary]]:
+    """4a. Turn to a goal for every dt, plain and circular Dir (by dt); at the main dt also with the paper's literal
+    estimator (a covariance per cell, no trimming; by kind), to show what the specs' tied covariance and trim change.
+    """
     turn = load_behaviour(config.behaviours / "turn_to_goal.yaml")
-    results["turn_to_goal"], results["turn_to_goal_circular"], results["turn_to_goal_literal"] = {}, {}, {}
     trial_seed = rng.integers(1 << 62)
     main_records = records_for(series, config.lag_of(config.main_dt_ms))
     literal = {kind: learn_prediction(paper_literal(sensed[kind]), main_records) for kind in learned}
+    by_dt: dict[str, dict[str, GoalSummary]] = {kind: {} for kind in KINDS}
+    by_kind: dict[str, GoalSummary] = {}
     with bar("turn to goal", 2 * len(config.dts_ms) + 2) as b:
         for dt in config.dts_ms:
-            for kind, key in (("plain", "turn_to_goal"), ("circular", "turn_to_goal_circular")):
+            for kind in KINDS:
                 outcomes = turn_to_goal(learned[kind][dt], turn, config.goals_per_dt, config.goal_period_steps,
                                         np.random.default_rng(trial_seed + dt))  # same goals for both maps
-                results[key][str(dt)] = _goal_summary(outcomes)
+                by_dt[kind][str(dt)] = goal_summary(outcomes)
                 b.advance()
         for kind, program in literal.items():
             outcomes = turn_to_goal(program, turn, config.goals_per_dt, config.goal_period_steps,
                                     np.random.default_rng(trial_seed + config.main_dt_ms))
-            results["turn_to_goal_literal"][kind] = {"dt_ms": config.main_dt_ms, **_goal_summary(outcomes)}
+            by_kind[kind] = goal_summary(outcomes, dt_ms=config.main_dt_ms)
             b.advance()
+    return by_dt["plain"], by_dt["circular"], by_kind
 
-    # 4b. Behaviours with translation, on the maps learned at the main dt (same start and seed for both).
-    results["behaviours"], results["behaviours_circular"] = {}, {}
-    runs: dict[str, dict[str, Any]] = {}
+
+def _behaviours(config: ExperimentConfig, main: Maps, rng: np.random.Generator, out: Path, bar: Bar
+                ) -> tuple[dict[str, BehaviourSummary], dict[str, BehaviourSummary], dict[str, BehaviourRun]]:
+    """4b. Behaviours with translation, on the maps learned at the main dt (same start and seed for both kinds).
+
+    Returns the summaries with Dir as in the paper and circular, and the plain map's runs (logged to ``data/``).
+    """
+    summaries: dict[str, dict[str, BehaviourSummary]] = {kind: {} for kind in KINDS}
+    runs: dict[str, BehaviourRun] = {}
     with bar("behaviours", 2 * len(BEHAVIOURS)) as b:
         for name in BEHAVIOURS:
             behaviour = load_behaviour(config.behaviours / f"{name}.yaml")
@@ -103,76 +160,39 @@ def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None)
             with CsvRecorder(out / "data" / f"{name}.csv") as csv:
                 run = run_behaviour(main["plain"], behaviour, steps, np.random.default_rng(seed), recorder=csv)
             runs[name] = run
-            results["behaviours"][name] = _behaviour_summary(run)
+            summaries["plain"][name] = run.summary()
             b.advance()
             circular = run_behaviour(main["circular"], behaviour, steps, np.random.default_rng(seed))
-            results["behaviours_circular"][name] = _behaviour_summary(circular)
+            summaries["circular"][name] = circular.summary()
             b.advance()
+    return summaries["plain"], summaries["circular"], runs
 
-    # 4c. Coverage of the sensorimotor space: random exploration vs obstacle avoidance.
-    oa = runs["obstacle_avoidance"]["columns"]
+
+def _coverage(config: ExperimentConfig, series: dict[str, np.ndarray], avoidance: BehaviourRun) -> Coverage:
+    """4c. Coverage of the sensorimotor space: random exploration vs obstacle avoidance."""
+    oa = avoidance.columns
     steps = min(config.coverage_steps, len(oa["rot"]))
     phase0 = series["phase"] == 0
-    results["coverage"] = {
-        "random": coverage(series["Dir"][phase0], series["Prox"][phase0], series["Rot"][phase0]),
-        "random_all_phases": coverage(series["Dir"], series["Prox"], series["Rot"]),
-        "obstacle_avoidance": coverage(oa["est_dir"][:steps], oa["est_prox"][:steps], oa["rot"][:steps]),
-        "minutes": steps * 0.1 / 60,
-    }
-    # 5. The hierarchy (Section V-B): light map, superposition, abstraction.
-    hierarchy_runs: dict[str, Any] = {}
-    if config.hierarchy:
-        from koala.experiment.hierarchy import run_hierarchy
-
-        with bar("hierarchy of maps", 1):
-            hierarchy, hierarchy_runs = run_hierarchy(config, main["plain"], rng, out / "learned")
-        results.update(hierarchy)
-    results["seconds"] = time.perf_counter() - started
-
-    figures: dict[str, str] = {}
-    if config.figures:
-        from koala.experiment.figures import draw_figures
-
-        with bar("figures", 1):
-            figures = draw_figures(out / "figures", main, results, runs, config)
-            if hierarchy_runs:
-                from koala.experiment.figures import draw_hierarchy_figures
-
-                figures.update(draw_hierarchy_figures(out / "figures", results, hierarchy_runs))
-    results["figures"] = figures
-    from koala.experiment.report import write_report
-
-    (out / "results.json").write_text(json.dumps(results, indent=2, default=_plain) + "\n")
-    write_report(out / "report.md", results, config)
-    return results
+    return Coverage(
+        random=coverage(series["Dir"][phase0], series["Prox"][phase0], series["Rot"][phase0]),
+        random_all_phases=coverage(series["Dir"], series["Prox"], series["Rot"]),
+        obstacle_avoidance=coverage(oa["est_dir"][:steps], oa["est_prox"][:steps], oa["rot"][:steps]),
+        minutes=steps * 0.1 / 60,
+    )
 
 
-def _goal_summary(outcomes) -> dict[str, Any]:
-    n = len(outcomes)
-    held = sum(o.held for o in outcomes)
-    reached = sum(o.reached for o in outcomes)
-    low, high = wilson(held, n)
-    times = [o.steps_to_reach for o in outcomes if o.reached]
-    by_prox = {str(p): [o.held for o in outcomes if o.prox == p] for p in sorted({o.prox for o in outcomes
-                                                                                   if o.prox is not None})}
-    return {"success": held / n if n else 0.0, "goals": n, "ci95": [low, high], "reached": reached / n if n else 0.0,
-            "median_seconds_to_reach": float(np.median(times)) * 0.1 if times else None,
-            "success_by_prox": {p: sum(h) / len(h) for p, h in by_prox.items()},
-            "failures": [[o.start, o.goal] for o in outcomes if not o.held][:20]}
-
-
-def _prediction_settings(program: bprog.Program) -> dict[str, Any]:
+def _prediction_settings(program: bprog.Program) -> PredictionSettings:
     """How the prediction term was learned, and how many records its ``trim`` left out, of how many."""
     provenance = program.terms[find_term(program, "Dir_next")].provenance
     config = provenance.config
-    return {"trimmed": provenance.trimmed, "records": int(provenance.cell_counts.sum()),
-            "settings": config.describe(), "covariance": config.covariance, "trim": dict(config.trim),
-            "unseen": config.unseen, "pool": list(config.pool)}
+    return PredictionSettings(trimmed=provenance.trimmed, records=int(provenance.cell_counts.sum()),
+                              settings=config.describe(), covariance=config.covariance, trim=dict(config.trim),
+                              unseen=config.unseen, pool=tuple(config.pool))
 
 
-def _behaviour_summary(run: dict[str, Any]) -> dict[str, Any]:
-    keys = ("minutes", "collisions", "collisions_per_min", "at_intended_location", "ball_pushed_m")
-    return {k: run[k] for k in keys if k in run}
+def _write_results(out: Path, config: ExperimentConfig, measured: ExperimentResults) -> None:
+    results = measured.to_json(_config_json(config))
+    (out / "results.json").write_text(json.dumps(results, indent=2, default=_plain) + "\n")
 
 
 def _save_maps(main: dict[str, bprog.Program], folder: Path, config: ExperimentConfig) -> None:

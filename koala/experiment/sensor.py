@@ -18,6 +18,7 @@ from bprog import learn
 from koala.errors import PlacementError
 from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator
 from koala.experiment.config import ExperimentConfig
+from koala.experiment.results import Localisation
 
 SENSORS = tuple(f"Px{i}" for i in range(16))
 LOCATIONS = tuple((d, p) for d in DIR_VALUES for p in PROX_VALUES)  # row-major as the map's P(Dir Prox)
@@ -76,7 +77,7 @@ def draw_rows(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.minimum((cumulative < u).sum(axis=1), probs.shape[1] - 1)
 
 
-def confusion(true_dir, true_prox, est_dir, est_prox) -> dict[str, object]:
+def confusion(true_dir, true_prox, est_dir, est_prox) -> Localisation:
     """Confusion matrices of Dir (12 x 12) and Prox (3 x 3), rows = truth, and the accuracies."""
     dirs = list(DIR_VALUES)
     cd = np.zeros((12, 12), dtype=int)
@@ -85,12 +86,12 @@ def confusion(true_dir, true_prox, est_dir, est_prox) -> dict[str, object]:
     np.add.at(cp, (np.asarray(true_prox), np.asarray(est_prox)), 1)
     both = float(np.mean((np.asarray(true_dir) == est_dir) & (np.asarray(true_prox) == est_prox)))
     near = np.abs(((np.asarray(est_dir) - np.asarray(true_dir) + 6) % 12) - 6) <= 1
-    return {
-        "accuracy": both,
-        "dir_accuracy": float(np.trace(cd) / cd.sum()),
-        "prox_accuracy": float(np.trace(cp) / cp.sum()),
-        "dir_within_one": float(np.mean(near)),
-        "dir_matrix": cd.tolist(),
-        "prox_matrix": cp.tolist(),
-        "samples": int(cd.sum()),
-    }
+    return Localisation(
+        accuracy=both,
+        dir_accuracy=float(np.trace(cd) / cd.sum()),
+        prox_accuracy=float(np.trace(cp) / cp.sum()),
+        dir_within_one=float(np.mean(near)),
+        dir_matrix=tuple(map(tuple, cd.tolist())),
+        prox_matrix=tuple(map(tuple, cp.tolist())),
+        samples=int(cd.sum()),
+    )

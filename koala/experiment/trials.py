@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 
@@ -22,6 +22,7 @@ from koala.firmware import SimulatedKoala
 from koala.recording import MemoryRecorder, Recorder, TeeRecorder
 from koala.robot import KoalaRobot
 from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator, ground_truth_columns
+from koala.experiment.results import BehaviourSummary, GoalSummary
 
 ARENAS: dict[str, Callable[[], Arena]] = {
     "single_wall": Arena.single_wall,
@@ -116,6 +117,22 @@ def _goals_at(program: bprog.Program, behaviour: Behaviour, prox: int, goals: in
     return [replace(judge_window(dirs[k * period:(k + 1) * period], schedule[k]), prox=prox) for k in range(goals)]
 
 
+def goal_summary(outcomes: list[GoalOutcome], dt_ms: int | None = None) -> GoalSummary:
+    """The share of goals reached and held (95% Wilson interval), by placement, and the first failures."""
+    n = len(outcomes)
+    held = sum(o.held for o in outcomes)
+    reached = sum(o.reached for o in outcomes)
+    low, high = wilson(held, n)
+    times = [o.steps_to_reach for o in outcomes if o.reached]
+    by_prox = {str(p): [o.held for o in outcomes if o.prox == p] for p in sorted({o.prox for o in outcomes
+                                                                                   if o.prox is not None})}
+    return GoalSummary(dt_ms=dt_ms, success=held / n if n else 0.0, goals=n, ci95=(low, high),
+                       reached=reached / n if n else 0.0,
+                       median_seconds_to_reach=float(np.median(times)) * 0.1 if times else None,
+                       success_by_prox={p: sum(h) / len(h) for p, h in by_prox.items()},
+                       failures=tuple((o.start, o.goal) for o in outcomes if not o.held)[:20])
+
+
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
     """The Wilson score interval of a success rate (95% by default)."""
     if n == 0:
@@ -169,29 +186,45 @@ def default_start(sim: Simulator, rng: np.random.Generator) -> None:
         random_start(sim, rng)
 
 
+@dataclass(frozen=True)
+class BehaviourRun:
+    """One measured run of a behaviour: its records, trajectory and, in an arena with a ball, where the ball went."""
+
+    minutes: float
+    collisions: int
+    collisions_per_min: float
+    at_intended_location: float
+    columns: dict[str, np.ndarray]
+    ball_start: tuple[float, float] | None = None
+    ball_end: tuple[float, float] | None = None
+
+    @property
+    def trajectory(self) -> np.ndarray:
+        """The true (x, y) at every step, (steps, 2)."""
+        return np.stack([self.columns["x"], self.columns["y"]], axis=1)
+
+    @property
+    def ball_pushed_m(self) -> float | None:
+        return None if self.ball_start is None else float(math.dist(self.ball_start, self.ball_end))
+
+    def summary(self) -> BehaviourSummary:
+        return BehaviourSummary(self.minutes, self.collisions, self.collisions_per_min, self.at_intended_location,
+                                self.ball_pushed_m)
+
+
 def run_behaviour(program: bprog.Program, behaviour: Behaviour, steps: int, rng: np.random.Generator,
                   arena: Arena | None = None, start: Callable[[Simulator], None] | None = None,
-                  recorder: Recorder | None = None) -> dict[str, Any]:
+                  recorder: Recorder | None = None) -> BehaviourRun:
     """Run a behaviour and measure it: collisions per minute, time at the intended location, trajectory."""
     sim = Simulator(arena or arena_named(behaviour.arena), rng=rng.spawn(1)[0])
     (start or (lambda s: default_start(s, rng)))(sim)
     ball_start = sim.ball
     columns = run_policy(sim, behaviour.policy(program, rng), steps, recorder)
     minutes = steps * 0.1 / 60
-    intended = intended_fraction(behaviour, columns)
-    result: dict[str, Any] = {
-        "minutes": minutes,
-        "collisions": int(sim.collisions),
-        "collisions_per_min": sim.collisions / minutes if minutes else 0.0,
-        "at_intended_location": intended,
-        "trajectory": np.stack([columns["x"], columns["y"]], axis=1),
-        "columns": columns,
-    }
-    if ball_start is not None:
-        result["ball_start"] = ball_start
-        result["ball_end"] = sim.ball
-        result["ball_pushed_m"] = float(math.dist(ball_start, sim.ball))
-    return result
+    return BehaviourRun(minutes=minutes, collisions=int(sim.collisions),
+                        collisions_per_min=sim.collisions / minutes if minutes else 0.0,
+                        at_intended_location=intended_fraction(behaviour, columns), columns=columns,
+                        ball_start=ball_start, ball_end=sim.ball if ball_start is not None else None)
 
 
 def intended_fraction(behaviour: Behaviour, columns: dict[str, np.ndarray]) -> float:

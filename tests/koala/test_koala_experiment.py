@@ -41,10 +41,10 @@ def test_behaviour_answers_match_fig5(learned_koala):
 
 def test_localisation_is_precise_enough(learned_koala):
     confusion = learned_koala["plain_confusion"]
-    assert confusion["accuracy"] > 0.8
-    assert confusion["dir_within_one"] > 0.97
-    assert confusion["prox_accuracy"] > 0.95
-    assert sum(map(sum, confusion["dir_matrix"])) == confusion["samples"] == len(learned_koala["log"]["rot"])
+    assert confusion.accuracy > 0.8
+    assert confusion.dir_within_one > 0.97
+    assert confusion.prox_accuracy > 0.95
+    assert sum(map(sum, confusion.dir_matrix)) == confusion.samples == len(learned_koala["log"]["rot"])
 
 
 def test_unchanged_fraction_falls_with_dt(learned_koala):
@@ -103,7 +103,7 @@ def test_wilson_interval():
 
 
 def test_reproduce_end_to_end(tmp_path):
-    from koala.experiment.reproduce import reproduce
+    from koala.experiment.reproduce import _plain, reproduce
 
     config = replace(quick(ExperimentConfig(seed=3)), exploration_steps=600, dts_ms=(300, 900), goals_per_dt=4,
                      behaviour_steps=120, ball_steps=60, coverage_steps=120,
@@ -111,6 +111,18 @@ def test_reproduce_end_to_end(tmp_path):
                      wall_light_steps=100, place_runs=2, place_steps_per_run=2, abstract_trials=2, abstract_steps=2)
     results = reproduce(config, tmp_path, progress=False)
     saved = json.loads((tmp_path / "results.json").read_text())
+    # results.json is the frozen results object, key for key and in the file's order
+    assert (tmp_path / "results.json").read_text() == json.dumps(results.to_json(saved["config"]), indent=2,
+                                                                  default=_plain) + "\n"
+    assert list(saved) == ["config", "localisation", "localisation_accuracy", "fig7", "records", "prediction_trimmed",
+                           "turn_to_goal", "turn_to_goal_circular", "turn_to_goal_literal", "behaviours",
+                           "behaviours_circular", "coverage", "superposition", "abstraction", "seconds", "figures"]
+    assert list(saved["turn_to_goal"]["900"]) == ["success", "goals", "ci95", "reached", "median_seconds_to_reach",
+                                                  "success_by_prox", "failures"]  # dt_ms only where the key is no dt
+    assert list(saved["turn_to_goal_literal"]["plain"])[0] == "dt_ms"
+    assert "ball_pushed_m" not in saved["behaviours"]["obstacle_avoidance"]  # no ball in that arena
+    with pytest.raises(AttributeError):
+        results.coverage.random = 1.0  # frozen
     assert set(saved["fig7"]) == {"300", "900"} and all(0 <= v <= 1 for v in saved["fig7"].values())
     for key in ("turn_to_goal", "turn_to_goal_circular"):
         for dt in ("300", "900"):
@@ -138,7 +150,7 @@ def test_reproduce_end_to_end(tmp_path):
     assert "| turn to a goal at dt = 900 ms | roughly 90% |" in report
     assert "| the paper: a covariance per cell, no trim |" in report
     assert "18.8%" in report
-    for figure in results["figures"].values():
+    for figure in results.figures.values():
         assert (tmp_path / figure).stat().st_size > 1000
     assert (tmp_path / "learned" / "proximity_map.yaml").exists()
     assert (tmp_path / "data" / "exploration.csv").read_text().count("\n") == 3 * 600 + 1
@@ -180,10 +192,15 @@ def test_cli_errors_are_one_line(args, message, tmp_path):
 
 def test_report_says_whether_two_rates_can_be_told_apart():
     from koala.experiment.report import _overlap
+    from koala.experiment.results import GoalSummary
 
-    assert "do not overlap" in _overlap({"ci95": [0.50, 0.69]}, {"ci95": [0.70, 0.90]})
-    assert "cannot tell" in _overlap({"ci95": [0.50, 0.70]}, {"ci95": [0.70, 0.90]})  # touching counts
-    assert "cannot tell" in _overlap({"ci95": [0.80, 0.95]}, {"ci95": [0.60, 0.85]})
+    def rate(low: float, high: float) -> GoalSummary:
+        return GoalSummary(success=(low + high) / 2, goals=10, ci95=(low, high), reached=1.0,
+                           median_seconds_to_reach=None, success_by_prox={}, failures=())
+
+    assert "do not overlap" in _overlap(rate(0.50, 0.69), rate(0.70, 0.90))
+    assert "cannot tell" in _overlap(rate(0.50, 0.70), rate(0.70, 0.90))  # touching counts
+    assert "cannot tell" in _overlap(rate(0.80, 0.95), rate(0.60, 0.85))
 
 
 def test_the_experiments_own_faults_are_koala_errors():

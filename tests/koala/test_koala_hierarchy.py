@@ -137,17 +137,17 @@ def test_the_hierarchy_phase_end_to_end(learned_koala, tmp_path):
                      place_run_steps=40, abstract_trials=2, abstract_steps=2)
     learned_koala["plain"].save(tmp_path / "proximity_map.yaml")
     results, runs = run_hierarchy(config, learned_koala["plain"], np.random.default_rng(5), tmp_path)
-    sup, ab = results["superposition"], results["abstraction"]
-    assert set(sup["reach_lamp"]) == {"phototaxis", "photophobia", "obstacle_avoidance", "phototaxis_avoiding"}
-    for s in sup["reach_lamp"].values():
-        assert 0 <= s["success"] <= 1 and s["ci95"][0] <= s["success"] <= s["ci95"][1] and s["trials"] == 2
-    assert all(0 <= s["near_wall_light_left"] <= 1 for s in sup["wall_light_left"].values())
-    assert 0 <= ab["localisation"]["accuracy"] <= 1 and ab["transitions"] == 6
-    assert set(ab["reach_lamp"]) == {"best", "uniform"} and set(ab["choice_for_lamp"]) == {"lamp", "wall", "open"}
-    assert sup["light_map"]["lags"]["1"]["records"] >= sup["light_map"]["lags"]["9"]["records"]
-    assert (tmp_path / "light_map.yaml").exists() and sup["saved"]["superposition"] == "learned/superposition.yaml"
+    sup, ab = results.superposition, results.abstraction
+    assert set(sup.reach_lamp) == {"phototaxis", "photophobia", "obstacle_avoidance", "phototaxis_avoiding"}
+    for s in sup.reach_lamp.values():
+        assert 0 <= s.success <= 1 and s.ci95[0] <= s.success <= s.ci95[1] and s.trials == 2
+    assert all(0 <= s.near_wall_light_left <= 1 for s in sup.wall_light_left.values())
+    assert 0 <= ab.localisation.accuracy <= 1 and ab.transitions == 6
+    assert set(ab.reach_lamp) == {"best", "uniform"} and set(ab.choice_for_lamp) == {"lamp", "wall", "open"}
+    assert sup.light_map.lags["1"].records >= sup.light_map.lags["9"].records
+    assert (tmp_path / "light_map.yaml").exists() and sup.saved["superposition"] == "learned/superposition.yaml"
     again = bprog.load(tmp_path / "superposition.yaml")
     q = "P(Rot | Dir=0 Prox=1 LightDir=2 Dir_next=-5 Prox_next=0 LightDir_next=0)"
     light = bprog.load(tmp_path / "light_map.yaml")
     assert np.allclose(again.ask(q).probs, superpose_maps(learned_koala["plain"], light).ask(q).probs, atol=1e-9)
-    assert len(runs["abstract_runs"]["trials"]) == 2
+    assert len(runs.abstract_trials["best"]) == 2

@@ -6,8 +6,9 @@
 3. an abstraction over maps of three parts of the arena (:mod:`.places`) and an abstract behaviour that drives
    the robot to a chosen part.
 
-:func:`run_hierarchy` runs all three and returns ``{"superposition": ..., "abstraction": ...}`` plus what the
-figures need.
+:func:`run_hierarchy` runs all three and returns their results (a :class:`~koala.experiment.results.Hierarchy`)
+and what the figures draw (:class:`~koala.experiment.hierarchy.run.HierarchyRuns`); :mod:`.report` writes the
+report's section 7 from the results, :mod:`.figures` the figures.
 """
 
 from koala.experiment.hierarchy.run import run_hierarchy

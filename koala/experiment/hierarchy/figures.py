@@ -2,25 +2,25 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any
+from collections.abc import Mapping
 
 import numpy as np
 
 from koala.experiment.hierarchy.light import lamp_arena
+from koala.experiment.hierarchy.run import HierarchyRuns
+from koala.experiment.results import Hierarchy, Part
 
 
-def draw(plt, folder: Path, results: dict[str, Any], runs: dict[str, Any], save) -> None:
+def draw(plt, results: Hierarchy, runs: HierarchyRuns, save) -> None:
     """Write the three figures through ``save(fig, name)``."""
-    reach = results["superposition"]["reach_m"]
-    save(_paths(plt, runs["lamp_paths"], results["superposition"]["reach_lamp"], reach, 3,
+    sup = results.superposition
+    save(_paths(plt, runs.lamp_paths, sup.reach_lamp, sup.reach_m, 3,
                 "reach the lamp: {name} ({success:.0%} of {trials})"), "hierarchy_reach_lamp")
-    walls = {k: [v] for k, v in runs["wall_paths"].items()}
-    save(_paths(plt, walls, results["superposition"]["wall_light_left"], None, 1,
+    walls = {k: [v] for k, v in runs.wall_paths.items()}
+    save(_paths(plt, walls, sup.wall_light_left, None, 1,
                 "{name}: near a wall, light on the left {near_wall_light_left:.0%}"), "hierarchy_wall_light")
-    trials = runs["abstract_runs"]["trials"]
-    abstract = {"abstract behaviour to the lamp": [t["path"] for t in trials[:4]]}
-    summary = results["abstraction"]["reach_lamp"]["best"]
+    abstract = {"abstract behaviour to the lamp": [t.path for t in runs.abstract_trials["best"][:4]]}
+    summary = results.abstraction.reach_lamp["best"]
     save(_paths(plt, abstract, {"abstract behaviour to the lamp": summary}, 0.5, 4,
                 "{name}: {success:.0%} of {trials} (4 shown)"), "hierarchy_abstraction")
 
@@ -40,7 +40,7 @@ def _arena(ax, reach: float | None) -> None:
     ax.set_yticks([])
 
 
-def _paths(plt, paths: dict[str, list[np.ndarray]], summary: dict[str, Any], reach: float | None, shown: int,
+def _paths(plt, paths: dict[str, list[np.ndarray]], summary: Mapping[str, Part], reach: float | None, shown: int,
            title: str):
     names = list(paths)
     fig, axes = plt.subplots(1, len(names), figsize=(3.6 * len(names), 2.9), squeeze=False)
@@ -49,6 +49,6 @@ def _paths(plt, paths: dict[str, list[np.ndarray]], summary: dict[str, Any], rea
         for k, path in enumerate(paths[name][:shown]):
             ax.plot(path[:, 0], path[:, 1], lw=1, color=f"C{k}")
             ax.plot(path[0, 0], path[0, 1], "o", color=f"C{k}", markersize=4)
-        fields = {k: v for k, v in summary.get(name, {}).items() if isinstance(v, (int, float))}
+        fields = {k: v for k, v in summary[name].to_json().items() if isinstance(v, (int, float))}
         ax.set_title(title.format(name=name.replace("_", " "), **fields), fontsize=8)
     return fig

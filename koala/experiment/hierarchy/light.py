@@ -28,6 +28,7 @@ from koala.behaviour import Behaviour, BehaviourPolicy
 from koala.errors import ArenaError
 from koala.sim import Arena, Box, Light, Simulator
 from koala.sim.location import clockwise_bearing, dir_of_bearing
+from koala.experiment.results import LightLocalisation
 from koala.experiment.sensor import draw_rows
 from koala.experiment.trials import random_start, run_policy
 
@@ -144,7 +145,7 @@ def learn_light_prediction(program: bprog.Program, records: Data) -> bprog.Progr
     return learn(program, records, terms=["LightDir_next"])
 
 
-def localisation_accuracy(estimated: np.ndarray, truth: np.ndarray) -> dict[str, float]:
+def localisation_accuracy(estimated: np.ndarray, truth: np.ndarray) -> LightLocalisation:
     off = np.abs(((estimated - truth + 6) % 12) - 6)
-    return {"accuracy": float(np.mean(off == 0)), "within_one": float(np.mean(off <= 1)),
-            "samples": int(len(truth))}
+    return LightLocalisation(accuracy=float(np.mean(off == 0)), within_one=float(np.mean(off <= 1)),
+                             samples=int(len(truth)))

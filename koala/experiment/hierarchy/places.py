@@ -16,7 +16,8 @@ fixed time, and repeats until it believes it is there; it succeeds if the ground
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from dataclasses import dataclass
+from typing import Mapping
 
 import numpy as np
 
@@ -28,6 +29,7 @@ from koala.sim import Simulator
 from koala.experiment.config import SPECS, ExperimentConfig
 from koala.experiment.hierarchy.light import AMBIENT, UNDER_LAMP_M, ReadingAmbient, lamp_arena, lamp_distance, observe_light
 from koala.experiment.hierarchy.superposed import west_start
+from koala.experiment.results import Abstraction, AbstractTrials, PlaceLocalisation
 from koala.experiment.sensor import SENSORS
 from koala.experiment.trials import random_start, run_policy, wilson
 
@@ -72,15 +74,15 @@ class PlaceLocaliser:
         return PLACES[int(np.argmax(self.probs(sim)))]
 
 
-def accuracy(localiser: PlaceLocaliser, columns: Mapping[str, np.ndarray]) -> dict[str, Any]:
+def accuracy(localiser: PlaceLocaliser, columns: Mapping[str, np.ndarray]) -> PlaceLocalisation:
     """Localisation of the place on recorded readings against the true place (a confusion matrix)."""
     batch = {f"Px{i}": columns[f"px{i}"].astype(np.int64) for i in range(16)}
     batch.update({f"Amb{i}": columns[f"amb{i}"].astype(np.int64) for i in range(16)})
     best = np.array(PLACES)[localiser.question.batch(batch).argmax(axis=1)]
     truth = place_labels(columns)
-    matrix = [[int(np.sum((truth == t) & (best == e))) for e in PLACES] for t in PLACES]
-    return {"accuracy": float(np.mean(best == truth)), "matrix": matrix, "places": list(PLACES),
-            "samples": int(len(truth))}
+    matrix = tuple(tuple(int(np.sum((truth == t) & (best == e))) for e in PLACES) for t in PLACES)
+    return PlaceLocalisation(accuracy=float(np.mean(best == truth)), matrix=matrix, places=PLACES,
+                             samples=int(len(truth)))
 
 
 class Executor:
@@ -117,8 +119,22 @@ def explore_places(executor: Executor, localiser: PlaceLocaliser, runs: int, per
             "true_place_next": table[:, 4].astype(str)}
 
 
+@dataclass(frozen=True)
+class PlaceTrial:
+    """One trial of the abstract behaviour: the places localised, the behaviours run, where it really ended."""
+
+    places: tuple[str, ...]
+    behaviours: tuple[str, ...]
+    believed: bool  # the robot localises itself at the target
+    success: bool  # and the ground truth agrees
+    true_end: str
+    abstract_steps: int
+    collisions: int
+    path: np.ndarray  # the true (x, y), (steps, 2)
+
+
 def reach_place(program: bprog.Program, executor: Executor, localiser: PlaceLocaliser, target: str,
-                max_steps: int, seed: int, choose: str = "best") -> dict[str, Any]:
+                max_steps: int, seed: int, choose: str = "best") -> PlaceTrial:
     """One trial of the abstract behaviour to ``target`` from a west start (``choose``: best, or uniform)."""
     start_rng, run_rng = np.random.default_rng(seed).spawn(2)
     sim = Simulator(lamp_arena(), rng=np.random.default_rng(seed + 1))
@@ -137,15 +153,15 @@ def reach_place(program: bprog.Program, executor: Executor, localiser: PlaceLoca
         places.append(localiser(sim))
     true_end = place_of(lamp_distance(sim), sim.ground_truth().prox)
     believed = places[-1] == target
-    return {"places": places, "behaviours": chosen, "believed": believed, "success": believed and true_end == target,
-            "true_end": true_end, "abstract_steps": len(chosen), "collisions": int(sim.collisions),
-            "path": np.concatenate(path)}
+    return PlaceTrial(places=tuple(places), behaviours=tuple(chosen), believed=believed,
+                      success=believed and true_end == target, true_end=true_end, abstract_steps=len(chosen),
+                      collisions=int(sim.collisions), path=np.concatenate(path))
 
 
 def run_abstraction(config: ExperimentConfig, proximity: bprog.Program, light: bprog.Program,
                     both: bprog.Program, rng: np.random.Generator, data: Mapping[str, np.ndarray]
-                    ) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Learn the places map, count its transitions, run the abstract behaviour to the lamp; results and runs.
+                    ) -> tuple[Abstraction, dict[str, list[PlaceTrial]]]:
+    """Learn the places map, count its transitions, run the abstract behaviour to the lamp; results and trials.
 
     ``data`` are the light map's recorded columns (readings, ground truth): the places' sub-maps learn from them.
     """
@@ -160,31 +176,31 @@ def run_abstraction(config: ExperimentConfig, proximity: bprog.Program, light: b
     seed = int(rng.integers(1 << 30))
     trials = {kind: [reach_place(learned, executor, localiser, "lamp", config.abstract_steps, seed + 1000 * k, kind)
                      for k in range(config.abstract_trials)] for kind in ("best", "uniform")}
-    results = {
-        "places": list(PLACES), "lamp_m": LAMP_M, "localisation": accuracy(localiser, data),
-        "transitions": len(transitions["Place"]), "seconds_per_abstract_step": config.place_run_steps * 0.1,
-        "transition_localisation_agreement": float(np.mean(transitions["Place_next"] == transitions["true_place_next"])),
-        "prediction": _prediction_table(learned),
-        "choice_for_lamp": {p: str(learned.question(["Behaviour"], ["Place", "Place_next"])(
+    results = Abstraction(
+        places=PLACES, lamp_m=LAMP_M, localisation=accuracy(localiser, data),
+        transitions=len(transitions["Place"]), seconds_per_abstract_step=config.place_run_steps * 0.1,
+        transition_localisation_agreement=float(np.mean(transitions["Place_next"] == transitions["true_place_next"])),
+        prediction=_prediction_table(learned),
+        choice_for_lamp={p: str(learned.question(["Behaviour"], ["Place", "Place_next"])(
             Place=p, Place_next="lamp").best()) for p in PLACES},
-        "reach_lamp": {kind: _trial_summary(runs) for kind, runs in trials.items()},
-    }
-    return results, {"trials": trials["best"], "uniform_trials": trials["uniform"]}
+        reach_lamp={kind: _trial_summary(runs) for kind, runs in trials.items()},
+    )
+    return results, trials
 
 
-def _prediction_table(program: bprog.Program) -> dict[str, dict[str, list[float]]]:
+def _prediction_table(program: bprog.Program) -> dict[str, dict[str, tuple[float, ...]]]:
     question = program.question(["Place_next"], ["Behaviour", "Place"])
-    return {b: {p: question(Behaviour=b, Place=p).probs.tolist() for p in PLACES}
+    return {b: {p: tuple(question(Behaviour=b, Place=p).probs.tolist()) for p in PLACES}
             for b in program.variable("Behaviour").values}
 
 
-def _trial_summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
+def _trial_summary(runs: list[PlaceTrial]) -> AbstractTrials:
     n = len(runs)
-    wins = sum(r["success"] for r in runs)
+    wins = sum(r.success for r in runs)
     low, high = wilson(wins, n)
-    steps = [r["abstract_steps"] for r in runs if r["success"]]
-    return {"trials": n, "success": wins / n if n else 0.0, "ci95": [low, high],
-            "believed": sum(r["believed"] for r in runs) / n if n else 0.0,
-            "median_abstract_steps": float(np.median(steps)) if steps else None,
-            "collisions": sum(r["collisions"] for r in runs),
-            "sequences": [" ".join(r["places"]) for r in runs][:10]}
+    steps = [r.abstract_steps for r in runs if r.success]
+    return AbstractTrials(trials=n, success=wins / n if n else 0.0, ci95=(low, high),
+                          believed=sum(r.believed for r in runs) / n if n else 0.0,
+                          median_abstract_steps=float(np.median(steps)) if steps else None,
+                          collisions=sum(r.collisions for r in runs),
+                          sequences=tuple(" ".join(r.places) for r in runs)[:10])

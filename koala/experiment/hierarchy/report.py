@@ -1,41 +1,66 @@
-"""The report's section on the hierarchy: light map, superposition, abstraction, with honest comparisons."""
+"""The report's section on the hierarchy: light map, superposition, abstraction, with honest comparisons.
+
+Each part is a small function of the phase's :class:`~koala.experiment.results.Hierarchy` returning its
+lines; the report puts a blank line between them.
+"""
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+
+from koala.experiment.results import Abstraction, AbstractTrials, Hierarchy, LampSummary, Superposition
+
+Figure = Callable[[str, str], str]  # (figure name, alt text) -> the Markdown line that shows it
+MAP_OF = {"phototaxis": "light", "photophobia": "light", "obstacle_avoidance": "proximity",
+          "phototaxis_avoiding": "superposition"}  # the map each lamp contender runs on
 
 
 def _pct(x: float | None) -> str:
     return "n/a" if x is None else f"{100 * x:.1f}%"
 
 
-def _ci(s: dict[str, Any]) -> str:
-    return f"{_pct(s['success'])} ({_pct(s['ci95'][0])}–{_pct(s['ci95'][1])})"
+def _ci(s: LampSummary | AbstractTrials) -> str:
+    return f"{_pct(s.success)} ({_pct(s.ci95[0])}–{_pct(s.ci95[1])})"
 
 
 def _secs(x: float | None) -> str:
     return "—" if x is None else f"{x:.1f}"
 
 
-def hierarchy_lines(r: dict[str, Any], fig: Callable[[str, str], str]) -> list[str]:
-    sup, ab = r["superposition"], r["abstraction"]
-    lm = sup["light_map"]
-    loc = lm["localisation"]
-    lines = [
+def _probs(p: tuple[float, ...]) -> str:
+    return ", ".join(f"{x:.2f}" for x in p)
+
+
+def hierarchy_sections(h: Hierarchy, fig: Figure) -> list[list[str]]:
+    """Section 7 of the report, part by part."""
+    sup, ab = h.superposition, h.abstraction
+    return [_intro(), _light_map(sup), _reach_lamp(sup, fig), _wall_light(sup, fig), _abstraction(ab, fig)]
+
+
+def _intro() -> list[str]:
+    return [
         "## 7. The hierarchy of maps (Section V-B, beyond the paper)",
         "",
         "The paper ends by announcing this experiment; it reports no numbers for it, so there is nothing to compare "
         "with but the single-map behaviours, run from the same seeded starts.",
-        "",
+    ]
+
+
+def _light_map(sup: Superposition) -> list[str]:
+    lm = sup.light_map
+    rows = [f"| {lag}{' (used)' if int(lag) == lm.lag else ''} | {row.records} | {_pct(row.phototaxis_agreement)} |"
+            for lag, row in lm.lags.items()]
+    ans = lm.answers
+    return [
         "### The light map",
         "",
-        f"The robot ran the learned obstacle avoidance for {lm['minutes']:.1f} simulated minutes ({lm['runs']} runs, "
-        f"one lamp position each, {lm['collisions_during_data']} collisions) in the lamp room with a box, reading its "
+        f"The robot ran the learned obstacle avoidance for {lm.minutes:.1f} simulated minutes ({lm.runs} runs, "
+        f"one lamp position each, {lm.collisions_during_data} collisions) in the lamp room with a box, reading its "
         "16 ambient sensors. The sensor terms P(Amb_i | LightDir) are learned **supervised**, from the simulator's "
         "true light direction, as the paper's proximity terms are from placements; LightDir is declared circular "
         "from the start (the plain Gaussian fails at the −5/6 wrap, Section 4). Localisation of LightDir on the same "
-        f"data: {_pct(loc['accuracy'])} right, {_pct(loc['within_one'])} within one sector — the readings also depend "
-        "on the lamp's distance, which the map does not model.",
+        f"data: {_pct(lm.localisation.accuracy)} right, {_pct(lm.localisation.within_one)} within one sector — the "
+        "readings also depend on the lamp's distance, which the map does not model.",
         "",
         "The prediction term P(LightDir' | LightDir Rot) is learned from the *localised* series. Obstacle avoidance "
         "redraws Rot every 100 ms, so a lag of k samples keeps only the pairs with the same Rot over the span. "
@@ -43,55 +68,51 @@ def hierarchy_lines(r: dict[str, Any], fig: Callable[[str, str], str]) -> list[s
         "",
         "| lag (samples) | records | agreement |",
         "|---:|---:|---:|",
-    ]
-    for lag, row in lm["lags"].items():
-        mark = " (used)" if int(lag) == lm["lag"] else ""
-        lines.append(f"| {lag}{mark} | {row['records']} | {_pct(row['phototaxis_agreement'])} |")
-    ans = lm["answers"]
-    lines += [
+        *rows,
         "",
         f"With the lag used: light ahead, goal ahead: P(Rot = −1, 0, +1) = {_probs(ans['ahead_to_ahead'])}; light at "
         f"LightDir 2 (right): {_probs(ans['right_to_ahead'])}; light at −2: {_probs(ans['left_to_ahead'])}. The "
         "agreement stays far from 100% because localisation noise blurs a 100–500 ms change of a fraction of a sector.",
-        "",
+    ]
+
+
+def _reach_lamp(sup: Superposition, fig: Figure) -> list[str]:
+    rows = [f"| {name.replace('_', ' ')} | {MAP_OF.get(name, '')} | {_ci(s)} | {_secs(s.median_seconds_to_lamp)} | "
+            f"{s.collisions_per_min:.2f} | {s.mean_lamp_distance_m:.2f} |" for name, s in sup.reach_lamp.items()]
+    first = next(iter(sup.reach_lamp.values()))
+    return [
         "### The superposition, and behaviours no single map gives",
         "",
-        f"`bprog.superpose(proximity, light)`: {len(sup['variables'])} variables, {sup['terms']} terms, each a question "
+        f"`bprog.superpose(proximity, light)`: {len(sup.variables)} variables, {sup.terms} terms, each a question "
         "to a learned sub-map. *Phototaxis avoiding* uses joint goals (obstacle avoidance's and LightDir' = 0) when "
         "an obstacle is close (Prox 1 or 2) and the light's goal alone (Dir', Prox' free) otherwise. From a random "
-        f"pose in the west of the room, the box between robot and lamp, until the lamp is within {sup['reach_m']:g} m:",
+        f"pose in the west of the room, the box between robot and lamp, until the lamp is within {sup.reach_m:g} m:",
         "",
         "| behaviour | map | reached (95% CI) | median time to lamp (s) | collisions / min | mean lamp distance (m) |",
         "|---|---|---:|---:|---:|---:|",
-    ]
-    maps = {"phototaxis": "light", "photophobia": "light", "obstacle_avoidance": "proximity",
-            "phototaxis_avoiding": "superposition"}
-    for name, s in sup["reach_lamp"].items():
-        lines.append(f"| {name.replace('_', ' ')} | {maps.get(name, '')} | {_ci(s)} | "
-                     f"{_secs(s['median_seconds_to_lamp'])} | {s['collisions_per_min']:.2f} | "
-                     f"{s['mean_lamp_distance_m']:.2f} |")
-    first = next(iter(sup["reach_lamp"].values()))
-    lines += [
+        *rows,
         "",
-        f"Time limit {first['time_limit_s']:.0f} s, {first['trials']} trials each. Reading it honestly: the room is "
+        f"Time limit {first.time_limit_s:.0f} s, {first.trials} trials each. Reading it honestly: the room is "
         "small, so obstacle avoidance alone wanders into the lamp's circle often; phototaxis alone heads for the light "
         "but does not avoid the box and walls (compare the collision rates); the superposed behaviour does both. Where "
         "the intervals overlap, a difference in success is not established by these trials.",
         "",
         fig("hierarchy_reach_lamp", "reach the lamp"),
-        "",
+    ]
+
+
+def _wall_light(sup: Superposition, fig: Figure) -> list[str]:
+    wl = sup.wall_light_left
+    rows = [f"| {name.replace('_', ' ')} | {_pct(s.near_wall_light_left)} | {_pct(s.near_wall)} | "
+            f"{_pct(s.light_left)} | {s.collisions_per_min:.2f} |" for name, s in wl.items()]
+    worse = wl["wall_following_light_left"].near_wall_light_left < wl["wall_following_right"].near_wall_light_left
+    return [
         "*Wall following with the light on the left* (superposed: wall-following goals on whichever side the wall "
         "is, and LightDir' = −3), against the proximity map's two wall followers:",
         "",
         "| behaviour | near a wall with the light on the left | near a wall | light on the left | collisions / min |",
         "|---|---:|---:|---:|---:|",
-    ]
-    for name, s in sup["wall_light_left"].items():
-        lines.append(f"| {name.replace('_', ' ')} | {_pct(s['near_wall_light_left'])} | {_pct(s['near_wall'])} | "
-                     f"{_pct(s['light_left'])} | {s['collisions_per_min']:.2f} |")
-    wl = sup["wall_light_left"]
-    worse = wl["wall_following_light_left"]["near_wall_light_left"] < wl["wall_following_right"]["near_wall_light_left"]
-    lines += [
+        *rows,
         "",
         "In this arena the lamp is inside the loop that right-hand wall following drives, so that single-map "
         "behaviour already tends to keep the light on the left; the superposed behaviour weighs two goals that often "
@@ -99,40 +120,40 @@ def hierarchy_lines(r: dict[str, Any], fig: Callable[[str, str], str]) -> list[s
         + ("worse than right-hand wall following." if worse else "better than right-hand wall following."),
         "",
         fig("hierarchy_wall_light", "wall following and light"),
-        "",
+    ]
+
+
+def _abstraction(ab: Abstraction, fig: Figure) -> list[str]:
+    rows = [f"| {_trial_label(kind)} | {_ci(s)} | {_pct(s.believed)} | {_secs(s.median_abstract_steps)} | "
+            f"{s.collisions} |" for kind, s in ab.reach_lamp.items()]
+    matrix = [list(row) for row in ab.localisation.matrix]
+    return [
         "### The abstraction over places",
         "",
-        f"Places: *lamp* (within {ab['lamp_m']:g} m of it), *wall* (else Prox 1 or 2), *open*. Each place's sub-map "
+        f"Places: *lamp* (within {ab.lamp_m:g} m of it), *wall* (else Prox 1 or 2), *open*. Each place's sub-map "
         "is the proximity-and-light map learned from that place's data (supervised labels); the abstraction "
         "(`specs/koala/hierarchy/places.yaml`) keeps the sub-maps' location variables latent, so P(Place | 32 readings) "
         "is their Bayesian model recognition, computed exactly by variable elimination (the readings' joint cannot be "
         "tabulated). Place localisation on the light-map data: "
-        f"{_pct(ab['localisation']['accuracy'])} ({ab['localisation']['samples']} samples; rows true, columns "
-        f"localised, {', '.join(ab['places'])}: {ab['localisation']['matrix']}).",
+        f"{_pct(ab.localisation.accuracy)} ({ab.localisation.samples} samples; rows true, columns "
+        f"localised, {', '.join(ab.places)}: {matrix}).",
         "",
-        f"P(Place' | Behaviour Place) is counted from {ab['transitions']} abstract-exploration steps (a uniformly "
-        f"drawn sub-map behaviour run for {ab['seconds_per_abstract_step']:g} s; the place after it as the robot "
-        f"localises it, which agrees with the truth {_pct(ab['transition_localisation_agreement'])} of the time). "
+        f"P(Place' | Behaviour Place) is counted from {ab.transitions} abstract-exploration steps (a uniformly "
+        f"drawn sub-map behaviour run for {ab.seconds_per_abstract_step:g} s; the place after it as the robot "
+        f"localises it, which agrees with the truth {_pct(ab.transition_localisation_agreement)} of the time). "
         "To reach the lamp the abstraction chooses: "
-        + ", ".join(f"from {p}, {b.replace('_', ' ')}" for p, b in ab["choice_for_lamp"].items()) + ".",
+        + ", ".join(f"from {p}, {b.replace('_', ' ')}" for p, b in ab.choice_for_lamp.items()) + ".",
         "",
         "| abstract behaviour to the lamp | success (95% CI) | believed there | median abstract steps | collisions |",
         "|---|---:|---:|---:|---:|",
-    ]
-    for kind, s in ab["reach_lamp"].items():
-        label = "P(Behaviour \\| Place, Place' = lamp), best" if kind == "best" else "uniform choice (baseline)"
-        lines.append(f"| {label} | {_ci(s)} | {_pct(s['believed'])} | {_secs(s['median_abstract_steps'])} | "
-                     f"{s['collisions']} |")
-    lines += [
+        *rows,
         "",
         "Success: the robot localises itself at the lamp within the allowed abstract steps *and* the ground truth "
-        "agrees. Place sequences (best choice): " + "; ".join(ab["reach_lamp"]["best"]["sequences"][:5]) + ".",
+        "agrees. Place sequences (best choice): " + "; ".join(ab.reach_lamp["best"].sequences[:5]) + ".",
         "",
         fig("hierarchy_abstraction", "abstraction"),
-        "",
     ]
-    return lines
 
 
-def _probs(p: list[float]) -> str:
-    return ", ".join(f"{x:.2f}" for x in p)
+def _trial_label(kind: str) -> str:
+    return "P(Behaviour \\| Place, Place' = lamp), best" if kind == "best" else "uniform choice (baseline)"

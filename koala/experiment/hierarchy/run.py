@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -12,16 +12,27 @@ import bprog
 from koala.behaviour import Behaviour, load_behaviour
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.hierarchy import light as lt
+from koala.experiment.hierarchy.places import PlaceTrial, run_abstraction
 from koala.experiment.hierarchy.superposed import Contender, lamp_trials, superpose_maps, wall_light_trials
+from koala.experiment.results import Hierarchy, LagQuality, LightMapSummary, Superposition
 
 LAG_CHOICES = (1, 2, 3, 5, 9)
 
 
+@dataclass(frozen=True)
+class HierarchyRuns:
+    """What the hierarchy's figures draw: the trials' paths, by behaviour (and by choice for the abstraction)."""
+
+    lamp_paths: dict[str, list[np.ndarray]]
+    wall_paths: dict[str, np.ndarray]
+    abstract_trials: dict[str, list[PlaceTrial]]  # best, uniform
+
+
 def run_hierarchy(config: ExperimentConfig, proximity: bprog.Program, rng: np.random.Generator,
-                  learned_dir: Path | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
-    """``({"superposition": ..., "abstraction": ...}, figure data)``; saves the learned maps to ``learned_dir``."""
+                  learned_dir: Path | None = None) -> tuple[Hierarchy, HierarchyRuns]:
+    """The hierarchy's results and figure data; saves the learned maps to ``learned_dir``."""
     behaviour = lambda name: load_behaviour(config.behaviours / f"{name}.yaml")  # noqa: E731
-    light, light_info, series, columns = learn_light_map(config, proximity, behaviour("obstacle_avoidance"), rng)
+    light, light_info, columns = learn_light_map(config, proximity, behaviour("obstacle_avoidance"), rng)
     both = superpose_maps(proximity, light)
     saved = _save(light, both, learned_dir, config)
     seed = int(rng.integers(1 << 30))
@@ -32,23 +43,18 @@ def run_hierarchy(config: ExperimentConfig, proximity: bprog.Program, rng: np.ra
              Contender(behaviour("wall_following_left"), proximity),
              Contender(behaviour("wall_following_light_left"), both)]
     wall_summary, wall_paths = wall_light_trials(walls, config.wall_light_trials, config.wall_light_steps, seed)
-    superposition = {"light_map": light_info, "saved": saved, "reach_lamp": lamp_summary,
-                     "reach_m": config.lamp_reach_m, "wall_light_left": wall_summary,
-                     "variables": list(both.variables), "terms": len(both.terms)}
-    from koala.experiment.hierarchy.places import run_abstraction
-
-    abstraction, abstract_runs = run_abstraction(config, proximity, light, both, rng, data=columns)
-    figures = {"lamp_paths": lamp_paths, "wall_paths": wall_paths, "abstract_runs": abstract_runs,
-               "light_series": series}
-    return {"superposition": superposition, "abstraction": abstraction}, figures
+    superposition = Superposition(light_map=light_info, saved=saved, reach_lamp=lamp_summary,
+                                  reach_m=config.lamp_reach_m, wall_light_left=wall_summary,
+                                  variables=tuple(both.variables), terms=len(both.terms))
+    abstraction, abstract_trials = run_abstraction(config, proximity, light, both, rng, data=columns)
+    return Hierarchy(superposition, abstraction), HierarchyRuns(lamp_paths, wall_paths, abstract_trials)
 
 
 def learn_light_map(config: ExperimentConfig, proximity: bprog.Program, avoidance: Behaviour,
-                    rng: np.random.Generator
-                    ) -> tuple[bprog.Program, dict[str, Any], dict[str, np.ndarray], dict[str, np.ndarray]]:
+                    rng: np.random.Generator) -> tuple[bprog.Program, LightMapSummary, dict[str, np.ndarray]]:
     """Gather data during obstacle avoidance, learn the sensor terms (supervised) and the prediction term.
 
-    Returns the learned map, its summary, the LightDir series (true and localised) and the recorded columns.
+    Returns the learned map, its summary and the recorded columns.
     """
     columns = lt.gather_light_data(proximity, avoidance, config.light_steps, config.light_runs, rng)
     sensed = lt.learn_light_sensors(bprog.load(config.light_spec), columns)
@@ -58,20 +64,20 @@ def learn_light_map(config: ExperimentConfig, proximity: bprog.Program, avoidanc
     for lag in LAG_CHOICES:
         records = lt.light_records(series, lag)
         quality = phototaxis_agreement(lt.learn_light_prediction(sensed, records)) if records.rows else None
-        lags[str(lag)] = {"records": records.rows, "phototaxis_agreement": quality}
+        lags[str(lag)] = LagQuality(records=records.rows, phototaxis_agreement=quality)
     learned = lt.learn_light_prediction(sensed, lt.light_records(series, config.light_lag))
     truth = columns["light_dir"].astype(int)
-    info = {
-        "samples": int(len(truth)), "runs": config.light_runs, "minutes": len(truth) * 0.1 / 60,
-        "collisions_during_data": int(sum(columns["collisions"][columns["run"] == r][-1]
-                                          for r in range(config.light_runs))),
-        "light_dir_counts": np.bincount(truth + 5, minlength=12).tolist(),
-        "localisation": lt.localisation_accuracy(localised, truth),
-        "lag": config.light_lag, "lags": lags,
-        "phototaxis_agreement": phototaxis_agreement(learned),
-        "answers": light_answers(learned),
-    }
-    return learned, info, {"truth": truth, "localised": localised}, columns
+    info = LightMapSummary(
+        samples=int(len(truth)), runs=config.light_runs, minutes=len(truth) * 0.1 / 60,
+        collisions_during_data=int(sum(columns["collisions"][columns["run"] == r][-1]
+                                       for r in range(config.light_runs))),
+        light_dir_counts=tuple(np.bincount(truth + 5, minlength=12).tolist()),
+        localisation=lt.localisation_accuracy(localised, truth),
+        lag=config.light_lag, lags=lags,
+        phototaxis_agreement=phototaxis_agreement(learned),
+        answers=light_answers(learned),
+    )
+    return learned, info, columns
 
 
 def phototaxis_agreement(program: bprog.Program) -> float:
@@ -83,11 +89,11 @@ def phototaxis_agreement(program: bprog.Program) -> float:
     return float(np.mean(probs))
 
 
-def light_answers(program: bprog.Program) -> dict[str, list[float]]:
+def light_answers(program: bprog.Program) -> dict[str, tuple[float, ...]]:
     """P(Rot | LightDir LightDir') for a few cases the report shows."""
     question = program.question(["Rot"], ["LightDir", "LightDir_next"])
     cases = {"ahead_to_ahead": (0, 0), "right_to_ahead": (2, 0), "left_to_ahead": (-2, 0), "ahead_to_behind": (0, 6)}
-    return {name: question(LightDir=d, LightDir_next=g).probs.tolist() for name, (d, g) in cases.items()}
+    return {name: tuple(question(LightDir=d, LightDir_next=g).probs.tolist()) for name, (d, g) in cases.items()}
 
 
 def _save(light: bprog.Program, both: bprog.Program, folder: Path | None, config: ExperimentConfig) -> dict[str, str]:

@@ -26,6 +26,7 @@ from koala.behaviour import Behaviour
 from koala.errors import PlacementError
 from koala.sim import Simulator
 from koala.experiment.hierarchy.light import ReadingAmbient, lamp_arena, lamp_distance, observe_light
+from koala.experiment.results import LampSummary, WallLightSummary
 from koala.experiment.trials import run_policy, wilson
 
 def superpose_maps(proximity: bprog.Program, light: bprog.Program) -> bprog.Program:
@@ -85,10 +86,10 @@ def _run_until_lamp(sim: Simulator, policy: ReadingAmbient, steps: int, within: 
 
 
 def lamp_trials(contenders: list[Contender], trials: int, steps: int, reach_m: float, seed: int
-                ) -> tuple[dict[str, Any], dict[str, list[np.ndarray]]]:
+                ) -> tuple[dict[str, LampSummary], dict[str, list[np.ndarray]]]:
     """Time to reach the lamp, success before ``steps``, collisions per minute; and each trial's path."""
     seeds = [seed + 1000 * k for k in range(trials)]
-    summary: dict[str, Any] = {}
+    summary: dict[str, LampSummary] = {}
     paths: dict[str, list[np.ndarray]] = {}
     for contender in contenders:
         times, distances, collisions, minutes = [], [], 0, 0.0
@@ -102,27 +103,28 @@ def lamp_trials(contenders: list[Contender], trials: int, steps: int, reach_m: f
             collisions += run["collisions"]
             minutes += run["steps"] * 0.1 / 60
             paths[contender.name].append(np.stack([cols["x"], cols["y"]], axis=1))
-        summary[contender.name] = _lamp_summary(times, collisions, minutes, steps)
-        summary[contender.name]["mean_lamp_distance_m"] = float(np.mean(distances))
+        summary[contender.name] = _lamp_summary(times, collisions, minutes, steps, float(np.mean(distances)))
     return summary, paths
 
 
-def _lamp_summary(times: list[float | None], collisions: int, minutes: float, steps: int) -> dict[str, Any]:
+def _lamp_summary(times: list[float | None], collisions: int, minutes: float, steps: int,
+                  mean_distance: float) -> LampSummary:
     reached = [t for t in times if t is not None]
     n = len(times)
     low, high = wilson(len(reached), n)
-    return {"trials": n, "success": len(reached) / n if n else 0.0, "ci95": [low, high],
-            "median_seconds_to_lamp": float(np.median(reached)) if reached else None,
-            "mean_seconds_to_lamp": float(np.mean(reached)) if reached else None,
-            "time_limit_s": steps * 0.1, "collisions": collisions,
-            "collisions_per_min": collisions / minutes if minutes else 0.0, "seconds_to_lamp": times}
+    return LampSummary(trials=n, success=len(reached) / n if n else 0.0, ci95=(low, high),
+                       median_seconds_to_lamp=float(np.median(reached)) if reached else None,
+                       mean_seconds_to_lamp=float(np.mean(reached)) if reached else None,
+                       time_limit_s=steps * 0.1, collisions=collisions,
+                       collisions_per_min=collisions / minutes if minutes else 0.0, seconds_to_lamp=tuple(times),
+                       mean_lamp_distance_m=mean_distance)
 
 
 def wall_light_trials(contenders: list[Contender], trials: int, steps: int, seed: int
-                      ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+                      ) -> tuple[dict[str, WallLightSummary], dict[str, np.ndarray]]:
     """Fraction of steps near a wall with the light on the left, collisions per minute; one path each."""
     seeds = [seed + 1000 * k for k in range(trials)]
-    summary: dict[str, Any] = {}
+    summary: dict[str, WallLightSummary] = {}
     paths: dict[str, np.ndarray] = {}
     for contender in contenders:
         near_left, near, left, collisions = [], [], [], 0
@@ -137,8 +139,8 @@ def wall_light_trials(contenders: list[Contender], trials: int, steps: int, seed
             collisions += run["collisions"]
             paths.setdefault(contender.name, np.stack([cols["x"], cols["y"]], axis=1))
         minutes = trials * steps * 0.1 / 60
-        summary[contender.name] = {
-            "trials": trials, "minutes": minutes, "near_wall_light_left": float(np.mean(near_left)),
-            "near_wall": float(np.mean(near)), "light_left": float(np.mean(left)),
-            "collisions": collisions, "collisions_per_min": collisions / minutes if minutes else 0.0}
+        summary[contender.name] = WallLightSummary(
+            trials=trials, minutes=minutes, near_wall_light_left=float(np.mean(near_left)),
+            near_wall=float(np.mean(near)), light_left=float(np.mean(left)),
+            collisions=collisions, collisions_per_min=collisions / minutes if minutes else 0.0)
     return summary, paths
