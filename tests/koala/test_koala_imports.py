@@ -1,4 +1,4 @@
-"""koala stands on bprog's public API, and the imports between the two go one way.
+"""koala stands on bprog's public API, the imports between the two go one way, and koala's floors hold.
 
 Every module is parsed with ``ast``, so an import inside a function counts as
 much as one at the top. koala may import from bprog only the names a bprog
@@ -6,13 +6,15 @@ module lists in its ``__all__`` (and no underscore name); ``import bprog``
 then ``bprog.X`` counts as importing ``X`` from ``bprog``. bprog never
 imports koala; koala's robot layer (protocol, transports, simulator, control
 loop, recording) never imports bprog: only the behaviours, the experiment and
-the CLI build on it.
+the CLI build on it. Within koala, a module imports only from its own floor
+or the floors below (:data:`FLOORS`, as docs/architecture.md describes them).
 """
 
 from __future__ import annotations
 
 import ast
 import importlib
+import importlib.util
 from pathlib import Path
 
 import pytest
@@ -129,3 +131,94 @@ def test_the_check_accepts_the_public_api():
     source = ("import bprog\nfrom bprog import Data, SpecError, learn\nfrom bprog.learn import find_term\n"
               "def f(p: bprog.Program):\n    return bprog.load(p)\n")
     assert bprog_import_faults(source) == []
+
+
+# koala's floors, lowest first (docs/architecture.md). ``pkg.*`` stands for a package and all its modules.
+FLOORS = (
+    ("koala.errors", "koala.motion", "koala.progress"),
+    ("koala.protocol", "koala.sim.*", "koala.recording"),
+    ("koala.transport", "koala.firmware", "koala.robot", "koala.replay"),
+    ("koala.control",),
+    ("koala.random_behaviour", "koala.calibration"),
+    ("koala.behaviour",),
+    ("koala.experiment.config", "koala.experiment.results"),
+    ("koala.experiment.sensor", "koala.experiment.prediction"),
+    ("koala.experiment.exploration", "koala.experiment.trials"),
+    ("koala.experiment.hierarchy.light",),
+    ("koala.experiment.hierarchy.superposed",),
+    ("koala.experiment.hierarchy.places",),
+    ("koala.experiment.hierarchy.run", "koala.experiment.hierarchy"),
+    ("koala.experiment.hierarchy.report", "koala.experiment.hierarchy.figures"),
+    ("koala.experiment.report", "koala.experiment.figures"),
+    ("koala.experiment.reproduce", "koala.experiment"),
+    ("koala.cli", "koala"),
+)
+
+
+def floor_of(module: str) -> int:
+    """The floor of a koala module in :data:`FLOORS`."""
+    for level, names in enumerate(FLOORS):
+        for name in names:
+            package = name.removesuffix(".*")
+            if module == package or (name.endswith(".*") and module.startswith(package + ".")):
+                return level
+    raise LookupError(f"{module} is on no floor: add it to FLOORS and to docs/architecture.md")
+
+
+def koala_imports(source: str) -> set[str]:
+    """The koala modules ``source`` imports, at any depth; ``from koala import protocol`` is koala.protocol."""
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names if alias.name.split(".")[0] == "koala")
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").split(".")[0] == "koala":
+            package = hasattr(importlib.import_module(node.module), "__path__")
+            for alias in node.names:
+                submodule = f"{node.module}.{alias.name}"
+                is_module = package and importlib.util.find_spec(submodule) is not None
+                found.add(submodule if is_module else node.module)
+    return found
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(KOALA.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def test_every_koala_module_imports_only_its_floor_and_below():
+    for path in koala_modules():
+        module = module_name(path)
+        above = {m for m in koala_imports(path.read_text(encoding="utf-8")) if floor_of(m) > floor_of(module)}
+        assert not above, f"{module} (floor {floor_of(module)}) imports from higher floors: {sorted(above)}"
+
+
+def test_the_floor_check_sees_an_import_going_up():
+    assert koala_imports("def f():\n    from koala import control\n") == {"koala.control"}
+    assert floor_of("koala.sim.geometry") < floor_of("koala.control") < floor_of("koala.experiment.results")
+    assert floor_of("koala.experiment.hierarchy.light") > floor_of("koala.experiment.trials")
+    with pytest.raises(LookupError, match="koala.elsewhere is on no floor"):
+        floor_of("koala.elsewhere")
+
+
+ARCHITECTURE = KOALA.parent / "docs" / "architecture.md"
+
+
+def test_the_architecture_doc_names_every_floor_and_only_names_that_exist():
+    import re
+
+    text = ARCHITECTURE.read_text(encoding="utf-8")
+    koala_part = text[text.index("## koala"):]
+    for names in FLOORS:
+        for name in names:
+            assert f"`{name.removesuffix('.*')}`" in koala_part, f"docs/architecture.md does not describe {name}"
+    for dotted in set(re.findall(r"`(koala(?:\.\w+)+)`", text)):
+        parts = dotted.split(".")
+        for cut in range(len(parts), 0, -1):  # the longest importable prefix, then attributes
+            try:
+                target = importlib.import_module(".".join(parts[:cut]))
+            except ImportError:
+                continue
+            for attribute in parts[cut:]:
+                assert hasattr(target, attribute), f"docs/architecture.md names {dotted}, which does not exist"
+                target = getattr(target, attribute)
+            break
