@@ -187,15 +187,16 @@ def check_binding(behaviour: Behaviour, location: tuple[str, ...], search: tuple
         for cond in rule.when:
             if cond.variable not in location:
                 raise BehaviourError(f"goal: 'when' tests {cond.variable}, not a location variable; valid: "
-                                f"{', '.join(location)}", where, rule.line)
+                                     f"{', '.join(location)}", where, rule.line)
         set_vars = {name for name, _, _ in rule.set}
         if set_vars != goal_vars or all(kind == "free" for _, kind, _ in rule.set):
-            raise BehaviourError(f"goal: 'set' must give exactly {', '.join(sorted(goal_vars))} (a value, or free), "
-                            f"not all free; got {', '.join(sorted(set_vars)) or 'nothing'}", where, rule.line)
+            raise BehaviourError(f"goal: 'set' must give exactly {', '.join(sorted(goal_vars))} (a value, or "
+                                 f"free), not all free; got {', '.join(sorted(set_vars)) or 'nothing'}", where,
+                                 rule.line)
         for name, kind, arg in rule.set:
             if kind == "same" and arg not in location:
-                raise BehaviourError(f"goal: {{same: {arg}}} is not a location variable; valid: {', '.join(location)}",
-                                where, rule.line)
+                raise BehaviourError(f"goal: {{same: {arg}}} is not a location variable; valid: "
+                                     f"{', '.join(location)}", where, rule.line)
 
 
 def load_behaviour(path: str | Path) -> Behaviour:
@@ -287,8 +288,8 @@ def _rule(raw: Any, line: int, params: list[str], source: str) -> Rule:
                 raise BehaviourError(f"set: parameter {arg!r} is not declared under params", source, at)
             out.append((str(name), kind, arg))
         else:
-            raise BehaviourError(f"set: {name}: expected a number, {{same: Var}}, {{param: name}} or free, got {value!r}",
-                            source, at)
+            raise BehaviourError(f"set: {name}: expected a number, {{same: Var}}, {{param: name}} or free, "
+                                 f"got {value!r}", source, at)
     return Rule(conditions, tuple(out), line)
 
 

@@ -24,9 +24,9 @@ from typing import NoReturn
 
 from bprog import BprogError
 
+from koala.calibration import record_placements
 from koala.control import RealClock, run_loop
 from koala.errors import BehaviourError, CommandLineError, KoalaError, ProtocolError
-from koala.calibration import record_placements
 from koala.random_behaviour import RandomRotPolicy, explore
 from koala.recording import CsvRecorder
 from koala.robot import KoalaRobot
