@@ -16,8 +16,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from koala.random_behaviour import explore
 from koala.motion import wheel_speeds
+from koala.random_behaviour import explore
 from koala.recording import CsvRecorder
 from koala.sim import Arena, Simulator
 
