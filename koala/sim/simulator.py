@@ -334,10 +334,6 @@ class Simulator:
         dist, _ = geo.closest_points_on_segments(ball, seg.start, seg.end)
         return self.arena.ball.radius - float(dist.min())
 
-    def _clearance(self) -> float:
-        """Distance from the robot centre to the nearest obstacle surface (inf if none)."""
-        return self._nearest()[0]
-
     def _nearest(self) -> tuple[float, np.ndarray | None]:
         centre = np.array(self._pose[:2])
         best, point = math.inf, None
@@ -383,6 +379,22 @@ class Simulator:
         x, y, heading = self._pose
         bearing = clockwise_bearing(heading, point[0] - x, point[1] - y)
         return Location(dir_of_bearing(bearing), self.bins.prox(distance), distance, bearing)
+
+
+def ground_truth_columns(sim: Simulator) -> dict[str, object]:
+    """The simulator's ground truth and pose, as log columns."""
+    truth = sim.ground_truth()
+    x, y, heading = sim.pose
+    return {
+        "dir": truth.dir,
+        "prox": truth.prox,
+        "distance": round(truth.distance, 6),
+        "bearing": round(truth.bearing, 6),
+        "x": round(x, 6),
+        "y": round(y, 6),
+        "heading": round(heading, 6),
+        "collisions": sim.collisions,
+    }
 
 
 def _integrate(pose: Pose, v: float, omega: float, dt: float) -> Pose:

@@ -9,7 +9,8 @@ paper's proximity sensor terms are from supervised placements; the robot
 then localises LightDir with them, and the prediction term
 P(LightDir' | LightDir Rot) is learned from the localised series with a
 short lag (obstacle avoidance redraws Rot every step, so a long lag with
-"the same Rot over the span" leaves few records; see :func:`lag_counts`).
+"the same Rot over the span" leaves few records; phase 5 counts them for
+every lag it tries, :data:`koala.experiment.hierarchy.run.LAG_CHOICES`).
 """
 
 from __future__ import annotations
@@ -20,13 +21,14 @@ from typing import Any
 import numpy as np
 
 import bprog
-from bprog.data import Data
-from bprog.learn import lagged, learn
+from bprog import Data, lagged, learn
 
-from koala.adapter import Action, Readings
+from koala.control import Action, Readings
 from koala.behaviour import Behaviour, BehaviourPolicy
+from koala.errors import ArenaError
 from koala.sim import Arena, Box, Light, Simulator
 from koala.sim.location import clockwise_bearing, dir_of_bearing
+from koala.experiment.results import LightLocalisation
 from koala.experiment.sensor import draw_rows
 from koala.experiment.trials import random_start, run_policy
 
@@ -50,7 +52,7 @@ def lamp_arena(lamp: tuple[float, float] = (2.25, 1.0)) -> Arena:
 
 def lamp_of(sim: Simulator) -> Light:
     if not sim.arena.lights:
-        raise bprog.BprogError("the arena has no lamp: the light direction is undefined")
+        raise ArenaError("the arena has no lamp: the light direction is undefined")
     return sim.arena.lights[0]
 
 
@@ -139,16 +141,11 @@ def light_records(series: dict[str, np.ndarray], lag: int) -> Data:
     return lagged(series, ["LightDir"], ["Rot"], lag=lag, segment="run")
 
 
-def lag_counts(series: dict[str, np.ndarray], lags: tuple[int, ...] = (1, 2, 3, 5, 9)) -> dict[str, int]:
-    """How many records each lag leaves: Rot is redrawn every 100 ms, so long lags keep few."""
-    return {str(lag): light_records(series, lag).rows for lag in lags}
-
-
 def learn_light_prediction(program: bprog.Program, records: Data) -> bprog.Program:
     return learn(program, records, terms=["LightDir_next"])
 
 
-def localisation_accuracy(estimated: np.ndarray, truth: np.ndarray) -> dict[str, float]:
+def localisation_accuracy(estimated: np.ndarray, truth: np.ndarray) -> LightLocalisation:
     off = np.abs(((estimated - truth + 6) % 12) - 6)
-    return {"accuracy": float(np.mean(off == 0)), "within_one": float(np.mean(off <= 1)),
-            "samples": int(len(truth))}
+    return LightLocalisation(accuracy=float(np.mean(off == 0)), within_one=float(np.mean(off <= 1)),
+                             samples=int(len(truth)))
