@@ -12,29 +12,46 @@ from .errors import BprogError, EvidenceError
 from .variables import Value, Variable
 
 
-@dataclass(frozen=True, eq=False)
 class Distribution:
-    """P(search | known): ``probs`` has one axis per searched variable and sums to 1."""
+    """P(search | known): ``probs`` has one axis per searched variable and sums to 1.
 
-    variables: tuple[Variable, ...]
-    probs: np.ndarray
-    known: dict[str, Value] = field(default_factory=dict)
-    log_probs: np.ndarray | None = None  # exact log-probabilities, where probs underflow to 0
-    # How good an approximate answer is (None for exact answers): sampling methods give a standard
-    # error per entry (shaped like probs); loopy belief propagation whether it converged and its last change.
-    method: str = "exact"
-    stderr: np.ndarray | None = None
-    converged: bool | None = None
-    change: float | None = None
+    Immutable and cheap to make (a control loop makes one per step): ``log_probs``,
+    the exact log-probabilities (finite where ``probs`` underflow to 0), are given
+    by log-space answers and otherwise computed from ``probs`` when first asked for.
+    An approximate answer says how good it is: sampling methods give ``stderr``
+    (shaped like ``probs``), loopy belief propagation ``converged`` and ``change``
+    (its last update's largest difference).
+    """
+
+    __slots__ = ("variables", "probs", "known", "_log_probs", "method", "stderr", "converged", "change")
+
+    def __init__(self, variables: tuple[Variable, ...], probs: np.ndarray, known: dict[str, Value] | None = None,
+                 log_probs: np.ndarray | None = None, method: str = "exact", stderr: np.ndarray | None = None,
+                 converged: bool | None = None, change: float | None = None) -> None:
+        for name, value in (("variables", variables), ("probs", probs), ("known", {} if known is None else known),
+                            ("_log_probs", log_probs), ("method", method), ("stderr", stderr),
+                            ("converged", converged), ("change", change)):
+            object.__setattr__(self, name, value)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"a Distribution is immutable; cannot set {name}")
+
+    def __repr__(self) -> str:
+        return f"Distribution({', '.join(self.names)} | {self.known}, probs={self.probs!r})"
+
+    @property
+    def log_probs(self) -> np.ndarray:
+        """The log-probabilities (exact where given by a log-space answer)."""
+        if self._log_probs is None:
+            with np.errstate(divide="ignore"):
+                object.__setattr__(self, "_log_probs", np.log(self.probs))
+        return self._log_probs
 
     def log_prob(self, value: Value | tuple[Value, ...]) -> float:
         """log P(value): finite even when the probability itself underflows to 0."""
         values = value if isinstance(value, tuple) else (value,)
         index = tuple(v.index(x) for v, x in zip(self.variables, values))
-        if self.log_probs is not None:
-            return float(self.log_probs[index])
-        with np.errstate(divide="ignore"):
-            return float(np.log(self.probs[index]))
+        return float(self.log_probs[index])
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -52,6 +69,8 @@ class Distribution:
             yield tuple(v.values[i] for v, i in zip(self.variables, combo)), float(self.probs[combo])
 
     def _unflatten(self, flat: int) -> Value | tuple[Value, ...]:
+        if len(self.variables) == 1:
+            return self.variables[0].values[flat]
         combo = np.unravel_index(flat, self.probs.shape)
         values = tuple(v.values[int(i)] for v, i in zip(self.variables, combo))
         return values[0] if len(values) == 1 else values
@@ -61,11 +80,17 @@ class Distribution:
         return self._unflatten(int(np.argmax(self.probs)))
 
     def draw(self, rng: np.random.Generator, size: int | None = None) -> Any:
-        """Values drawn from the distribution with the given generator."""
+        """Values drawn from the distribution with the given generator.
+
+        Inverse CDF on one uniform per draw: the same values, from the same stream,
+        as ``rng.choice(n, p=probs)``, without its checks on every call.
+        """
         if not isinstance(rng, np.random.Generator):
             raise BprogError("draw needs a numpy.random.Generator, e.g. numpy.random.default_rng(0)")
         flat = self.probs.reshape(-1)
-        picks = rng.choice(flat.size, size=size, p=flat / flat.sum())
+        cdf = (flat / flat.sum()).cumsum()
+        cdf /= cdf[-1]
+        picks = cdf.searchsorted(rng.random(size), side="right")
         if size is None:
             return self._unflatten(int(picks))
         return [self._unflatten(int(i)) for i in np.atleast_1d(picks)]

@@ -22,7 +22,7 @@ from .distribution import ConditionalTable, Distribution, MostProbable
 from .engine.backward import backward_sample, most_probable
 from .engine.bind import Bound, bind
 from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
-from .engine.execute import run
+from .engine.execute import run, run_one
 from .engine.plan import Mode, Plan, TermShape, plan
 from .engine.semiring import LINEAR, LOG, linear_is_safe
 from .engine.tabulate import MAX_ENTRIES, AnswerTable, configurations, tabulate as tabulate_answers, worth_tabulating
@@ -166,12 +166,8 @@ class Question:
     def __call__(self, likelihood: Likelihood | None = None, **evidence: Value) -> Distribution:
         index = self._indices_of(evidence)
         known = {v.name: v.values[i] for v, i in zip(self.known, index)}
-        if likelihood:
-            soft = self._soft(likelihood, 1)
-            log_probs = self._answer(_columns(self.known, index), 1, lambda row: known, soft)[0]
-            return self._distribution(log_probs.reshape(self._shape), known)
         answers = self._answers
-        if answers is not None:
+        if answers is not None and not likelihood:
             row = 0
             for i, stride in zip(index, answers.strides):
                 row += i * stride
@@ -179,8 +175,25 @@ class Question:
                 raise ImpossibleEvidence(known)
             return Distribution(self.search, answers.probs[row].reshape(self._shape), known,
                                 answers.log_probs[row].reshape(self._shape))
-        log_probs = self._answer(_columns(self.known, index), 1, lambda row: known)[0].reshape(self._shape)
-        return self._distribution(log_probs, known)
+        soft = self._soft(likelihood, 1) if likelihood else None
+        compiled = self._compiled("answer", tuple(sorted(soft)) if soft else ())
+        out, _ = run_one(compiled.bound, {v.name: i for v, i in zip(self.known, index)}, soft)
+        return self._normalised(out[0].reshape(self._shape), compiled.bound.semiring.log, known)
+
+    def _normalised(self, weights: np.ndarray, log: bool, known: dict[str, Value]) -> Distribution:
+        """One answer from its unnormalised weights (logs, or probabilities in linear space)."""
+        if not log:
+            total = weights.sum()
+            if not total > 0:
+                raise ImpossibleEvidence(known)
+            return Distribution(self.search, weights / total, known)
+        top = weights.max()
+        if top == -np.inf:
+            raise ImpossibleEvidence(known)
+        shifted = weights - top
+        probs = np.exp(shifted)
+        total = float(probs.sum())
+        return Distribution(self.search, probs / total, known, shifted - math.log(total))
 
     def batch(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
         """Answer N evidence rows at once: shape (N, |S1|*...*|Sk|), row-major over the searched domains.
@@ -316,13 +329,18 @@ class Question:
 
     # -- evidence ------------------------------------------------------------
     def _indices_of(self, evidence: Mapping[str, Value]) -> list[int]:
+        """Domain indices of the Known values: dict lookups on the common path, full checks otherwise."""
         if len(evidence) != len(self.known):
             self._check_names(evidence)
         try:
-            return [_index_of(v, evidence[v.name]) for v in self.known]
+            values = [evidence[v.name] for v in self.known]
         except KeyError:
             self._check_names(evidence)
             raise
+        index = [v._index.get(x) for v, x in zip(self.known, values)]
+        if None in index or bool in map(type, values):  # a value to convert (or refuse), or True/False (not 1/0)
+            return [v.index(x) for v, x in zip(self.known, values)]
+        return index
 
     def _soft(self, likelihood: Likelihood, rows: int | None) -> dict[str, np.ndarray]:
         """Soft evidence as weight rows (1 or ``rows``, card) per variable, validated."""
@@ -420,15 +438,6 @@ def _columns(known: tuple[Variable, ...], index: list[int]) -> dict[str, np.ndar
 
 def _values_at(var: Variable, indices: np.ndarray) -> np.ndarray:
     return np.asarray(var.values, dtype=object if not var.numeric else None)[indices]
-
-
-def _index_of(var: Variable, value: Any) -> int:
-    """The domain index of a value: a dict lookup on the common path, full checks otherwise."""
-    if value.__class__ is not bool:
-        found = var._index.get(value)
-        if found is not None:
-            return found
-    return var.index(value)
 
 
 def _item(value: Any) -> Any:

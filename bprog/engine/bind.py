@@ -8,7 +8,7 @@ here, once; what is left runs per evidence row (:func:`bprog.engine.execute.run`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Mapping
 
 import numpy as np
@@ -26,13 +26,21 @@ class Gather:
     table: np.ndarray
     known: tuple[str, ...]
     grouped: bool
+    members: np.ndarray  # 0..G-1, the group's first index
 
     def __call__(self, evidence: Mapping[str, np.ndarray], semiring: Semiring) -> np.ndarray:
+        """The factor for rows of evidence indices (arrays), rows first."""
         if not self.grouped:
             return self.table[tuple(evidence[name] for name in self.known)]
         index = np.stack([evidence[name] for name in self.known])  # (G, rows)
-        members = np.arange(len(self.known))[:, None]
-        return semiring.reduce_product(self.table[members, index], axis=0)
+        return semiring.reduce_product(self.table[self.members[:, None], index], axis=0)
+
+    def one(self, evidence: Mapping[str, int], semiring: Semiring) -> np.ndarray:
+        """The factor for one row of evidence indices (ints): basic indexing, a row axis of length 1."""
+        if not self.grouped:
+            return self.table[tuple(evidence[name] for name in self.known)][None]
+        index = np.array([evidence[name] for name in self.known])
+        return semiring.reduce_product(self.table[self.members, index], axis=0)[None]
 
 
 @dataclass(frozen=True)
@@ -62,7 +70,8 @@ def bind(plan: Plan, log_tables: Mapping[int, np.ndarray], semiring: Semiring) -
             constants[fid] = semiring.encode(tables[0])[None, ...]
             continue
         table = np.stack(tables) if src.grouped else tables[0]
-        gathers.append(Gather(fid, np.ascontiguousarray(semiring.encode(table)), src.known, src.grouped))
+        gathers.append(Gather(fid, np.ascontiguousarray(semiring.encode(table)), src.known, src.grouped,
+                              np.arange(len(src.known))))
     records: dict[int, np.ndarray] = {}
     steps: list[BoundStep] = []
     with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
@@ -72,4 +81,52 @@ def bind(plan: Plan, log_tables: Mapping[int, np.ndarray], semiring: Semiring) -
                 execute_step(bound, constants, records, semiring)
             else:
                 steps.append(bound)
+        steps = _absorb_constants(steps, gathers, constants, plan, semiring)
     return Bound(plan, semiring, tuple(gathers), tuple(soft), constants, tuple(steps), records)
+
+
+def _absorb_constants(steps: list[BoundStep], gathers: list[Gather], constants: dict[int, np.ndarray],
+                      plan: Plan, semiring: Semiring) -> list[BoundStep]:
+    """Multiply each constant into the slice table it first meets, when the slice covers its variables.
+
+    A prior P(Dir Prox) met by the sensor group P(Px_i | Dir Prox) is then part of the gathered table:
+    one factor less to combine on every row. A step left with one input and nothing to eliminate
+    becomes a pass-through.
+    """
+    by_fid = {g.fid: i for i, g in enumerate(gathers)}
+    out = []
+    for bound in steps:
+        step = bound.step
+        slices = [fid for fid in step.inputs if fid in by_fid]
+        absorbed = []
+        if len(slices) == 1 and not step.record:
+            g = gathers[by_fid[slices[0]]]
+            free = plan.factor_vars[g.fid]
+            for fid in step.inputs:
+                names = plan.factor_vars[fid]
+                if fid in constants and set(names) <= set(free):
+                    gathers[by_fid[g.fid]] = g = _with_factor(g, constants.pop(fid)[0], names, free, semiring)
+                    absorbed.append(fid)
+        if absorbed:
+            keep = [i for i, fid in enumerate(step.inputs) if fid not in absorbed]
+            step = replace(step, inputs=tuple(step.inputs[i] for i in keep), perms=tuple(step.perms[i] for i in keep),
+                           shapes=tuple(step.shapes[i] for i in keep))
+            bound = bind_step(step, plan.factor_vars)
+        out.append(bound)
+    return out
+
+
+def _with_factor(g: Gather, factor: np.ndarray, names: tuple[str, ...], free: tuple[str, ...],
+                 semiring: Semiring) -> Gather:
+    """The gather with ``factor`` (over ``names``, a subset of its free variables) multiplied in."""
+    order = sorted(range(len(names)), key=lambda i: free.index(names[i]))
+    shape = [1] * len(free)
+    for i in order:
+        shape[free.index(names[i])] = factor.shape[i]
+    aligned = np.transpose(factor, order).reshape(shape)
+    table = g.table.copy()
+    if g.grouped:  # members are multiplied together when gathered: the factor joins the first one
+        table[0] = semiring.product(table[0], aligned)
+    else:
+        table = semiring.product(table, aligned)
+    return replace(g, table=np.ascontiguousarray(table))

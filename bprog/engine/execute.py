@@ -23,13 +23,30 @@ def run(bound: Bound, evidence: Mapping[str, np.ndarray], rows: int,
     arrays = dict(bound.constants)
     for gather in bound.gathers:
         arrays[gather.fid] = gather(evidence, semiring)
-    for fid, name in bound.soft:
-        arrays[fid] = semiring.encode_weights(soft[name])  # type: ignore[index]
-    records = dict(bound.records)
-    with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
-        for step in bound.steps:
-            execute_step(step, arrays, records, semiring)
-    out = arrays[bound.plan.final]
+    out, records = _execute(bound, arrays, soft)
     if out.shape[0] != rows:
         out = np.broadcast_to(out, (rows,) + out.shape[1:])
     return out, records
+
+
+def run_one(bound: Bound, evidence: Mapping[str, int],
+            soft: Mapping[str, np.ndarray] | None = None) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    """:func:`run` for one row of evidence given as ints (the control loop's path: no index arrays)."""
+    semiring = bound.semiring
+    arrays = dict(bound.constants)
+    for gather in bound.gathers:
+        arrays[gather.fid] = gather.one(evidence, semiring)
+    return _execute(bound, arrays, soft)
+
+
+def _execute(bound: Bound, arrays: dict[int, np.ndarray],
+             soft: Mapping[str, np.ndarray] | None) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    semiring = bound.semiring
+    for fid, name in bound.soft:
+        arrays[fid] = semiring.encode_weights(soft[name])  # type: ignore[index]
+    records = dict(bound.records)
+    if bound.steps:
+        with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
+            for step in bound.steps:
+                execute_step(step, arrays, records, semiring)
+    return arrays[bound.plan.final], records

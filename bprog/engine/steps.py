@@ -25,10 +25,14 @@ class BoundStep:
     axis: int  # the eliminated variable's position in the union (-1 if none)
     combine_subscripts: str
     contract_subscripts: str
+    passthrough: bool = False  # one input already in union order, nothing eliminated or recorded
 
 
 def bind_step(step: Step, factor_vars: Mapping[int, tuple[str, ...]]) -> BoundStep:
     axis = step.union.index(step.eliminate) if step.eliminate is not None else -1
+    if (len(step.inputs) == 1 and step.eliminate is None and not step.record
+            and factor_vars[step.inputs[0]] == step.union):
+        return BoundStep(step, axis, "", "", passthrough=True)
     letters = {v: _LETTERS[i] for i, v in enumerate(step.union)} if len(step.union) <= MAX_LETTERS else None
     if letters is None:
         return BoundStep(step, axis, "", "")
@@ -42,6 +46,9 @@ def execute_step(step: BoundStep, arrays: dict[int, np.ndarray], records: dict[i
                  semiring: "Semiring") -> None:
     """Run one step: its inputs are taken out of ``arrays`` and its output put in."""
     s = step.step
+    if step.passthrough:
+        arrays[s.output] = arrays.pop(s.inputs[0])
+        return
     inputs = [arrays.pop(fid) for fid in s.inputs]
     if not s.record:
         arrays[s.output] = semiring.contract(step, inputs)
