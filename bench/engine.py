@@ -10,6 +10,8 @@ and asking from text with a fresh compile each time.
 from __future__ import annotations
 
 import argparse
+import os
+import platform
 import statistics
 import sys
 import time
@@ -21,7 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import bprog  # noqa: E402
-from bprog.engine.oracle import enumerate_answer  # noqa: E402
+from bprog.engine.oracle import enumerate_answer, enumerate_best  # noqa: E402
 from bprog.program import Program  # noqa: E402
 
 CASES = [
@@ -64,8 +66,16 @@ def bench_case(spec: str, search: list[str], evidence: dict, repeat: int, rows: 
         per_row_untabulated = median_time(lambda: q_rows.batch(columns), 5) / rows
     except bprog.ImpossibleEvidence:
         per_row = per_row_untabulated = float("nan")
+    # most probable values: max-product against the brute-force maximiser; samples: backward sampling
+    # against drawing from the answer's own table (which needs the joint of the searched variables)
+    best = median_time(lambda: q_rows.best(**evidence), repeat)
+    oracle_best = median_time(lambda: enumerate_best(prog, search, evidence), 3)
+    draws = 1000
+    sample = median_time(lambda: q_rows.sample(draws, rng, **evidence), max(5, repeat // 20)) / draws
+    table_draws = median_time(lambda: q_rows(**evidence).draw(rng, draws), max(5, repeat // 20)) / draws
     return dict(case=f"{spec} {text}", question=per_question, row=per_row, fresh=fresh, oracle=oracle,
-                cost=q.plan.cost, question_rows=per_question_untabulated, row_rows=per_row_untabulated)
+                cost=q.plan.cost, question_rows=per_question_untabulated, row_rows=per_row_untabulated,
+                best=best, oracle_best=oracle_best, sample=sample, table_draws=table_draws)
 
 
 def main() -> None:
@@ -80,18 +90,31 @@ def main() -> None:
         "| vs fresh | vs oracle | plan cost |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
+    results = []
     for spec, search, evidence in CASES:
         r = bench_case(spec, search, evidence, args.repeat, args.rows)
+        results.append(r)
         lines.append(
             f"| {r['case']} | {r['question'] * 1e6:.1f} | {r['row'] * 1e6:.3f} | "
             f"{r['question_rows'] * 1e6:.1f} | {r['row_rows'] * 1e6:.3f} | {r['fresh'] * 1e6:.0f} | "
             f"{r['oracle'] * 1e6:.0f} | {r['fresh'] / r['question']:.1f}x | {r['oracle'] / r['question']:.0f}x | "
             f"{r['cost']} |"
         )
+    lines += ["", "Most probable values (`q.best`, max-product) and exact samples (`q.sample`, backward sampling), "
+              "untabulated questions:", "",
+              "| question | best (µs) | oracle best (µs) | vs oracle | sample, per draw of 1000 (µs) "
+              "| draw from the answer, per draw of 1000 (µs) |", "|---|---:|---:|---:|---:|---:|"]
+    for r in results:
+        lines.append(f"| {r['case']} | {r['best'] * 1e6:.1f} | {r['oracle_best'] * 1e6:.0f} | "
+                     f"{r['oracle_best'] / r['best']:.0f}x | {r['sample'] * 1e6:.3f} | {r['table_draws'] * 1e6:.3f} |")
     text = "\n".join(lines)
     print(text)
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text("# Engine benchmark\n\n" + text + "\n")
+    header = f"# Engine benchmark\n\n`python bench/engine.py` on {platform.machine()}, {os.cpu_count()} cores, " \
+             f"load average {os.getloadavg()[0]:.1f} at the end of the run.\n\n"
+    tmp = args.out.with_suffix(args.out.suffix + ".tmp")
+    tmp.write_text(header + text + "\n")
+    tmp.replace(args.out)  # written whole or not at all
 
 
 if __name__ == "__main__":

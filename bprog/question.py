@@ -254,14 +254,14 @@ class Question:
         """
         index = self._indices_of(evidence)
         known = {v.name: v.values[i] for v, i in zip(self.known, index)}
-        columns = _columns(self.known, index)
+        columns = {v.name: i for v, i in zip(self.known, index)}
         soft = self._soft(likelihood, 1) if likelihood else None
         names = tuple(sorted(soft)) if soft else ()
         log_z = self._log_evidence(columns, soft, names)
         if not np.isfinite(log_z):
             raise ImpossibleEvidence(known)
         compiled = self._compiled("max", names)
-        top, records = run(compiled.bound, columns, 1, soft)
+        top, records = run_one(compiled.bound, columns, soft)
         chosen = most_probable(compiled.plan, records, 1)
         values = {v.name: v.values[int(chosen[v.name][0])] for v in self.search}
         log_p = float(top.reshape(-1)[0]) - log_z
@@ -277,13 +277,13 @@ class Question:
         n = draw_request(n, rng)
         index = self._indices_of(evidence)
         known = {v.name: v.values[i] for v, i in zip(self.known, index)}
-        columns = _columns(self.known, index)
+        columns = {v.name: i for v, i in zip(self.known, index)}
         soft = self._soft(likelihood, 1) if likelihood else None
         names = tuple(sorted(soft)) if soft else ()
         compiled = self._compiled("sum", names)
         check(f"{n:,} draws of {self.text}", n * (len(self.search) + max(v.card for v in self.search)),
               self.memory, "draw fewer at a time")
-        log_z, records = run(compiled.bound, columns, 1, soft)
+        log_z, records = run_one(compiled.bound, columns, soft)
         if not np.isfinite(log_z.reshape(-1)[0]):
             raise ImpossibleEvidence(known)
         drawn = backward_sample(compiled.plan, records, compiled.bound.semiring, n, rng)
@@ -306,10 +306,10 @@ class Question:
             parts.append(compiled.bound.semiring.to_log(out))
         return np.concatenate(parts)
 
-    def _log_evidence(self, columns, soft, names) -> float:
+    def _log_evidence(self, columns: dict[str, int], soft, names) -> float:
         """log P(evidence): every other variable summed out (barren ones pruned away)."""
         compiled = self._compiled("evidence", names)
-        log_z, _ = run(compiled.bound, columns, 1, soft)
+        log_z, _ = run_one(compiled.bound, columns, soft)
         return float(compiled.bound.semiring.to_log(log_z).reshape(-1)[0])
 
     def _answer(self, indices: dict[str, np.ndarray], rows: int, evidence_of,
@@ -430,10 +430,6 @@ def explain_plan(planned: Plan, program: "Program") -> str:
         f"largest intermediate table: {planned.largest} entries",
         f"cost per evidence row: about {planned.cost} operations",
     ])
-
-
-def _columns(known: tuple[Variable, ...], index: list[int]) -> dict[str, np.ndarray]:
-    return {v.name: np.array([i], dtype=np.intp) for v, i in zip(known, index)}
 
 
 def _values_at(var: Variable, indices: np.ndarray) -> np.ndarray:
