@@ -13,7 +13,7 @@ import numpy as np
 from .distribution import ConditionalTable, Distribution
 from .engine.ancestral import ancestral_sample
 from .engine.budget import parse_memory
-from .engine.plan import TermShape
+from .engine.structure import TermShape, shapes_of
 from .errors import QuestionError
 from .forms import Form
 from .question import Question, draw_request
@@ -57,8 +57,7 @@ class Program:
     @cached_property
     def term_shapes(self) -> tuple[TermShape, ...]:
         """The decomposition's structure, as planning sees it (names only)."""
-        return tuple(TermShape(tuple(v.name for v in t.scope.left), tuple(v.name for v in t.scope.right))
-                     for t in self.terms)
+        return shapes_of(self.terms)
 
     def question(self, search: Sequence[str], known: Sequence[str] = (), tabulate: bool | None = None,
                  log_space: bool = False, memory: int | str | None = None) -> Question:

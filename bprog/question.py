@@ -23,7 +23,7 @@ from .engine.backward import backward_sample, most_probable
 from .engine.bind import Bound, bind
 from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
 from .engine.execute import run, run_one
-from .engine.plan import Mode, Plan, TermShape, plan
+from .engine.plan import Mode, Plan, plan
 from .engine.semiring import LINEAR, LOG, linear_is_safe
 from .engine.tabulate import MAX_ENTRIES, AnswerTable, configurations, tabulate as tabulate_answers, worth_tabulating
 from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError

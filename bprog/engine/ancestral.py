@@ -7,7 +7,7 @@ from typing import Sequence
 import numpy as np
 
 from .backward import draw_rows
-from .plan import TermShape
+from .structure import TermShape
 
 
 def topological(terms: Sequence[TermShape]) -> list[int]:

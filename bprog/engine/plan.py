@@ -25,20 +25,10 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Literal, Mapping, Sequence
 
+from .structure import TermShape, detached, prune_barren
+
 Mode = Literal["answer", "max", "sum"]
 MODES: tuple[str, ...] = ("answer", "max", "sum")
-
-
-@dataclass(frozen=True)
-class TermShape:
-    """The structure of one term: its axes (Left then Right) by name."""
-
-    left: tuple[str, ...]
-    right: tuple[str, ...] = ()
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        return self.left + self.right
 
 
 @dataclass(frozen=True)
@@ -109,34 +99,6 @@ class Plan:
     @property
     def answer_size(self) -> int:
         return math.prod(self.cards[n] for n in self.search)
-
-
-def prune_barren(terms: Sequence[TermShape], free: set[str]) -> tuple[list[int], list[int]]:
-    """Indices of kept and pruned terms: drop terms whose Left is all free and used by no kept term.
-
-    A worklist with use counts, so pruning is linear in the size of the decomposition.
-    """
-    uses: dict[str, int] = {}
-    owner: dict[str, int] = {}
-    for i, term in enumerate(terms):
-        for name in term.right:
-            uses[name] = uses.get(name, 0) + 1
-        for name in term.left:
-            owner[name] = i
-    alive = set(range(len(terms)))
-    pending = list(range(len(terms)))
-    while pending:
-        i = pending.pop()
-        left = terms[i].left
-        if i not in alive or not all(n in free for n in left) or any(uses.get(n, 0) for n in left):
-            continue
-        alive.discard(i)
-        for name in terms[i].right:
-            uses[name] -= 1
-            if uses[name] == 0 and name in owner:
-                pending.append(owner[name])
-    kept = sorted(alive)
-    return kept, sorted(set(range(len(terms))) - alive)
 
 
 class _Graph:
@@ -227,36 +189,6 @@ def _step(inputs: tuple[int, ...], union: tuple[str, ...], eliminate: str | None
         shapes.append(tuple(cards[v] if v in present else 1 for v in union))
     size = math.prod(cards[v] for v in union)
     return Step(inputs, union, tuple(perms), tuple(shapes), eliminate, reduce, output, size, record)
-
-
-def detached(terms: Sequence[TermShape], kept: Sequence[int], known: set[str], search: set[str],
-             soft: set[str]) -> list[list[int]]:
-    """Groups of kept terms cut off from every searched variable by the evidence (d-separated from it).
-
-    Slicing the Known variables splits the kept terms into parts joined by
-    their other variables; a part with no searched variable (and no soft
-    evidence) multiplies every answer by the same number per evidence row.
-    """
-    parent: dict[str, str] = {}
-
-    def root(v: str) -> str:
-        while parent.setdefault(v, v) != v:
-            parent[v] = parent[parent[v]]
-            v = parent[v]
-        return v
-
-    for ti in kept:
-        names = [n for n in terms[ti].names if n not in known]
-        for other in names[1:]:
-            parent[root(other)] = root(names[0])
-    anchored = {root(v) for v in search | soft}
-    parts: dict[str, list[int]] = {}
-    for ti in kept:
-        names = [n for n in terms[ti].names if n not in known]
-        key = root(names[0]) if names else f"#{ti}"  # a term over Known variables only is a part of its own
-        if key not in anchored:
-            parts.setdefault(key, []).append(ti)
-    return list(parts.values())
 
 
 def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[str], known: Sequence[str] = (),

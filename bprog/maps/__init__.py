@@ -10,7 +10,7 @@ program): :func:`superpose` and :func:`abstract`. Specs declare roles in a
 """
 
 from .abstraction import abstract
-from .graph import d_separated, independent_groups
+from ..engine.structure import d_separated, independent_groups
 from .roles import Behaviour, MapError, Roles, make_roles, roles_of, with_roles
 from .subquestion import SubQuestionError, answers_of, question_form
 from .superposition import superpose

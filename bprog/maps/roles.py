@@ -21,7 +21,7 @@ from typing import Any, Iterable, Mapping, Sequence
 from ..errors import BprogError, EvidenceError
 from ..program import Program, unknown_name_message
 from ..variables import Value
-from .graph import d_separated
+from ..engine.structure import d_separated
 
 ROLE_KEYS = ("perception", "location", "next", "action")
 MAP_KEYS = ROLE_KEYS + ("behaviours",)

@@ -27,7 +27,7 @@ from ..forms import default_registry
 from ..forms.base import BuildContext, Form, Scope
 from ..forms.uniform import Uniform
 from ..program import Program
-from .graph import independent_groups
+from ..engine.structure import independent_groups
 from .parts import Part, parts_of
 from .roles import MapError, Roles, make_roles, with_roles
 from .subquestion import question_form

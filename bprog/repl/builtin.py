@@ -30,7 +30,6 @@ from .render import (
     draws_reply,
     evidence_text,
     questions_text,
-    single,
     terms_text,
     variables_text,
 )
