@@ -1,0 +1,288 @@
+"""Gibbs sampling over the hidden variables, many chains at once, a colour class per numpy update.
+
+A block is the hidden Left variables of one term (a term with several Left
+variables is sampled as one block). A block's full conditional is the
+product of the factors that mention it: its own term, its children's terms
+and its likelihoods, each evaluated at the chain's current values of the
+other variables. Blocks that share no factor (non-adjacent in the moral
+graph) are conditionally independent given the rest, so a greedy colouring
+of that graph gives classes of blocks that can all be drawn at once: one
+gather of precomputed tables, one reduction and one inverse-CDF draw move a
+whole colour class in every chain.
+
+Chains start from states drawn by likelihood weighting (resampled by
+weight), so every chain starts where the joint is positive and stays there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .answer import ApproximateAnswer
+from .importance import draw_weighted
+from .model import ApproximationError, Model, sliced_log_table
+
+CHAINS = 256
+BURN_IN_FRACTION = 0.25  # burn-in sweeps, as a fraction of the kept sweeps
+MIN_BURN_IN = 20
+BLOCK_SIZE = 16  # most configurations of a block grown from a term and its children
+STARTS_PER_CHAIN = 16  # likelihood-weighting draws per chain to choose the starting states from
+
+
+@dataclass(frozen=True)
+class Factor:
+    names: tuple[str, ...]
+    log_table: np.ndarray
+
+
+@dataclass(frozen=True)
+class ColourClass:
+    """Everything one vectorised update of a class of conditionally independent blocks needs.
+
+    Pair p is (block, factor mentioning it); ``tables`` holds, flat and one
+    after the other, each pair's factor as a (block configuration, other
+    variables' configuration) matrix padded to ``width`` rows.
+    """
+
+    tables: np.ndarray  # the pairs' matrices, flattened and concatenated
+    offsets: np.ndarray  # (pairs,) where each pair's matrix starts
+    columns: np.ndarray  # (pairs,) columns of each pair's matrix
+    other: np.ndarray  # (pairs, most others) state columns of the other variables (padding: the zero column)
+    strides: np.ndarray  # (pairs, most others) their row-major strides (padding: 0)
+    starts: np.ndarray  # (blocks,) first pair of each block (pairs are grouped by block)
+    mask: np.ndarray  # (blocks, width) 0 for a real block configuration, -inf for padding
+    decode: np.ndarray  # (blocks, width, most block variables) the value of each block variable
+    targets: np.ndarray  # (blocks * most block variables,) state columns written (padding: the trash column)
+    width: int
+
+
+def gibbs_sampling(model: Model, samples: int, rng: np.random.Generator, chains: int = CHAINS,
+          block_size: int = BLOCK_SIZE) -> ApproximateAnswer:
+    """Estimate P(search | evidence) from ``samples`` states (after burn-in) of ``CHAINS`` chains.
+
+    The standard error comes from the spread between chains: each chain's
+    average is one draw of a random variable whose mean is (after burn-in) the
+    answer, and the chains are independent, so var(mean of chains) =
+    var(chain averages) / chains, estimated with the sample variance of the
+    chain averages (255 degrees of freedom at 256 chains). Unlike batch means
+    it needs no model of the autocorrelation within a chain, and chains that
+    mix slowly or stay stuck in different modes show up as a large spread;
+    it cannot see a mode that no chain reaches (see the notes on
+    deterministic terms). When the searched variables lie in one block, each
+    sweep adds the block's full conditional (Rao-Blackwellised), not the
+    indicator of the drawn value.
+    """
+    hidden = model.hidden
+    column = {n: i for i, n in enumerate(hidden)}
+    factors = _factors(model)
+    blocks = _blocks(model, block_size)
+    groups = _colouring(blocks, factors)
+    classes = [_colour_class(group, factors, column, model.cards, len(hidden)) for group in groups]
+    block_of = _search_block(model, groups)
+    state = _start(model, hidden, chains, rng)
+    kept = max(1, math.ceil(samples / chains))
+    burn = max(MIN_BURN_IN, int(BURN_IN_FRACTION * kept))
+    size = math.prod(model.search_shape)
+    totals = np.zeros((chains, size))
+    rows = np.arange(chains)
+    for sweep in range(burn + kept):
+        for colour, cls in enumerate(classes):
+            conditional = _update(cls, state, rng, want=block_of is not None and block_of[0] == colour)
+            if sweep >= burn and conditional is not None:
+                totals += _search_marginal(conditional[:, block_of[1]], groups[block_of[0]][block_of[1]], model)
+        if sweep >= burn and block_of is None:
+            flat = np.ravel_multi_index([state[:, column[n]] for n in model.search], model.search_shape)
+            np.add.at(totals, (rows, flat), 1.0)
+    means = totals / kept
+    probs = means.mean(axis=0)
+    stderr = means.std(axis=0, ddof=1) / math.sqrt(chains)
+    spread = float((stderr**2).sum())
+    ess = float((probs * (1 - probs)).sum() / spread) if spread > 0 else None
+    shape = model.search_shape
+    return ApproximateAnswer(probs.reshape(shape), "gibbs", stderr=stderr.reshape(shape), samples=kept * chains,
+                             effective_samples=ess)
+
+
+def _factors(model: Model) -> list[Factor]:
+    """The terms with the evidence sliced in, and the likelihoods of hidden variables; constants left out."""
+    out = []
+    for form in model.terms:
+        names, table = sliced_log_table(form, model.evidence)
+        if names:
+            out.append(Factor(names, table))
+    out += [Factor((n,), w) for n, w in model.log_likelihood.items() if n not in model.evidence]
+    return out
+
+
+def _blocks(model: Model, most: int) -> list[tuple[str, ...]]:
+    """A partition of the hidden variables into blocks drawn jointly.
+
+    Each term's hidden Left variables form one block (a joint Left side is
+    never split); walking the terms parents first, a block also takes in the
+    not yet taken blocks of its children while its configurations stay at
+    most ``most``: a variable and the children it strongly determines then
+    move together, where one at a time they could not move at all.
+    """
+    own = [tuple(v.name for v in form.scope.left if v.name not in model.evidence) for form in model.terms]
+    children: dict[str, list[int]] = {}
+    for t, form in enumerate(model.terms):
+        for var in form.scope.right:
+            children.setdefault(var.name, []).append(t)
+    taken: set[int] = set()
+    blocks = []
+    for t, names in enumerate(own):
+        if not names or t in taken:
+            continue
+        taken.add(t)
+        block, size = list(names), math.prod(model.cards[n] for n in names)
+        for c in (c for n in names for c in children.get(n, ())):
+            extra = math.prod(model.cards[n] for n in own[c])
+            if c not in taken and own[c] and size * extra <= most:
+                taken.add(c)
+                block += own[c]
+                size *= extra
+        blocks.append(tuple(block))
+    return blocks
+
+
+def _colouring(blocks: list[tuple[str, ...]], factors: list[Factor]) -> list[list[tuple[str, ...]]]:
+    """Greedy colouring of the blocks' conflict graph (two blocks conflict when a factor mentions both)."""
+    block_of = {n: i for i, b in enumerate(blocks) for n in b}
+    neighbours: list[set[int]] = [set() for _ in blocks]
+    for factor in factors:
+        touched = {block_of[n] for n in factor.names}
+        for i in touched:
+            neighbours[i] |= touched - {i}
+    colour: list[int] = []
+    for i in range(len(blocks)):
+        used = {colour[j] for j in neighbours[i] if j < i}
+        colour.append(next(c for c in range(len(blocks) + 1) if c not in used))
+    return [[b for b, c in zip(blocks, colour) if c == k] for k in range(max(colour, default=-1) + 1)]
+
+
+def _colour_class(group: list[tuple[str, ...]], factors: list[Factor], column: dict[str, int],
+                  cards: dict[str, int], zero: int) -> ColourClass:
+    """Precompute the tables of one colour class; state column ``zero`` is always 0, ``zero + 1`` is trash."""
+    width = max(math.prod(cards[n] for n in b) for b in group)
+    most_vars = max(len(b) for b in group)
+    tables, offsets, columns, others, starts = [], [], [], [], []
+    offset = 0
+    for block in group:
+        starts.append(len(offsets))
+        for factor in factors:
+            if not set(block) & set(factor.names):
+                continue
+            matrix, other = _pair_matrix(block, factor, cards, width)
+            tables.append(matrix.ravel())
+            offsets.append(offset)
+            columns.append(matrix.shape[1])
+            others.append(other)
+            offset += matrix.size
+    most_others = max((len(o) for o in others), default=0)
+    other_cols = np.full((len(others), max(1, most_others)), zero, dtype=np.intp)
+    strides = np.zeros((len(others), max(1, most_others)), dtype=np.intp)
+    for p, other in enumerate(others):
+        shape = [cards[n] for n in other]
+        for j, name in enumerate(other):
+            other_cols[p, j] = column[name]
+            strides[p, j] = math.prod(shape[j + 1:])
+    mask = np.full((len(group), width), -np.inf)
+    decode = np.zeros((len(group), width, most_vars), dtype=np.intp)
+    targets = np.full((len(group), most_vars), zero + 1, dtype=np.intp)
+    for b, block in enumerate(group):
+        shape = tuple(cards[n] for n in block)
+        size = math.prod(shape)
+        mask[b, :size] = 0.0
+        decode[b, :size, : len(block)] = np.stack(np.unravel_index(np.arange(size), shape), axis=1)
+        targets[b, : len(block)] = [column[n] for n in block]
+    return ColourClass(np.concatenate(tables), np.asarray(offsets, dtype=np.intp), np.asarray(columns, dtype=np.intp),
+                       other_cols, strides, np.asarray(starts, dtype=np.intp), mask, decode, targets.ravel(), width)
+
+
+def _pair_matrix(block: tuple[str, ...], factor: Factor, cards: dict[str, int],
+                 width: int) -> tuple[np.ndarray, tuple[str, ...]]:
+    """The factor as a (block configuration, configuration of its other variables) matrix, rows padded to width."""
+    inside = [n for n in block if n in factor.names]
+    other = tuple(n for n in factor.names if n not in block)
+    table = np.transpose(factor.log_table, [factor.names.index(n) for n in inside + list(other)])
+    # one axis per block variable (size 1 where the factor does not mention it), then the others
+    expanded = table.reshape(tuple(cards[n] if n in inside else 1 for n in block) + table.shape[len(inside):])
+    full = np.broadcast_to(expanded, tuple(cards[n] for n in block) + table.shape[len(inside):])
+    matrix = full.reshape(math.prod(cards[n] for n in block), -1)
+    padded = np.zeros((width, matrix.shape[1]))
+    padded[: matrix.shape[0]] = matrix
+    return padded, other
+
+
+def _update(cls: ColourClass, state: np.ndarray, rng: np.random.Generator, want: bool) -> np.ndarray | None:
+    """Draw every block of the class in every chain from its full conditional (in place).
+
+    Returns the conditionals, (chains, blocks, width), when ``want``.
+    """
+    index = (state[:, cls.other] * cls.strides).sum(axis=-1)  # (chains, pairs)
+    rows = np.arange(cls.width)[:, None] * cls.columns  # (width, pairs)
+    gathered = cls.tables[cls.offsets + rows + index[:, None, :]]  # (chains, width, pairs)
+    logits = np.add.reduceat(gathered, cls.starts, axis=2).transpose(0, 2, 1) + cls.mask  # (chains, blocks, width)
+    with np.errstate(invalid="ignore", under="ignore"):
+        weights = np.exp(logits - logits.max(axis=2, keepdims=True))
+    cumulative = np.cumsum(weights, axis=2)
+    u = rng.random(cumulative.shape[:2]) * cumulative[:, :, -1]
+    drawn = np.minimum((cumulative <= u[:, :, None]).sum(axis=2), cls.width - 1)  # (chains, blocks)
+    values = cls.decode[np.arange(cls.decode.shape[0]), drawn]  # (chains, blocks, most block variables)
+    state[:, cls.targets] = values.reshape(state.shape[0], -1)
+    return weights / cumulative[:, :, -1:] if want else None
+
+
+def _search_block(model: Model, groups: list[list[tuple[str, ...]]]) -> tuple[int, int] | None:
+    """(colour, position in its class) of the block holding every searched variable, if one does."""
+    for colour, group in enumerate(groups):
+        for position, block in enumerate(group):
+            if set(model.search) <= set(block):
+                return colour, position
+    return None
+
+
+def _search_marginal(conditional: np.ndarray, block: tuple[str, ...], model: Model) -> np.ndarray:
+    """(chains, block width) conditionals summed to the searched variables, flattened in search order."""
+    shape = tuple(model.cards[n] for n in block)
+    size = math.prod(shape)
+    probs = conditional[:, :size].reshape((conditional.shape[0],) + shape)
+    keep = [block.index(n) for n in model.search]
+    drop = tuple(1 + i for i in range(len(block)) if i not in keep)
+    summed = probs.sum(axis=drop) if drop else probs
+    remaining = [i for i in range(len(block)) if i in keep]
+    order = [remaining.index(block.index(n)) for n in model.search]
+    return np.transpose(summed, [0] + [1 + i for i in order]).reshape(conditional.shape[0], -1)
+
+
+def _start(model: Model, hidden: tuple[str, ...], chains: int, rng: np.random.Generator) -> np.ndarray:
+    """Starting states, (chains, hidden + 2), by sampling-importance-resampling: each chain resamples its own
+    likelihood-weighting draws by weight, so the chains start near the answer and independent of each other.
+    A chain whose draws all have weight 0 resamples from the draws of all chains."""
+    values, log_w = draw_weighted(model, chains * STARTS_PER_CHAIN, rng)
+    if log_w.max() == -np.inf:
+        raise ApproximationError(
+            f"gibbs: none of {log_w.size:,} likelihood-weighting draws has positive probability given "
+            f"{model.describe_evidence()}, so there is no state to start the chains from: the evidence is "
+            "impossible, or reached only through near-deterministic terms. Ask exactly instead")
+    own = _resample(log_w.reshape(chains, STARTS_PER_CHAIN), rng) + np.arange(chains) * STARTS_PER_CHAIN
+    pooled = _resample(np.broadcast_to(log_w, (chains, log_w.size)), rng)
+    stuck = log_w.reshape(chains, STARTS_PER_CHAIN).max(axis=1) == -np.inf
+    chosen = np.where(stuck, pooled, own)
+    state = np.zeros((chains, len(hidden) + 2), dtype=np.intp)
+    for i, name in enumerate(hidden):
+        state[:, i] = values[name][chosen]
+    return state
+
+
+def _resample(log_w: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """One column index per row, drawn in proportion to the row's weights (a row of zeros gives any index)."""
+    top = log_w.max(axis=1, keepdims=True)
+    with np.errstate(under="ignore", invalid="ignore"):
+        w = np.exp(log_w - np.where(np.isfinite(top), top, 0.0))
+    cumulative = np.cumsum(w, axis=1)
+    u = rng.random(log_w.shape[0]) * cumulative[:, -1]
+    return np.minimum((cumulative <= u[:, None]).sum(axis=1), log_w.shape[1] - 1)

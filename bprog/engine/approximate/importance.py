@@ -1,0 +1,137 @@
+"""Likelihood weighting: ancestral samples of the hidden variables, weighted by the evidence.
+
+Each term is visited in topological order, for all samples at once. A term
+with no known Left variable draws its Left block from its table given the
+sampled parents. A term whose Left variables are all known multiplies the
+weight by its probability. A term with some known Left variables draws the
+others from the table sliced at the known values, renormalised, and
+multiplies the weight by the slice's mass: that keeps the estimate exact in
+expectation for joint Left blocks. Likelihoods multiply the weight by the
+weight vector at the sampled value. Weights stay in log space throughout.
+
+The estimate is self-normalised: p(s) = sum_i w_i [x_i = s] / sum_i w_i.
+Its standard error is the delta method's (first-order Taylor expansion of
+the ratio): var p(s) ~ sum_i w_i^2 ([x_i = s] - p(s))^2 / (sum_i w_i)^2.
+Kish's effective sample size is (sum_i w_i)^2 / sum_i w_i^2.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .answer import ApproximateAnswer
+from .model import ApproximationError, Model, sliced_log_table
+
+# Samples held in memory at once: chunk rows times kept variables (intp each).
+CHUNK_ENTRIES = 1 << 22
+
+
+def likelihood_weighting(model: Model, samples: int, rng: np.random.Generator) -> ApproximateAnswer:
+    """Estimate P(search | evidence) from ``samples`` weighted samples, drawn in chunks."""
+    sums = _WeightSums(math.prod(model.search_shape))
+    chunk = max(1, min(samples, CHUNK_ENTRIES // max(1, len(model.cards))))
+    done = 0
+    while done < samples:
+        rows = min(chunk, samples - done)
+        values, log_w = draw_weighted(model, rows, rng)
+        sums.add(search_index(model, values), log_w)
+        done += rows
+    if sums.empty:
+        raise ApproximationError(
+            f"importance sampling: all {samples:,} samples have weight 0 given {model.describe_evidence()}: "
+            "the evidence is impossible, or too unlikely for likelihood weighting to reach it. Ask exactly, "
+            "or try method 'gibbs', or many more samples")
+    probs, stderr, ess = sums.estimate()
+    shape = model.search_shape
+    return ApproximateAnswer(probs.reshape(shape), "importance", stderr=stderr.reshape(shape), samples=samples,
+                             effective_samples=ess)
+
+
+def draw_weighted(model: Model, rows: int, rng: np.random.Generator) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """``rows`` ancestral samples of the hidden variables (value indices) and their log weights."""
+    values = {n: np.full(rows, i, dtype=np.intp) for n, i in model.evidence.items()}
+    log_w = np.zeros(rows)
+    for form in model.terms:
+        left = [v.name for v in form.scope.left]
+        hidden = [n for n in left if n not in model.evidence]
+        names, table = sliced_log_table(form, {n: model.evidence[n] for n in left if n in model.evidence})
+        right_cards = tuple(v.card for v in form.scope.right)
+        parents = parent_index([values[v.name] for v in form.scope.right], right_cards, rows)
+        columns = table.reshape(-1, math.prod(right_cards))[:, parents]  # (hidden Left configurations, rows)
+        if not hidden:
+            log_w += columns[0]
+            continue
+        if len(hidden) < len(left):  # the known Left values' mass given the parents
+            top = columns.max(axis=0)
+            with np.errstate(invalid="ignore", under="ignore"):
+                mass = np.log(np.exp(columns - np.where(np.isfinite(top), top, 0.0)).sum(axis=0))
+            log_w += np.where(np.isfinite(top), top + mass, -np.inf)
+        drawn = draw_columns(columns, rng)
+        cards = tuple(model.cards[n] for n in hidden)
+        for name, index in zip(hidden, np.unravel_index(drawn, cards)):
+            values[name] = index.astype(np.intp, copy=False)
+            if name in model.log_likelihood:
+                log_w += model.log_likelihood[name][index]
+    return values, log_w
+
+
+def parent_index(parents: list[np.ndarray], cards: tuple[int, ...], rows: int) -> np.ndarray:
+    """The flat (row-major) index of each row's parent configuration."""
+    if not parents:
+        return np.zeros(rows, dtype=np.intp)
+    return np.ravel_multi_index(parents, cards)
+
+
+def draw_columns(log_columns: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """One index per column, drawn from the column's (unnormalised) log weights; an all -inf column draws 0."""
+    top = log_columns.max(axis=0)
+    with np.errstate(invalid="ignore", under="ignore"):
+        weights = np.exp(log_columns - np.where(np.isfinite(top), top, 0.0))
+    cumulative = np.cumsum(weights, axis=0)
+    u = rng.random(log_columns.shape[1]) * cumulative[-1]
+    return np.minimum((cumulative <= u).sum(axis=0), log_columns.shape[0] - 1)
+
+
+def search_index(model: Model, values: dict[str, np.ndarray]) -> np.ndarray:
+    """Each sample's searched configuration as a flat index into the answer."""
+    return np.ravel_multi_index([values[n] for n in model.search], model.search_shape)
+
+
+class _WeightSums:
+    """Running sums of w, w^2, and w, w^2 per searched configuration, on a common log scale."""
+
+    def __init__(self, size: int) -> None:
+        self.scale = -np.inf  # the sums hold exp(log w - scale)
+        self.w1 = 0.0
+        self.w2 = 0.0
+        self.s1 = np.zeros(size)
+        self.s2 = np.zeros(size)
+
+    @property
+    def empty(self) -> bool:
+        return self.scale == -np.inf
+
+    def add(self, index: np.ndarray, log_w: np.ndarray) -> None:
+        top = float(log_w.max())
+        if top == -np.inf:
+            return
+        if top > self.scale:
+            shrink = math.exp(self.scale - top) if self.scale > -np.inf else 0.0
+            self.w1, self.s1 = self.w1 * shrink, self.s1 * shrink
+            self.w2, self.s2 = self.w2 * shrink**2, self.s2 * shrink**2
+            self.scale = top
+        with np.errstate(under="ignore"):
+            w = np.exp(log_w - self.scale)
+        self.w1 += float(w.sum())
+        self.w2 += float((w * w).sum())
+        self.s1 += np.bincount(index, weights=w, minlength=self.s1.size)
+        self.s2 += np.bincount(index, weights=w * w, minlength=self.s2.size)
+
+    def estimate(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """(probabilities, delta-method standard errors, Kish effective sample size)."""
+        probs = self.s1 / self.w1
+        # sum_i w_i^2 (f_i - p)^2 with f_i in {0, 1}: S2 - 2 p S2 + p^2 W2
+        variance = (self.s2 * (1.0 - 2.0 * probs) + probs**2 * self.w2) / self.w1**2
+        return probs, np.sqrt(np.maximum(variance, 0.0)), self.w1**2 / self.w2
