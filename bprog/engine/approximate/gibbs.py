@@ -28,6 +28,7 @@ from .model import ApproximationError, Model, sliced_log_table
 CHAINS = 256
 BURN_IN_FRACTION = 0.25  # burn-in sweeps, as a fraction of the kept sweeps
 MIN_BURN_IN = 20
+MERGED_ENTRIES = 1 << 12  # a block's factors are summed into one table when it stays this small
 BLOCK_SIZE = 16  # most configurations of a block grown from a term and its children
 STARTS_PER_CHAIN = 16  # likelihood-weighting draws per chain to choose the starting states from
 
@@ -42,9 +43,11 @@ class Factor:
 class ColourClass:
     """Everything one vectorised update of a class of conditionally independent blocks needs.
 
-    Pair p is (block, factor mentioning it); ``tables`` holds, flat and one
-    after the other, each pair's factor as a (block configuration, other
-    variables' configuration) matrix padded to ``width`` rows.
+    Pair p is (block, factors mentioning it: all of them when their product
+    over the block and its Markov blanket is small, else one); ``tables``
+    holds, flat and one after the other, each pair's log product as a (block
+    configuration, other variables' configuration) matrix padded to
+    ``width`` rows.
     """
 
     tables: np.ndarray  # the pairs' matrices, flattened and concatenated
@@ -170,12 +173,17 @@ def _colour_class(group: list[tuple[str, ...]], factors: list[Factor], column: d
     most_vars = max(len(b) for b in group)
     tables, offsets, columns, others, starts = [], [], [], [], []
     offset = 0
+    mentioning: dict[str, list[int]] = {}
+    for f, factor in enumerate(factors):
+        for name in factor.names:
+            mentioning.setdefault(name, []).append(f)
     for block in group:
         starts.append(len(offsets))
-        for factor in factors:
-            if not set(block) & set(factor.names):
-                continue
-            matrix, other = _pair_matrix(block, factor, cards, width)
+        touching = [factors[f] for f in sorted({f for n in block for f in mentioning[n]})]
+        outside = {n for f in touching for n in f.names if n not in block}
+        merged = width * math.prod(cards[n] for n in outside) <= MERGED_ENTRIES
+        for pair in ([touching] if merged else [[f] for f in touching]):
+            matrix, other = _pair_matrix(block, pair, cards, width)
             tables.append(matrix.ravel())
             offsets.append(offset)
             columns.append(matrix.shape[1])
@@ -202,16 +210,18 @@ def _colour_class(group: list[tuple[str, ...]], factors: list[Factor], column: d
                        other_cols, strides, np.asarray(starts, dtype=np.intp), mask, decode, targets.ravel(), width)
 
 
-def _pair_matrix(block: tuple[str, ...], factor: Factor, cards: dict[str, int],
+def _pair_matrix(block: tuple[str, ...], factors: list[Factor], cards: dict[str, int],
                  width: int) -> tuple[np.ndarray, tuple[str, ...]]:
-    """The factor as a (block configuration, configuration of its other variables) matrix, rows padded to width."""
-    inside = [n for n in block if n in factor.names]
-    other = tuple(n for n in factor.names if n not in block)
-    table = np.transpose(factor.log_table, [factor.names.index(n) for n in inside + list(other)])
-    # one axis per block variable (size 1 where the factor does not mention it), then the others
-    expanded = table.reshape(tuple(cards[n] if n in inside else 1 for n in block) + table.shape[len(inside):])
-    full = np.broadcast_to(expanded, tuple(cards[n] for n in block) + table.shape[len(inside):])
-    matrix = full.reshape(math.prod(cards[n] for n in block), -1)
+    """The product of some factors mentioning the block, as a (block configuration, configuration of their
+    other variables) matrix of log values, rows padded to ``width``."""
+    other = tuple(dict.fromkeys(n for f in factors for n in f.names if n not in block))
+    axes = list(block) + list(other)
+    total = np.zeros(tuple(cards[n] for n in axes))
+    for factor in factors:
+        mine = [n for n in axes if n in factor.names]
+        table = np.transpose(factor.log_table, [factor.names.index(n) for n in mine])
+        total = total + table.reshape(tuple(cards[n] if n in factor.names else 1 for n in axes))
+    matrix = total.reshape(math.prod(cards[n] for n in block), -1)
     padded = np.zeros((width, matrix.shape[1]))
     padded[: matrix.shape[0]] = matrix
     return padded, other
