@@ -328,3 +328,24 @@ def test_approximate_takes_the_program_parts_as_given():
     answer = approximate(program.variables, program.terms, ["dysp"], {"bronc": 2}, method="lbp")
     np.testing.assert_allclose(answer.probs, enumerate_answer(program, ["dysp"], {"bronc": 2}), atol=1e-12)
     assert answer.stderr is None and answer.samples is None and answer.method == "lbp"
+
+
+@pytest.mark.parametrize("method", ["importance", "gibbs"])
+def test_soft_evidence_weighs_samples_as_a_virtual_evidence_node_would(method):
+    """Likelihoods on a hidden variable, on the searched one and on a known one (a constant there)."""
+    program = asia_like_tree(1)
+    likelihood = {"xray": np.array([0.2, 0.9]), "lung": np.array([1.0, 0.25]), "dysp": np.array([0.5, 0.1])}
+    virtual, observed = with_virtual_evidence(program, likelihood)
+    for target in ("lung", "either", "smoke"):
+        exact = enumerate_answer(virtual, [target], {"dysp": 1, **observed})
+        answer = ask(program, [target], {"dysp": 1}, likelihood, method=method, samples=8000, rng=rng(3))
+        assert within(answer, exact, 4.0), (target, answer.probs, exact, answer.stderr)
+    without = enumerate_answer(program, ["lung"], {"dysp": 1})
+    assert np.abs(enumerate_answer(virtual, ["lung"], {"dysp": 1, **observed}) - without).max() > 0.05
+
+
+def test_a_search_space_beyond_the_limit_is_refused_before_any_work():
+    variables = {f"V{i}": Variable(f"V{i}", (0, 1)) for i in range(17)}
+    program = program_of(variables, [((n,), ()) for n in variables], rng())
+    with pytest.raises(bprog.QuestionError, match="131,072 joint configurations; approximate methods answer at most"):
+        ask(program, list(variables), {}, method="importance", samples=10, rng=rng())

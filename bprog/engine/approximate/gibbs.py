@@ -28,6 +28,7 @@ from .model import ApproximationError, Model, sliced_log_table
 CHAINS = 256
 BURN_IN_FRACTION = 0.25  # burn-in sweeps, as a fraction of the kept sweeps
 MIN_BURN_IN = 20
+ROUNDING = 1e-12  # standard errors below this are rounding, not spread
 MERGED_ENTRIES = 1 << 12  # a block's factors are summed into one table when it stays this small
 BLOCK_SIZE = 16  # most configurations of a block grown from a term and its children
 STARTS_PER_CHAIN = 16  # likelihood-weighting draws per chain to choose the starting states from
@@ -45,14 +46,13 @@ class ColourClass:
 
     Pair p is (block, factors mentioning it: all of them when their product
     over the block and its Markov blanket is small, else one); ``tables``
-    holds, flat and one after the other, each pair's log product as a (block
-    configuration, other variables' configuration) matrix padded to
-    ``width`` rows.
+    holds, flat and one after the other, each pair's log product as an
+    (other variables' configuration, block configuration) matrix padded to
+    ``width`` columns.
     """
 
     tables: np.ndarray  # the pairs' matrices, flattened and concatenated
     offsets: np.ndarray  # (pairs,) where each pair's matrix starts
-    columns: np.ndarray  # (pairs,) columns of each pair's matrix
     other: np.ndarray  # (pairs, most others) state columns of the other variables (padding: the zero column)
     strides: np.ndarray  # (pairs, most others) their row-major strides (padding: 0)
     starts: np.ndarray  # (blocks,) first pair of each block (pairs are grouped by block)
@@ -63,8 +63,8 @@ class ColourClass:
 
 
 def gibbs_sampling(model: Model, samples: int, rng: np.random.Generator, chains: int = CHAINS,
-          block_size: int = BLOCK_SIZE) -> ApproximateAnswer:
-    """Estimate P(search | evidence) from ``samples`` states (after burn-in) of ``CHAINS`` chains.
+                   block_size: int = BLOCK_SIZE) -> ApproximateAnswer:
+    """Estimate P(search | evidence) from ``samples`` states (after burn-in) of ``chains`` chains.
 
     The standard error comes from the spread between chains: each chain's
     average is one draw of a random variable whose mean is (after burn-in) the
@@ -72,9 +72,11 @@ def gibbs_sampling(model: Model, samples: int, rng: np.random.Generator, chains:
     var(chain averages) / chains, estimated with the sample variance of the
     chain averages (255 degrees of freedom at 256 chains). Unlike batch means
     it needs no model of the autocorrelation within a chain, and chains that
-    mix slowly or stay stuck in different modes show up as a large spread;
-    it cannot see a mode that no chain reaches (see the notes on
-    deterministic terms). When the searched variables lie in one block, each
+    mix slowly or stay stuck in different modes show up as a large spread
+    (a chain that cannot move at all still counts as one independent draw,
+    its start being a resampled likelihood-weighting draw). It cannot see a
+    mode that no chain reaches (bench/results/approximate.md measures such
+    cases). When the searched variables lie in one block, each
     sweep adds the block's full conditional (Rao-Blackwellised), not the
     indicator of the drawn value.
     """
@@ -103,7 +105,8 @@ def gibbs_sampling(model: Model, samples: int, rng: np.random.Generator, chains:
     probs = means.mean(axis=0)
     stderr = means.std(axis=0, ddof=1) / math.sqrt(chains)
     spread = float((stderr**2).sum())
-    ess = float((probs * (1 - probs)).sum() / spread) if spread > 0 else None
+    # None where the chains agree to rounding (the searched block's conditional the same in every state)
+    ess = float((probs * (1 - probs)).sum() / spread) if spread > ROUNDING**2 else None
     shape = model.search_shape
     return ApproximateAnswer(probs.reshape(shape), "gibbs", stderr=stderr.reshape(shape), samples=kept * chains,
                              effective_samples=ess)
@@ -171,7 +174,7 @@ def _colour_class(group: list[tuple[str, ...]], factors: list[Factor], column: d
     """Precompute the tables of one colour class; state column ``zero`` is always 0, ``zero + 1`` is trash."""
     width = max(math.prod(cards[n] for n in b) for b in group)
     most_vars = max(len(b) for b in group)
-    tables, offsets, columns, others, starts = [], [], [], [], []
+    tables, offsets, others, starts = [], [], [], []
     offset = 0
     mentioning: dict[str, list[int]] = {}
     for f, factor in enumerate(factors):
@@ -184,9 +187,8 @@ def _colour_class(group: list[tuple[str, ...]], factors: list[Factor], column: d
         merged = width * math.prod(cards[n] for n in outside) <= MERGED_ENTRIES
         for pair in ([touching] if merged else [[f] for f in touching]):
             matrix, other = _pair_matrix(block, pair, cards, width)
-            tables.append(matrix.ravel())
+            tables.append(matrix.T.ravel())  # one row of width values per configuration of the others
             offsets.append(offset)
-            columns.append(matrix.shape[1])
             others.append(other)
             offset += matrix.size
     most_others = max((len(o) for o in others), default=0)
@@ -206,7 +208,7 @@ def _colour_class(group: list[tuple[str, ...]], factors: list[Factor], column: d
         mask[b, :size] = 0.0
         decode[b, :size, : len(block)] = np.stack(np.unravel_index(np.arange(size), shape), axis=1)
         targets[b, : len(block)] = [column[n] for n in block]
-    return ColourClass(np.concatenate(tables), np.asarray(offsets, dtype=np.intp), np.asarray(columns, dtype=np.intp),
+    return ColourClass(np.concatenate(tables), np.asarray(offsets, dtype=np.intp),
                        other_cols, strides, np.asarray(starts, dtype=np.intp), mask, decode, targets.ravel(), width)
 
 
@@ -233,9 +235,11 @@ def _update(cls: ColourClass, state: np.ndarray, rng: np.random.Generator, want:
     Returns the conditionals, (chains, blocks, width), when ``want``.
     """
     index = (state[:, cls.other] * cls.strides).sum(axis=-1)  # (chains, pairs)
-    rows = np.arange(cls.width)[:, None] * cls.columns  # (width, pairs)
-    gathered = cls.tables[cls.offsets + rows + index[:, None, :]]  # (chains, width, pairs)
-    logits = np.add.reduceat(gathered, cls.starts, axis=2).transpose(0, 2, 1) + cls.mask  # (chains, blocks, width)
+    start = cls.offsets + index * cls.width  # where each pair's row for the chain's other values starts
+    gathered = cls.tables[start[:, :, None] + np.arange(cls.width)]  # (chains, pairs, width)
+    if cls.starts.size < cls.offsets.size:  # some block has several pairs: add them up
+        gathered = np.add.reduceat(gathered, cls.starts, axis=1)
+    logits = gathered + cls.mask  # (chains, blocks, width)
     with np.errstate(invalid="ignore", under="ignore"):
         weights = np.exp(logits - logits.max(axis=2, keepdims=True))
     cumulative = np.cumsum(weights, axis=2)

@@ -20,8 +20,8 @@ from bprog.errors import BprogError, EvidenceError, ImpossibleEvidence, Question
 from bprog.forms import Form
 from bprog.variables import Variable
 
-# The largest joint search space answered (one probability per configuration, per chain for Gibbs).
-MAX_SEARCH_CONFIGURATIONS = 1 << 20
+# The largest joint search space answered (Gibbs keeps one probability per configuration and chain).
+MAX_SEARCH_CONFIGURATIONS = 1 << 16
 
 
 class ApproximationError(BprogError):
