@@ -31,6 +31,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from bprog.engine.approximate import ApproximateAnswer, ApproximationError, approximate  # noqa: E402
+from bprog.errors import ImpossibleEvidence  # noqa: E402
 from bprog.forms import Scope, Table  # noqa: E402
 from bprog.interop.queries import sample_rows  # noqa: E402
 from bprog.program import Program  # noqa: E402
@@ -157,10 +158,14 @@ def xor_loop(epsilon: float) -> tuple[Program, str, dict[str, int]]:
     """A, B roots (P(=1) 0.3, 0.6); C = A xor B, D = A or B, each true with probability 1 - epsilon; C=1, D=1
     known: the evidence leaves two configurations, (A, B) = (1, 0) or (0, 1), apart by two flips."""
     a, b, c, d = (Variable(n, (0, 1)) for n in "ABCD")
-    xor = np.array([[[1 - epsilon, epsilon], [epsilon, 1 - epsilon]], [[epsilon, 1 - epsilon], [1 - epsilon, epsilon]]])
-    either = np.array([[[1 - epsilon, epsilon], [epsilon, 1 - epsilon]], [[epsilon, 1 - epsilon], [epsilon, 1 - epsilon]]])
+
+    def noisy(truth: Callable[[int, int], bool]) -> np.ndarray:  # axes: A, B, child
+        return np.array([[[epsilon, 1 - epsilon] if truth(x, y) else [1 - epsilon, epsilon] for y in (0, 1)]
+                         for x in (0, 1)])
+
     terms = (Table(Scope((a,)), np.array([0.7, 0.3])), Table(Scope((b,)), np.array([0.4, 0.6])),
-             Table(Scope((c,), (a, b)), xor), Table(Scope((d,), (a, b)), either))
+             Table(Scope((c,), (a, b)), noisy(lambda x, y: x != y)),
+             Table(Scope((d,), (a, b)), noisy(lambda x, y: bool(x or y))))
     return Program("xor", {"A": a, "B": b, "C": c, "D": d}, terms), "A", {"C": 1, "D": 1}
 
 
@@ -203,6 +208,65 @@ def failures(args: argparse.Namespace) -> list[str]:
     return out
 
 
+def random_program(rng: np.random.Generator, zeros: float) -> Program:
+    """A DAG of 6 variables (2-3 values, up to 2 parents); each table entry is 0 with probability ``zeros``
+    (the first entry of a row stays positive, so every row has mass)."""
+    variables = {f"V{i}": Variable(f"V{i}", tuple(range(int(rng.integers(2, 4))))) for i in range(6)}
+    names = list(variables)
+    terms = []
+    for i, name in enumerate(names):
+        parents = tuple(variables[names[k]] for k in sorted(rng.choice(i, size=min(i, int(rng.integers(0, 3))),
+                                                                       replace=False))) if i else ()
+        shape = tuple(v.card for v in parents) + (variables[name].card,)
+        raw = rng.random(shape) * (rng.random(shape) >= zeros)
+        raw[..., 0] += 1e-3
+        probs = raw / raw.sum(axis=-1, keepdims=True)
+        probs.setflags(write=False)
+        terms.append(Table(Scope((variables[name],), parents), probs))
+    return Program("random", variables, tuple(terms))
+
+
+def random_with_zeros(args: argparse.Namespace) -> list[str]:
+    """How often each method misses on small random programs, as tables get more zeros."""
+    rows = []
+    for zeros in (0.0, 0.2, 0.4, 0.6):
+        rng = np.random.default_rng(args.seed)
+        counts = {m: {"asked": 0, "refused": 0, "missed": 0, "worst": 0.0} for m in ("lbp", "gibbs", "importance")}
+        for _ in range(args.random_programs):
+            program = random_program(rng, zeros)
+            names = list(program.variables)
+            target = names[int(rng.integers(len(names)))]
+            known = [n for n in names if n != target and rng.random() < 0.4]
+            evidence = {n: int(rng.integers(program.variables[n].card)) for n in known}
+            try:
+                exact = program.question([target], known)(**evidence).probs
+            except ImpossibleEvidence:  # not a question for an approximate method
+                continue
+            for method, count in counts.items():
+                count["asked"] += 1
+                try:
+                    _, answer = run(method, program, target, evidence, 2_000, args.seed)
+                except ApproximationError:
+                    count["refused"] += 1
+                    continue
+                error = float(np.abs(answer.probs - exact).max())
+                count["worst"] = max(count["worst"], error)
+                if answer.stderr is None:
+                    count["missed"] += error > 0.01
+                else:
+                    slack = 4 * answer.stderr + 1 / answer.samples
+                    count["missed"] += bool(np.any(np.abs(answer.probs - exact) > slack))
+        for method, count in counts.items():
+            rows.append([f"{zeros:g}", method, str(count["asked"]), str(count["refused"]), str(count["missed"]),
+                         f"{count['worst']:.3f}"])
+    return ["### Random small programs with zeros in their tables", "",
+            f"{args.random_programs} programs per row (6 variables, 2-3 values, up to 2 parents, about 40% of the "
+            "variables known, values drawn at random; impossible evidence skipped); 2,000 samples. 'missed': "
+            "sampling answers outside 4 standard errors (plus 1/samples), LBP answers more than 0.01 off; "
+            "'refused': the method raised ApproximationError (no positive-weight sample, or vanished messages).", "",
+            *table(["P(entry = 0)", "method", "asked", "refused", "missed", "largest error"], rows), ""]
+
+
 def write_atomically(path: Path, text: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=path.name + ".", delete=False) as tmp:
@@ -217,6 +281,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--samples", type=int, default=20_000, help="samples of the sampling methods on the grids")
     parser.add_argument("--failure-samples", type=int, default=20_000)
     parser.add_argument("--grid-questions", type=int, default=10, help="questions on the 12x12 grid")
+    parser.add_argument("--random-programs", type=int, default=200, help="small random programs per zero rate")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=str(ROOT / "bench" / "results" / "approximate.md"))
     parser.add_argument("--no-write", action="store_true", help="print the report only")
@@ -225,7 +290,7 @@ def main(argv: list[str] | None = None) -> int:
             f"`{' '.join(['python', 'bench/approximate.py', *sys.argv[1:]])}` — {time.strftime('%Y-%m-%d %H:%M')}, "
             f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}; "
             f"load average at the start {' '.join(f'{x:.1f}' for x in os.getloadavg())}", ""]
-    text = "\n".join(head + large_grid(args) + small_grid(args) + failures(args))
+    text = "\n".join(head + large_grid(args) + small_grid(args) + failures(args) + random_with_zeros(args))
     print(text)
     if not args.no_write:
         write_atomically(Path(args.out), text + "\n")

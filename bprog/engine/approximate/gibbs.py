@@ -1,17 +1,23 @@
 """Gibbs sampling over the hidden variables, many chains at once, a colour class per numpy update.
 
 A block is the hidden Left variables of one term (a term with several Left
-variables is sampled as one block). A block's full conditional is the
-product of the factors that mention it: its own term, its children's terms
-and its likelihoods, each evaluated at the chain's current values of the
-other variables. Blocks that share no factor (non-adjacent in the moral
-graph) are conditionally independent given the rest, so a greedy colouring
-of that graph gives classes of blocks that can all be drawn at once: one
-gather of precomputed tables, one reduction and one inverse-CDF draw move a
-whole colour class in every chain.
+variables is sampled as one block), grown by the blocks of its children
+while it has at most ``BLOCK_SIZE`` configurations. A block's full
+conditional is the product of the factors that mention it: its terms, its
+children's terms and its likelihoods, each evaluated at the chain's current
+values of the other variables. Blocks that share no factor (non-adjacent
+in the moral graph) are conditionally independent given the rest, so a
+greedy colouring of that graph gives classes of blocks that can all be
+drawn at once: one gather of precomputed tables, one (optional) reduction
+and one inverse-CDF draw move a whole colour class in every chain.
 
-Chains start from states drawn by likelihood weighting (resampled by
-weight), so every chain starts where the joint is positive and stays there.
+Each chain starts from a state drawn by sampling-importance-resampling of
+likelihood-weighting draws, so every chain starts where the joint is
+positive (and stays there) and independent of the other chains. Where the
+chains cannot move (deterministic or near-deterministic terms), the answer
+degrades to that resampling estimate: the effective size then comes out
+near the number of chains, and the resampling's bias (falling as
+1/STARTS_PER_CHAIN) is not in the standard error.
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .answer import ApproximateAnswer
-from .importance import draw_weighted
+from .importance import CHUNK_ENTRIES, draw_weighted
 from .model import ApproximationError, Model, sliced_log_table
 
 CHAINS = 256
@@ -31,7 +37,7 @@ MIN_BURN_IN = 20
 ROUNDING = 1e-12  # standard errors below this are rounding, not spread
 MERGED_ENTRIES = 1 << 12  # a block's factors are summed into one table when it stays this small
 BLOCK_SIZE = 16  # most configurations of a block grown from a term and its children
-STARTS_PER_CHAIN = 16  # likelihood-weighting draws per chain to choose the starting states from
+STARTS_PER_CHAIN = 128  # likelihood-weighting draws per chain to choose its starting state from
 
 
 @dataclass(frozen=True)
@@ -274,21 +280,27 @@ def _search_marginal(conditional: np.ndarray, block: tuple[str, ...], model: Mod
 
 def _start(model: Model, hidden: tuple[str, ...], chains: int, rng: np.random.Generator) -> np.ndarray:
     """Starting states, (chains, hidden + 2), by sampling-importance-resampling: each chain resamples its own
-    likelihood-weighting draws by weight, so the chains start near the answer and independent of each other.
-    A chain whose draws all have weight 0 resamples from the draws of all chains."""
-    values, log_w = draw_weighted(model, chains * STARTS_PER_CHAIN, rng)
-    if log_w.max() == -np.inf:
-        raise ApproximationError(
-            f"gibbs: none of {log_w.size:,} likelihood-weighting draws has positive probability given "
-            f"{model.describe_evidence()}, so there is no state to start the chains from: the evidence is "
-            "impossible, or reached only through near-deterministic terms. Ask exactly instead")
-    own = _resample(log_w.reshape(chains, STARTS_PER_CHAIN), rng) + np.arange(chains) * STARTS_PER_CHAIN
-    pooled = _resample(np.broadcast_to(log_w, (chains, log_w.size)), rng)
-    stuck = log_w.reshape(chains, STARTS_PER_CHAIN).max(axis=1) == -np.inf
-    chosen = np.where(stuck, pooled, own)
+    ``STARTS_PER_CHAIN`` likelihood-weighting draws by weight, so the chains start independent of each other
+    and near the answer (SIR's bias falls as 1/STARTS_PER_CHAIN). A chain whose draws all have weight 0
+    starts where another chain does. Drawn in chunks of chains, as likelihood weighting draws its samples."""
+    per_chunk = max(1, CHUNK_ENTRIES // (STARTS_PER_CHAIN * max(1, len(hidden))))
     state = np.zeros((chains, len(hidden) + 2), dtype=np.intp)
-    for i, name in enumerate(hidden):
-        state[:, i] = values[name][chosen]
+    stuck = np.zeros(chains, dtype=bool)
+    for first in range(0, chains, per_chunk):
+        count = min(per_chunk, chains - first)
+        values, log_w = draw_weighted(model, count * STARTS_PER_CHAIN, rng)
+        log_w = log_w.reshape(count, STARTS_PER_CHAIN)
+        chosen = _resample(log_w, rng) + np.arange(count) * STARTS_PER_CHAIN
+        for i, name in enumerate(hidden):
+            state[first:first + count, i] = values[name][chosen]
+        stuck[first:first + count] = log_w.max(axis=1) == -np.inf
+    if stuck.all():
+        raise ApproximationError(
+            f"gibbs: none of {chains * STARTS_PER_CHAIN:,} likelihood-weighting draws has positive probability "
+            f"given {model.describe_evidence()}, so there is no state to start the chains from: the evidence is "
+            "impossible, or reached only through near-deterministic terms. Ask exactly instead")
+    if stuck.any():
+        state[stuck] = state[rng.choice(np.flatnonzero(~stuck), size=int(stuck.sum()))]
     return state
 
 
