@@ -290,7 +290,9 @@ def main(argv: list[str] | None = None) -> int:
             f"`{' '.join(['python', 'bench/approximate.py', *sys.argv[1:]])}` — {time.strftime('%Y-%m-%d %H:%M')}, "
             f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}; "
             f"load average at the start {' '.join(f'{x:.1f}' for x in os.getloadavg())}", ""]
-    text = "\n".join(head + large_grid(args) + small_grid(args) + failures(args) + random_with_zeros(args))
+    body = large_grid(args) + small_grid(args) + failures(args) + random_with_zeros(args)
+    end = [f"Load average at the end: {' '.join(f'{x:.1f}' for x in os.getloadavg())}.", ""]
+    text = "\n".join(head + body + end)
     print(text)
     if not args.no_write:
         write_atomically(Path(args.out), text + "\n")

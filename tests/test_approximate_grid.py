@@ -53,8 +53,11 @@ def test_on_a_12x12_grid_every_method_agrees_with_the_exact_answer_and_the_other
     assert agree(got["lbp"], got["gibbs"], LBP_GRID_ERROR) and agree(got["lbp"], got["importance"], LBP_GRID_ERROR)
 
 
+@pytest.mark.slow
 def test_on_a_40x40_grid_every_method_answers_and_they_agree():
-    """1,600 nodes, all ancestors of the bottom-right target (nothing barren to leave out); no exact answer."""
+    """1,600 nodes, all ancestors of the bottom-right target (nothing barren to leave out); no exact answer.
+    About 10 s (Gibbs' starting states alone take 32,768 likelihood-weighting draws); the 12x12 test covers
+    agreement in the default run, bench/approximate.py the 40x40 grid."""
     program = bench.grid_program(40, 40, 0)
     target, evidence = bench.grid_question(program, 40, 40, 0)
     got = answers(program, target, evidence, 2_000)

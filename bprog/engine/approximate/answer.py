@@ -13,7 +13,7 @@ class ApproximateAnswer:
 
     ``stderr`` (sampling methods): a standard error per probability, same shape
     as ``probs``. ``converged`` and ``change`` (lbp): whether the largest change of a
-    message in the last iteration fell below the tolerance, and that change.
+    message in the last iteration (after damping) fell below the tolerance, and that change.
     ``samples``: the samples the estimate averages (after burn-in for Gibbs).
     ``effective_samples``: Kish's effective sample size (importance), or the
     number of independent draws that would give Gibbs' standard errors.

@@ -54,7 +54,7 @@ class ColourClass:
     over the block and its Markov blanket is small, else one); ``tables``
     holds, flat and one after the other, each pair's log product as an
     (other variables' configuration, block configuration) matrix padded to
-    ``width`` columns.
+    ``width`` columns with -inf.
     """
 
     tables: np.ndarray  # the pairs' matrices, flattened and concatenated
@@ -62,7 +62,6 @@ class ColourClass:
     other: np.ndarray  # (pairs, most others) state columns of the other variables (padding: the zero column)
     strides: np.ndarray  # (pairs, most others) their row-major strides (padding: 0)
     starts: np.ndarray  # (blocks,) first pair of each block (pairs are grouped by block)
-    mask: np.ndarray  # (blocks, width) 0 for a real block configuration, -inf for padding
     decode: np.ndarray  # (blocks, width, most block variables) the value of each block variable
     targets: np.ndarray  # (blocks * most block variables,) state columns written (padding: the trash column)
     width: int
@@ -205,17 +204,15 @@ def _colour_class(group: list[tuple[str, ...]], factors: list[Factor], column: d
         for j, name in enumerate(other):
             other_cols[p, j] = column[name]
             strides[p, j] = math.prod(shape[j + 1:])
-    mask = np.full((len(group), width), -np.inf)
     decode = np.zeros((len(group), width, most_vars), dtype=np.intp)
     targets = np.full((len(group), most_vars), zero + 1, dtype=np.intp)
     for b, block in enumerate(group):
         shape = tuple(cards[n] for n in block)
         size = math.prod(shape)
-        mask[b, :size] = 0.0
         decode[b, :size, : len(block)] = np.stack(np.unravel_index(np.arange(size), shape), axis=1)
         targets[b, : len(block)] = [column[n] for n in block]
     return ColourClass(np.concatenate(tables), np.asarray(offsets, dtype=np.intp),
-                       other_cols, strides, np.asarray(starts, dtype=np.intp), mask, decode, targets.ravel(), width)
+                       other_cols, strides, np.asarray(starts, dtype=np.intp), decode, targets.ravel(), width)
 
 
 def _pair_matrix(block: tuple[str, ...], factors: list[Factor], cards: dict[str, int],
@@ -230,7 +227,7 @@ def _pair_matrix(block: tuple[str, ...], factors: list[Factor], cards: dict[str,
         table = np.transpose(factor.log_table, [factor.names.index(n) for n in mine])
         total = total + table.reshape(tuple(cards[n] if n in factor.names else 1 for n in axes))
     matrix = total.reshape(math.prod(cards[n] for n in block), -1)
-    padded = np.zeros((width, matrix.shape[1]))
+    padded = np.full((width, matrix.shape[1]), -np.inf)  # padding rows: configurations the block does not have
     padded[: matrix.shape[0]] = matrix
     return padded, other
 
@@ -242,18 +239,19 @@ def _update(cls: ColourClass, state: np.ndarray, rng: np.random.Generator, want:
     """
     index = (state[:, cls.other] * cls.strides).sum(axis=-1)  # (chains, pairs)
     start = cls.offsets + index * cls.width  # where each pair's row for the chain's other values starts
-    gathered = cls.tables[start[:, :, None] + np.arange(cls.width)]  # (chains, pairs, width)
+    logits = cls.tables[start[:, :, None] + np.arange(cls.width)]  # (chains, pairs, width); padding -inf
     if cls.starts.size < cls.offsets.size:  # some block has several pairs: add them up
-        gathered = np.add.reduceat(gathered, cls.starts, axis=1)
-    logits = gathered + cls.mask  # (chains, blocks, width)
-    with np.errstate(invalid="ignore", under="ignore"):
-        weights = np.exp(logits - logits.max(axis=2, keepdims=True))
-    cumulative = np.cumsum(weights, axis=2)
+        logits = np.add.reduceat(logits, cls.starts, axis=1)  # (chains, blocks, width)
+    logits -= logits.max(axis=2, keepdims=True)
+    with np.errstate(under="ignore"):
+        weights = np.exp(logits, out=logits)
+    conditional = weights / weights.sum(axis=2, keepdims=True) if want else None
+    cumulative = np.cumsum(weights, axis=2, out=weights)
     u = rng.random(cumulative.shape[:2]) * cumulative[:, :, -1]
     drawn = np.minimum((cumulative <= u[:, :, None]).sum(axis=2), cls.width - 1)  # (chains, blocks)
     values = cls.decode[np.arange(cls.decode.shape[0]), drawn]  # (chains, blocks, most block variables)
     state[:, cls.targets] = values.reshape(state.shape[0], -1)
-    return weights / cumulative[:, :, -1:] if want else None
+    return conditional
 
 
 def _search_block(model: Model, groups: list[list[tuple[str, ...]]]) -> tuple[int, int] | None:

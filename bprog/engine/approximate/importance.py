@@ -50,7 +50,12 @@ def likelihood_weighting(model: Model, samples: int, rng: np.random.Generator) -
 
 
 def draw_weighted(model: Model, rows: int, rng: np.random.Generator) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """``rows`` ancestral samples of the hidden variables (value indices) and their log weights."""
+    """``rows`` ancestral samples of the hidden variables (value indices) and their log weights.
+
+    Per term, the work on the table (the known Left values' mass, cumulative
+    probabilities) is done once per parent configuration; per sample, only a
+    gather, a comparison and a sum remain.
+    """
     values = {n: np.full(rows, i, dtype=np.intp) for n, i in model.evidence.items()}
     log_w = np.zeros(rows)
     for form in model.terms:
@@ -59,18 +64,17 @@ def draw_weighted(model: Model, rows: int, rng: np.random.Generator) -> tuple[di
         names, table = sliced_log_table(form, {n: model.evidence[n] for n in left if n in model.evidence})
         right_cards = tuple(v.card for v in form.scope.right)
         parents = parent_index([values[v.name] for v in form.scope.right], right_cards, rows)
-        columns = table.reshape(-1, math.prod(right_cards))[:, parents]  # (hidden Left configurations, rows)
+        columns = table.reshape(-1, math.prod(right_cards))  # (hidden Left configurations, parent configurations)
         if not hidden:
-            log_w += columns[0]
+            log_w += columns[0, parents]
             continue
+        log_mass, cumulative = _column_cumulative(columns)
         if len(hidden) < len(left):  # the known Left values' mass given the parents
-            top = columns.max(axis=0)
-            with np.errstate(invalid="ignore", under="ignore"):
-                mass = np.log(np.exp(columns - np.where(np.isfinite(top), top, 0.0)).sum(axis=0))
-            log_w += np.where(np.isfinite(top), top + mass, -np.inf)
-        drawn = draw_columns(columns, rng)
+            log_w += log_mass[parents]
+        u = rng.random(rows)
+        drawn = np.minimum((cumulative[:, parents] <= u).sum(axis=0), columns.shape[0] - 1)
         cards = tuple(model.cards[n] for n in hidden)
-        for name, index in zip(hidden, np.unravel_index(drawn, cards)):
+        for name, index in zip(hidden, np.unravel_index(drawn, cards) if len(hidden) > 1 else (drawn,)):
             values[name] = index.astype(np.intp, copy=False)
             if name in model.log_likelihood:
                 log_w += model.log_likelihood[name][index]
@@ -84,14 +88,17 @@ def parent_index(parents: list[np.ndarray], cards: tuple[int, ...], rows: int) -
     return np.ravel_multi_index(parents, cards)
 
 
-def draw_columns(log_columns: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """One index per column, drawn from the column's (unnormalised) log weights; an all -inf column draws 0."""
+def _column_cumulative(log_columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each column's log mass and its cumulative probabilities (ending at 1; a column of zeros draws its last
+    value, its mass being -inf)."""
     top = log_columns.max(axis=0)
-    with np.errstate(invalid="ignore", under="ignore"):
-        weights = np.exp(log_columns - np.where(np.isfinite(top), top, 0.0))
-    cumulative = np.cumsum(weights, axis=0)
-    u = rng.random(log_columns.shape[1]) * cumulative[-1]
-    return np.minimum((cumulative <= u).sum(axis=0), log_columns.shape[0] - 1)
+    finite = np.isfinite(top)
+    with np.errstate(invalid="ignore", under="ignore", divide="ignore"):
+        weights = np.exp(log_columns - np.where(finite, top, 0.0))
+        total = weights.sum(axis=0)
+        log_mass = np.where(finite, top + np.log(np.where(finite, total, 1.0)), -np.inf)
+    cumulative = np.cumsum(weights, axis=0) / np.where(finite, total, 1.0)
+    return log_mass, cumulative
 
 
 def search_index(model: Model, values: dict[str, np.ndarray]) -> np.ndarray:

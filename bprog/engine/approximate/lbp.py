@@ -88,6 +88,7 @@ def factor_graph(model: Model) -> FactorGraph:
     pairs = sorted(((position[n], f, a) for f, (axes, _) in enumerate(sliced) for a, n in enumerate(axes)))
     edge_of = {(f, a): e for e, (_, f, a) in enumerate(pairs)}
     edge_variable = np.array([v for v, _, _ in pairs], dtype=np.intp)
+    # every hidden variable has an edge (to its own term), as the reductions over starts need
     starts = np.searchsorted(edge_variable, np.arange(len(names)))
     factors = tuple((axes, table, np.array([edge_of[(f, a)] for a in range(len(axes))], dtype=np.intp))
                     for f, (axes, table) in enumerate(sliced))
