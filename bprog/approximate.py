@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 import numpy as np
 
 from .distribution import Distribution
+from .errors import ImpossibleEvidence
 from .question import soft_weights
 
 if TYPE_CHECKING:
@@ -27,8 +28,11 @@ def ask_approximately(program: "Program", search: Sequence[str], bound: Mapping[
     search_vars = tuple(program.variable(n) for n in search)
     evidence = {n: program.variable(n).index(v) for n, v in bound.items()}
     soft = {n: soft_weights(program.variable(n), w)[0] for n, w in (likelihood or {}).items()}
-    result = approximate(program.variables, program.terms, search, evidence, soft, method=method,
-                         samples=samples, rng=rng)
     known = {n: program.variable(n).values[i] for n, i in evidence.items()}
+    try:
+        result = approximate(program.variables, program.terms, search, evidence, soft, method=method,
+                             samples=samples, rng=rng)
+    except ImpossibleEvidence:
+        raise ImpossibleEvidence(known) from None  # named by values, not indices
     return Distribution(search_vars, result.probs, known, method=method, stderr=result.stderr,
                         converged=result.converged, change=result.change)

@@ -139,13 +139,26 @@ class Distribution:
         return Distribution(tuple(self.variables[i] for i in keep), probs, dict(self.known))
 
     def to_json(self) -> dict[str, Any]:
-        return {
-            "search": list(self.names),
-            "known": {k: _plain(v) for k, v in self.known.items()},
-            "rows": [
-                {**{n: _plain(x) for n, x in zip(self.names, values)}, "p": p} for values, p in self.rows()
-            ],
-        }
+        rows = [{**{n: _plain(x) for n, x in zip(self.names, values)}, "p": p} for values, p in self.rows()]
+        if self.stderr is not None:
+            for row, se in zip(rows, self.stderr.reshape(-1)):
+                row["stderr"] = float(se)
+        data: dict[str, Any] = {"search": list(self.names), "known": {k: _plain(v) for k, v in self.known.items()},
+                                "rows": rows}
+        if self.method != "exact":
+            data["method"] = self.method
+            if self.converged is not None:
+                data["converged"], data["change"] = bool(self.converged), float(self.change)
+        return data
+
+    def quality(self) -> str:
+        """One line on how good an approximate answer is ('' for an exact one)."""
+        if self.method == "exact":
+            return ""
+        if self.stderr is not None:
+            return f"{self.method}: largest standard error {float(np.max(self.stderr)):.2g}"
+        state = "converged" if self.converged else "did not converge"
+        return f"{self.method}: {state}, last change {self.change:.2g}"
 
 
 @dataclass(frozen=True, eq=False)

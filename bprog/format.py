@@ -38,5 +38,7 @@ def render_rows(header: list[str], rows: list[tuple[list[Any], float]], limit: i
 def render(answer: Distribution | ConditionalTable, limit: int | None = 40) -> str:
     data = answer.to_json()
     names = [k for k in (data["rows"][0] if data["rows"] else {}) if k != "p"]
-    rows = [([row[n] for n in names], row["p"]) for row in data["rows"]]
-    return render_rows(names, rows, limit)
+    rows = [([row[n] for n in names if n != "stderr"], row["p"]) for row in data["rows"]]
+    text = render_rows([n for n in names if n != "stderr"], rows, limit)
+    quality = answer.quality() if isinstance(answer, Distribution) else ""
+    return f"{text}\n({quality})" if quality else text

@@ -128,3 +128,15 @@ def test_a_question_over_the_memory_budget_is_one_line_and_allocates_nothing(tmp
     assert best.returncode == 0 and json.loads(best.stdout)["p"] == pytest.approx(1e-12, rel=1e-9)
     bad = bprog("ask", str(spec), "P(X0)", "--memory", "lots")
     assert bad.returncode == 2 and bad.stderr.startswith("bprog: memory: expected a size such as 512M")
+
+
+def test_ask_with_an_approximate_method_reports_its_quality():
+    out = bprog("ask", SPRINKLER, "P(Rain | Wet=wet)", "--method", "importance", "--samples", "5000", "--seed", "3")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines()[-1].startswith("(importance: largest standard error 0.0")
+    again = bprog("ask", SPRINKLER, "P(Rain | Wet=wet)", "--method", "importance", "--samples", "5000", "--seed", "3")
+    assert again.stdout == out.stdout  # seeded
+    data = json.loads(bprog("ask", SPRINKLER, "P(Rain | Wet=wet)", "--method", "lbp", "--json").stdout)
+    assert data["method"] == "lbp" and data["converged"] is True
+    bad = bprog("ask", SPRINKLER, "P(Rain | Wet=wet)", "--method", "magic")
+    assert bad.returncode == 2 and "invalid choice: 'magic'" in bad.stderr

@@ -204,3 +204,24 @@ def test_circular_spread_is_one_minus_the_resultant_length():
     assert direction({0: 0.5, 6: 0.5}).circular_spread() == pytest.approx(1.0, abs=1e-12)  # opposite: no direction
     with pytest.raises(bprog.BprogError, match="not circular"):
         bprog.Distribution((bprog.Variable("N", (0, 1)),), np.array([0.5, 0.5])).circular_spread()
+
+
+# -- approximate answers through the public API --------------------------------------------------------
+def test_approximate_answers_say_how_good_they_are(sprinkler):
+    exact = sprinkler.ask("P(Rain | Wet=wet)")
+    for method in ("importance", "gibbs"):
+        answer = sprinkler.ask("P(Rain | Wet=wet)", method=method, samples=20000, rng=np.random.default_rng(1))
+        assert answer.method == method and answer.stderr.shape == answer.probs.shape
+        assert (np.abs(answer.probs - exact.probs) <= 4 * answer.stderr + 1e-4).all(), method
+        assert answer.to_json()["method"] == method and "stderr" in answer.to_json()["rows"][0]
+        assert answer.quality().startswith(f"{method}: largest standard error")
+    lbp = sprinkler.ask("P(Rain | Wet=wet)", method="lbp")
+    assert lbp.converged is True and lbp.change < 1e-9 and lbp.stderr is None
+    assert lbp.to_json()["converged"] is True
+    # the sprinkler has a loop (Cloudy -> Rain, Sprinkler -> Wet): LBP is close, not exact
+    assert 0.0 < abs(lbp["yes"] - exact["yes"]) < 0.1
+    with pytest.raises(bprog.BprogError, match="rng"):
+        sprinkler.ask("P(Rain | Wet=wet)", method="gibbs")
+    with pytest.raises(bprog.ImpossibleEvidence, match="Wet=wet Sprinkler=no Rain=no"):
+        sprinkler.ask("P(Cloudy | Wet=wet Sprinkler=no Rain=no)", method="importance", rng=np.random.default_rng(0))
+    assert exact.method == "exact" and exact.quality() == ""
