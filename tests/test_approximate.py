@@ -17,7 +17,7 @@ from bprog.engine.approximate import gibbs as gibbs_module
 from bprog.engine.approximate import importance as importance_module
 from bprog.engine.approximate.model import build_model
 from bprog.forms import Scope, Table
-from bprog.oracle import enumerate_answer
+from bprog.engine.oracle import enumerate_answer
 from bprog.program import Program
 from bprog.variables import Variable
 
