@@ -43,11 +43,18 @@ def parse_memory(value: int | str | None) -> int:
     return amount
 
 
-def show_bytes(n: float) -> str:
+def show_bytes(n: int) -> str:
+    if n >= 1024**5:
+        return f"about 10^{len(str(int(n))) - 1} bytes"  # exact integers: no float overflow on 1e694
     for unit, size in (("TiB", 1024**4), ("GiB", 1024**3), ("MiB", 1024**2), ("KiB", 1024)):
         if n >= size:
             return f"{n / size:.3g} {unit}"
     return f"{int(n)} bytes"
+
+
+def show_count(n: int) -> str:
+    """A count of entries, in full up to 10^15, as a power of ten beyond (a plan's joint can have 10^694)."""
+    return f"{n:,}" if n < 10**15 else f"about 10^{len(str(int(n))) - 1}"
 
 
 def table_bytes(entries: int, rows: int = 1) -> int:
@@ -60,7 +67,7 @@ def check(what: str, entries: int, memory: int, advice: str) -> None:
     need = table_bytes(entries)
     if need > memory:
         raise MemoryBudgetError(
-            f"{what} needs a table of {entries:,} entries ({show_bytes(need)} with working copies), "
+            f"{what} needs a table of {show_count(entries)} entries ({show_bytes(need)} with working copies), "
             f"over the memory budget of {show_bytes(memory)}; {advice}")
 
 

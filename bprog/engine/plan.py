@@ -121,7 +121,8 @@ class _Graph:
                 for b in members[i + 1:]:
                     if b not in na:
                         fill += 1
-        weight = self.log_card[v] + sum(self.log_card[u] for u in nb)
+        log_card = self.log_card
+        weight = log_card[v] + sum(log_card[u] for u in nb)
         return fill, round(weight, 9), rank[v]
 
     def order(self, eliminate: Sequence[str]) -> list[str]:
@@ -236,8 +237,8 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
             holding.setdefault(v, {})[fid] = None
     for var, reduce in phases:
         inputs = tuple(holding.pop(var, {}))
-        union = _union(inputs, factor_vars)
-        out_vars = tuple(v for v in union if v != var)
+        out_vars = tuple(v for v in _union(inputs, factor_vars) if v != var)
+        union = out_vars + (var,)  # the eliminated variable last: its reductions run over contiguous memory
         record = reduce != "sum" or mode == "sum" and var in search_set
         steps.append(_step(inputs, union, var, reduce, next_id, factor_vars, cards, record))
         factor_vars[next_id] = out_vars

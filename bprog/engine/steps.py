@@ -55,10 +55,8 @@ def execute_step(step: BoundStep, arrays: dict[int, np.ndarray], records: dict[i
         return
     table = semiring.combine(step, inputs)
     if s.reduce == "max":
-        argmax = np.argmax(table, axis=step.axis + 1)
-        records[s.output] = argmax
-        arrays[s.output] = np.take_along_axis(table, np.expand_dims(argmax, step.axis + 1), step.axis + 1
-                                              ).squeeze(step.axis + 1)
+        records[s.output] = table.argmax(axis=step.axis + 1)
+        arrays[s.output] = table.max(axis=step.axis + 1)
     else:
         records[s.output] = table
         arrays[s.output] = semiring.reduce(table, step.axis, "sum")
