@@ -5,8 +5,20 @@ Run by hand (not in CI), from the repository root, with the interop extra:
     .venv/bin/python bench/peers.py                      # asia ... andes, pathfinder, munin -> bench/results/peers.md
     .venv/bin/python bench/peers.py --networks asia,alarm --queries 50 --no-write
     .venv/bin/python bench/peers.py --networks alarm --profile alarm  # adds where bprog's time goes
+    .venv/bin/python bench/peers.py --sections mpe,sampling  # only those; the file keeps the other sections
 
-For each network: a seeded set of questions (a random target, 0-5 evidence
+Three sections (``--sections``, default all), each rewritten alone in the
+results file (bench/report_file.py), which is replaced atomically:
+
+- ``questions``, below;
+- ``mpe``: the most probable configuration of every non-evidence variable given
+  5 evidence values, bprog's ``q.best`` against pyAgrum's ``LazyPropagation.mpe``
+  and pgmpy's ``map_query``, every answer checked (bench/peers_mpe.py);
+- ``sampling``: N joint draws, and N draws given 5 evidence values, against
+  pyAgrum's and pgmpy's samplers, the draws checked against exact marginals
+  (bench/peers_sampling.py).
+
+Questions: for each network, a seeded set of questions (a random target, 0-5 evidence
 variables set to values drawn from the network, so never impossible), each
 answered by bprog, pyAgrum's LazyPropagation (one engine, evidence and
 target re-set per question) and pgmpy's VariableElimination (one engine);
@@ -26,12 +38,9 @@ compiled plan executed on every call).
 from __future__ import annotations
 
 import argparse
-import cProfile
 import gzip
-import io
 import os
 import platform
-import pstats
 import resource
 import statistics
 import sys
@@ -40,7 +49,6 @@ import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
 
 import numpy as np
 
@@ -48,6 +56,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import bprog  # noqa: E402
+from bench import peers_mpe, peers_sampling  # noqa: E402
+from bench.report_file import fmt, merge, ratio, table, write_atomically  # noqa: E402
+from bench.timing import now, profiled, timed  # noqa: E402
 from bprog.interop import example_network, libraries  # noqa: E402
 from bprog.interop.queries import Query, evidence_rows, normalised, random_queries  # noqa: E402
 from bprog.loading import load_any  # noqa: E402
@@ -57,16 +68,6 @@ from bprog.spec import dump_spec  # noqa: E402
 DEFAULT_NETWORKS = "asia,child,insurance,alarm,hailfinder,win95pts,water,andes,pathfinder,munin"
 AGREEMENT = 1e-9
 US, MS = 1e6, 1e3
-
-
-def now() -> float:
-    return time.perf_counter()
-
-
-def timed(fn: Callable[[], Any]) -> tuple[float, Any]:
-    start = now()
-    out = fn()
-    return now() - start, out
 
 
 # -- engines -----------------------------------------------------------------
@@ -327,45 +328,24 @@ def profile(name: str, args) -> str:
         for question, query in zip(compiled, queries):  # first and second use: tables get built here
             question(**query.evidence)
             question(**query.evidence)
-        profiler = cProfile.Profile()
-        calls = 0
-        start = now()
-        profiler.enable()
-        while now() - start < 2.0:
-            for question, query in zip(compiled, queries):
-                question(**query.evidence)
-                calls += 1
-        profiler.disable()
-        stream = io.StringIO()
-        pstats.Stats(profiler, stream=stream).strip_dirs().sort_stats("tottime").print_stats(14)
-        body = stream.getvalue()
-        body = body[body.index("   ncalls"):] if "   ncalls" in body else body
-        sections.append(f"### {name}, {label}: {calls} calls\n\n```\n{body.rstrip()}\n```\n")
+        calls, body = profiled([lambda q=question, e=query.evidence: q(**e) for question, query in zip(compiled, queries)],
+                               2.0, "tottime", 14)
+        sections.append(f"### {name}, {label}: {calls} calls\n\n```\n{body}\n```\n")
     return "\n".join(sections)
 
 
 # -- report ------------------------------------------------------------------------
-def table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" if i == 0 else "---:" for i in range(len(header))) + "|"]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
-
-
-def fmt(seconds: float, unit: float, digits: int = 1) -> str:
-    return "-" if seconds != seconds else f"{seconds * unit:,.{digits}f}"
-
-
-def ratio(a: float, b: float) -> str:
-    return "-" if a != a or b != b or b == 0 else f"{a / b:,.1f}x"
+def header(versions: dict[str, str]) -> str:
+    """The command, when, the machine, its load and the versions, for a section of the report."""
+    return (f"`{' '.join(['python', 'bench/peers.py', *sys.argv[1:]])}` — {time.strftime('%Y-%m-%d %H:%M')}, "
+            f"{platform.processor() or platform.machine()}, {_cores()} cores, load average at the end "
+            f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}; " + ", ".join(f"{k} {v}" for k, v in versions.items()))
 
 
 def report(results: list[Result], args, profiles: str, versions: dict[str, str]) -> str:
     peers = ["pyAgrum", "pgmpy"]
     b, bp = "bprog", "bprog (tabulate=False)"
-    out = ["# bprog vs pyAgrum and pgmpy on the bnlearn networks", "",
-           f"`{' '.join(['python', 'bench/peers.py', *sys.argv[1:]])}` — {time.strftime('%Y-%m-%d %H:%M')}, "
-           f"{platform.processor() or platform.machine()}, {_cores()} cores, load average at the end "
-           f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}; "
-           + ", ".join(f"{k} {v}" for k, v in versions.items()), "",
+    out = [header(versions), "",
            f"{args.queries} seeded questions per network (seed {args.seed}; target random, 0-5 evidence variables "
            f"drawn from the network), best of {args.repeat} passes per question, median over questions. "
            "pyAgrum: one LazyPropagation, evidence and single target re-set per question. "
@@ -480,8 +460,14 @@ def _cores() -> int:
     return os.cpu_count() or 1
 
 
-def main(argv: list[str] | None = None) -> int:
+SECTIONS = ("questions", "mpe", "sampling")
+TITLE = "# bprog vs pyAgrum and pgmpy on the bnlearn networks"
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sections", default=",".join(SECTIONS),
+                        help=f"comma-separated, from {', '.join(SECTIONS)} (default all); the file keeps the others")
     parser.add_argument("--networks", default=DEFAULT_NETWORKS, help=f"comma-separated (default {DEFAULT_NETWORKS})")
     parser.add_argument("--queries", type=int, default=200, help="questions per network (default 200)")
     parser.add_argument("--first", type=int, default=30, help="questions timed with a fresh engine (default 30)")
@@ -491,14 +477,50 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--budget", type=float, default=60.0,
                         help="seconds an engine may spend per network and phase before it is cut (default 60)")
     parser.add_argument("--skip-pgmpy", action="store_true", help="leave pgmpy out (it is slow on large networks)")
-    parser.add_argument("--profile", default="", help="also profile bprog's per-question path on this network")
+    parser.add_argument("--mpe-questions", type=int, default=3, help="MPE questions per network (default 3)")
+    parser.add_argument("--mpe-repeat", type=int, default=3, help="timings per MPE figure, best kept (default 3)")
+    parser.add_argument("--pgmpy-joint", type=float, default=1e6,
+                        help="largest joint (configurations) pgmpy's map_query is run on (default 1e6)")
+    parser.add_argument("--samples", type=int, default=10_000, help="draws per sampling figure (default 10000)")
+    parser.add_argument("--sample-repeat", type=int, default=2, help="timings per bprog/pyAgrum sampling figure (default 2)")
+    parser.add_argument("--check-vars", type=int, default=6, help="variables whose sampled frequencies are checked (default 6)")
+    parser.add_argument("--rejection-draws", type=float, default=1e6,
+                        help="run pgmpy's rejection sampler only under about this many forward draws (default 1e6)")
+    parser.add_argument("--peer-timeout", type=float, default=120.0,
+                        help="seconds a guarded pgmpy call may take (default 120)")
+    parser.add_argument("--profile", default="", help="also profile bprog on this network (per question, MPE)")
     parser.add_argument("--out", default=str(ROOT / "bench" / "results" / "peers.md"))
     parser.add_argument("--no-write", action="store_true", help="print the report only")
     args = parser.parse_args(argv)
+    args.sections = [n.strip() for n in args.sections.split(",") if n.strip()]
+    unknown = [n for n in args.sections if n not in SECTIONS]
+    if unknown or not args.sections:
+        parser.error(f"--sections: unknown {', '.join(unknown) or '(none given)'}; valid: {', '.join(SECTIONS)}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
     versions = {"bprog": f"{_version('bprog')} ({_git_commit()})", "numpy": np.__version__, "pgmpy": _version("pgmpy"),
                 "pyAgrum": libraries.pyagrum().__version__, "Python": platform.python_version()}
+    networks = [n.strip() for n in args.networks.split(",") if n.strip()]
+    sections = {}
+    if "questions" in args.sections:
+        sections["questions"] = run_questions(networks, args, versions)
+    exact = [s for s in ("mpe", "sampling") if s in args.sections]
+    if exact:
+        sections.update(run_exact(networks, exact, args, versions))
+    text = "\n\n".join(sections[name] for name in SECTIONS if name in sections)
+    print(text)
+    if not args.no_write:
+        out = Path(args.out)
+        write_atomically(out, merge(out.read_text() if out.exists() else "", TITLE, sections, list(SECTIONS)))
+    return 0
+
+
+def run_questions(networks: list[str], args, versions: dict[str, str]) -> str:
     results = []
-    for name in [n.strip() for n in args.networks.split(",") if n.strip()]:
+    for name in networks:
         start = now()
         results.append(run_network(name, args))
         r = results[-1]
@@ -506,12 +528,33 @@ def main(argv: list[str] | None = None) -> int:
               + ", ".join(f"{k} {v * US:.1f}" for k, v in r.per_question.items())
               + f"; max diff {r.disagreement:.1e}", file=sys.stderr, flush=True)
     profiles = profile(args.profile, args) if args.profile else ""
-    text = report(results, args, profiles, versions)
-    print(text)
-    if not args.no_write:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text + "\n")
-    return 0
+    return report(results, args, profiles, versions)
+
+
+def run_exact(networks: list[str], sections: list[str], args, versions: dict[str, str]) -> dict[str, str]:
+    """The MPE and sampling sections, each network loaded once for both."""
+    mpe, sampling = [], []
+    for name in networks:
+        start = now()
+        program = normalised(load_any(example_network(name)))
+        bn, model = bprog.to_pyagrum(program), bprog.to_pgmpy(program)
+        if "mpe" in sections:
+            mpe.append(peers_mpe.run_mpe(name, program, bn, model, args))
+            m = peers_mpe.summary(mpe[-1])
+            print(f"{name}: MPE bprog first {m['first'] * MS:.1f} ms, repeated {m['repeated'] * MS:.2f} ms; "
+                  f"checks {sum(not q.problems for q in mpe[-1].questions)}/{len(mpe[-1].questions)}",
+                  file=sys.stderr, flush=True)
+            if name == args.profile:
+                mpe[-1].profile = peers_mpe.profile_mpe(name, program, args)
+        if "sampling" in sections:
+            sampling.append(peers_sampling.run_sampling(name, program, bn, model, args))
+        print(f"{name}: {now() - start:.1f} s", file=sys.stderr, flush=True)
+    out = {}
+    if mpe:
+        out["mpe"] = peers_mpe.report(mpe, header(versions), args)
+    if sampling:
+        out["sampling"] = peers_sampling.report(sampling, header(versions), args)
+    return out
 
 
 def _git_commit() -> str:
