@@ -479,8 +479,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--skip-pgmpy", action="store_true", help="leave pgmpy out (it is slow on large networks)")
     parser.add_argument("--mpe-questions", type=int, default=3, help="MPE questions per network (default 3)")
     parser.add_argument("--mpe-repeat", type=int, default=3, help="timings per MPE figure, best kept (default 3)")
-    parser.add_argument("--pgmpy-joint", type=float, default=1e6,
-                        help="largest joint (configurations) pgmpy's map_query is run on (default 1e6)")
+    parser.add_argument("--pgmpy-joint", type=float, default=1e7,
+                        help="largest joint (configurations) pgmpy's map_query is run on (default 1e7)")
     parser.add_argument("--samples", type=int, default=10_000, help="draws per sampling figure (default 10000)")
     parser.add_argument("--sample-repeat", type=int, default=2, help="timings per bprog/pyAgrum sampling figure (default 2)")
     parser.add_argument("--check-vars", type=int, default=6, help="variables whose sampled frequencies are checked (default 6)")

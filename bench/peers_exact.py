@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bench.report_file import big
 from bprog.engine.budget import DEFAULT_MEMORY, MemoryBudgetError, check, table_bytes
 from bprog.engine.plan import Mode, plan
 from bprog.interop.queries import sample_rows
@@ -64,7 +65,7 @@ def _refusal(program, search: list[str], known: list[str]) -> str:
         Question(program, search, known, tabulate=False)
     except MemoryBudgetError as exc:
         entries = str(exc).split(" needs a table of ")[-1].split(" entries")[0].replace(",", "")
-        return f"MemoryBudgetError (a table of {int(entries):.3g} entries)" if entries.isdigit() else str(exc)[:200]
+        return f"MemoryBudgetError (a table of {big(int(entries))} entries)" if entries.isdigit() else str(exc)[:200]
     except OverflowError as exc:
         return f"OverflowError ({exc}) while formatting the budget refusal"
     return ""
@@ -77,3 +78,19 @@ def search_all(program, search: list[str], known: list[str]) -> Question:
     """
     joint = math.prod(program.variables[n].card for n in search)
     return Question(program, search, known, tabulate=False, memory=max(DEFAULT_MEMORY, table_bytes(joint) + 1))
+
+
+def refusal_note(refusals: list[tuple[str, str]]) -> str:
+    """One report line: on which networks the documented construction was refused, and how (first refusal each)."""
+    first: dict[str, str] = {}
+    for network, refusal in refusals:
+        if refusal:
+            first.setdefault(network, refusal)
+    if not first:
+        return ""
+    networks = len({network for network, _ in refusals})
+    return (f"- `Question(program, every other variable, known, tabulate=False)` with the default budget raises at "
+            f"construction on {len(first)} of {networks} networks, since it plans the `answer` mode, whose table is "
+            "the joint of the searched variables: " + "; ".join(f"{n}: {r}" for n, r in first.items())
+            + ". The bench checks the plan that runs (max or sum mode) against the default budget itself and builds "
+            "the question with a budget that admits the unexecuted answer plan (bench/peers_exact.py).")

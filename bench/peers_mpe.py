@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 
 from bench.checks import close, mpe_check
 from bench.guard import guarded
-from bench.peers_exact import evidence_sets, indices, plan_search_all, search_all
-from bench.report_file import cell, fmt, ratio, table
+from bench.peers_exact import evidence_sets, indices, plan_search_all, refusal_note, search_all
+from bench.report_file import big, cell, fmt, ratio, table
 from bench.timing import best_of, profiled, timed
 from bprog.engine.budget import MemoryBudgetError
 from bprog.engine.oracle import log_joint
@@ -135,7 +135,7 @@ def _pgmpy(model, program, evidence: dict, args) -> tuple[dict | None, PeerAnswe
     search = [n for n in program.variables if n not in evidence]
     joint = math.prod(program.variables[n].card for n in search)
     if joint > args.pgmpy_joint:
-        answer.failure = f"skipped (joint of {joint:.3g} configurations)"
+        answer.failure = f"skipped (joint of {big(joint)} configurations)"
         return None, answer
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
@@ -211,7 +211,7 @@ def report(results: list[MpeResult], header: str, args) -> str:
                      f"{statistics.median(q.cost for q in answered):,.0f}" if answered else "-",
                      *(fmt(medians[k], MS, 2) for k in ("compile", "first", "repeated")),
                      *(_peer_cell(r, name, peer[name][k]) for name in PEERS for k in (0, 1)),
-                     *(ratio(peer[name][k], medians[key]) for name in PEERS for k, key in ((0, "first"), (1, "repeated"))),
+                     *(_peer_ratio(r, name, key) for name in PEERS for key in ("first", "repeated")),
                      f"{ok}/{len(r.questions)} ok", cell(_verdicts(r))])
         for i, q in enumerate(r.questions):
             detail.append([r.network, str(i + 1), cell(" ".join(f"{k}={v}" for k, v in q.evidence.items())),
@@ -231,7 +231,8 @@ def report(results: list[MpeResult], header: str, args) -> str:
            "`naive_elimination(..., maximise=all non-evidence)` to 1e-9 relative, log_p + log P(evidence) equals "
            "the log joint, and no single-variable change raises the joint; a peer's configuration must not have "
            "a higher joint than bprog's (\"same\": the same configuration; \"tie\": another one with the same "
-           "joint). Plan: largest table (entries) and cost of the max-product plan.", "",
+           "joint). Plan: largest table (entries) and cost of the max-product plan. Ratios: the median, over the "
+           "questions a peer answered, of its time over bprog's on the same question.", "",
            table(["network", "vars", "searched", "plan largest", "plan cost", "bprog compile", "bprog first",
                   "bprog repeated", "pyAgrum first", "pyAgrum repeated", "pgmpy first", "pgmpy repeated",
                   "pyAgrum / bprog first", "pyAgrum / bprog repeated", "pgmpy / bprog first",
@@ -263,20 +264,19 @@ def acceptance(results: list[MpeResult]) -> list[str]:
 
 
 def _notes(results: list[MpeResult]) -> list[str]:
-    notes = []
+    notes = [refusal_note([(r.network, q.refusal) for r in results for q in r.questions])]
+    failed: dict[tuple[str, str], dict[str, int]] = {}
     for r in results:
-        refusals = sorted({q.refusal for q in r.questions if q.refusal})
-        if refusals:
-            notes.append(f"- {r.network}: `Question(program, every other variable, known, tabulate=False)` with the "
-                         f"default budget raises at construction (its `answer` plan holds the joint of the searched "
-                         f"variables): {'; '.join(refusals)}; the bench checks the max-product plan against the "
-                         "default budget itself and builds the question with a budget that admits the unexecuted "
-                         "answer plan (bench/peers_exact.py)")
-        failures = sorted({q.peers[p].failure for q in r.questions for p in q.peers
-                           if q.peers[p].failure and not q.peers[p].failure.startswith("skipped")})
-        notes += [f"- {r.network}: {cell(f)}" for f in failures]
-        notes += r.notes
-    return notes
+        for q in r.questions:
+            for name, answer in q.peers.items():
+                if answer.failure and not answer.failure.startswith("skipped"):
+                    by_network = failed.setdefault((name, answer.failure), {})
+                    by_network[r.network] = by_network.get(r.network, 0) + 1
+    for (name, failure), by_network in failed.items():
+        where = ", ".join(f"{n} ({k} of {len(next(r for r in results if r.network == n).questions)})"
+                          for n, k in by_network.items())
+        notes.append(f"- {name} failed with `{cell(failure)}` on: {where}")
+    return [n for n in notes if n] + [note for r in results for note in r.notes]
 
 
 def _peer_medians(r: MpeResult, name: str) -> tuple[float, float]:
@@ -286,12 +286,25 @@ def _peer_medians(r: MpeResult, name: str) -> tuple[float, float]:
     return statistics.median(a.first for a in answered), statistics.median(a.repeated for a in answered)
 
 
+def _peer_ratio(r: MpeResult, name: str, key: str) -> str:
+    """The median over the questions the peer answered of its time over bprog's on the same question."""
+    ratios = [getattr(q.peers[name], key) / getattr(q, key) for q in r.questions
+              if name in q.peers and not q.peers[name].failure]
+    return ratio(statistics.median(ratios), 1.0) if ratios else "-"
+
+
 def _peer_cell(r: MpeResult, name: str, seconds: float) -> str:
     if seconds == seconds:
         failed = sum(1 for q in r.questions if name in q.peers and q.peers[name].failure)
         return fmt(seconds, MS, 2) + (f" ({failed} failed)" if failed else "")
     failures = [q.peers[name].failure for q in r.questions if name in q.peers]
-    return cell(failures[0][:60]) if failures else "-"
+    return cell(_short_failure(failures[0])) if failures else "-"
+
+
+def _short_failure(failure: str) -> str:
+    if failure.startswith("skipped (joint of "):
+        return "skipped (joint " + failure.split("joint of ")[1].split(" ")[0] + ")"
+    return "failed: " + failure.split("Fatal error: ")[-1][:40]
 
 
 def _peer_detail(answer: PeerAnswer | None) -> str:

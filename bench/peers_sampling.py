@@ -24,7 +24,7 @@ import numpy as np
 
 from bench.checks import sampling_failures
 from bench.guard import guarded
-from bench.peers_exact import evidence_sets, plan_search_all, search_all
+from bench.peers_exact import evidence_sets, plan_search_all, refusal_note, search_all
 from bench.report_file import cell, fmt, ratio, table
 from bench.timing import best_of, timed
 from bprog.engine.budget import MemoryBudgetError
@@ -74,7 +74,7 @@ def run_sampling(name: str, program, bn, pgmpy_model, args) -> SamplingResult:
     result.p_evidence = math.exp(log_z)
     result.conditional["bprog"] = _bprog_conditional(program, result, groups, args)
     states = _states(result.evidence)
-    draws = n / result.p_evidence
+    draws = n / result.p_evidence if result.p_evidence > 0 else math.inf
     if draws > args.rejection_draws:
         result.conditional["pgmpy rejection"] = Draws(
             failure=f"skipped (P(evidence) = {result.p_evidence:.2g}: about {draws:.2g} forward draws)")
@@ -220,11 +220,10 @@ def report(results: list[SamplingResult], header: str, args) -> str:
            table(["network", "evidence", "P(evidence)", "bprog first", "bprog repeated", "pgmpy rejection",
                   "pgmpy likelihood weighting", "rejection / bprog first", "likelihood weighting / bprog first",
                   "checks"], conditional), ""]
-    notes = [f"- {r.network}: `Question(program, every other variable, known, tabulate=False)` raises at "
-             f"construction with the default budget: {r.refusal}; built as in the MPE section" for r in results
-             if r.refusal]
+    notes = [refusal_note([(r.network, r.refusal) for r in results])]
     notes += [f"- {r.network}, {k}: {cell(d.failure)}" for r in results for k, d in (*r.joint.items(),
               *r.conditional.items()) if d.failure and not d.failure.startswith("skipped")]
+    notes = [n for n in notes if n]
     if notes:
         out += ["## Sampling notes", "", *notes, ""]
     return "\n".join(out)

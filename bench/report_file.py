@@ -71,3 +71,11 @@ def ratio(a: float, b: float) -> str:
 def cell(text: str) -> str:
     """Text safe inside a table cell."""
     return text.replace("|", "\\|")
+
+
+def big(n: int) -> str:
+    """An integer of any size in scientific notation (floats overflow past 1e308)."""
+    if n < 10**15:
+        return f"{n:.3g}"
+    digits = str(n)
+    return f"{digits[0]}.{digits[1:3]}e+{len(digits) - 1}"
