@@ -89,9 +89,9 @@ class Bprog:
             **query.evidence).probs
 
     def batch(self, target: str, rows: dict[str, np.ndarray], limit: float) -> tuple[float, int, np.ndarray]:
-        """The first call on a freshly compiled question (which may build its answer table);
-        the next call, as a controller loop makes it, is kept in ``self.steady``."""
-        question = Question(self.program, [target], list(rows), tabulate=self.tabulate)
+        """The first call on a freshly compiled question; its construction (which may build its answer
+        table) is kept in ``self.construction``, the next call, as a controller loop makes it, in ``self.steady``."""
+        self.construction, question = timed(lambda: Question(self.program, [target], list(rows), tabulate=self.tabulate))
         seconds, out = timed(lambda: question.batch(rows))
         self.steady = min(timed(lambda: question.batch(rows))[0] for _ in range(3))
         return seconds, len(out), out
@@ -185,10 +185,12 @@ class Result:
     batch: dict[str, float] = field(default_factory=dict)  # seconds for all rows (extrapolated if cut)
     batch_done: dict[str, int] = field(default_factory=dict)
     batch_steady: dict[str, float] = field(default_factory=dict)  # bprog: the same question's next call
+    batch_construction: dict[str, float] = field(default_factory=dict)  # bprog: compiling the batch's question
     batch_rows: int = 0
     batch_question: str = ""
     batch_cost: int = 0
     compile_median: float = 0.0
+    compile_default_median: float = 0.0  # the default strategy's construction (tabulates when worth it)
     costs: list[int] = field(default_factory=list)
     largest: list[int] = field(default_factory=list)
     disagreement: float = 0.0
@@ -279,6 +281,7 @@ def batch_workload(program, engines, rows: int, seed: int, budget: float, result
         seconds, done, out = engine.batch(target, columns, budget)
         if hasattr(engine, "steady"):
             result.batch_steady[engine.name] = engine.steady
+            result.batch_construction[engine.name] = engine.construction
         result.batch_done[engine.name] = done
         result.batch[engine.name] = seconds * rows / done
         if reference is None:
@@ -299,19 +302,20 @@ def run_network(name: str, args) -> Result:
     queries = random_queries(program, args.queries, seed=args.seed)
     default = Bprog(program, None, "bprog")
     plan_only = Bprog(program, False, "bprog (tabulate=False)")
-    compile_times = []
+    compile_times, default_times = [], []
     for i, query in enumerate(queries):
         compile_times.append(timed(lambda: plan_only.compile(i, query))[0])
-        default.compile(i, query)
+        default_times.append(timed(lambda: default.compile(i, query))[0])
         result.costs.append(plan_only.compiled[i].plan.cost)
         result.largest.append(plan_only.compiled[i].plan.largest)
     result.compile_median = statistics.median(compile_times)
+    result.compile_default_median = statistics.median(default_times)
     engines = [default, plan_only, PyAgrum(program), *([] if args.skip_pgmpy else [Pgmpy(program)])]
     answers: dict = {}
     per_question(engines, queries, args.repeat, args.budget, result, answers)
     check_agreement(answers, plan_only.name, result, queries)
     first_questions(engines[1:], queries[: args.first], args.budget, result)
-    result.first["bprog"] = result.first.pop(plan_only.name)  # a first question never uses a table
+    result.first["bprog"] = result.first.pop(plan_only.name)  # one answer: planning, no table
     batch_workload(program, engines, args.rows, args.seed, args.budget, result)
     result.peak_rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return result
@@ -360,17 +364,20 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
                    ratio(r.per_question.get("pyAgrum", float("nan")), r.per_question[bp]),
                    ratio(r.per_question.get("pgmpy", float("nan")), r.per_question[bp]),
                    f"{r.disagreement:.1e}"] for r in results]), "",
-           "bprog by default answers a question's first use from its plan, builds the table of all its answers "
-           "on the second use when that table is small enough, and looks answers up from then on; the median "
-           "of each pass, µs:", "",
+           "bprog by default builds the table of all a question's answers when it compiles the question, if "
+           "the Known variables have few configurations (bprog.engine.tabulate), and looks answers up from then "
+           "on (compiling is timed in the next section); the median of each pass, µs:", "",
            table(["network", *(f"pass {k + 1}" for k in range(args.repeat))],
                  [[r.network, *(fmt(s, US) for s in r.per_pass.get(b, []))] for r in results]), "",
            "## First question (planning included), ms", "",
-           "A fresh engine per question: bprog compiles a plan and answers (no table on a first use); "
-           "pyAgrum builds a LazyPropagation; pgmpy a VariableElimination. bprog's compile alone is the median "
-           "of compiling every question.", "",
-           table(["network", "bprog", "bprog compile", *peers, "pyAgrum / bprog", "pgmpy / bprog"],
+           "A fresh engine per question: bprog compiles a plan (tabulate=False) and answers; pyAgrum builds a "
+           "LazyPropagation; pgmpy a VariableElimination. bprog's compile alone is the median of compiling every "
+           "question with tabulate=False; \"bprog compile (default)\" with the default strategy, which also "
+           "tabulates the answers when the Known variables have few configurations.", "",
+           table(["network", "bprog", "bprog compile", "bprog compile (default)", *peers, "pyAgrum / bprog",
+                  "pgmpy / bprog"],
                  [[r.network, fmt(r.first["bprog"], MS, 2), fmt(r.compile_median, MS, 2),
+                   fmt(r.compile_default_median, MS, 2),
                    *(fmt(r.first.get(k, float("nan")), MS, 2) for k in peers),
                    ratio(r.first.get("pyAgrum", float("nan")), r.first["bprog"]),
                    ratio(r.first.get("pgmpy", float("nan")), r.first["bprog"])] for r in results]), "",
@@ -381,15 +388,18 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
                  [[r.network, *(fmt(r.load[k], MS) for k in ("bprog (.bif)", "bprog (spec)", "pgmpy", "pyAgrum"))]
                   for r in results]), "",
            f"## Batch: one question, {args.rows} evidence rows on the same 5 variables, ms", "",
-           "bprog answers all rows in one `q.batch` call (compile excluded): its first call on a freshly compiled "
-           "question (which builds the question's answer table when that pays), and its next call, as a "
-           "controller loop asking the same question again makes it (best of 3); the peers loop over the rows "
+           "bprog answers all rows in one `q.batch` call: its first call on a freshly compiled question, and its "
+           "next call, as a controller loop asking the same question again makes it (best of 3); compiling is "
+           "timed apart (\"compile\"): by default it builds the question's answer table when that pays, so "
+           "the first call is then a lookup too; the peers loop over the rows "
            "(pyAgrum changes the evidence on one engine). A peer cut by the time budget is extrapolated from "
            "the rows it did (count in brackets).", "",
-           table(["network", "question", "plan cost", f"{b} first call", f"{b} next call", f"{bp} next call",
+           table(["network", "question", "plan cost", f"{b} compile", f"{b} first call", f"{b} next call",
+                  f"{bp} next call",
                   *peers, f"pyAgrum / {b} first", f"pyAgrum / {b} next", f"pyAgrum / {bp} next",
                   f"pgmpy / {b} next"],
                  [[r.network, r.batch_question.replace("|", "\\|"), f"{r.batch_cost:,}",
+                   fmt(r.batch_construction.get(b, float("nan")), MS, 2),
                    _batch_cell(r, b), fmt(r.batch_steady[b], MS, 2), fmt(r.batch_steady[bp], MS, 2),
                    *(_batch_cell(r, k) for k in peers),
                    ratio(r.batch.get("pyAgrum", float("nan")), r.batch[b]),
@@ -443,8 +453,9 @@ def targets(results: list[Result]) -> list[str]:
             if r.per_question.get("pgmpy") == r.per_question.get("pgmpy"):
                 check(f"{bname}: per question, pgmpy / bprog on {r.network}", r.per_question["pgmpy"] / r.per_question[bname], 20)
         for r in results:
-            check(f"{bname}: batch of {r.batch_rows} (first call), pyAgrum / bprog on {r.network}",
-                  r.batch["pyAgrum"] / r.batch[bname], 200)
+            # the compile counts: since engine v2 it is where the default strategy builds its answer table
+            check(f"{bname}: batch of {r.batch_rows} (compile + first call), pyAgrum / bprog on {r.network}",
+                  r.batch["pyAgrum"] / (r.batch_construction[bname] + r.batch[bname]), 200)
             check(f"{bname}: batch of {r.batch_rows} (next call), pyAgrum / bprog on {r.network}",
                   r.batch["pyAgrum"] / r.batch_steady[bname], 200)
     if "alarm" in by:
