@@ -1,24 +1,23 @@
 """What the MPE and sampling sections share: seeded evidence, bprog's questions over every other variable.
 
-A question over every non-evidence variable cannot be built the documented way
-on a large network: :class:`bprog.question.Question` plans its ``answer`` mode at
-construction, whose table is the joint of the searched variables, and the memory
-budget refuses it (andes: 4e47 entries), or formats the refusal with a float
-overflow (munin: ``OverflowError``, not a ``BprogError``). :func:`search_all`
-records that refusal, checks the plan ``best``/``sample`` will really run (``max``
-or ``sum`` mode) against the default budget itself, and builds the question
-with a budget just large enough for the never-executed ``answer`` plan.
+A question over every non-evidence variable is built the documented way
+(``Question(program, search, known, tabulate=False)``, default budget): its
+``answer`` plan, whose table is the joint of the searched variables, is only
+checked when answered, so ``best``/``sample`` run on it. :func:`plan_search_all`
+checks the plan they run (``max`` or ``sum`` mode) against the default budget, and
+:func:`_refusal` records it if the documented construction were ever refused again
+(it was, before the engine checked the answer plan lazily: andes' joint of 4e47
+entries, munin's refusal overflowing float formatting).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from bench.report_file import big
-from bprog.engine.budget import DEFAULT_MEMORY, MemoryBudgetError, check, table_bytes
+from bprog.engine.budget import DEFAULT_MEMORY, MemoryBudgetError, check
 from bprog.engine.plan import Mode, plan
 from bprog.interop.queries import sample_rows
 from bprog.question import Question
@@ -72,12 +71,8 @@ def _refusal(program, search: list[str], known: list[str]) -> str:
 
 
 def search_all(program, search: list[str], known: list[str]) -> Question:
-    """P(search | known), tabulate=False, with a budget that admits the unexecuted ``answer`` plan.
-
-    Call after :func:`plan_search_all` has checked the plan that will run.
-    """
-    joint = math.prod(program.variables[n].card for n in search)
-    return Question(program, search, known, tabulate=False, memory=max(DEFAULT_MEMORY, table_bytes(joint) + 1))
+    """P(search | known), tabulate=False, the default budget: the documented way."""
+    return Question(program, search, known, tabulate=False)
 
 
 def refusal_note(refusals: list[tuple[str, str]]) -> str:
