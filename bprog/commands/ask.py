@@ -11,6 +11,7 @@ from ..engine.budget import parse_memory
 from ..errors import QuestionError
 from ..format import render, render_rows
 from ..loading import load_any
+from ..scale.commands import add_batch_arguments, ask_batch
 from . import Command
 
 METHODS = ("exact", "lbp", "gibbs", "importance")
@@ -30,9 +31,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="exact (default), or an approximate method: lbp, gibbs, importance")
     parser.add_argument("--samples", type=int, default=None, help="samples for gibbs and importance")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random generator (default 0)")
+    add_batch_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    if (batched := ask_batch(args)) is not None:
+        return batched
     memory = parse_memory(args.memory) if args.memory is not None else None  # checked before loading
     program = load_any(args.spec, memory=memory)
     if args.best:

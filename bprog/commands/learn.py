@@ -10,6 +10,7 @@ from ..data import iter_csv, read_csv
 from ..errors import DataError
 from ..learn import Lag, Learning, learning
 from ..loading import load_any
+from ..scale.commands import add_parallel_arguments, learn_data
 from ..spec import dump_spec
 from . import Command
 
@@ -39,12 +40,14 @@ def lag_from_args(args: argparse.Namespace, lag: int | None) -> Lag | None:
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("spec", help="a spec file (YAML) with terms to learn")
     parser.add_argument("--data", required=True, action="append", metavar="CSV",
-                        help="a CSV file with a header naming the variables (repeat for several files)")
+                        help="a CSV file with a header naming the variables (repeat for several files; a glob "
+                             "pattern such as 'logs/*.csv' stands for its files in sorted path order)")
     parser.add_argument("--term", action="append", metavar="TERM",
                         help="learn only this term, e.g. 'P(Rot | Dir)' or a Left variable (repeatable); "
                              "default: the terms declared 'learn' that are not learned yet")
     parser.add_argument("--out", metavar="FILE", help="write the learned spec here (default: standard output)")
     add_lag_arguments(parser)
+    add_parallel_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -53,8 +56,7 @@ def run(args: argparse.Namespace) -> int:
     lag = lag_from_args(args, args.lag)
     if lag is not None:
         _refuse_double_lag(session)
-    for path in args.data:
-        session = _learn_file(session, path, lag)
+    session = learn_data(session, args, lag, _learn_file)
     learned = session.finalize()
     text = dump_spec(learned, header=f"learned by `bprog learn` from {args.spec} with data {', '.join(args.data)}"
                      + (f" (lag {lag.lag} of {' '.join(lag.state)})" if lag else ""))
