@@ -12,6 +12,7 @@ report, exit status 1, and the traceback only with ``koala --debug ...``.
     koala run --port /dev/ttyUSB0 --steps 600 --out run.csv          the random behaviour on a robot
     koala run obstacle_avoidance --sim --steps 3000                    a behaviour spec, simulated
     koala reproduce --out report/ [--seed S] [--quick]                 the whole paper, in simulation
+    koala sweep --seeds 0-19 --out sweep/ [--quick] [--workers N | --scheduler tcp://HOST:PORT]   over seeds
 """
 
 from __future__ import annotations
@@ -20,9 +21,11 @@ import argparse
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import NoReturn
 
 from bprog import BprogError
+from bprog.scale import add_executor_arguments, executor_from_args
 
 from koala.calibration import record_placements
 from koala.control import RealClock, run_loop
@@ -111,6 +114,15 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--seed", type=_nonneg_int, default=0)
     rep.add_argument("--quick", action="store_true", help="shorter phases (about a minute)")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+
+    swp = sub.add_parser("sweep", help="koala reproduce for many seeds, then the statistics across seeds")
+    swp.add_argument("--seeds", required=True, help="e.g. 0-19, or 0,3,7")
+    swp.add_argument("--out", required=True, help="folder for seed-S/ (one reproduce each), summary.md, summary.json")
+    swp.add_argument("--quick", action="store_true", help="the quick variant of every seed's run")
+    swp.add_argument("--dt", type=_positive_int, nargs="+", metavar="MS",
+                     help="the dt values (ms) to learn and test, e.g. 100 300 900 (the main dt is always included)")
+    swp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_executor_arguments(swp)
     return parser
 
 
@@ -123,6 +135,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "protocol-check": _protocol_check,
             "run": _run,
             "reproduce": _reproduce,
+            "sweep": _sweep,
         }[args.command](args)
     except (KoalaError, BprogError, OSError) as exc:
         _say(args.command, _user_message(exc))
@@ -295,6 +308,29 @@ def _reproduce(args: argparse.Namespace) -> int:
           f"(circular Dir: {results.turn_to_goal_circular[main_dt].success:.0%}); "
           f"localisation {results.localisation.accuracy:.0%}; {results.seconds:.0f} s")
     print(f"report: {out / 'report.md'}")
+    return 0
+
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from koala.experiment.config import ExperimentConfig, quick
+    from koala.experiment.sweep import parse_seeds, sweep
+
+    seeds = parse_seeds(args.seeds)
+    config = ExperimentConfig(figures=not args.no_figures)
+    config = quick(config) if args.quick else config
+    if args.dt:
+        config = replace(config, dts_ms=tuple(sorted(set(args.dt) | {config.main_dt_ms})))
+    out = Path(args.out)
+    with executor_from_args(args) as where:
+        summary = sweep(config, seeds, out, where)
+    main_dt = config.main_dt_ms
+    rate = summary["measurements"][f"turn_to_goal.{main_dt}.success"]
+    interval = "" if rate["ci95"] is None else f" (95% interval {rate['ci95'][0]:.0%}–{rate['ci95'][1]:.0%})"
+    print(f"{len(seeds)} seeds: turn to goal at {main_dt} ms {rate['mean']:.0%} on average{interval}")
+    print(f"summary: {out / 'summary.md'}")
     return 0
 
 

@@ -48,3 +48,15 @@ def learned_koala():
         out[kind] = learn_prediction(sensed, records_for(series, config.lag_of(900)))
         out[f"{kind}_series"], out[f"{kind}_confusion"] = series, confusion
     return out
+
+
+@pytest.fixture(scope="session")
+def dask_cluster(tmp_path_factory):
+    """A dask.distributed scheduler and two workers on 127.0.0.1 (real processes), for the whole session."""
+    from cluster import LocalCluster
+
+    cluster = LocalCluster(tmp_path_factory.mktemp("dask-cluster"))
+    try:
+        yield cluster.start(workers=2)
+    finally:
+        cluster.stop()

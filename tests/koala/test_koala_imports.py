@@ -149,8 +149,10 @@ FLOORS = (
     ("koala.experiment.hierarchy.places",),
     ("koala.experiment.hierarchy.run", "koala.experiment.hierarchy"),
     ("koala.experiment.hierarchy.report", "koala.experiment.hierarchy.figures"),
-    ("koala.experiment.report", "koala.experiment.figures"),
+    ("koala.experiment.report", "koala.experiment.figures", "koala.experiment.summary",
+     "koala.experiment.summary_figures"),
     ("koala.experiment.reproduce", "koala.experiment"),
+    ("koala.experiment.sweep",),
     ("koala.cli", "koala"),
 )
 

@@ -1,0 +1,227 @@
+"""A sweep's statistics across seeds: every measurement of results.json, its spread and a 95% interval.
+
+:func:`measurements` flattens each seed's results.json into numeric leaves
+(``turn_to_goal.900.success``; list items by position, ``localisation.dir_matrix[0][3]``), leaving out the config and the wall-clock time. :func:`summarize`
+gives, for each leaf, the per-seed values (``None`` where a seed has none),
+their mean, min and max, and the 95% confidence interval of the mean
+(Student's t with n - 1 degrees of freedom; ``None`` below two values),
+beside the paper's value where the paper gives one. :func:`summary_lines` is
+summary.md; every sentence in it that says something about the runs is
+computed from these numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from scipy import stats
+
+NOT_MEASURED = ("config", "seconds", "figures")  # the settings, and the run's wall-clock time
+
+
+def paper_values(main_dt: int) -> dict[str, float]:
+    """The paper's numbers, by measurement (Simonin, Diard and Bessière 2005, Sections III-IV, V-A)."""
+    return {
+        "fig7.100": 0.70,  # about 70% of the data unchanged at 100 ms (Fig. 7)
+        f"turn_to_goal.{main_dt}.success": 0.90,  # "roughly 90%" at 900 ms
+        "turn_to_goal_literal.plain.success": 0.90,
+        "coverage.obstacle_avoidance": 0.188,  # 18.8% in 5 minutes
+    }
+
+
+@dataclass(frozen=True)
+class Measurement:
+    values: tuple[float | None, ...]  # one per seed, in the sweep's seed order
+    paper: float | None = None
+
+    @property
+    def present(self) -> list[float]:
+        return [v for v in self.values if v is not None]
+
+    @property
+    def mean(self) -> float | None:
+        xs = self.present
+        return math.fsum(xs) / len(xs) if xs else None
+
+    @property
+    def ci95(self) -> tuple[float, float] | None:
+        return mean_interval(self.present)
+
+    def to_json(self) -> dict[str, Any]:
+        xs = self.present
+        ci = self.ci95
+        return {"values": list(self.values), "mean": self.mean, "min": min(xs) if xs else None,
+                "max": max(xs) if xs else None, "ci95": list(ci) if ci else None, "paper": self.paper}
+
+
+def mean_interval(xs: Sequence[float], level: float = 0.95) -> tuple[float, float] | None:
+    """The t interval of the mean of ``xs`` (None for fewer than two values)."""
+    n = len(xs)
+    if n < 2:
+        return None
+    mean = math.fsum(xs) / n
+    sd = math.sqrt(math.fsum((x - mean) ** 2 for x in xs) / (n - 1))
+    half = float(stats.t.ppf(0.5 + level / 2, n - 1)) * sd / math.sqrt(n)
+    return mean - half, mean + half
+
+
+def leaves(tree: Any, prefix: str = "") -> Iterator[tuple[str, float | None]]:
+    """The numeric leaves of a JSON tree as (dotted key, value); None leaves too (a measure with no value)."""
+    if isinstance(tree, Mapping):
+        for key, value in tree.items():
+            yield from leaves(value, f"{prefix}.{key}" if prefix else str(key))
+    elif isinstance(tree, list):
+        for k, value in enumerate(tree):
+            yield from leaves(value, f"{prefix}[{k}]")
+    elif tree is None or (isinstance(tree, (int, float)) and not isinstance(tree, bool)):
+        yield prefix, tree
+
+
+def measurements(results: Mapping[str, Any]) -> dict[str, float | None]:
+    """One seed's measurements: every numeric leaf of its results.json but the config and wall-clock time."""
+    return dict(leaves({k: v for k, v in results.items() if k not in NOT_MEASURED}))
+
+
+def summarize(seeds: Sequence[int], results: Sequence[Mapping[str, Any]], main_dt: int) -> dict[str, Any]:
+    """summary.json: the seeds, and per measurement its values across seeds with their statistics."""
+    per_seed = [measurements(r) for r in results]
+    keys = list(dict.fromkeys(key for m in per_seed for key in m))  # first-seen order: results.json's order
+    paper = paper_values(main_dt)
+    table = {key: Measurement(tuple(m.get(key) for m in per_seed), paper.get(key)) for key in keys}
+    return {"seeds": list(seeds), "measurements": {key: m.to_json() for key, m in table.items()}}
+
+
+# -- summary.md ------------------------------------------------------------------------------------------------------
+
+def _pct(x: float | None) -> str:
+    return "n/a" if x is None else f"{100 * x:.1f}%"
+
+
+def _num(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.2f}"
+
+
+def _interval(entry: Mapping[str, Any], fmt=_pct) -> str:
+    ci = entry["ci95"]
+    return "n/a (one seed)" if ci is None else f"{fmt(ci[0])}–{fmt(ci[1])}"
+
+
+def against_paper(entry: Mapping[str, Any], fmt=_pct, counted: str | None = None) -> str:
+    """Where the paper's value lies against the 95% interval of the mean, in words; or, for a claim without a
+    number about a count (``counted``: collisions), in how many seeds there were any."""
+    paper, ci = entry["paper"], entry["ci95"]
+    if paper is None and counted is not None:
+        present = [v for v in entry["values"] if v is not None]
+        some = sum(1 for v in present if v > 0)
+        return f"no {counted} in any of the {len(present)} seeds" if some == 0 else \
+            f"{counted} in {some} of {len(present)} seeds"
+    if paper is None:
+        return "the paper gives no number"
+    if ci is None:
+        return f"one seed cannot place the paper's {fmt(paper)}"
+    if paper < ci[0]:
+        return f"the paper's {fmt(paper)} is below the interval"
+    if paper > ci[1]:
+        return f"the paper's {fmt(paper)} is above the interval"
+    return f"the paper's {fmt(paper)} is inside the interval"
+
+
+def paired_difference(a: Mapping[str, Any], b: Mapping[str, Any]) -> tuple[float, tuple[float, float] | None] | None:
+    """Mean and 95% interval of b - a over the seeds that have both (None if none has)."""
+    diffs = [y - x for x, y in zip(a["values"], b["values"]) if x is not None and y is not None]
+    if not diffs:
+        return None
+    return math.fsum(diffs) / len(diffs), mean_interval(diffs)
+
+
+def difference_sentence(what: str, a: Mapping[str, Any], b: Mapping[str, Any]) -> str:
+    found = paired_difference(a, b)
+    if found is None:
+        return f"{what}: no seed has both."
+    mean, ci = found
+    if ci is None:
+        return f"{what}: {100 * mean:+.1f} points (one seed: no interval)."
+    verdict = ("the interval excludes 0, so the seeds show a difference" if ci[0] > 0 or ci[1] < 0
+               else "the interval includes 0, so these seeds do not establish a difference")
+    return f"{what}: {100 * mean:+.1f} points on average (95% interval {100 * ci[0]:+.1f} to {100 * ci[1]:+.1f}); {verdict}."
+
+
+def headline_rows(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[tuple[str, str, str, bool]]:
+    """(label, key, the paper's words, as a percentage?) of the measurements the summary leads with."""
+    rows = [
+        (f"turn to a goal at {main_dt} ms, Dir as in the paper", f"turn_to_goal.{main_dt}.success", "roughly 90%", True),
+        (f"turn to a goal at {main_dt} ms, Dir circular", f"turn_to_goal_circular.{main_dt}.success", "—", True),
+        (f"turn to a goal at {main_dt} ms, the paper's literal estimator", "turn_to_goal_literal.plain.success",
+         "roughly 90%", True),
+        ("the same, literal estimator, Dir circular", "turn_to_goal_literal.circular.success", "—", True),
+        ("Fig. 7: data unchanged at dt = 100 ms", "fig7.100", "about 70%", True),
+        ("coverage by obstacle avoidance", "coverage.obstacle_avoidance", "18.8% in 5 min", True),
+        ("coverage by one random-exploration phase", "coverage.random", "(not given)", True),
+    ]
+    for key in m:
+        if key.startswith("behaviours.") and key.endswith(".collisions_per_min"):
+            name = key.split(".")[1]
+            words = "long runs without collision" if name.startswith(("obstacle", "wall")) else "(not given)"
+            rows.append((f"{name.replace('_', ' ')}: collisions per minute", key, words, False))
+    return [row for row in rows if row[1] in m]
+
+
+def summary_lines(summary: Mapping[str, Any], main_dt: int, figures: Mapping[str, str]) -> list[str]:
+    """Every line of summary.md."""
+    m = summary["measurements"]
+    seeds = summary["seeds"]
+    lines = [
+        "# The Koala experiment over seeds",
+        "",
+        f"`koala sweep` ran `koala reproduce` for {len(seeds)} seeds ({_seed_list(seeds)}); each seed's report is in "
+        "`seed-S/`. Each row: the mean over the seeds, the 95% confidence interval of that mean (Student's t), the "
+        "lowest and highest seed, and the paper's value. Every number of results.json is in summary.json.",
+        "",
+        "| measurement | paper | mean | 95% interval | min | max | the paper against the interval |",
+        "|---|---|---:|---|---:|---:|---|",
+    ]
+    for label, key, words, pct in headline_rows(m, main_dt):
+        fmt = _pct if pct else _num
+        e = m[key]
+        counted = "collisions" if key.endswith(".collisions_per_min") else None
+        lines.append(f"| {label} | {words} | {fmt(e['mean'])} | {_interval(e, fmt)} | {fmt(e['min'])} | "
+                     f"{fmt(e['max'])} | {against_paper(e, fmt, counted)} |")
+    lines += ["", *_comparisons(m, main_dt), *_figure_lines(figures), "", *_all_measurements(m)]
+    return lines
+
+
+def _comparisons(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[str]:
+    """Paired differences across seeds (the same seed's goals and starts for both sides)."""
+    pairs = [
+        ("Dir circular minus Dir as in the paper, turn to goal", f"turn_to_goal.{main_dt}.success",
+         f"turn_to_goal_circular.{main_dt}.success"),
+        ("the paper's literal estimator minus the specs', Dir as in the paper", f"turn_to_goal.{main_dt}.success",
+         "turn_to_goal_literal.plain.success"),
+        ("left minus right wall following, share of steps at the intended location",
+         "behaviours.wall_following_right.at_intended_location", "behaviours.wall_following_left.at_intended_location"),
+    ]
+    found = [f"- {difference_sentence(what, m[a], m[b])}" for what, a, b in pairs if a in m and b in m]
+    return ["## Differences, seed by seed", "", *found] if found else []
+
+
+def _figure_lines(figures: Mapping[str, str]) -> list[str]:
+    shown = {"fig7_over_seeds": "Fig. 7 over seeds", "turn_to_goal_over_seeds": "turn to goal vs dt over seeds"}
+    return [line for name, alt in shown.items() if name in figures for line in ("", f"![{alt}]({figures[name]})")]
+
+
+def _all_measurements(m: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """The measurements outside lists (lists: matrices, per-trial records, are in summary.json)."""
+    rows = [f"| `{key}` | {_num(e['mean'])} | {_interval(e, _num)} | {_num(e['min'])} | {_num(e['max'])} |"
+            for key, e in m.items() if "[" not in key]
+    return ["## Every measurement", "", "| measurement | mean | 95% interval | min | max |", "|---|---:|---|---:|---:|",
+            *rows]
+
+
+def _seed_list(seeds: Sequence[int]) -> str:
+    ordered = sorted(seeds)
+    if ordered == list(range(ordered[0], ordered[-1] + 1)) and len(ordered) > 2:
+        return f"{ordered[0]}–{ordered[-1]}"
+    return ", ".join(map(str, seeds))

@@ -1,0 +1,174 @@
+"""``koala sweep``: one ``koala reproduce`` per seed, on an executor, then the statistics across seeds.
+
+Each seed runs into a temporary folder beside its final one and is renamed to
+``OUT/seed-S/`` once report.md and results.json are written, so a folder
+``seed-S`` is always a finished seed: a sweep restarted with the same
+``--out`` reuses those and reruns the rest (temporary folders left by a killed
+sweep are removed). A seed's results depend on its seed only, never on the
+worker or the time, so they are the same serially, on local workers or on a
+cluster. A task whose worker is lost is submitted again (dask does this by
+itself; :class:`bprog.scale.WorkerLost` says so for local workers), so a lost
+worker costs only the seeds it was running. ``OUT/sweep.json`` holds the
+settings: a restart with other settings is refused rather than mixed in.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any, TextIO
+
+from bprog.scale import WorkerLost, write_text_atomically
+
+from koala.errors import CommandLineError, KoalaError
+from koala.experiment.config import ExperimentConfig
+from koala.experiment.reproduce import reproduce
+from koala.experiment.summary import summarize, summary_lines
+
+RunSeed = Callable[[ExperimentConfig, str], int]
+LOST = ("KilledWorker", "CommClosedError")  # dask's words for a lost worker (dask is an optional extra)
+PARTIAL = ".partial"
+
+
+class SweepError(KoalaError):
+    """A sweep cannot go on: its folder holds other settings, or a seed failed on every try."""
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``0-19``, ``0,3,7`` or ``0-4,9``: the seeds, in the order given, each once."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        low, dash, high = part.strip().partition("-")
+        try:
+            first, last = int(low), int(high if dash else low)
+        except ValueError:
+            raise CommandLineError(f"--seeds {text!r}: expected seeds such as 0-19 or 0,3,7") from None
+        if first < 0 or last < first:
+            raise CommandLineError(f"--seeds {text!r}: {part.strip()!r} is not a range of seeds >= 0")
+        seeds += [s for s in range(first, last + 1) if s not in seeds]
+    return seeds
+
+
+def seed_folder(out: Path, seed: int) -> Path:
+    return out / f"seed-{seed}"
+
+
+def is_finished(out: Path, seed: int) -> bool:
+    return (seed_folder(out, seed) / "results.json").is_file()
+
+
+def run_seed(config: ExperimentConfig, out: str) -> int:
+    """One seed's ``koala reproduce`` into ``out/seed-S`` (runs on a worker): written aside, then renamed."""
+    folder = Path(out)
+    if is_finished(folder, config.seed):
+        return config.seed
+    work = Path(tempfile.mkdtemp(prefix=f".seed-{config.seed}.", suffix=PARTIAL, dir=folder))
+    reproduce(config, work, progress=False)
+    try:
+        os.rename(work, seed_folder(folder, config.seed))
+    except OSError:  # another try of the same seed finished first: its results are the same
+        shutil.rmtree(work, ignore_errors=True)
+    return config.seed
+
+
+@dataclass
+class SweepProgress:
+    """``koala sweep: 3/20 seeds done (1 reused), 2 running, ETA 12.5 min``, a line per finished seed."""
+
+    total: int
+    done: int
+    stream: TextIO | None = None
+
+    def __post_init__(self) -> None:
+        self.reused = self.done
+        self.start = time.perf_counter()
+
+    def advance(self, running: int) -> None:
+        self.done += 1
+        elapsed = time.perf_counter() - self.start
+        ran = self.done - self.reused
+        eta = elapsed / ran * (self.total - self.done)
+        print(f"koala sweep: {self.done}/{self.total} seeds done ({self.reused} reused), {running} running, "
+              f"ETA {eta / 60:.1f} min", file=self.stream or sys.stderr, flush=True)
+
+
+def sweep(template: ExperimentConfig, seeds: Sequence[int], out: Path, executor: Executor,
+          run: RunSeed = run_seed, attempts: int = 3, stream: TextIO | None = None) -> dict[str, Any]:
+    """Run every seed not finished yet, then write summary.json, summary.md and the figures; returns the summary."""
+    out.mkdir(parents=True, exist_ok=True)
+    _claim(out, template)
+    _remove_partials(out)
+    todo = [s for s in seeds if not is_finished(out, s)]
+    progress = SweepProgress(len(seeds), len(seeds) - len(todo), stream)
+    tries = {s: 0 for s in todo}
+    running: dict[Future, int] = {}
+
+    def submit(seed: int) -> None:
+        tries[seed] += 1
+        running[executor.submit(run, replace(template, seed=seed), str(out.resolve()))] = seed
+
+    for seed in todo:
+        submit(seed)
+    while running:
+        finished, _ = wait(running, return_when=FIRST_COMPLETED)
+        for future in finished:
+            seed = running.pop(future)
+            if _lost(future):
+                if tries[seed] >= attempts:
+                    raise SweepError(f"seed {seed}: its worker was lost {attempts} times; rerun the sweep "
+                                     f"with the same --out to go on")
+                submit(seed)
+                continue
+            future.result()  # a seed that failed for another reason stops the sweep with its error
+            progress.advance(sum(not f.done() for f in running))
+    return write_summary(out, seeds, template)
+
+
+def write_summary(out: Path, seeds: Sequence[int], template: ExperimentConfig) -> dict[str, Any]:
+    """summary.json, summary.md and the figures across seeds, from the seeds' results.json."""
+    results = [json.loads((seed_folder(out, s) / "results.json").read_text()) for s in seeds]
+    summary = summarize(seeds, results, template.main_dt_ms)
+    figures: dict[str, str] = {}
+    if template.figures:
+        from koala.experiment.summary_figures import draw_summary_figures
+
+        figures = draw_summary_figures(out / "figures", summary, template.main_dt_ms)
+    write_text_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    write_text_atomically(out / "summary.md", "\n".join(summary_lines(summary, template.main_dt_ms, figures)) + "\n")
+    return summary
+
+
+def _lost(future: Future) -> bool:
+    exc = future.exception()
+    return exc is not None and (isinstance(exc, WorkerLost) or type(exc).__name__ in LOST)
+
+
+def _settings(config: ExperimentConfig) -> dict[str, Any]:
+    return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(config).items() if k != "seed"}
+
+
+def _claim(out: Path, template: ExperimentConfig) -> None:
+    """Write OUT/sweep.json, or check that the sweep already there has the same settings."""
+    path = out / "sweep.json"
+    settings = json.loads(json.dumps(_settings(template)))  # tuples as lists, as read back
+    if path.exists():
+        before = json.loads(path.read_text())
+        changed = sorted(k for k in set(before) | set(settings) if before.get(k) != settings.get(k))
+        if changed:
+            raise SweepError(f"{out} holds a sweep with other settings ({', '.join(changed)}); "
+                             "give another --out, or the same settings to go on with it")
+        return
+    write_text_atomically(path, json.dumps(settings, indent=2) + "\n")
+
+
+def _remove_partials(out: Path) -> None:
+    for partial in out.glob(f".seed-*{PARTIAL}"):
+        shutil.rmtree(partial, ignore_errors=True)
