@@ -62,6 +62,36 @@ def _versus(paper: float, ours: float) -> str:
     return "above" if paper > ours else "below" if paper < ours else "equal to"
 
 
+def _compared(a: float, b: float, higher: str = "higher than", lower: str = "lower than") -> str:
+    """``a`` against ``b`` in words: higher than, lower than, or the same as."""
+    return higher if a > b else lower if a < b else "the same as"
+
+
+def falls_with_dt(by_dt: Mapping[str, float]) -> str:
+    """How a measure moves as dt grows, counted step by step: 'falls at every step', or where it does not."""
+    dts = sorted(by_dt, key=int)
+    rises = [f"{a}→{b} ms" for a, b in zip(dts, dts[1:]) if by_dt[b] >= by_dt[a]]
+    steps = len(dts) - 1
+    if steps < 1:
+        return "cannot be followed over dt with one dt"
+    if not rises:
+        return f"falls at every one of the {steps} steps of dt"
+    return f"falls at {steps - len(rises)} of the {steps} steps of dt (not at {', '.join(rises)})"
+
+
+def crosses_seam(start: int, goal: int) -> bool:
+    """Whether the shorter turn from Dir ``start`` to Dir ``goal`` (sectors −5..6) passes the −5/6 seam."""
+    s, forward = start + 5, (goal - start) % 12
+    return s + forward > 11 if forward <= 6 else s - (12 - forward) < 0
+
+
+def seam_failures(summary: GoalSummary) -> str:
+    """Of the goals not held (as listed), how many asked for a turn across the −5/6 seam, in words."""
+    listed = summary.failures
+    across = sum(crosses_seam(start, goal) for start, goal in listed)
+    return f"{across} of the {len(listed)} listed" if listed else "none, as no goal failed"
+
+
 def _overlap(a: GoalSummary, b: GoalSummary) -> str:
     """Whether two rates' 95% intervals overlap, in words."""
     if a.ci95[0] <= b.ci95[1] and b.ci95[0] <= a.ci95[1]:
@@ -178,9 +208,9 @@ def _fig7(r: ExperimentResults, fig: Figure) -> list[str]:
         "",
         fig("fig7_unchanged", "Fig. 7"),
         "",
-        "The paper reports about 70% at 100 ms, falling with dt. Here the fraction falls with dt in the same way; at "
-        "100 ms it is higher than the paper's when the simulated localisation flickers less than the real robot's did "
-        "(with the simulator's ground truth instead of localisation it is higher still).",
+        f"The paper reports about 70% at 100 ms, falling with dt. Here the fraction {falls_with_dt(r.fig7)}; "
+        + (f"at 100 ms it is {_pct(r.fig7['100'])}, {_compared(r.fig7['100'], 0.7)} the paper's."
+           if "100" in r.fig7 else "this run has no dt = 100 ms to compare with the paper's 70%."),
     ]
 
 
@@ -191,6 +221,7 @@ def _turn_to_goal(r: ExperimentResults, config: ExperimentConfig, fig: Figure) -
             f"{tg[dt].goals} |" for dt in sorted(tg, key=int)]
     by_prox = lambda s: ", ".join(f"Prox {p}: {_pct(v)}" for p, v in s.success_by_prox.items())  # noqa: E731
     gain = tgc[main].success - tg[main].success
+    least = min(tg, key=int)
     return [
         "## 4. Turn to a goal (Section IV-A)",
         "",
@@ -207,8 +238,11 @@ def _turn_to_goal(r: ExperimentResults, config: ExperimentConfig, fig: Figure) -
         "",
         f"At dt = {main} ms, declaring Dir circular changes the success rate by {100 * gain:+.1f} points "
         f"(by placement, Dir as in the paper {by_prox(tg[main])}; circular {by_prox(tgc[main])}); "
-        f"{_overlap(tg[main], tgc[main])}. Smaller dt work worse, as the paper says, because too many records show "
-        "no change.",
+        f"{_overlap(tg[main], tgc[main])}. The paper finds smaller dt work worse, because too many records show no "
+        f"change: here the smallest dt, {least} ms, reaches {_pct(tg[least].success)} with Dir as in the paper, "
+        f"{_compared(tg[least].success, tg[main].success)} the {_pct(tg[main].success)} at {main} ms (circular: "
+        f"{_pct(tgc[least].success)} against {_pct(tgc[main].success)}), and {_pct(r.fig7[least])} of its records "
+        "show no change.",
         "",
         *_estimator(r, main),
     ]
@@ -222,11 +256,11 @@ def _estimator(r: ExperimentResults, main: str) -> list[str]:
         "**The estimator.** The paper computes each (Dir, Prox, Rot) cell's mean and deviation from that cell's "
         "records alone. Far from their means, Gaussians compare by distance to the goal only if they are equally "
         "wide: a cell a little wider than the others wins the comparison for every distant goal, and a few records "
-        "make a cell wide. With Dir as in the paper the commonest such record is a turn across the −5/6 seam (or a "
-        "localisation draw on its other side), 11 units from its cell's other records: the cell learns a displaced "
-        "mean and a large deviation, wins every distant goal, and the robot oscillates between −5 and 6 at its back. "
-        f"This is the failure the paper names (Dir is an angle). The specs learn it as {settings}. "
-        f"Both estimators, on the same records and the same goals at dt = {main} ms:",
+        "make a cell wide. With Dir as in the paper a turn across the −5/6 seam (or a localisation draw on its other "
+        "side) lies 11 units from its cell's other records: such records give the cell a displaced mean and a large "
+        "deviation, and with them the win for every distant goal; the paper names this weakness (Dir is an angle). "
+        f"The specs learn it as {settings}. Both estimators, on the same records and the same goals at "
+        f"dt = {main} ms:",
         "",
         "| prediction term learned with | Dir as in the paper | 95% CI | Dir circular | 95% CI |",
         "|---|---:|---|---:|---|",
@@ -235,9 +269,9 @@ def _estimator(r: ExperimentResults, main: str) -> list[str]:
         f"{_pct(lit['circular'].success)} | {_ci(lit['circular'])} |",
         "",
         f"With Dir as in the paper, the paper's roughly 90% is {_versus(0.9, lit['plain'].success)} the literal "
-        f"estimator's rate here and {_versus(0.9, tg.success)} the specs'. How many seam records land in "
-        "a cell decides the literal estimator's rate, and our simulated localisation and turning need not match "
-        "the real robot's there.",
+        f"estimator's rate here and {_versus(0.9, tg.success)} the specs'. Of the goals not held with Dir as in the "
+        f"paper, the shorter turn from the start to the goal crosses the −5/6 seam in {seam_failures(lit['plain'])} "
+        f"for the literal estimator, and in {seam_failures(tg)} for the specs'.",
     ]
 
 
@@ -262,9 +296,22 @@ def _behaviours(r: ExperimentResults, fig: Figure) -> list[str]:
         "|---|---:|---:|---:|---:|---:|---:|",
         *rows,
         "",
-        "Left and right wall following are mirror images, but the Dir domain is not: the −5/6 boundary lies at the "
-        "robot's rear left (−165°), so the left-hand behaviours cross it more often; compare their rows.",
+        *_sides(r),
         *(line for name in r.behaviours for line in ("", fig(f"trajectory_{name}", name))),
+    ]
+
+
+def _sides(r: ExperimentResults) -> list[str]:
+    """Left against right wall following, measured (the Dir domain's −5/6 seam lies at the robot's rear left)."""
+    b = r.behaviours
+    if not {"wall_following_left", "wall_following_right"} <= set(b):
+        return []
+    left, right = b["wall_following_left"], b["wall_following_right"]
+    return [
+        "Left and right wall following are mirror images, but the Dir domain is not: its −5/6 seam lies at the "
+        f"robot's rear left (−165°). Here left wall following is at its intended location {_pct(left.at_intended_location)} "
+        f"of the steps, {_compared(left.at_intended_location, right.at_intended_location)} right wall following's "
+        f"{_pct(right.at_intended_location)}, with {left.collisions} collisions against {right.collisions}.",
     ]
 
 
@@ -275,8 +322,9 @@ def _coverage(r: ExperimentResults) -> list[str]:
         "",
         f"Cells (Dir, Prox, Rot) visited, of 108: random exploration {_pct(c.random)} in one phase "
         f"({_pct(c.random_all_phases)} over the three), obstacle avoidance "
-        f"{_pct(c.obstacle_avoidance)} (paper: 18.8% for 5 minutes). Obstacle avoidance keeps the "
-        "robot away from obstacles, so it rarely sees Prox 1 or 2: it is a poor initial behaviour for learning.",
+        f"{_pct(c.obstacle_avoidance)} (paper: 18.8% for 5 minutes). The paper calls obstacle avoidance a poor "
+        "initial behaviour for learning because it covers little of the space; here it covers "
+        f"{_compared(c.obstacle_avoidance, c.random, 'more than', 'less than')} one random-exploration phase.",
     ]
 
 

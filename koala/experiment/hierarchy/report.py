@@ -6,7 +6,7 @@ lines; the report puts a blank line between them.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 from koala.experiment.results import Abstraction, AbstractTrials, Hierarchy, LampSummary, Superposition
 
@@ -25,6 +25,10 @@ def _ci(s: LampSummary | AbstractTrials) -> str:
 
 def _secs(x: float | None) -> str:
     return "—" if x is None else f"{x:.1f}"
+
+
+def _compared(a: float, b: float) -> str:
+    return "more than" if a > b else "less than" if a < b else "as much as"
 
 
 def _probs(p: tuple[float, ...]) -> str:
@@ -71,9 +75,53 @@ def _light_map(sup: Superposition) -> list[str]:
         *rows,
         "",
         f"With the lag used: light ahead, goal ahead: P(Rot = −1, 0, +1) = {_probs(ans['ahead_to_ahead'])}; light at "
-        f"LightDir 2 (right): {_probs(ans['right_to_ahead'])}; light at −2: {_probs(ans['left_to_ahead'])}. The "
-        "agreement stays far from 100% because localisation noise blurs a 100–500 ms change of a fraction of a sector.",
+        f"LightDir 2 (right): {_probs(ans['right_to_ahead'])}; light at −2: {_probs(ans['left_to_ahead'])}. "
+        + _best_lag(lm.lag, {int(lag): row.phototaxis_agreement for lag, row in lm.lags.items()}),
     ]
+
+
+def _best_lag(used: int, agreement: Mapping[int, float | None]) -> str:
+    """How the lag used compares with the other lags tried, by agreement."""
+    scored = {lag: a for lag, a in agreement.items() if a is not None}
+    if used not in scored:
+        return f"The lag used, {used}, leaves no record to score."
+    better = {lag: a for lag, a in scored.items() if a > scored[used]}
+    if not better:
+        return f"No lag tried agrees more than the lag used ({used}: {_pct(scored[used])})."
+    best = max(better, key=better.get)
+    return (f"Lag {best} agrees more ({_pct(better[best])}) than the lag used ({used}: {_pct(scored[used])}); "
+            f"{len(better)} of the {len(scored)} lags scored do.")
+
+
+def overlaps(a: LampSummary, b: LampSummary) -> bool:
+    return a.ci95[0] <= b.ci95[1] and b.ci95[0] <= a.ci95[1]
+
+
+def _names(names: list[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c`` (underscores as spaces)."""
+    shown = [n.replace("_", " ") for n in names]
+    return shown[0] if len(shown) == 1 else f"{', '.join(shown[:-1])} and {shown[-1]}"
+
+
+def _lamp_verdict(reach: Mapping[str, LampSummary]) -> str:
+    """Which behaviour reaches the lamp most often and which collides least; the superposed one against each."""
+    top = max(s.success for s in reach.values())
+    least = min(s.collisions_per_min for s in reach.values())
+    most = [n for n, s in reach.items() if s.success == top]
+    calm = [n for n, s in reach.items() if s.collisions_per_min == least]
+    words = (f"Here {_names(most)} {'reach' if len(most) > 1 else 'reaches'} the lamp most often ({_pct(top)}) and "
+             f"{_names(calm)} {'collide' if len(calm) > 1 else 'collides'} least ({least:.2f} per minute).")
+    superposed = reach.get("phototaxis_avoiding")
+    if superposed is None:
+        return words
+    told = [n for n, s in reach.items() if s is not superposed and not overlaps(s, superposed)]
+    untold = [n for n, s in reach.items() if s is not superposed and overlaps(s, superposed)]
+    if untold:
+        words += (f" Phototaxis avoiding's 95% interval overlaps that of {_names(untold)}: these trials do not "
+                  "establish a difference in success between them.")
+    if told:
+        words += f" It does not overlap that of {_names(told)}."
+    return words
 
 
 def _reach_lamp(sup: Superposition, fig: Figure) -> list[str]:
@@ -92,10 +140,7 @@ def _reach_lamp(sup: Superposition, fig: Figure) -> list[str]:
         "|---|---|---:|---:|---:|---:|",
         *rows,
         "",
-        f"Time limit {first.time_limit_s:.0f} s, {first.trials} trials each. Reading it honestly: the room is "
-        "small, so obstacle avoidance alone wanders into the lamp's circle often; phototaxis alone heads for the light "
-        "but does not avoid the box and walls (compare the collision rates); the superposed behaviour does both. Where "
-        "the intervals overlap, a difference in success is not established by these trials.",
+        f"Time limit {first.time_limit_s:.0f} s, {first.trials} trials each. {_lamp_verdict(sup.reach_lamp)}",
         "",
         fig("hierarchy_reach_lamp", "reach the lamp"),
     ]
@@ -105,7 +150,7 @@ def _wall_light(sup: Superposition, fig: Figure) -> list[str]:
     wl = sup.wall_light_left
     rows = [f"| {name.replace('_', ' ')} | {_pct(s.near_wall_light_left)} | {_pct(s.near_wall)} | "
             f"{_pct(s.light_left)} | {s.collisions_per_min:.2f} |" for name, s in wl.items()]
-    worse = wl["wall_following_light_left"].near_wall_light_left < wl["wall_following_right"].near_wall_light_left
+    superposed, right = wl["wall_following_light_left"], wl["wall_following_right"]
     return [
         "*Wall following with the light on the left* (superposed: wall-following goals on whichever side the wall "
         "is, and LightDir' = −3), against the proximity map's two wall followers:",
@@ -114,10 +159,11 @@ def _wall_light(sup: Superposition, fig: Figure) -> list[str]:
         "|---|---:|---:|---:|---:|",
         *rows,
         "",
-        "In this arena the lamp is inside the loop that right-hand wall following drives, so that single-map "
-        "behaviour already tends to keep the light on the left; the superposed behaviour weighs two goals that often "
-        "disagree (a wall on the left with the light on the left asks it to turn round), and here it does "
-        + ("worse than right-hand wall following." if worse else "better than right-hand wall following."),
+        "The superposed behaviour weighs two goals that can disagree (a wall on the left with the light on the left "
+        f"asks it to turn round). Here it is near a wall with the light on the left {_pct(superposed.near_wall_light_left)} "
+        f"of the time, {_compared(superposed.near_wall_light_left, right.near_wall_light_left)} right-hand wall "
+        f"following's {_pct(right.near_wall_light_left)}, which keeps the light on the left "
+        f"{_pct(right.light_left)} of the time with no light goal at all.",
         "",
         fig("hierarchy_wall_light", "wall following and light"),
     ]
