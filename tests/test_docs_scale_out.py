@@ -1,0 +1,11 @@
+"""docs/scale-out.md: its commands print what it shows, its Python examples hold."""
+
+from __future__ import annotations
+
+from conftest import ROOT
+from docrunner import run_doc
+
+
+def test_scale_out_doc_examples_run(tmp_path):
+    (tmp_path / "specs").symlink_to(ROOT / "specs")
+    assert run_doc(ROOT / "docs" / "scale-out.md", tmp_path) == 7
