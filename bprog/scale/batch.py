@@ -121,8 +121,8 @@ def answer_chunk(task: BatchTask, chunk: Data) -> tuple[str, int]:
                                 ) from None
         return rows_text(probs, [values[v.name] for v in variables] if task.keep_columns else []), chunk.rows
     except BprogError as exc:  # re-raised as a plain message, which crosses process boundaries intact
-        raise type(exc)(str(exc)) if type(exc) in (DataError, EvidenceError, QuestionError) \
-            else BprogError(str(exc)) from None
+        kind = type(exc) if type(exc) in (DataError, EvidenceError, QuestionError) else BprogError
+        raise kind(str(exc)) from None
 
 
 def evidence_values(chunk: Data, variables: Sequence) -> dict[str, np.ndarray]:

@@ -110,25 +110,30 @@ def sweep(template: ExperimentConfig, seeds: Sequence[int], out: Path, executor:
     progress = SweepProgress(len(seeds), len(seeds) - len(todo), stream)
     tries = {s: 0 for s in todo}
     running: dict[Future, int] = {}
+    waiting = list(todo)
 
-    def submit(seed: int) -> None:
-        tries[seed] += 1
-        running[executor.submit(run, replace(template, seed=seed), str(out.resolve()))] = seed
-
-    for seed in todo:
-        submit(seed)
-    while running:
-        finished, _ = wait(running, return_when=FIRST_COMPLETED)
+    def collect(timeout: float | None) -> None:
+        """Take the finished tasks: a lost worker's seed waits to be submitted again, a failure stops the sweep."""
+        finished, _ = wait(running, timeout=timeout, return_when=FIRST_COMPLETED)
         for future in finished:
             seed = running.pop(future)
             if _lost(future):
                 if tries[seed] >= attempts:
                     raise SweepError(f"seed {seed}: its worker was lost {attempts} times; rerun the sweep "
                                      f"with the same --out to go on")
-                submit(seed)
+                waiting.append(seed)
                 continue
             future.result()  # a seed that failed for another reason stops the sweep with its error
             progress.advance(sum(not f.done() for f in running))
+
+    while waiting or running:
+        while waiting:  # every seed goes to the executor at once; one that ran already (serially) is taken now
+            seed = waiting.pop(0)
+            tries[seed] += 1
+            running[executor.submit(run, replace(template, seed=seed), str(out.resolve()))] = seed
+            collect(timeout=0)
+        if running:
+            collect(timeout=None)
     return write_summary(out, seeds, template)
 
 

@@ -143,3 +143,24 @@ def test_a_sweep_on_the_cluster_survives_a_lost_worker_with_the_same_results(ser
     for seed in SEEDS:
         assert results_of(out, seed) == results_of(serial_sweep, seed)
     assert (out / "summary.md").read_text() == (serial_sweep / "summary.md").read_text()
+
+
+def test_serial_progress_comes_seed_by_seed(serial_sweep, tmp_path):
+    lines: list[str] = []
+
+    class Lines(io.StringIO):
+        def write(self, text: str) -> int:
+            lines.append(text)
+            return len(text)
+
+    seen: list[int] = []
+
+    def copying(config, folder):  # the serial sweep's folder, and how many progress lines were out before it
+        seen.append(sum("seeds done" in line for line in lines))
+        shutil.copytree(serial_sweep / f"seed-{config.seed}", Path(folder) / f"seed-{config.seed}")
+        return config.seed
+
+    sweep(TINY, SEEDS, tmp_path / "progress", SerialExecutor(), run=copying, stream=Lines())
+    assert seen == [0, 1]  # the first seed's line came before the second seed ran
+    assert [line.split(",")[0] for line in lines if "seeds done" in line] == \
+        ["koala sweep: 1/2 seeds done (0 reused)", "koala sweep: 2/2 seeds done (0 reused)"]
