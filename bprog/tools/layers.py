@@ -36,11 +36,11 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("network files and other libraries", ("bprog.interop",)),
     ("operators and learning", ("bprog.maps", "bprog.learn", "bprog.approximate")),
     ("reading and writing specs", ("bprog.reading", "bprog.loading", "bprog.files", "bprog.limits")),
-    ("programs and questions", ("bprog.program", "bprog.question", "bprog.render")),
+    ("programs and questions", ("bprog.program", "bprog.question", "bprog.render", "bprog.graph", "bprog.drawing")),
     ("the engine", ("bprog.engine",)),
     ("forms", ("bprog.forms",)),
     ("foundations", ("bprog.variables", "bprog.distribution", "bprog.errors", "bprog.logspace", "bprog.yamlsrc",
-                     "bprog.syntax", "bprog.data", "bprog.atomic")),
+                     "bprog.syntax", "bprog.data", "bprog.atomic", "bprog.html", "bprog.plot")),
 )
 
 
