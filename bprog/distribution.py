@@ -147,6 +147,18 @@ class Distribution:
             ],
         }
 
+    def _repr_html_(self) -> str:
+        """A table with bars, as the command line prints (notebooks show it)."""
+        from .html import answer_html
+
+        return answer_html(self.to_json(), note="" if self.method == "exact" else self.method)
+
+    def plot(self, ax=None):
+        """A bar chart (one searched variable) or a heat map (two) on ``ax``, or a new figure; returns the Axes."""
+        from .plot import plot_answer
+
+        return plot_answer(self, ax)
+
 
 @dataclass(frozen=True, eq=False)
 class ConditionalTable:
@@ -186,6 +198,12 @@ class ConditionalTable:
                 svals = {n: _plain(v.values[i]) for n, v, i in zip(names, self.variables, scombo)}
                 rows.append({**gvals, **svals, "p": float(sub[scombo])})
         return {"search": names, "known": {k: _plain(v) for k, v in self.known.items()}, "rows": rows}
+
+    def _repr_html_(self) -> str:
+        """A table with bars over the given and searched variables (notebooks show it)."""
+        from .html import answer_html
+
+        return answer_html(self.to_json())
 
 
 @dataclass(frozen=True, eq=False)

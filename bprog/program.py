@@ -131,6 +131,12 @@ class Program:
         fields.update(changes)
         return Program(**fields)
 
+    def _repr_html_(self) -> str:
+        """Variables, decomposition, named questions and the graph as inline SVG, for notebooks."""
+        from .drawing import program_html
+
+        return program_html(self)
+
     def to_spec(self) -> dict[str, Any]:
         from .spec import program_to_spec
 

@@ -153,6 +153,12 @@ class Question:
     def __repr__(self) -> str:
         return f"<Question {self.text}>"
 
+    def _repr_html_(self) -> str:
+        """Its explanation (the plan), for notebooks."""
+        from .html import text_html
+
+        return text_html(self.text, self.explain())
+
     def explain(self) -> str:
         strategy = ("answers tabulated for all Known configurations at compile time" if self._tabulate
                     else "answers computed per evidence row")
