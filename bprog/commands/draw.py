@@ -1,0 +1,61 @@
+"""bprog draw SPEC -o FILE.svg|FILE.png: the decomposition as a graph (see :mod:`bprog.graph`)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+from pathlib import Path
+
+from ..drawing import program_picture
+from ..errors import BprogError
+from ..loading import load_any
+from ..plot import require_matplotlib
+from . import Command
+
+FORMATS = (".svg", ".png")
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("spec", help="a spec file (YAML), or a network file pgmpy/pyAgrum read "
+                                     "(.bif, .xmlbif, .net, ...)")
+    parser.add_argument("-o", "--out", required=True, metavar="FILE",
+                        help="the picture to write: FILE.svg (no extra needed) or FILE.png (extra bprog[figures])")
+
+
+def run(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    suffix = out.suffix.lower()
+    if suffix not in FORMATS:  # checked before any work
+        raise BprogError(f"{args.out}: unknown picture format {suffix or '(none)'!r}; valid: {', '.join(FORMATS)}")
+    if not out.parent.is_dir():
+        raise BprogError(f"{args.out}: no such folder {str(out.parent)!r}")
+    if suffix == ".png":
+        require_matplotlib("bprog draw FILE.png")
+    program = load_any(args.spec)
+    picture = program_picture(program, suffix)
+    write_atomically(out, picture.encode() if isinstance(picture, str) else picture)
+    print(f"wrote {args.out}: {len(program.variables)} variables, {len(program.terms)} terms")
+    return 0
+
+
+def write_atomically(path: Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file in ``path``'s folder, flush, fsync, then rename it over ``path``."""
+    try:
+        handle, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise BprogError(f"{path}: cannot write here: {exc.strerror}") from None
+    mode = path.stat().st_mode & 0o777 if path.is_file() else 0o644  # mkstemp's file is private (0600)
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            os.fchmod(stream.fileno(), mode)
+            stream.write(data)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temp, path)
+    except OSError as exc:
+        Path(temp).unlink(missing_ok=True)
+        raise BprogError(f"{path}: cannot write: {exc.strerror}") from None
+
+
+COMMAND = Command("draw", "draw a program's decomposition as a graph (SVG or PNG)", configure, run)
