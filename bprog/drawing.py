@@ -187,13 +187,11 @@ def program_html(program: "Program") -> str:
     """Variables (values, role), the decomposition (term, form), named questions, and the graph as inline SVG."""
     s = structure_of(program)
     names = list(program.variables)
-    rows = [[n, program.variables[n].describe(), s.roles.get(n, "")] for n in names[:ROWS_LISTED]]
-    if len(names) > ROWS_LISTED:
-        rows.append([f"... {len(names) - ROWS_LISTED} more", "", ""])
+    rows = [[n, program.variables[n].describe(), s.roles.get(n, "")] for n in names]
     header = ["variable", "values", "role"] if s.roles else ["variable", "values"]
-    parts = [table_html(header, [r[: len(header)] for r in rows], f"{len(names)} variables")]
+    parts = [table_html(header, _listed([r[: len(header)] for r in rows]), f"{len(names)} variables")]
     terms = [[t.text(), t.kind] for t in s.terms]
-    parts.append(table_html(["term", "form"], terms[:ROWS_LISTED], f"decomposition: {len(terms)} terms"))
+    parts.append(table_html(["term", "form"], _listed(terms), f"decomposition: {len(terms)} terms"))
     if program.questions:
         parts.append(table_html(["question", "text"], program.questions.items(), "named questions"))
     if len(names) <= INLINE_NODES:
@@ -204,6 +202,13 @@ def program_html(program: "Program") -> str:
     body = (f'<div style="display:flex;flex-wrap:wrap;gap:24px;align-items:flex-start">'
             f"<div>{tables}</div><div>{picture}</div></div>")
     return section_html(f"program {program.name}", body)
+
+
+def _listed(rows: list[list[str]]) -> list[list[str]]:
+    """The first :data:`ROWS_LISTED` rows, and a row counting the others."""
+    if len(rows) <= ROWS_LISTED:
+        return rows
+    return rows[:ROWS_LISTED] + [[f"... {len(rows) - ROWS_LISTED} more"] + [""] * (len(rows[0]) - 1)]
 
 
 def program_picture(program: "Program", suffix: str) -> Any:

@@ -69,6 +69,15 @@ def test_draw_refuses_a_bad_output_before_loading(tmp_path, monkeypatch, capsys,
     assert list(tmp_path.iterdir()) == []
 
 
+def test_draw_a_single_variable(write_spec, tmp_path, capsys):
+    spec = write_spec("variables: {A: [a, b]}\ndecomposition: [P(A)]\nforms: {P(A): uniform}\n")
+    out = tmp_path / "one.svg"
+    assert main(["draw", str(spec), "-o", str(out)]) == 0
+    assert capsys.readouterr().out == f"wrote {out}: 1 variable, 1 term\n"
+    root = ET.parse(out).getroot()
+    assert labels(root) == ["A"] and not [g for g in root.iter(f"{SVG}g") if g.get("class") == "arrow"]
+
+
 def test_draw_a_missing_spec_is_one_line(tmp_path, capsys):
     assert main(["draw", str(tmp_path / "nope.yaml"), "-o", str(tmp_path / "x.svg")]) == 2
     assert capsys.readouterr().err == f"bprog: {tmp_path / 'nope.yaml'}: no such file\n"

@@ -158,3 +158,16 @@ def test_plot_without_matplotlib_names_the_extra(monkeypatch):
     answer = bprog.load(SPRINKLER).ask("P(Rain | Wet=wet)")
     with pytest.raises(MissingExtraError, match=r"plot needs matplotlib: install the extra bprog\[figures\]"):
         answer.plot()
+
+
+def test_program_html_of_a_large_program_lists_the_first_rows_and_counts_the_rest(write_spec):
+    names = [f"V{i}" for i in range(70)]
+    text = ("variables:\n" + "".join(f"  {n}: [a, b]\n" for n in names)
+            + "decomposition:\n" + "".join(f"  - P({n})\n" for n in names)
+            + "forms:\n" + "".join(f"  P({n}): uniform\n" for n in names))
+    page = parse(bprog.load(write_spec(text))._repr_html_())
+    variables, terms = list(page.iter("table"))[:2]
+    for table, first in ((variables, ["V0", "a, b"]), (terms, ["P(V0)", "uniform"])):
+        rows = [[td.text for td in tr.iter("td")] for tr in table.find("tbody").iter("tr")]
+        assert len(rows) == 61 and rows[0] == first and rows[-1][0] == "... 10 more"
+    assert "".join(variables.find("caption").itertext()) == "70 variables"

@@ -35,8 +35,12 @@ def run(args: argparse.Namespace) -> int:
     program = load_any(args.spec)
     picture = program_picture(program, suffix)
     write_atomically(out, picture.encode() if isinstance(picture, str) else picture)
-    print(f"wrote {args.out}: {len(program.variables)} variables, {len(program.terms)} terms")
+    print(f"wrote {args.out}: {_count(len(program.variables), 'variable')}, {_count(len(program.terms), 'term')}")
     return 0
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
 def write_atomically(path: Path, data: bytes) -> None:
