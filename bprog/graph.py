@@ -21,7 +21,9 @@ through matplotlib (:func:`to_png`, extra ``figures``).
 from __future__ import annotations
 
 import re
+from collections import deque
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
@@ -63,6 +65,11 @@ class Structure:
     variables: Mapping[str, Variable]
     terms: tuple[Term, ...]
     roles: Mapping[str, str]  # variable -> perception, location, next or action
+
+    @cached_property
+    def owner(self) -> dict[str, Term]:
+        """The term whose Left side holds each variable."""
+        return {name: term for term in self.terms for name in term.left}
 
 
 @dataclass(frozen=True)
@@ -125,7 +132,7 @@ def families(s: Structure) -> dict[str, tuple[str, ...]]:
 
 def _interchangeable(s: Structure, names: tuple[str, ...]) -> bool:
     group = set(names)
-    owners = [next(t for t in s.terms if n in t.left) for n in names]
+    owners = [s.owner[n] for n in names]
     first = s.variables[names[0]]
     return (all(set(t.left) <= group for t in owners)
             and len({(frozenset(t.right), t.kind) for t in owners}) == 1 and not group & set(owners[0].right)
@@ -136,7 +143,7 @@ def _interchangeable(s: Structure, names: tuple[str, ...]) -> bool:
 
 def _node_detail(s: Structure, members: tuple[str, ...], base: str | None) -> tuple[str, str]:
     """(label, tooltip) of the node standing for ``members``."""
-    owners = [next(t for t in s.terms if n in t.left) for n in members]
+    owners = [s.owner[n] for n in members]
     var = s.variables[members[0]]
     role = s.roles.get(members[0])
     if base is None:
@@ -162,9 +169,9 @@ def _layers(count: int, edges: Sequence[tuple[int, int]]) -> list[int]:
         children[a].append(b)
     waiting = [len(p) for p in parents]
     depth = [0] * count
-    ready = [i for i in range(count) if not waiting[i]]
+    ready = deque(i for i in range(count) if not waiting[i])
     while ready:
-        node = ready.pop(0)
+        node = ready.popleft()
         for child in children[node]:
             depth[child] = max(depth[child], depth[node] + 1)
             waiting[child] -= 1
@@ -312,7 +319,7 @@ def _drawn_nodes(s: Structure) -> tuple[list[_Drawn], dict[str, int]]:
             continue
         members = grouped[base_of[name]] if name in base_of else (name,)
         label, detail = _node_detail(s, members, base_of.get(name))
-        kind = next(t for t in s.terms if name in t.left).kind
+        kind = s.owner[name].kind
         width = max(MIN_W, CHAR_W * len(label) + 2 * PAD + (COUNT_W if len(members) > 1 else 0.0))
         node_of.update(dict.fromkeys(members, len(drawn)))
         drawn.append(_Drawn(label, members, detail, kind, width))
