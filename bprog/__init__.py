@@ -9,7 +9,10 @@ P(Search | Known) exactly::
 """
 
 from .distribution import ConditionalTable, Distribution
-from .errors import BprogError, DataError, EvidenceError, ImpossibleEvidence, QuestionError, SpecError
+from .errors import (BprogError, DataError, EvidenceError, FileError, ImpossibleEvidence, LimitError, QuestionError,
+                     SpecError)
+from .files import FilePolicy, atomic_write
+from .limits import DEFAULT_LIMITS, Limits
 from .forms import Form, FormRegistry, Scope, default_registry
 from .program import Program
 from .question import Question
@@ -32,7 +35,8 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'bprog' has no attribute {name!r}")
 
 __all__ = [
-    "BprogError", "ConditionalTable", "DataError", "Distribution", "EvidenceError", "Form", "FormRegistry",
+    "BprogError", "ConditionalTable", "DataError", "Distribution", "EvidenceError", "FileError", "Form", "FormRegistry",
+    "DEFAULT_LIMITS", "FilePolicy", "LimitError", "Limits", "atomic_write",
     "ImpossibleEvidence", "Program", "Question", "QuestionError", "Scope", "SpecError", "Variable",
     "default_registry", "load", "read_spec",
     "Comparison", "Data", "Lag", "Learning", "NotLearnedError", "Score", "as_data", "compare", "iter_csv", "lagged",

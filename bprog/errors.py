@@ -1,21 +1,42 @@
-"""One exception hierarchy for every error bprog reports to its users."""
+"""One exception hierarchy for every error bprog reports to its users.
+
+Every error is located the same way: :class:`BprogError` takes the message and,
+optionally, the file, line and column it is about, and its text is
+``file:line:column: message`` on one line. The message is sanitised there, once
+for all errors: line breaks and control characters become visible escapes and a
+message longer than :data:`MESSAGE_CHARS` is cut with an ellipsis, so no error
+can pour a file, a serial flood or a pasted megabyte onto the terminal.
+Values quoted from a file go through :func:`shown`, which keeps them short.
+"""
 
 from __future__ import annotations
 
+import re
+
+MESSAGE_CHARS = 500  # an error message is cut here (with "...")
+SHOWN_CHARS = 60  # a value quoted in a message is cut here
+SOURCE_CHARS = 200  # the file named in front of a message is cut here
+
 
 class BprogError(Exception):
-    """Base class of every error bprog raises on bad input."""
+    """Base class of every error bprog raises on bad input; ``str()`` is one located line."""
+
+    def __init__(self, message: str = "", source: str | None = None, line: int | None = None,
+                 column: int | None = None) -> None:
+        self.message = one_line(message)
+        self.source = source
+        self.line = line
+        self.column = column
+        where = one_line(source, SOURCE_CHARS) if source is not None else None
+        super().__init__(located(self.message, where, line, column))
 
 
 class SpecError(BprogError):
     """A spec is wrong: carries the file and line where it is wrong."""
 
-    def __init__(self, message: str, source: str = "<spec>", line: int | None = None) -> None:
-        self.message = message
-        self.source = source
-        self.line = line
-        where = f"{source}:{line}" if line is not None else source
-        super().__init__(f"{where}: {message}")
+    def __init__(self, message: str, source: str = "<spec>", line: int | None = None,
+                 column: int | None = None) -> None:
+        super().__init__(message, source, line, column)
 
 
 class QuestionError(BprogError):
@@ -32,16 +53,86 @@ class ImpossibleEvidence(BprogError):
     def __init__(self, evidence: dict[str, object], row: int | None = None) -> None:
         self.evidence = dict(evidence)
         self.row = row
-        shown = " ".join(f"{k}={v}" for k, v in evidence.items()) or "(none)"
+        shown_evidence = " ".join(f"{k}={v}" for k, v in evidence.items()) or "(none)"
         where = f" (row {row})" if row is not None else ""
-        super().__init__(f"impossible evidence{where}: P({shown}) = 0 under this program")
+        super().__init__(f"impossible evidence{where}: P({shown_evidence}) = 0 under this program")
 
 
 class DataError(BprogError):
     """Data given for learning is unusable: names the file, row and column."""
 
 
+class FileError(SpecError, DataError):
+    """A file may not be read or written: outside the allowed folders, not a regular file, too big, unwritable.
+
+    It is both a SpecError and a DataError: whoever handles a bad spec or bad data handles it.
+    """
+
+    def __init__(self, message: str, source: str | None = None, line: int | None = None,
+                 column: int | None = None) -> None:
+        BprogError.__init__(self, message, source, line, column)
+
+
+class LimitError(SpecError, DataError):
+    """An input is larger than a limit of :mod:`bprog.limits` (checked before the work it would cause)."""
+
+    def __init__(self, message: str, source: str | None = None, line: int | None = None,
+                 column: int | None = None) -> None:
+        BprogError.__init__(self, message, source, line, column)
+
+
+def located(message: str, source: str | None, line: int | None = None, column: int | None = None) -> str:
+    """``source:line:column: message`` with the parts that are known."""
+    if source is None:
+        return message
+    where = source + (f":{line}" if line is not None else "") + (f":{column}" if line is not None and column else "")
+    return f"{where}: {message}"
+
+
+def one_line(text: str, limit: int = MESSAGE_CHARS) -> str:
+    """``text`` on one line, control characters escaped, cut at ``limit`` characters with an ellipsis."""
+    if len(text) > 4 * limit:
+        text = text[: 4 * limit]  # escaping can only lengthen it: never work on more than is shown
+    if not text.isprintable():
+        text = "".join(c if c.isprintable() else (" " if c in "\n\r\t" else _escape(c)) for c in text)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _escape(char: str) -> str:
+    code = ord(char)
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"
+
+
+def excerpt(text: str, limit: int = SHOWN_CHARS) -> str:
+    """``text`` cut at ``limit`` characters with an ellipsis: a short excerpt of something read from a file."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def shown(value: object, limit: int = SHOWN_CHARS) -> str:
+    """A value as quoted in a message (its ``repr``), at most about ``limit`` characters."""
+    cut = isinstance(value, (str, bytes)) and len(value) > limit
+    text = repr(value[:limit] if cut else value)
+    if cut or len(text) > limit:
+        return text[: limit - 3] + "..."
+    return text
+
+
+_NAME_LIKE = re.compile(r"^[\w .'()\[\]|-]{1,40}$")
+
+
+def shown_name(value: object, quoted: bool = True) -> str:
+    """A key or a column name as quoted in a message: itself if it looks like a name, else only its length.
+
+    A file that is not a spec or a CSV file (a password file, an environment)
+    has first lines that are no names: they are never echoed.
+    """
+    text = str(value)
+    if isinstance(value, (str, int, float, bool)) and _NAME_LIKE.match(text):
+        return repr(value) if quoted else text
+    return f"<{len(text)} characters>"
+
+
 def suggest(name: str, choices: list[str] | tuple[str, ...]) -> str:
     """A short ' ; valid: a, b, c' suffix listing the valid choices."""
-    shown = ", ".join(sorted(map(str, choices)))
-    return f"; valid: {shown}" if choices else ""
+    shown_choices = ", ".join(sorted(map(str, choices)))
+    return f"; valid: {shown_choices}" if choices else ""

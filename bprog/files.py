@@ -1,0 +1,293 @@
+"""The one policy for the files bprog reads and writes.
+
+A spec names other files: a ``learn`` term's ``data:``, a ``question`` form's
+``spec:``, the maps of a ``compose:`` document, a prediction's ``data:``. Each
+such reference is resolved against the folder of the referring spec and must
+land, after following every symbolic link, inside the folder of the spec the
+user loaded (its *root*) or inside a folder the user allowed
+(``--allow-path DIR``, ``bprog.load(path, allow_paths=[DIR])``). ``..``,
+absolute paths and links leading elsewhere are refused with a located error,
+so a spec from someone else cannot read the user's files into a log.
+
+Every file, named by the user or by a spec, is opened the same way: only a
+regular file (never a FIFO, a device, a folder or a file under ``/proc`` or
+``/sys``), never read past its size limit, a ``.gz`` inflated as a stream
+that stops at its limit. Text must be UTF-8 (a byte-order mark is dropped);
+an undecodable byte is reported with its line and column.
+
+Results are written by :func:`atomic_write`: a temporary file in the same
+folder, flushed, synced and renamed over the target, so a failure at any point
+leaves the old file as it was and no temporary behind.
+"""
+
+from __future__ import annotations
+
+import errno
+import gzip
+import os
+import secrets
+import stat
+import zlib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import BinaryIO, Iterable
+
+from .errors import FileError
+from .limits import DEFAULT_LIMITS, Limits, over
+
+PSEUDO_FILESYSTEMS = ("/proc", "/sys")  # their files claim to be regular but are the kernel's state
+BOM = b"\xef\xbb\xbf"
+SPEC_RULE = ("the spec's folder", "a spec may name files in its folder and below, and in folders allowed with "
+             "--allow-path DIR (bprog.load(..., allow_paths=[DIR]))")
+REPL_RULE = ("the working folder", "the REPL loads files in it, in the folders of the specs given to it, and in "
+             "folders allowed with --allow-path DIR")
+
+
+@dataclass(frozen=True)
+class FilePolicy:
+    """Where a spec's file references may lead, and the limits files are read with.
+
+    ``root`` is the folder of the spec the user loaded (None before one is
+    loaded: a path the user names is not confined); ``allow`` the folders the
+    user allowed besides. Both are kept as real paths (links followed).
+    """
+
+    root: Path | None = None
+    allow: tuple[Path, ...] = ()
+    limits: Limits = field(default=DEFAULT_LIMITS)
+
+    @classmethod
+    def make(cls, allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> "FilePolicy":
+        """A policy for what the user names, allowing ``allow_paths`` (folders) to every spec it loads."""
+        allowed = tuple(Path(os.path.realpath(p)) for p in allow_paths)
+        return cls(None, allowed, limits or DEFAULT_LIMITS)
+
+    def rooted(self, folder: str | os.PathLike[str]) -> "FilePolicy":
+        """The policy for the references of a spec in ``folder``: the first spec loaded sets the root."""
+        if self.root is not None:
+            return self
+        return replace(self, root=Path(os.path.realpath(folder)))
+
+    # -- references a spec makes ---------------------------------------------
+    def reference(self, text: str, base: str | os.PathLike[str], source: str | None, line: int | None,
+                  what: str = "file", rule: str = SPEC_RULE) -> Path:
+        """The file a spec in ``base`` names as ``text``, if the policy lets the spec read it.
+
+        ``rule`` is the sentence that says, in the refusal, which files may be named.
+        """
+        if not text.strip() or "\x00" in text:
+            raise FileError(f"{what}: {text!r} is not a file name", source, line)
+        path = Path(base) / text  # an absolute text replaces the base
+        real = Path(os.path.realpath(path))
+        if self.root is not None and not self.permits(real):
+            linked = real != Path(os.path.abspath(path))  # a symbolic link on the way: say where it leads
+            raise FileError(f"{what}: {text} is outside {rule[0]}" + (f" (it leads to {real})" if linked else "")
+                            + f"; {rule[1]}", source, line)
+        return path
+
+    def permits(self, real: Path) -> bool:
+        """Whether a real path is inside the root or an allowed folder."""
+        return any(real == folder or real.is_relative_to(folder) for folder in (self.root, *self.allow)
+                   if folder is not None)
+
+    # -- reading -------------------------------------------------------------
+    def open(self, path: str | os.PathLike[str], limit: str, what: str = "file",
+             source: str | None = None, line: int | None = None) -> BinaryIO:
+        """``path`` opened for reading in binary if it is a regular file within the size limit ``limit``.
+
+        Errors name ``source:line`` if given (the spec that refers to the file), else the file itself.
+        """
+        name = str(path)
+
+        def refuse(message: str) -> FileError:
+            if source is not None:  # located at the spec that names the file
+                return FileError(f"{what} {name}: {message}", source, line)
+            return FileError(message, name)
+
+        real = os.path.realpath(path)
+        for top in PSEUDO_FILESYSTEMS:
+            if real == top or real.startswith(top + "/"):
+                shown_real = "" if real == str(path) else f"{real}, "
+                raise refuse(f"not a regular file on disk (it is {shown_real}under {top}: the kernel's state); "
+                             "only regular files are read")
+        try:
+            fd = os.open(real, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY | getattr(os, "O_CLOEXEC", 0))
+        except OSError as exc:
+            raise refuse(_reason(exc)) from None
+        size_limit = getattr(self.limits, limit)
+        try:
+            info = os.fstat(fd)
+            if not stat.S_ISREG(info.st_mode):
+                raise refuse(f"not a regular file (a {_kind(info.st_mode)}); only regular files are read")
+            if info.st_size > size_limit:
+                raise refuse(over("its size in bytes", info.st_size, limit, size_limit))
+            os.set_blocking(fd, True)
+        except BaseException:
+            os.close(fd)
+            raise
+        return _Bounded(os.fdopen(fd, "rb"), size_limit, refuse, limit)
+
+    def read_bytes(self, path: str | os.PathLike[str], limit: str, what: str = "file",
+                   source: str | None = None, line: int | None = None) -> bytes:
+        with self.open(path, limit, what, source, line) as handle:
+            return handle.read()
+
+    def read_text(self, path: str | os.PathLike[str], limit: str, what: str = "file",
+                  source: str | None = None, line: int | None = None) -> str:
+        """The file as text (UTF-8, a byte-order mark dropped); an undecodable byte is located."""
+        return decode_utf8(self.read_bytes(path, limit, what, source, line), str(path))
+
+    def read_inflated(self, path: str | os.PathLike[str], limit: str, what: str = "file",
+                      source: str | None = None, line: int | None = None) -> bytes:
+        """A gzip-compressed file, inflated as a stream that stops at the limit ``limit``."""
+        size_limit = getattr(self.limits, limit)
+        with self.open(path, limit, what, source, line) as handle:
+            try:
+                with gzip.GzipFile(fileobj=handle, mode="rb") as inflating:
+                    data = inflating.read(size_limit + 1)
+            except (OSError, EOFError, zlib.error) as exc:
+                raise FileError(f"cannot decompress: {exc}", str(path)) from None
+        if len(data) > size_limit:
+            raise FileError(over("bytes after inflating", None, limit, size_limit), str(path))
+        return data
+
+
+class _Bounded:
+    """A binary file that refuses to read past its size limit (a file may grow after it is checked)."""
+
+    def __init__(self, handle: BinaryIO, limit: int, refuse, name: str) -> None:
+        self._handle, self._left, self._refuse, self._name, self.limit = handle, limit, refuse, name, limit
+
+    def read(self, size: int = -1) -> bytes:
+        want = self._left + 1 if size is None or size < 0 else min(size, self._left + 1)
+        return self._take(self._handle.read(want))
+
+    def readline(self, size: int = -1) -> bytes:
+        want = self._left + 1 if size is None or size < 0 else min(size, self._left + 1)
+        return self._take(self._handle.readline(want))
+
+    def _take(self, data: bytes) -> bytes:
+        self._left -= len(data)
+        if self._left < 0:
+            raise self._refuse(over("bytes read (the file grew while it was read)", None, self._name, self.limit))
+        return data
+
+    def readable(self) -> bool:
+        return True
+
+    def close(self) -> None:
+        self._handle.close()
+
+    @property
+    def closed(self) -> bool:
+        return self._handle.closed
+
+    def __enter__(self) -> "_Bounded":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISDIR, "folder"), (stat.S_ISFIFO, "FIFO"), (stat.S_ISCHR, "character device"),
+                       (stat.S_ISBLK, "block device"), (stat.S_ISSOCK, "socket")):
+        if test(mode):
+            return name
+    return "special file"
+
+
+def _reason(exc: OSError) -> str:
+    if exc.errno == errno.ENOENT:
+        return "no such file"
+    if exc.errno == errno.ELOOP:
+        return "a loop of symbolic links"
+    if exc.errno in (errno.EACCES, errno.EPERM):
+        return "permission denied"
+    return f"cannot open it: {exc.strerror or exc}"
+
+
+def decode_utf8(data: bytes, source: str, first_line: int = 1) -> str:
+    """``data`` as UTF-8 text without its byte-order mark; a bad byte is a FileError naming line and column."""
+    if data.startswith(BOM) and first_line == 1:
+        data = data[len(BOM):]
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        start = data.rfind(b"\n", 0, exc.start) + 1
+        line = first_line + data.count(b"\n", 0, exc.start)
+        column = len(data[start:exc.start].decode("utf-8", "replace")) + 1
+        raise FileError(f"byte 0x{data[exc.start]:02x} is not UTF-8 text (save the file as UTF-8)",
+                        source, line, column) from None
+
+
+def atomic_write(path: str | os.PathLike[str], content: str | bytes) -> None:
+    """Write ``content`` to ``path`` atomically: all of it, or (on any failure) the old file untouched.
+
+    A temporary file in the same folder is written, flushed, synced and renamed
+    over ``path``; it keeps an existing file's permissions. Failures are a
+    :class:`~bprog.errors.FileError` naming the path, and leave no temporary file.
+    """
+    target = Path(path)
+    data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
+    folder = target.parent
+    if target.is_dir():
+        raise FileError("is a folder; give the name of a file to write", str(target))
+    if not folder.is_dir():
+        raise FileError(f"cannot write: the folder {folder} does not exist", str(target))
+    try:
+        mode = stat.S_IMODE(os.stat(target).st_mode)
+    except OSError:
+        mode = None
+    temp, fd = _create_temporary(target)
+    try:
+        try:
+            if mode is not None:
+                os.fchmod(fd, mode)
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view):]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(temp, target)
+    except BaseException as exc:
+        _remove(temp)
+        if isinstance(exc, OSError):
+            raise FileError(f"cannot write: {exc.strerror or exc} (the old file, if any, is unchanged)",
+                            str(target)) from None
+        raise
+    _sync_folder(folder)
+
+
+def _create_temporary(target: Path) -> tuple[Path, int]:
+    for _ in range(100):
+        temp = target.parent / f".{target.name}.{secrets.token_hex(4)}.tmp"
+        try:
+            return temp, os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
+        except FileExistsError:
+            continue
+        except OSError as exc:
+            raise FileError(f"cannot write in {target.parent}: {exc.strerror or exc}", str(target)) from None
+    raise FileError(f"cannot create a temporary file in {target.parent}", str(target))
+
+
+def _remove(path: Path) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def _sync_folder(folder: Path) -> None:
+    """Make the rename durable (best effort: some file systems cannot sync a folder)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)

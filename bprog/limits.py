@@ -1,0 +1,100 @@
+"""The size limits on what bprog reads, with their defaults, checked before the work they bound.
+
+A spec, a data file or a REPL line of a few megabytes must never make bprog
+take more than a gigabyte or more than a few seconds before it answers or
+refuses. Each limit below bounds one kind of work; every check runs before
+that work starts (a ``range`` is counted before its values exist, a YAML alias
+is counted as often as it is used before anything is expanded) and refuses
+with one line naming the input, the place, the limit and how to raise it.
+
+The defaults are in :class:`Limits` and in docs/security.md. The CLI and the
+REPL change any of them with ``--max NAME=VALUE`` (``--max spec_bytes=64M``),
+Python code with ``bprog.load(path, limits=bprog.Limits(spec_bytes=...))``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, fields, replace
+from typing import Iterable
+
+from .errors import LimitError
+
+KiB, MiB, GiB = 1 << 10, 1 << 20, 1 << 30
+
+# Fixed budgets of the computations built on specs (not changed by --max):
+SUB_QUESTION_ANSWERS = 1 << 22  # Known x searched configurations kept for one sub-question
+TRIM_STATISTICS = 20_000_000  # cells x values of the trimmed variables of a trimmed gaussian
+TABLE_ENTRIES = 1 << 24  # entries of one term's table when it is computed (128 MB of float64)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Every input limit; the field docs are the ones docs/security.md lists."""
+
+    spec_bytes: int = 8 * MiB
+    """Size of a spec file (YAML) or a behaviour file."""
+    yaml_nodes: int = 1_000_000
+    """Values (scalars, lists, mappings) in one YAML document; an alias counts as often as it is used."""
+    yaml_depth: int = 64
+    """Nesting of lists and mappings in a YAML document."""
+    int_digits: int = 30
+    """Digits of an integer written in a spec."""
+    domain_values: int = 1_000_000
+    """Values of one variable (a range is counted before its values are made)."""
+    family_count: int = 10_000
+    """Variables of one family (``count:``) and terms of one indexed term (``for i in a..b``)."""
+    expression_chars: int = 1_000
+    """Characters of one expression of a deterministic form."""
+    expression_depth: int = 40
+    """Nesting of operations in one expression."""
+    expression_string: int = 1_000
+    """Characters of a string an expression computes."""
+    expression_cells: int = 200_000
+    """Configurations of the Right variables at which one expression is evaluated."""
+    data_bytes: int = 4 * GiB
+    """Size of a CSV data file."""
+    csv_line_bytes: int = 1 * MiB
+    """Bytes of one line of a CSV file."""
+    csv_field_chars: int = 64 * KiB
+    """Characters of one cell of a CSV file, in the columns read."""
+    network_bytes: int = 256 * KiB
+    """Size of a network file (.bif, .xmlbif, ...) as its reader sees it: after inflating a .gz."""
+    repl_line_chars: int = 100_000
+    """Characters of one REPL line."""
+
+    def check(self, name: str, value: int, what: str, source: str | None = None, line: int | None = None) -> None:
+        """Refuse ``value`` (of ``what``) if it is over the limit ``name``."""
+        limit = getattr(self, name)
+        if value > limit:
+            raise LimitError(over(what, value, name, limit), source, line)
+
+    def changed(self, settings: Iterable[str]) -> "Limits":
+        """These limits with ``NAME=VALUE`` settings applied (the CLI's ``--max``); VALUE may end in K, M or G."""
+        changes = {}
+        for text in settings:
+            name, _, value = text.partition("=")
+            name = name.strip()
+            if name not in NAMES:
+                raise LimitError(f"--max {text}: unknown limit {name!r}; limits: {', '.join(NAMES)}")
+            changes[name] = parse_size(value, f"--max {name}")
+        return replace(self, **changes)
+
+
+NAMES = tuple(f.name for f in fields(Limits))
+DEFAULT_LIMITS = Limits()
+_SIZE = re.compile(r"^\s*(\d{1,15})\s*([KMG]?)(i?B)?\s*$", re.I)
+
+
+def parse_size(text: str, what: str) -> int:
+    """``4096``, ``64K``, ``8M``, ``2G`` (binary multiples) as a number."""
+    match = _SIZE.match(text)
+    if not match or int(match[1]) < 1:
+        raise LimitError(f"{what}: expected a positive whole number, optionally ending in K, M or G; got {text!r}")
+    return int(match[1]) * {"": 1, "K": KiB, "M": MiB, "G": GiB}[match[2].upper()]
+
+
+def over(what: str, value: int | None, name: str, limit: int) -> str:
+    """The one-line message for ``value`` (None: not known, only that it is too many) over the limit ``name``."""
+    amount = f"{value:,} is more" if value is not None else "more"
+    return f"{what}: {amount} than the limit {name} = {limit:,} (see docs/security.md; raise it with --max {name}=N)"
