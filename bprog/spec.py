@@ -6,16 +6,19 @@ and line (``sprinkler.yaml:14: decomposition[2]: unknown variable 'Wett'``).
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable
 
 import yaml
 
-from .errors import BprogError, QuestionError, SpecError
+from .errors import BprogError, LimitError, QuestionError, SpecError, excerpt, shown, shown_name
+from .files import FilePolicy
 from .forms import BuildContext, Form, FormRegistry, Scope, default_registry
+from .limits import Limits, over
 from .program import Program, unknown_name_message
-from .syntax import NAME, expand_term, parse_question, parse_term
+from .syntax import NAME, expand_term, parse_question, parse_term, repeated
 from .variables import Variable, _is_number
 from .yamlsrc import LList, LMap, load_yaml
 
@@ -32,10 +35,17 @@ class SpecReader:
     """Reads one spec document; ``fail`` raises located errors."""
 
     def __init__(self, doc: Any, source: str, directory: Path, registry: FormRegistry,
-                 extra_sections: tuple[str, ...] = (), shared: dict[str, Any] | None = None) -> None:
+                 extra_sections: tuple[str, ...] = (), shared: dict[str, Any] | None = None,
+                 files: FilePolicy | None = None) -> None:
         self.doc, self.source, self.directory, self.registry = doc, source, directory, registry
         self.extra_sections = extra_sections
         self.shared = {} if shared is None else shared  # work form builders share within one load
+        self.files = (files or FilePolicy()).rooted(directory)  # the files this spec may name
+        self.limits: Limits = self.files.limits
+
+    def context(self, line: int | None) -> BuildContext:
+        """What a form builder or an operator needs: where it is, and the files it may read."""
+        return BuildContext(self.source, line, self.directory, self.shared, self.files)
 
     def fail(self, message: str, line: int | None) -> SpecError:
         return SpecError(message, self.source, line)
@@ -49,7 +59,7 @@ class SpecReader:
         valid = TOP_LEVEL + tuple(LAYER_SECTIONS) + ("compose",) + self.extra_sections
         for key in doc:
             if key not in valid:
-                raise self.fail(f"unknown top-level key {key!r}; valid: {', '.join(valid)}", doc.line_of(key))
+                raise self.fail(f"unknown top-level key {shown_name(key)}; valid: {', '.join(valid)}", doc.line_of(key))
         for key in ("variables", "decomposition", "forms"):
             if key not in doc:
                 raise self.fail(f"missing top-level key {key!r}", doc.line)
@@ -75,7 +85,7 @@ class SpecReader:
         for name, spec in raw.items():
             at = raw.line_of(name)
             if not isinstance(name, str) or not _NAME_RE.match(name):
-                raise self.fail(f"variables: {name!r} is not a valid name (letters, digits, _)", at)
+                raise self.fail(f"variables: {shown_name(name)} is not a valid name (letters, digits, _)", at)
             for var in self.read_variable(name, spec, out, at):
                 if var.name in out:
                     raise self.fail(f"variables: {var.name} is defined twice", at)
@@ -90,7 +100,7 @@ class SpecReader:
                             "range, values, labels, like", at)
         for key in spec:
             if key not in VARIABLE_KEYS:
-                raise self.fail(f"variables: {name}: unknown key {key!r}; valid: {', '.join(VARIABLE_KEYS)}",
+                raise self.fail(f"variables: {name}: unknown key {shown_name(key)}; valid: {', '.join(VARIABLE_KEYS)}",
                                 spec.line_of(key))
         kinds = [k for k in ("range", "values", "labels", "like") if k in spec]
         if len(kinds) != 1:
@@ -121,20 +131,29 @@ class SpecReader:
             return [Variable(name, values, circular)]
         if not isinstance(count, int) or isinstance(count, bool) or count < 1:
             raise self.fail(f"variables: {name}: count must be a positive integer", spec.line_of("count"))
+        self.check_limit("family_count", count, f"variables: {name}: count", spec.line_of("count"))
         return [Variable(f"{name}{i}", values, circular) for i in range(count)]
+
+    def check_limit(self, name: str, value: int, what: str, line: int | None) -> None:
+        """Refuse ``value`` over the limit ``name``, located at ``line`` of this spec."""
+        limit = getattr(self.limits, name)
+        if value > limit:
+            raise LimitError(over(what, value, name, limit), self.source, line)
 
     def read_range(self, raw: Any, name: str, line: int) -> tuple[int, ...]:
         if (not isinstance(raw, list) or len(raw) != 2
                 or not all(isinstance(x, int) and not isinstance(x, bool) for x in raw)):
-            raise self.fail(f"variables: {name}: range is [low, high] with two integers, got {raw!r}", line)
+            raise self.fail(f"variables: {name}: range is [low, high] with two integers, got {shown(raw)}", line)
         lo, hi = raw
         if hi < lo:
             raise self.fail(f"variables: {name}: empty range [{lo}, {hi}]", line)
+        self.check_limit("domain_values", hi - lo + 1, f"variables: {name}: values of range [{lo}, {hi}]", line)
         return tuple(range(lo, hi + 1))
 
     def read_values(self, raw: Any, name: str, line: int, labels: bool | None) -> tuple[Any, ...]:
         if not isinstance(raw, list) or not raw:
             raise self.fail(f"variables: {name}: expected a non-empty list of values", line)
+        self.check_limit("domain_values", len(raw), f"variables: {name}: values", line)
         if labels is None:  # a bare list: all numbers, or all labels
             labels = not all(_is_number(v) for v in raw)
         values: list[Any] = []
@@ -142,16 +161,19 @@ class SpecReader:
             at = raw.line_of(i) if isinstance(raw, LList) else line
             if labels:
                 if not isinstance(v, (str, int)) or isinstance(v, bool):
-                    raise self.fail(f"variables: {name}: label {v!r} must be a plain word"
+                    raise self.fail(f"variables: {name}: label {shown(v)} must be a plain word"
                                     + (" (write it in quotes)" if isinstance(v, bool) or v is None else ""), at)
                 values.append(str(v))
             else:
                 if not _is_number(v):
-                    raise self.fail(f"variables: {name}: {v!r} is not a number", at)
+                    raise self.fail(f"variables: {name}: {shown(v)} is not a number", at)
+                if v != v:
+                    raise self.fail(f"variables: {name}: .nan is not a value a variable can take (it equals nothing, "
+                                    "not even itself)", at)
                 values.append(int(v) if float(v).is_integer() else float(v))
-        dupes = sorted({str(v) for v in values if values.count(v) > 1})
+        dupes = repeated(values)
         if dupes:
-            raise self.fail(f"variables: {name}: value {dupes[0]} appears twice", line)
+            raise self.fail(f"variables: {name}: value {excerpt(str(dupes[0]))} appears twice", line)
         return tuple(values)
 
     def check_circular(self, name: str, values: tuple[Any, ...], line: int) -> None:
@@ -170,11 +192,13 @@ class SpecReader:
         for i, entry in enumerate(raw):
             at = raw.line_of(i)
             if not isinstance(entry, str):
-                raise self.fail(f"decomposition[{i}]: expected a term like 'P(A | B)', got {entry!r}", at)
+                raise self.fail(f"decomposition[{i}]: expected a term like 'P(A | B)', got {shown(entry)}", at)
             try:
-                expanded = expand_term(entry)
+                expanded = expand_term(entry, self.limits)
             except QuestionError as exc:
                 raise self.fail(f"decomposition[{i}]: {exc}", at) from None
+            except LimitError as exc:
+                raise LimitError(f"decomposition[{i}]: {exc.message}", self.source, at) from None
             template = _template_key(entry)
             for left, right in expanded:
                 scope = self.scope_of(left, right, variables, f"decomposition[{i}]", at)
@@ -198,8 +222,7 @@ class SpecReader:
         both = sorted(set(left) & set(right))
         if both:
             raise self.fail(f"{where}: {both[0]} is on both sides of the term", at)
-        names = list(left + right)
-        twice = sorted({n for n in names if names.count(n) > 1})
+        twice = repeated(left + right)
         if twice:
             raise self.fail(f"{where}: {twice[0]} appears twice in the term", at)
         return Scope(tuple(variables[n] for n in left), tuple(variables[n] for n in right))
@@ -256,11 +279,11 @@ class SpecReader:
 
     def match_form_key(self, key, exact, templates, scopes, variables, at) -> list[tuple[int, Scope]]:
         if not isinstance(key, str):
-            raise self.fail(f"forms: {key!r} is not a term like 'P(A | B)'", at)
+            raise self.fail(f"forms: {shown(key)} is not a term like 'P(A | B)'", at)
         template = _template_key(key)
         if template:
             if template not in templates:
-                raise self.fail(f"forms: {key!r} matches no indexed term of the decomposition", at)
+                raise self.fail(f"forms: {shown(key)} matches no indexed term of the decomposition", at)
             return [(i, scopes[i][0]) for i in templates[template]]
         try:
             left, right = parse_term(key)
@@ -276,7 +299,7 @@ class SpecReader:
 
     def build_form(self, value: Any, scope: Scope, container: LMap, key: Any) -> Form:
         at = container.line_of(key)
-        ctx = BuildContext(self.source, at, self.directory, self.shared)
+        ctx = self.context(at)
         if isinstance(value, str):
             kind, params = value, None
         elif isinstance(value, dict) and len(value) == 1:
@@ -335,23 +358,43 @@ def _template_key(text: str) -> tuple | None:
 
 
 def read_spec(text: str, source: str = "<string>", directory: Path | None = None,
-              registry: FormRegistry | None = None, extra_sections: tuple[str, ...] = ()) -> Program:
-    """Build a program from spec text."""
-    doc = load_yaml(text, source)
-    reader = SpecReader(doc, source, directory or Path.cwd(), registry or default_registry(), extra_sections)
+              registry: FormRegistry | None = None, extra_sections: tuple[str, ...] = (), *,
+              allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> Program:
+    """Build a program from spec text; the files it names are looked for in ``directory`` (default: here).
+
+    As for :func:`load`, those files must be inside ``directory`` or one of ``allow_paths``.
+    """
+    files = FilePolicy.make(allow_paths, limits)
+    doc = load_yaml(text, source, files.limits)
+    reader = SpecReader(doc, source, directory or Path.cwd(), registry or default_registry(), extra_sections,
+                        files=files)
     return reader.read()
 
 
-def load(path: str | Path, registry: FormRegistry | None = None) -> Program:
-    """Load a spec file into a :class:`Program`."""
+def load(path: str | Path, registry: FormRegistry | None = None, *,
+         allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> Program:
+    """Load a spec file into a :class:`Program`.
+
+    The files the spec names (``data:``, ``spec:``, compose parts) must be in
+    the spec's folder or below, or in one of ``allow_paths``; ``limits``
+    (a :class:`~bprog.limits.Limits`) bounds what is read. See docs/security.md.
+    """
+    return load_file(path, FilePolicy.make(allow_paths, limits), registry)
+
+
+def load_file(path: str | Path, files: FilePolicy, registry: FormRegistry | None = None,
+              shared: dict[str, Any] | None = None, referrer: tuple[str, int | None] | None = None) -> Program:
+    """The one way a spec file is read: through the file policy, within its limits.
+
+    ``referrer`` is the (file, line) of the spec that names this one, if any:
+    the errors about opening it are located there.
+    """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise SpecError("no such file", str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"cannot read the file: {exc}", str(path)) from None
-    return read_spec(text, str(path), path.parent, registry)
+    source, line = referrer if referrer is not None else (None, None)
+    text = files.read_text(path, "spec_bytes", "spec", source, line)
+    doc = load_yaml(text, str(path), files.limits)
+    return SpecReader(doc, str(path), path.parent, registry or default_registry(), shared=shared,
+                      files=files).read()
 
 
 # -- writing programs back as specs ---------------------------------------

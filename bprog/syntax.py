@@ -10,8 +10,12 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Hashable, Iterable, TypeVar
 
-from .errors import QuestionError
+from .errors import QuestionError, excerpt
+from .limits import DEFAULT_LIMITS, Limits
+
+Item = TypeVar("Item", bound=Hashable)
 
 NAME = r"[A-Za-z_][A-Za-z0-9_']*"
 _NAME_RE = re.compile(rf"^{NAME}$")
@@ -32,13 +36,24 @@ class QuestionText:
         return tuple(name for name, _ in self.known)
 
 
+def repeated(items: Iterable[Item]) -> list[Item]:
+    """The items that appear more than once, in the order of their second appearance (one pass)."""
+    seen: set[Item] = set()
+    twice: dict[Item, None] = {}
+    for item in items:
+        if item in seen:
+            twice[item] = None
+        seen.add(item)
+    return list(twice)
+
+
 def _split(text: str) -> tuple[str, str | None]:
     match = _SHAPE.match(text)
     if not match:
-        raise QuestionError(f"expected the form P(Search | Known), got {text!r}")
+        raise QuestionError(f"expected the form P(Search | Known), got {excerpt(repr(text))}")
     body = match.group("body")
     if body.count("|") > 1:
-        raise QuestionError(f"more than one '|' in {text!r}")
+        raise QuestionError(f"more than one '|' in {excerpt(repr(text))}")
     if "|" in body:
         left, right = body.split("|")
         return left, right
@@ -49,7 +64,7 @@ def _names(part: str, text: str) -> tuple[str, ...]:
     names = tuple(tok for tok in re.split(r"[\s,]+", part.strip()) if tok)
     for name in names:
         if not _NAME_RE.match(name):
-            raise QuestionError(f"{name!r} is not a variable name in {text!r}")
+            raise QuestionError(f"{excerpt(repr(name))} is not a variable name in {excerpt(repr(text))}")
     return names
 
 
@@ -58,27 +73,31 @@ def parse_term(text: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
     left, right = _split(text)
     left_names = _names(left, text)
     if not left_names:
-        raise QuestionError(f"no variable on the left of {text!r}")
+        raise QuestionError(f"no variable on the left of {excerpt(repr(text))}")
     right_names = _names(right, text) if right is not None else ()
     if right is not None and not right_names:
-        raise QuestionError(f"nothing after '|' in {text!r}")
+        raise QuestionError(f"nothing after '|' in {excerpt(repr(text))}")
     return left_names, right_names
 
 
-def expand_term(text: str) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
-    """Parse a decomposition entry, expanding ``... for i in a..b``."""
+def expand_term(text: str, limits: Limits = DEFAULT_LIMITS) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
+    """Parse a decomposition entry, expanding ``... for i in a..b`` (at most ``limits.family_count`` terms)."""
     match = _FOR.match(text.strip())
     if not match:
         if "[" in text:
-            raise QuestionError(f"indexed names need a 'for i in a..b' clause: {text!r}")
+            raise QuestionError(f"indexed names need a 'for i in a..b' clause: {excerpt(repr(text))}")
         return [parse_term(text)]
-    index, lo, hi = match.group("index"), int(match.group("lo")), int(match.group("hi"))
+    index = match.group("index")
+    for bound in ("lo", "hi"):
+        limits.check("int_digits", len(match.group(bound).lstrip("-")), f"digits of the index bound {bound}")
+    lo, hi = int(match.group("lo")), int(match.group("hi"))
+    limits.check("family_count", hi - lo + 1, f"terms of {excerpt(repr(text))}")
     if hi < lo:
-        raise QuestionError(f"empty index range {lo}..{hi} in {text!r}")
+        raise QuestionError(f"empty index range {lo}..{hi} in {excerpt(repr(text))}")
     template = match.group("term")
     pattern = re.compile(rf"\[\s*{re.escape(index)}\s*\]")
     if not pattern.search(template):
-        raise QuestionError(f"the index {index!r} is not used as [{index}] in {text!r}")
+        raise QuestionError(f"the index {index!r} is not used as [{index}] in {excerpt(repr(text))}")
     return [parse_term(pattern.sub(str(i), template)) for i in range(lo, hi + 1)]
 
 
@@ -87,7 +106,7 @@ def parse_question(text: str) -> QuestionText:
     left, right = _split(text)
     search = _names(left, text)
     if not search:
-        raise QuestionError(f"nothing to search on the left of {text!r}")
+        raise QuestionError(f"nothing to search on the left of {excerpt(repr(text))}")
     known: list[tuple[str, str | None]] = []
     if right is not None:
         rest = right.strip()
@@ -98,15 +117,14 @@ def parse_question(text: str) -> QuestionText:
                 continue
             match = _KNOWN.match(rest, pos)
             if not match or match.end() == pos:
-                raise QuestionError(f"cannot read {rest[pos:]!r} in {text!r}")
+                raise QuestionError(f"cannot read {excerpt(repr(rest[pos:]))} in {excerpt(repr(text))}")
             known.append((match.group(1), match.group(2)))
             pos = match.end()
             if pos < len(rest) and rest[pos] not in " \t\n,":
-                raise QuestionError(f"cannot read {rest[match.start():]!r} in {text!r}")
+                raise QuestionError(f"cannot read {excerpt(repr(rest[match.start():]))} in {excerpt(repr(text))}")
         if not known:
-            raise QuestionError(f"nothing after '|' in {text!r}")
-    names = list(search) + [name for name, _ in known]
-    repeated = sorted({n for n in names if names.count(n) > 1})
-    if repeated:
-        raise QuestionError(f"{repeated[0]} appears twice in {text!r}")
+            raise QuestionError(f"nothing after '|' in {excerpt(repr(text))}")
+    twice = repeated(list(search) + [name for name, _ in known])
+    if twice:
+        raise QuestionError(f"{twice[0]} appears twice in {excerpt(repr(text))}")
     return QuestionText(search, tuple(known))

@@ -8,7 +8,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from .errors import EvidenceError
+from .errors import EvidenceError, shown
 
 Value = Any  # a label (str) or a number (int/float)
 
@@ -80,7 +80,7 @@ class Variable:
             raise EvidenceError(self._not_in_domain(text))
         try:
             number = float(text)
-        except ValueError:
+        except (ValueError, OverflowError):
             raise EvidenceError(self._not_in_domain(text)) from None
         return self.values[self.index(number)]
 
@@ -94,8 +94,11 @@ class Variable:
                     raise EvidenceError(self._not_in_domain(value)) from None
             if not _is_number(value):
                 raise EvidenceError(self._not_in_domain(value))
-            if float(value).is_integer():
-                value = int(value)
+            try:
+                if float(value).is_integer():
+                    value = int(value)
+            except OverflowError:  # an integer too large for a float is in no domain
+                raise EvidenceError(self._not_in_domain(value)) from None
         elif not isinstance(value, str):
             value = str(value)
         try:
@@ -160,7 +163,7 @@ class Variable:
         return text + (" (circular)" if self.circular else "")
 
     def _not_in_domain(self, value: object) -> str:
-        return f"{value!r} is not a value of {self.name}; valid: {self.describe()}"
+        return f"{shown(value)} is not a value of {self.name}; valid: {self.describe()}"
 
 
 def product_size(variables: Sequence[Variable]) -> int:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -10,7 +11,9 @@ from typing import Any, Callable, ClassVar
 
 import numpy as np
 
-from ..errors import SpecError
+from ..errors import LimitError, SpecError
+from ..files import FilePolicy
+from ..limits import TABLE_ENTRIES, Limits
 from ..variables import Variable
 from ..yamlsrc import line_of
 
@@ -58,6 +61,10 @@ class Form(ABC):
 
     @cached_property
     def log_table(self) -> np.ndarray:
+        entries = math.prod(self.scope.shape)
+        if entries > TABLE_ENTRIES:  # refused before the work: a huge table would exhaust the memory
+            raise LimitError(f"the table of {self.scope.text()} would hold {entries:,} entries, more than the "
+                             f"{TABLE_ENTRIES:,} a term's table may hold (use fewer or smaller variables)")
         table = np.asarray(self.compute_log_table(), dtype=float)
         if table.shape != self.scope.shape:
             raise RuntimeError(f"{self.kind} form gave shape {table.shape}, expected {self.scope.shape}")
@@ -71,12 +78,30 @@ class Form(ABC):
 
 @dataclass
 class BuildContext:
-    """What a form builder needs to report located errors and find files."""
+    """What a form builder needs to report located errors and find files.
+
+    ``files`` says which files the builder may read (a spec's references go
+    through :meth:`file`); the default policy confines nothing, for programs
+    built in Python from paths their caller gave.
+    """
 
     source: str = "<spec>"
     line: int | None = None
     directory: Path = field(default_factory=Path.cwd)
     options: dict[str, Any] = field(default_factory=dict)
+    files: FilePolicy = field(default_factory=FilePolicy)
+
+    @property
+    def limits(self) -> Limits:
+        return self.files.limits
+
+    def at(self, line: int | None) -> "BuildContext":
+        """The same context at another line."""
+        return BuildContext(self.source, line, self.directory, self.options, self.files)
+
+    def file(self, text: str, what: str) -> Path:
+        """The file this spec names as ``text`` (relative to its folder), if the policy lets it read it."""
+        return self.files.reference(text, self.directory, self.source, self.line, what)
 
     def error(self, message: str, container: Any = None, key: Any = None) -> SpecError:
         line = self.line

@@ -7,12 +7,14 @@ nested mappings keyed by the Right values with a Left value at each leaf.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..errors import EvidenceError
+from ..errors import EvidenceError, LimitError
+from ..limits import over
 from .base import BuildContext, Form, Scope
 from .expr import ExpressionError, parse_expression
 from .params import read_conditional
@@ -63,7 +65,7 @@ def build_deterministic(scope: Scope, params: Any, ctx: BuildContext) -> Determi
 def _from_expression(scope: Scope, text: str, ctx: BuildContext) -> Deterministic:
     left = scope.left[0]
     try:
-        expression = parse_expression(text)
+        expression = parse_expression(text, ctx.limits)
     except ExpressionError as exc:
         raise ctx.error(f"deterministic {scope.text()}: {exc}") from None
     right_names = {v.name for v in scope.right}
@@ -74,13 +76,18 @@ def _from_expression(scope: Scope, text: str, ctx: BuildContext) -> Deterministi
             f"valid: {', '.join(sorted(right_names)) or '(none)'}"
         )
     shape = tuple(v.card for v in scope.right)
+    cells = math.prod(shape)
+    if cells > ctx.limits.expression_cells:  # each is one evaluation in Python: refuse before the first
+        names = " ".join(v.name for v in scope.right)
+        raise LimitError(over(f"deterministic {scope.text()}: configurations of {names} to evaluate the expression at",
+                              cells, "expression_cells", ctx.limits.expression_cells), ctx.source, ctx.line)
     index = np.zeros(shape, dtype=np.intp)
     for combo in itertools.product(*(range(v.card) for v in scope.right)):
         env = {v.name: v.values[i] for v, i in zip(scope.right, combo)}
         try:
             result = expression(env)
             index[combo] = left.index(result)
-        except (ExpressionError, EvidenceError, TypeError) as exc:
+        except (ExpressionError, EvidenceError) as exc:
             shown = " ".join(f"{k}={v}" for k, v in env.items())
             raise ctx.error(f"deterministic {scope.text()} at {shown}: {exc}") from None
     return Deterministic(scope, index, expression=text)

@@ -4,6 +4,14 @@ Expressions are parsed with :mod:`ast` and evaluated by walking the tree; only
 numbers, strings, variable names, + - * / // %, unary minus, comparisons,
 ``and``/``or``/``not``, ``a if c else b`` and calls to min, max, abs and round
 are accepted. Nothing is ever passed to ``eval``.
+
+An expression is bounded before it runs: its length (``expression_chars``),
+its nesting (``expression_depth``, measured without recursion, so evaluating
+it cannot overflow the stack) and every string it computes
+(``expression_string``, checked before the string is made; ``%`` takes
+numbers only, so no format string can widen a value). Any failure while
+evaluating (``round(inf)``, a string compared with a number, an overflow) is
+an :class:`ExpressionError`.
 """
 
 from __future__ import annotations
@@ -12,6 +20,9 @@ import ast
 import operator
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
+
+from ..errors import excerpt
+from ..limits import DEFAULT_LIMITS, Limits, over
 
 _BINARY: dict[type, Callable[[Any, Any], Any]] = {
     ast.Add: operator.add,
@@ -41,25 +52,53 @@ class Expression:
     text: str
     tree: ast.Expression
     names: frozenset[str]
+    max_string: int = DEFAULT_LIMITS.expression_string
 
     def __call__(self, env: Mapping[str, Any]) -> Any:
         try:
-            return _eval(self.tree.body, env)
+            return _eval(self.tree.body, env, self.max_string)
         except ZeroDivisionError:
-            raise ExpressionError(f"division by zero in {self.text!r}") from None
+            raise ExpressionError(f"division by zero in {_quoted(self.text)}") from None
+        except (ArithmeticError, ValueError, TypeError) as exc:
+            if isinstance(exc, ExpressionError):
+                raise
+            raise ExpressionError(f"{exc} in {_quoted(self.text)}") from None
 
 
-def parse_expression(text: str) -> Expression:
+def parse_expression(text: str, limits: Limits = DEFAULT_LIMITS) -> Expression:
+    """The expression ``text``, checked against the whitelist and ``limits`` before anything is evaluated."""
+    if len(text) > limits.expression_chars:
+        raise ExpressionError(over("characters of the expression", len(text), "expression_chars",
+                                   limits.expression_chars))
     try:
         tree = ast.parse(text.strip(), mode="eval")
     except SyntaxError as exc:
-        raise ExpressionError(f"cannot parse expression {text!r}: {exc.msg}") from None
+        raise ExpressionError(f"cannot parse expression {_quoted(text)}: {exc.msg}") from None
+    except (ValueError, RecursionError, MemoryError) as exc:  # null bytes, a parser stack exhausted
+        raise ExpressionError(f"cannot parse expression {_quoted(text)}: {type(exc).__name__}") from None
+    depth = _depth(tree)
+    if depth > limits.expression_depth:
+        raise ExpressionError(over(f"nesting of {_quoted(text)}", depth, "expression_depth", limits.expression_depth))
     names: set[str] = set()
     for node in ast.walk(tree):
         _check_node(node, text)
         if isinstance(node, ast.Name) and node.id not in _FUNCTIONS:
             names.add(node.id)
-    return Expression(text, tree, frozenset(names))
+    return Expression(text, tree, frozenset(names), limits.expression_string)
+
+
+def _depth(tree: ast.AST) -> int:
+    """How deep the tree nests, walked with a stack of its own."""
+    deepest, stack = 0, [(tree, 1)]
+    while stack:
+        node, depth = stack.pop()
+        deepest = max(deepest, depth)
+        stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+    return deepest
+
+
+def _quoted(text: str) -> str:
+    return excerpt(repr(text))
 
 
 _ALLOWED = (
@@ -71,15 +110,33 @@ _ALLOWED = (
 
 def _check_node(node: ast.AST, text: str) -> None:
     if not isinstance(node, _ALLOWED):
-        raise ExpressionError(f"{type(node).__name__} is not allowed in expression {text!r}")
+        raise ExpressionError(f"{type(node).__name__} is not allowed in expression {_quoted(text)}")
     if isinstance(node, ast.Constant) and not isinstance(node.value, (int, float, str)):
-        raise ExpressionError(f"constant {node.value!r} is not allowed in expression {text!r}")
+        raise ExpressionError(f"constant {excerpt(repr(node.value))} is not allowed in expression {_quoted(text)}")
     if isinstance(node, ast.Call):
         if not isinstance(node.func, ast.Name) or node.func.id not in _FUNCTIONS or node.keywords:
-            raise ExpressionError(f"only min, max, abs and round may be called in {text!r}")
+            raise ExpressionError(f"only min, max, abs and round may be called in {_quoted(text)}")
 
 
-def _eval(node: ast.AST, env: Mapping[str, Any]) -> Any:
+def _binary(op: ast.operator, left: Any, right: Any, max_string: int) -> Any:
+    """``left op right``; a string result is measured before it is made."""
+    if isinstance(left, str) or isinstance(right, str):
+        if isinstance(op, ast.Mod):
+            raise ExpressionError("% takes numbers, not strings")
+        if isinstance(op, ast.Mult) and isinstance(left, (str, int)) and isinstance(right, (str, int)):
+            text, times = (left, right) if isinstance(left, str) else (right, left)
+            length = len(text) * times if isinstance(times, int) and not isinstance(times, bool) else 0
+        elif isinstance(op, ast.Add) and isinstance(left, str) and isinstance(right, str):
+            length = len(left) + len(right)
+        else:
+            length = 0
+        if length > max_string:
+            raise ExpressionError(over("characters of a string the expression makes", length,
+                                       "expression_string", max_string))
+    return _BINARY[type(op)](left, right)
+
+
+def _eval(node: ast.AST, env: Mapping[str, Any], max_string: int = DEFAULT_LIMITS.expression_string) -> Any:
     if isinstance(node, ast.Constant):
         return node.value
     if isinstance(node, ast.Name):
@@ -87,25 +144,26 @@ def _eval(node: ast.AST, env: Mapping[str, Any]) -> Any:
             raise ExpressionError(f"unknown name {node.id!r}; known: {', '.join(sorted(env))}")
         return env[node.id]
     if isinstance(node, ast.BinOp):
-        return _BINARY[type(node.op)](_eval(node.left, env), _eval(node.right, env))
+        return _binary(node.op, _eval(node.left, env, max_string), _eval(node.right, env, max_string), max_string)
     if isinstance(node, ast.UnaryOp):
-        value = _eval(node.operand, env)
+        value = _eval(node.operand, env, max_string)
         if isinstance(node.op, ast.Not):
             return not value
         return -value if isinstance(node.op, ast.USub) else +value
     if isinstance(node, ast.Compare):
-        left = _eval(node.left, env)
+        left = _eval(node.left, env, max_string)
         for op, right_node in zip(node.ops, node.comparators):
-            right = _eval(right_node, env)
+            right = _eval(right_node, env, max_string)
             if not _COMPARE[type(op)](left, right):
                 return False
             left = right
         return True
     if isinstance(node, ast.BoolOp):
-        values = (_eval(v, env) for v in node.values)
+        values = (_eval(v, env, max_string) for v in node.values)
         return all(values) if isinstance(node.op, ast.And) else any(values)
     if isinstance(node, ast.IfExp):
-        return _eval(node.body, env) if _eval(node.test, env) else _eval(node.orelse, env)
+        return _eval(node.body, env, max_string) if _eval(node.test, env, max_string) \
+            else _eval(node.orelse, env, max_string)
     if isinstance(node, ast.Call):
-        return _FUNCTIONS[node.func.id](*(_eval(a, env) for a in node.args))
+        return _FUNCTIONS[node.func.id](*(_eval(a, env, max_string) for a in node.args))
     raise ExpressionError(f"cannot evaluate {type(node).__name__}")

@@ -29,6 +29,7 @@ from typing import Any, Mapping
 
 from ..errors import DataError
 from ..forms.base import BuildContext, Scope
+from ..limits import TRIM_STATISTICS
 from ..variables import Variable, _is_number
 from .lagged import Lag
 
@@ -38,7 +39,7 @@ PRIORS = {"laplace": 1.0, "none": 0.0}
 COMMON_KEYS = ("form", "data", "unseen", "lagged")
 FAMILY_KEYS = {"table": ("prior", "alpha"), "gaussian": ("min_sd", "covariance", "trim")}
 COVARIANCES = ("full", "tied")
-MAX_TRIM_STATISTICS = 20_000_000  # cells x values of the trimmed variables
+MAX_TRIM_STATISTICS = TRIM_STATISTICS  # cells x values of the trimmed variables
 LAG_KEYS = ("state", "action", "lag", "suffix", "segment", "include_end")
 
 

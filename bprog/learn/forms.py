@@ -35,13 +35,15 @@ class Unlearned(Form):
     kind = "learn"
     scope: Scope
     config: LearnConfig
+    source: str | None = None  # where the term is declared (the spec and line), for the error
+    line: int | None = None
 
     def compute_log_table(self) -> np.ndarray:
         term = self.scope.text()
         raise NotLearnedError(
             f"{term} must be learned before it can be used: give it data in the spec "
             f"(learn: {{form: {self.config.family}, data: FILE.csv}}), run `bprog learn SPEC --data FILE.csv`, "
-            f"or call bprog.learn(program, data)")
+            f"or call bprog.learn(program, data)", self.source, self.line)
 
     def to_spec(self) -> Any:
         return {"learn": self.config.to_spec()}
