@@ -17,18 +17,22 @@ locate a malformed line when numpy refuses the chunk.
 from __future__ import annotations
 
 import csv
-import itertools
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator, Mapping, Sequence
+from typing import Any, BinaryIO, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from .errors import DataError, EvidenceError
+from .errors import DataError, EvidenceError, LimitError, shown, shown_name
+from .files import BOM, FilePolicy, decode_utf8
+from .limits import Limits, over
+from .syntax import repeated
 from .variables import Variable
 
 CHUNK_LINES = 1 << 18
+CHUNK_BYTES = 8 << 20  # a chunk also ends after this many bytes: its tables stay small whatever the lines
+TEXT_TABLE_BYTES = 64 << 20  # a chunk of text is read as a fixed-width table only if that stays this small
 Locator = Callable[[int], str]  # row number (0-based) -> "file.csv:17" or "<data> row 16"
 
 
@@ -44,8 +48,8 @@ class Data:
         object.__setattr__(self, "columns", {str(n): np.asarray(c) for n, c in self.columns.items()})
         lengths = {name: len(col) for name, col in self.columns.items()}
         if len(set(lengths.values())) > 1:
-            shown = ", ".join(f"{n}: {k}" for n, k in lengths.items())
-            raise DataError(f"{self.source}: columns have different lengths ({shown})")
+            listed = ", ".join(f"{n}: {k}" for n, k in lengths.items())
+            raise DataError(f"{self.source}: columns have different lengths ({listed})")
         if self.locate is None:
             object.__setattr__(self, "locate", RowLocator(self.source))
 
@@ -61,15 +65,16 @@ class Data:
         try:
             return self.columns[name]
         except KeyError:
-            raise DataError(f"{self.source}: no column {name!r}; columns: {', '.join(self.columns) or '(none)'}") from None
+            raise DataError(f"{self.source}: no column {shown(name)}; "
+                            f"columns: {columns_text(list(self.columns))}") from None
 
     def require(self, names: Sequence[str], purpose: str = "") -> None:
         """A DataError naming the first of ``names`` that is not a column."""
         missing = [n for n in names if n not in self.columns]
         if missing:
             why = f" (needed by {purpose})" if purpose else ""
-            raise DataError(f"{self.source}: missing column {missing[0]!r}{why}; "
-                            f"columns: {', '.join(self.columns) or '(none)'}")
+            raise DataError(f"{self.source}: missing column {shown(missing[0])}{why}; "
+                            f"columns: {columns_text(list(self.columns))}")
 
     def take(self, rows: slice | np.ndarray) -> "Data":
         """A subset of the rows (a slice, a boolean mask or row numbers), keeping their locations."""
@@ -146,14 +151,27 @@ def _column(values: Any, name: str) -> np.ndarray:
 
 
 # -- CSV ------------------------------------------------------------------
-def read_csv(path: str | Path, columns: Sequence[str] | None = None, purpose: str = "") -> Data:
+def read_csv(path: str | Path, columns: Sequence[str] | None = None, purpose: str = "",
+             files: FilePolicy | None = None) -> Data:
     """All rows of a CSV file (only ``columns`` if given) as one :class:`Data`."""
-    chunks = list(iter_csv(path, columns, purpose=purpose))
+    chunks = list(iter_csv(path, columns, purpose=purpose, files=files))
     if len(chunks) == 1:
         return chunks[0]
-    merged = {name: np.concatenate([c.columns[name] for c in chunks]) for name in chunks[0].columns}
+    merged = {name: _concatenate([c.columns[name] for c in chunks]) for name in chunks[0].columns}
     lines = np.concatenate([_lines_of(c) for c in chunks])
     return Data(merged, str(path), LineLocator(str(path), int(lines[0]), lines))
+
+
+def _concatenate(parts: list[np.ndarray]) -> np.ndarray:
+    """One column from its chunks; numbers become text if another chunk holds text there, and text is kept as
+    Python strings if one chunk's long cells would widen every row of the others."""
+    if len({p.dtype.kind in "iuf" for p in parts}) > 1:
+        parts = [_text_column(_labels_from_numbers(p).tolist()) if p.dtype.kind in "iuf" else p for p in parts]
+    if any(p.dtype.kind in "UO" for p in parts):
+        widest = max((p.dtype.itemsize for p in parts if p.dtype.kind == "U"), default=0)
+        if any(p.dtype.kind == "O" for p in parts) or sum(map(len, parts)) * widest > TEXT_TABLE_BYTES:
+            parts = [p.astype(object) for p in parts]
+    return np.concatenate(parts)
 
 
 def _lines_of(chunk: Data) -> np.ndarray:
@@ -163,76 +181,156 @@ def _lines_of(chunk: Data) -> np.ndarray:
 
 
 def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines: int = CHUNK_LINES,
-             purpose: str = "") -> Iterator[Data]:
-    """The rows of a CSV file as successive :class:`Data` chunks of at most ``chunk_lines`` rows."""
+             purpose: str = "", files: FilePolicy | None = None) -> Iterator[Data]:
+    """The rows of a CSV file as successive :class:`Data` chunks of at most ``chunk_lines`` rows.
+
+    The file is opened through ``files`` (default: any regular file, within the
+    default limits); it is UTF-8 text, with or without a byte-order mark.
+    """
+    files = files or FilePolicy()
     name = str(path)
-    try:
-        handle = open(path, newline="")
-    except FileNotFoundError:
-        raise DataError(f"{name}: no such file") from None
-    except OSError as exc:
-        raise DataError(f"{name}: cannot read the file: {exc.strerror}") from None
-    with handle:
-        header, header_line = _read_header(handle, name)
+    with files.open(path, "data_bytes", "data") as handle:
+        lines = _Lines(handle, name, files.limits)
+        header, header_line = _read_header(lines, name)
         wanted = _wanted_columns(header, columns, name, purpose)
-        line = header_line + 1
         rows = 0
         while True:
-            try:
-                lines = list(itertools.islice(handle, chunk_lines))
-            except UnicodeDecodeError:
-                raise DataError(f"{name}: not a text file (cannot decode it as UTF-8)") from None
-            if not lines:
+            first = lines.number + 1
+            chunk_text = lines.chunk(chunk_lines)
+            if not chunk_text:
                 break
-            chunk = _parse_chunk(lines, line, header, wanted, name)
-            line += len(lines)
+            chunk = _parse_chunk(chunk_text, first, header, wanted, name, files.limits)
             if chunk.rows:
                 rows += chunk.rows
                 yield chunk
         if rows == 0:
-            raise DataError(f"{name}:{header_line}: the file has a header but no data rows")
+            raise DataError("the file has a header but no data rows", name, header_line)
 
 
-def _read_header(handle, name: str) -> tuple[list[str], int]:
-    try:
-        for number, text in enumerate(handle, start=1):
-            if text.strip():
+class _Lines:
+    """The lines of a CSV file, decoded and numbered, never longer than ``limits.csv_line_bytes``."""
+
+    def __init__(self, handle: BinaryIO, name: str, limits: Limits) -> None:
+        self.handle, self.name, self.limits = handle, name, limits
+        self.number = 0  # lines read so far
+
+    def next(self) -> str | None:
+        lines = self.chunk(1)
+        return lines[0] if lines else None
+
+    def chunk(self, max_lines: int) -> list[str]:
+        """The next lines (at most ``max_lines``, or about ``CHUNK_BYTES``); empty at the end of the file."""
+        limit = self.limits.csv_line_bytes
+        raw: list[bytes] = []
+        size = 0
+        readline = self.handle.readline
+        while len(raw) < max_lines and size < CHUNK_BYTES:
+            line = readline(limit + 1)
+            if not line:
+                break
+            if len(line) > limit and not (len(line) == limit + 1 and line.endswith(b"\n")):
+                raise LimitError(over("bytes in one line", None, "csv_line_bytes", limit), self.name,
+                                 self.number + len(raw) + 1)
+            raw.append(line)
+            size += len(line)
+        first = self.number + 1
+        self.number += len(raw)
+        if first == 1 and raw:
+            raw[0] = raw[0].removeprefix(BOM)  # every spreadsheet writes one
+        try:
+            return [line.decode("utf-8") for line in raw]
+        except UnicodeDecodeError:
+            for offset, line in enumerate(raw):
+                decode_utf8(line, self.name, first + offset)  # raises, with the line and the column
+            raise
+
+
+def _read_header(lines: _Lines, name: str) -> tuple[list[str], int]:
+    while (text := lines.next()) is not None:
+        if text.strip():
+            if "\r" in text.rstrip("\r\n"):
+                raise DataError("the lines end with a bare carriage return (CR); save the file with LF or CRLF "
+                                "line ends", name, lines.number)
+            try:
                 cells = next(csv.reader([text]))
-                return [c.strip() for c in cells], number
-    except UnicodeDecodeError:
-        raise DataError(f"{name}: not a text file (cannot decode it as UTF-8)") from None
-    raise DataError(f"{name}: the file is empty (expected a header line naming the columns)")
+            except csv.Error as exc:
+                raise DataError(f"cannot read the header: {exc}", name, lines.number) from None
+            header = [c.strip() for c in cells]
+            _check_fields(header, name, lines.number, lines.limits)
+            return header, lines.number
+    raise DataError("the file is empty (expected a header line naming the columns)", name)
+
+
+def _check_fields(cells: Sequence[str], name: str, line: int, limits: Limits) -> None:
+    for column, cell in enumerate(cells, start=1):
+        if len(cell) > limits.csv_field_chars:
+            raise LimitError(over(f"characters in cell {column}", len(cell), "csv_field_chars",
+                                  limits.csv_field_chars), name, line)
+
+
+def columns_text(names: Sequence[str], most: int = 12) -> str:
+    """Column names as a message lists them: the first few, and only names that look like names.
+
+    A first line that is not a header (a password file, an environment) is
+    not echoed: each cell that is not a plain name shows as its length.
+    """
+    shown_names = ", ".join(shown_name(n, quoted=False) for n in names[:most])
+    return (shown_names + (f" and {len(names) - most} more" if len(names) > most else "")) or "(none)"
 
 
 def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str, purpose: str) -> dict[str, int]:
-    twice = sorted({c for c in header if header.count(c) > 1})
+    twice = repeated(header)
     if twice:
-        raise DataError(f"{name}:1: column {twice[0]!r} appears twice in the header")
+        raise DataError(f"column {shown(twice[0])} appears twice in the header", name, 1)
     if columns is None:
         return {c: i for i, c in enumerate(header)}
-    missing = [c for c in columns if c not in header]
+    position = {c: i for i, c in enumerate(header)}
+    missing = [c for c in columns if c not in position]
     if missing:
         why = f" (needed by {purpose})" if purpose else ""
-        raise DataError(f"{name}: missing column {missing[0]!r}{why}; columns: {', '.join(header)}")
-    return {c: header.index(c) for c in columns}
+        raise DataError(f"missing column {shown(missing[0])}{why}; columns: {columns_text(header)}", name)
+    return {c: position[c] for c in columns}
 
 
-def _parse_chunk(lines: list[str], first_line: int, header: list[str], wanted: dict[str, int], name: str) -> Data:
+def _parse_chunk(lines: list[str], first_line: int, header: list[str], wanted: dict[str, int], name: str,
+                 limits: Limits) -> Data:
+    """One chunk of lines: numbers by numpy's C parser, else text by it, else (to locate a fault) by the csv module."""
     usecols = tuple(wanted.values())
     try:
         table = _loadtxt(lines, usecols, float)
     except ValueError:
         table = None
-    if table is None:
-        try:
+    if table is None and len(lines) * len(usecols) * 4 * max(map(len, lines)) <= TEXT_TABLE_BYTES:
+        try:  # a fixed-width text table: cheap while no line is long
             table = np.char.strip(_loadtxt(lines, usecols, str))
         except ValueError:
-            raise DataError(_locate_bad_line(lines, first_line, len(header), name)) from None
-    columns = {col: _numbers_if_possible(table[:, i]) for i, col in enumerate(wanted)}
+            pass
+    if table is None:
+        return _parse_text_chunk(lines, first_line, len(header), wanted, name, limits)
+    _check_widths(lines, first_line, len(header), name)  # numpy reads the columns asked for, not the others
     lines_of_rows = None
     if len(table) != len(lines):  # numpy skipped blank lines: number the rows exactly
         lines_of_rows = np.array([first_line + i for i, text in enumerate(lines) if text.strip()])
-    return Data(columns, name, LineLocator(name, first_line, lines_of_rows))
+    locate = LineLocator(name, first_line, lines_of_rows)
+    if table.dtype.kind == "U" and table.size:
+        lengths = np.char.str_len(table)
+        if lengths.max() > limits.csv_field_chars:
+            row, column = np.unravel_index(int(lengths.argmax()), lengths.shape)
+            line = int(lines_of_rows[row]) if lines_of_rows is not None else first_line + int(row)
+            raise LimitError(over(f"characters in cell {usecols[column] + 1}", int(lengths.max()), "csv_field_chars",
+                                  limits.csv_field_chars), name, line)
+    columns = {col: _numbers_if_possible(table[:, i]) for i, col in enumerate(wanted)}
+    return Data(columns, name, locate)
+
+
+def _check_widths(lines: list[str], first_line: int, width: int, name: str) -> None:
+    """Every row has as many cells as the header (a quoted cell may hold a comma: those lines are parsed)."""
+    commas = width - 1
+    for offset, text in enumerate(lines):
+        if text.count(",") != commas and text.strip():
+            found = len(next(csv.reader([text]))) if '"' in text else text.count(",") + 1
+            if found != width:
+                raise DataError(f"expected {width} cells as in the header, found {found}", name, first_line + offset)
 
 
 def _loadtxt(lines: list[str], usecols: tuple[int, ...], dtype: type) -> np.ndarray:
@@ -242,23 +340,48 @@ def _loadtxt(lines: list[str], usecols: tuple[int, ...], dtype: type) -> np.ndar
                           quotechar='"', ndmin=2, encoding=None)
 
 
+def _parse_text_chunk(lines: list[str], first_line: int, width: int, wanted: dict[str, int], name: str,
+                      limits: Limits) -> Data:
+    """A chunk that is not all numbers: read by the csv module, every cell checked, located by line."""
+    reader = csv.reader(lines)
+    rows: list[list[str]] = []
+    row_lines: list[int] = []
+    usecols = tuple(wanted.values())
+    try:
+        for cells in reader:
+            if not cells or (len(cells) == 1 and not cells[0].strip()):
+                continue  # a blank line, as numpy skips it
+            line = first_line + reader.line_num - 1
+            if len(cells) != width:
+                raise DataError(f"expected {width} cells as in the header, found {len(cells)}", name, line)
+            picked = [cells[i].strip() for i in usecols]
+            if max(map(len, picked)) > limits.csv_field_chars:
+                _check_fields(picked, name, line, limits)
+            rows.append(picked)
+            row_lines.append(line)
+    except csv.Error as exc:
+        raise DataError(f"cannot read the line: {exc}", name, first_line + reader.line_num - 1) from None
+    columns = {col: _numbers_if_possible(_text_column(list(cells)))
+               for col, cells in zip(wanted, zip(*rows))} if rows else {col: np.array([]) for col in wanted}
+    return Data(columns, name, LineLocator(name, first_line, np.array(row_lines, dtype=np.int64)))
+
+
+def _text_column(cells: list[str]) -> np.ndarray:
+    """Text cells as a fixed-width array, or as Python strings when a few long cells would make that wide."""
+    longest = max(map(len, cells), default=0)
+    if longest <= 16 or 4 * longest <= 64 + sum(map(len, cells)) / max(len(cells), 1):
+        return np.array(cells, dtype=f"<U{max(longest, 1)}")
+    return np.array(cells, dtype=object)
+
+
 def _numbers_if_possible(column: np.ndarray) -> np.ndarray:
     """A text column of numbers as floats; other text columns stay text."""
-    if column.dtype.kind != "U":
+    if column.dtype.kind not in "UO":
         return column
     try:
         return column.astype(float)
-    except ValueError:
+    except (TypeError, ValueError):
         return column
-
-
-def _locate_bad_line(lines: list[str], first_line: int, width: int, name: str) -> str:
-    for offset, cells in enumerate(csv.reader(lines)):
-        if not cells or not any(c.strip() for c in cells):
-            continue
-        if len(cells) != width:
-            return f"{name}:{first_line + offset}: expected {width} cells as in the header, found {len(cells)}"
-    return f"{name}: lines {first_line}-{first_line + len(lines) - 1}: cannot parse the CSV rows"
 
 
 # -- values to domain indices --------------------------------------------
@@ -292,8 +415,8 @@ def _bad_value_message(data: Data, var: Variable, column: np.ndarray) -> str:
     if isinstance(value, str) and not value.strip():
         return f"{where}: empty cell; {var.name} takes {var.describe()}"
     if var.numeric and not _is_number_text(value):
-        return f"{where}: {value!r} is not a number; {var.name} takes {var.describe()}"
-    return f"{where}: {value!r} is not a value of {var.name}; valid: {var.describe()}"
+        return f"{where}: {shown(value)} is not a number; {var.name} takes {var.describe()}"
+    return f"{where}: {shown(value)} is not a value of {var.name}; valid: {var.describe()}"
 
 
 def _first_bad_row(var: Variable, column: np.ndarray) -> int:
