@@ -17,14 +17,14 @@ example networks that way.
 
 from __future__ import annotations
 
-import gzip
 import tempfile
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import SpecError
+from ..errors import SpecError, excerpt
+from ..files import FilePolicy
 from ..program import Program
 from . import libraries
 from .libraries import MissingExtra
@@ -83,20 +83,29 @@ READERS: dict[str, tuple[Reader, ...]] = {
 }
 
 
-def load_network(path: str | Path, name: str | None = None, source: str | None = None) -> Program:
+def load_network(path: str | Path, name: str | None = None, source: str | None = None, *,
+                 files: FilePolicy | None = None, referrer: tuple[str, int | None] | None = None) -> Program:
     """A program from a network file (.bif, .bifxml/.xmlbif, .net, .uai, .dsl, .xdsl).
 
     ``name`` defaults to the file's stem; ``source`` (for messages) to its path.
+    The file is read through ``files`` (a regular file, at most ``network_bytes``);
+    the readers get a private copy of exactly the bytes that were checked.
     """
     path = Path(path)
-    source = source or str(path)
     suffix = path.suffix.lower()
     if suffix not in READERS:
-        raise SpecError(f"not a network file; network suffixes: {', '.join(sorted(READERS))}", source)
-    if not path.is_file():
-        raise SpecError("no such file", source)
-    nodes = _read(path, READERS[suffix], source)
-    return program_from_nodes(name or path.stem, nodes, source)
+        raise SpecError(f"not a network file; network suffixes: {', '.join(sorted(READERS))}", source or str(path))
+    files = files or FilePolicy()
+    data = files.read_bytes(path, "network_bytes", "network", *(referrer or (None, None)))
+    return _from_bytes(data, path.name, name or path.stem, source or str(path))
+
+
+def _from_bytes(data: bytes, file_name: str, name: str, source: str) -> Program:
+    with tempfile.TemporaryDirectory(prefix="bprog-") as folder:
+        plain = Path(folder) / file_name
+        plain.write_bytes(data)  # pyAgrum's readers take a file name, not text
+        nodes = _read(plain, READERS[plain.suffix.lower()], source)
+    return program_from_nodes(name, nodes, source)
 
 
 def _read(path: Path, readers: tuple[Reader, ...], source: str) -> list[Node]:
@@ -110,7 +119,7 @@ def _read(path: Path, readers: tuple[Reader, ...], source: str) -> list[Node]:
             reasons.append(f"{exc.library} is not installed ({libraries.INSTALL_HINT})")
             continue
         except Exception as exc:  # noqa: BLE001 - each library fails in its own way on a file it rejects
-            reasons.append(f"{reader.name}: {_one_line(exc)}")
+            reasons.append(f"{reader.name}: {_one_line(exc).replace(str(path), source)}")
             continue
         if not reader.exact:
             warnings.warn(f"{source}: read by {reader.name}, which rounds probabilities to about 7 digits"
@@ -121,25 +130,19 @@ def _read(path: Path, readers: tuple[Reader, ...], source: str) -> list[Node]:
     raise SpecError("cannot read the network: " + "; ".join(reasons), source)
 
 
-def load_compressed(path: str | Path) -> Program:
-    """A program from a gzip-compressed network file, e.g. ``alarm.bif.gz``."""
+def load_compressed(path: str | Path, *, files: FilePolicy | None = None,
+                    referrer: tuple[str, int | None] | None = None) -> Program:
+    """A program from a gzip-compressed network file, e.g. ``alarm.bif.gz``, inflated within ``network_bytes``."""
     path = Path(path)
     inner = Path(path.stem)  # alarm.bif.gz -> alarm.bif
     if inner.suffix.lower() not in READERS:
         raise SpecError(f"a compressed file must be a network file NAME.SUFFIX.gz; "
                         f"network suffixes: {', '.join(sorted(READERS))}", str(path))
-    try:
-        data = gzip.decompress(path.read_bytes())
-    except FileNotFoundError:
-        raise SpecError("no such file", str(path)) from None
-    except (OSError, EOFError) as exc:
-        raise SpecError(f"cannot decompress: {exc}", str(path)) from None
-    with tempfile.TemporaryDirectory(prefix="bprog-") as folder:
-        plain = Path(folder) / inner.name
-        plain.write_bytes(data)  # pyAgrum's readers take a file name, not text
-        return load_network(plain, name=inner.stem, source=str(path))
+    files = files or FilePolicy()
+    data = files.read_inflated(path, "network_bytes", "network", *(referrer or (None, None)))
+    return _from_bytes(data, inner.name, inner.stem, str(path))
 
 
 def _one_line(exc: Any) -> str:
-    text = " ".join(str(exc).split())
-    return (text[:300] + "...") if len(text) > 300 else text or type(exc).__name__
+    """A reader's complaint, short: it may quote the file."""
+    return excerpt(" ".join(str(exc).split()), 200) or type(exc).__name__

@@ -10,25 +10,27 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..data import as_data
+from ..data import read_csv
 from ..errors import DataError
 from ..forms.base import BuildContext, Form, Scope
 from .config import read_config
 from .fit import fit, learner_for
 from .forms import Unlearned
+from ..yamlsrc import line_of
 
 
 def build_learn(scope: Scope, params: Any, ctx: BuildContext) -> Form:
     config = read_config(scope, params, ctx)
     if config.data is None:
-        return Unlearned(scope, config)
-    path = ctx.directory / config.data
+        return Unlearned(scope, config, ctx.source, ctx.line)
+    where = ctx.at(line_of(params, "data", ctx.line))
+    path = where.file(config.data, f"learn {scope.text()}: data")
     learner = learner_for(scope, config)
     try:
         lag = config.lag
         columns = list(lag.state + lag.action) + ([lag.segment] if lag.segment else []) if lag \
             else [v.name for v in scope.variables]
-        data = as_data(path, columns, scope.text())
+        data = read_csv(path, columns, scope.text(), files=ctx.files)
         return fit(learner, lag.apply(data) if lag else data)
     except DataError as exc:
-        raise ctx.error(f"learn {scope.text()}: {exc}", params, "data") from None
+        raise where.error(f"learn {scope.text()}: {exc}") from None

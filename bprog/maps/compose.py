@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from ..errors import BprogError, SpecError
+from ..errors import BprogError, SpecError, shown, shown_name
 from ..forms.base import BuildContext
 from ..program import Program
 from ..yamlsrc import line_of
@@ -47,7 +47,7 @@ def read_compose(reader: "SpecReader") -> Program:
     for key in doc:
         if key not in DOC_KEYS:
             raise reader.fail(f"a compose spec has the keys {', '.join(DOC_KEYS)} (its variables, terms and roles "
-                              f"come from the operator); unknown key {key!r}", doc.line_of(key))
+                              f"come from the operator); unknown key {shown_name(key)}", doc.line_of(key))
     raw, line = doc["compose"], doc.line_of("compose")
     name = doc.get("program")
     if name is not None and not isinstance(name, str):
@@ -55,7 +55,7 @@ def read_compose(reader: "SpecReader") -> Program:
     operator = _operator(raw, reader, line)
     options = {k: v for k, v in raw.items() if k != operator}
     _check_options(options, reader, raw)
-    ctx = BuildContext(reader.source, line, reader.directory, reader.shared)
+    ctx = reader.context(line)
     try:
         if operator == "superposition":
             parts = _parts(raw[operator], reader, ctx)
@@ -88,7 +88,8 @@ def _operator(raw: Any, reader: "SpecReader", line: int) -> str:
     for key in raw:
         if key != operator and key not in OPERATORS[operator]:
             valid = ", ".join(OPERATORS[operator])
-            raise reader.fail(f"compose: unknown option {key!r} for the {operator}; valid: {valid}", line_of(raw, key))
+            raise reader.fail(f"compose: unknown option {shown_name(key)} for the {operator}; valid: {valid}",
+                              line_of(raw, key))
     return operator
 
 
@@ -101,7 +102,7 @@ def _check_options(options: dict[str, Any], reader: "SpecReader", raw: Any) -> N
     for key, value in options.items():
         kind, what = expected[key]
         if not isinstance(value, kind):
-            raise reader.fail(f"compose: {key} is {what}, got {value!r}", line_of(raw, key))
+            raise reader.fail(f"compose: {key} is {what}, got {shown(value)}", line_of(raw, key))
 
 
 def _parts(raw: Any, reader: "SpecReader", ctx: BuildContext) -> list[Part]:
@@ -127,8 +128,8 @@ def _part(entry: Any, container: Any, key: Any, reader: "SpecReader", ctx: Build
         if not isinstance(rename, dict):
             raise reader.fail("compose: rename maps the map's names to new ones: {Dir: LightDir}", at)
     else:
-        raise reader.fail(f"compose: a map is a spec file or {{spec: FILE, rename: {{OLD: NEW}}}}, got {entry!r}", at)
-    program, spec = load_other(path, BuildContext(reader.source, at, reader.directory, reader.shared))
+        raise reader.fail("compose: a map is a spec file or {spec: FILE, rename: {OLD: NEW}}, got " + shown(entry), at)
+    program, spec = load_other(path, reader.context(at))
     try:
         return part_of(program, {str(k): v for k, v in rename.items()}, spec=spec)
     except BprogError as exc:

@@ -11,11 +11,13 @@ shared ``options``), and a chain of specs referring back to itself is refused.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from ..errors import BprogError, SpecError
 from ..forms.base import BuildContext, Form, Scope
+from ..limits import SUB_QUESTION_ANSWERS
 from ..forms.question import IMPOSSIBLE, Answers, Reference, impossible_rows, sub_question, sub_question_cases
 from ..program import Program, unknown_name_message
 from .roles import question_text
@@ -23,7 +25,7 @@ from ..syntax import parse_question
 from ..tabulate import tabulate
 from ..variables import Variable
 
-MAX_ANSWERS = 1 << 22  # Known configurations x searched configurations kept for one sub-question
+MAX_ANSWERS = SUB_QUESTION_ANSWERS  # Known configurations x searched configurations kept for one sub-question
 QUESTION_KEYS = ("spec", "ask", "rename", "impossible")
 CASES_KEYS = ("by", "cases", "impossible")
 
@@ -134,43 +136,31 @@ def _check_possible(answers: Answers, impossible: str, ask: str) -> None:
 
 # -- loading the programs a spec refers to --------------------------------------
 def load_other(path_text: str, ctx: BuildContext) -> tuple[Program, str]:
-    """The program in ``path_text`` (relative to the spec's folder) and its absolute path; loaded once per load."""
+    """The program in ``path_text`` (relative to the spec's folder) and its real path; loaded once per load.
+
+    The file goes through the spec's file policy (:mod:`bprog.files`): it must be
+    inside the spec's folder or an allowed one, and a regular file.
+    """
     from ..loading import load_any
 
-    path = (ctx.directory / path_text).resolve()
+    real = Path(os.path.realpath(ctx.file(path_text, "spec")))
     programs: dict[Path, Program] = ctx.options.setdefault("programs", {})
-    chain: tuple[Path, ...] = ctx.options.get("chain") or (_resolved(ctx.source),)
-    if path in chain:
-        names = " -> ".join(p.name for p in chain + (path,))
+    chain: tuple[Path, ...] = ctx.options.get("chain") or (Path(os.path.realpath(ctx.source)),)
+    if real in chain:
+        names = " -> ".join(p.name for p in chain + (real,))
         raise SpecError(f"{path_text}: the specs refer back to themselves: {names}", ctx.source, ctx.line)
-    if path not in programs:
-        if not path.is_file():
-            raise SpecError(f"{path_text}: no such file (looked for {path})", ctx.source, ctx.line)
-        if path.suffix.lower() in ("", ".yaml", ".yml"):
-            programs[path] = _read_nested(path, {"programs": programs, "chain": chain + (path,)})
+    if real not in programs:
+        if real.suffix.lower() in ("", ".yaml", ".yml"):
+            programs[real] = _read_nested(real, {"programs": programs, "chain": chain + (real,)}, ctx)
         else:
-            programs[path] = load_any(path)
-    return programs[path], str(path)
+            programs[real] = load_any(real, ctx.files, referrer=(ctx.source, ctx.line))
+    return programs[real], str(real)
 
 
-def _resolved(source: str) -> Path:
-    try:
-        return Path(source).resolve()
-    except (OSError, ValueError):
-        return Path(source)
+def _read_nested(path: Path, shared: dict[str, Any], ctx: BuildContext) -> Program:
+    from ..spec import load_file
 
-
-def _read_nested(path: Path, shared: dict[str, Any]) -> Program:
-    from ..forms import default_registry
-    from ..spec import SpecReader
-    from ..yamlsrc import load_yaml
-
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"cannot read the file: {exc}", str(path)) from None
-    reader = SpecReader(load_yaml(text, str(path)), str(path), path.parent, default_registry(), shared=shared)
-    return reader.read()
+    return load_file(path, ctx.files, shared=shared, referrer=(ctx.source, ctx.line))
 
 
 # -- the ``question`` form kind ---------------------------------------------------
@@ -209,7 +199,7 @@ def _read_reference(raw: Any, ctx: BuildContext, what: str) -> tuple[Program, st
     if not isinstance(rename, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in rename.items()):
         raise ctx.error(f"{what}: rename maps the other program's names to this one's: {{Dir: LightDir}}",
                         raw, "rename")
-    ctx_here = BuildContext(ctx.source, _line(raw, "spec", ctx.line), ctx.directory, ctx.options)
+    ctx_here = ctx.at(_line(raw, "spec", ctx.line))
     other, spec = load_other(raw["spec"], ctx_here)
     return other, spec, raw["ask"], dict(rename)
 
@@ -233,7 +223,7 @@ def _build_cases(scope: Scope, params: dict, impossible: str, ctx: BuildContext,
         if raw == "uniform":
             built[value] = None
         else:
-            sub_ctx = BuildContext(ctx.source, _line(cases, key, ctx.line), ctx.directory, ctx.options)
+            sub_ctx = ctx.at(_line(cases, key, ctx.line))
             other, spec, ask, rename = _read_reference(raw, sub_ctx, what)
             built[value] = (other, ask, rename, spec)
     missing = [str(v) for v in var.values if v not in built]
