@@ -1,7 +1,13 @@
 """The ``bprog`` command line: a thin layer over the public API.
 
-Errors from bad input print one line to stderr and exit with status 2; there
-is never a traceback for a user's mistake.
+Errors from bad input (a :class:`~bprog.errors.BprogError`) print one line to
+stderr and exit with status 2; there is never a traceback for a user's
+mistake. Any other exception is a bug in bprog: one line asking for a bug
+report, status 70, and the traceback only with ``--debug``.
+
+Every command takes the file options: ``--allow-path DIR`` (repeatable) lets
+the specs it loads name files in DIR, ``--max NAME=VALUE`` changes one of the
+limits of :mod:`bprog.limits` (see docs/security.md).
 """
 
 from __future__ import annotations
@@ -10,10 +16,16 @@ import argparse
 import importlib
 import pkgutil
 import sys
+import traceback
 from typing import Sequence
 
 from . import commands
-from .errors import BprogError
+from .errors import BprogError, one_line
+from .files import FilePolicy
+from .limits import DEFAULT_LIMITS, NAMES
+
+BUG_STATUS = 70  # EX_SOFTWARE: an internal error, not the user's
+BUG_REPORT = "this is a bug in bprog; please report it with the command that caused it"
 
 
 def discover() -> dict[str, commands.Command]:
@@ -26,12 +38,30 @@ def discover() -> dict[str, commands.Command]:
     return found
 
 
+def add_file_options(parser: argparse.ArgumentParser) -> None:
+    """``--allow-path``, ``--max`` and ``--debug``: shared by every command and the REPL."""
+    group = parser.add_argument_group("files and limits (docs/security.md)")
+    group.add_argument("--allow-path", action="append", default=[], metavar="DIR",
+                       help="let the specs loaded name files in DIR too (repeatable); by default a spec names "
+                            "files in its own folder and below only")
+    group.add_argument("--max", action="append", default=[], metavar="NAME=VALUE",
+                       help="change a limit on what is read, e.g. --max spec_bytes=64M (repeatable); limits: "
+                            + ", ".join(NAMES))
+    group.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+
+
+def file_policy(args: argparse.Namespace) -> FilePolicy:
+    """The file policy the options ask for."""
+    return FilePolicy.make(args.allow_path, DEFAULT_LIMITS.changed(args.max))
+
+
 def build_parser(found: dict[str, commands.Command]) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bprog", description="Declarative Bayesian programming.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, command in found.items():
         p = sub.add_parser(name, help=command.help, description=command.help)
         command.configure(p)
+        add_file_options(p)
         p.set_defaults(_run=command.run)
     return parser
 
@@ -40,6 +70,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser(discover())
     args = parser.parse_args(argv)
     try:
+        args.files = file_policy(args)
         return int(args._run(args) or 0)
     except BprogError as exc:
         print(f"bprog: {exc}", file=sys.stderr)
@@ -49,6 +80,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except Exception as exc:  # noqa: BLE001 - the last resort: a bug, said in one line
+        return report_bug(exc, args.debug)
+
+
+def report_bug(exc: BaseException, debug: bool) -> int:
+    """One line for an internal error (the traceback first under ``--debug``); the exit status."""
+    if debug:
+        traceback.print_exception(exc, file=sys.stderr)
+    detail = one_line(f"{type(exc).__name__}: {exc}", 200)
+    hint = "" if debug else " (--debug shows the traceback)"
+    print(f"bprog: internal error ({detail}); {BUG_REPORT}{hint}", file=sys.stderr)
+    return BUG_STATUS
 
 
 if __name__ == "__main__":

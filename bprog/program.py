@@ -103,9 +103,11 @@ class Program:
         return program_to_spec(self)
 
     def save(self, path: str | Path, header: str = "") -> None:
+        """Write the program as a spec, atomically (a failed write leaves the old file as it was)."""
+        from .files import atomic_write
         from .spec import dump_spec
 
-        Path(path).write_text(dump_spec(self, header))
+        atomic_write(path, dump_spec(self, header))
 
 
 def unknown_name_message(name: str, known: list[str]) -> str:

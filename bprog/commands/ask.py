@@ -18,7 +18,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    program = load_any(args.spec)
+    program = load_any(args.spec, args.files)
     answer = program.ask(args.question)
     if args.json:
         print(json.dumps(answer.to_json()))

@@ -6,6 +6,7 @@ import argparse
 import json
 
 from ..data import read_csv
+from ..files import FilePolicy
 from ..learn import Comparison, Lag, learn, score
 from ..loading import load_any
 from . import Command
@@ -29,18 +30,18 @@ def run(args: argparse.Namespace) -> int:
     for spec in args.specs:
         for k in args.lag or [None]:
             lag = lag_from_args(args, k)
-            program = load_any(spec)
+            program = load_any(spec, args.files)
             if args.train:
-                program = learn(program, _records(args.train, lag), args.term)
+                program = learn(program, _records(args.train, lag, args.files), args.term)
             name = spec + (f" lag={k}" if k is not None else "")
-            scores.append(score(program, _records(args.data, lag), args.question, name))
+            scores.append(score(program, _records(args.data, lag, args.files), args.question, name))
     comparison = Comparison(tuple(scores))
     print(json.dumps(comparison.to_json()) if args.json else comparison.table())
     return 0
 
 
-def _records(path: str, lag: Lag | None):
-    data = read_csv(path)
+def _records(path: str, lag: Lag | None, files: FilePolicy):
+    data = read_csv(path, files=files)
     return lag.apply(data) if lag is not None else data
 
 

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import BprogError
+from ..files import atomic_write
 from ..loading import load_any
 from ..spec import dump_spec
 from . import Command
@@ -19,7 +20,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    program = load_any(args.network)
+    program = load_any(args.network, args.files)
     from ..interop.networks import invalid_names  # after loading: the interop layer is needed anyway
 
     bad = invalid_names(program)
@@ -31,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is None:
         sys.stdout.write(text)
         return 0
-    Path(args.out).write_text(text)
+    atomic_write(args.out, text)
     print(f"{args.out}: {len(program.variables)} variables, {len(program.terms)} terms", file=sys.stderr)
     return 0
 

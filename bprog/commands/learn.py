@@ -8,6 +8,7 @@ from typing import Sequence
 
 from ..data import iter_csv, read_csv
 from ..errors import DataError
+from ..files import FilePolicy, atomic_write
 from ..learn import Lag, Learning, learning
 from ..loading import load_any
 from ..spec import dump_spec
@@ -48,33 +49,32 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    program = load_any(args.spec)
+    program = load_any(args.spec, args.files)
     session = learning(program, args.term)
     lag = lag_from_args(args, args.lag)
     if lag is not None:
         _refuse_double_lag(session)
     for path in args.data:
-        session = _learn_file(session, path, lag)
+        session = _learn_file(session, path, lag, args.files)
     learned = session.finalize()
     text = dump_spec(learned, header=f"learned by `bprog learn` from {args.spec} with data {', '.join(args.data)}"
                      + (f" (lag {lag.lag} of {' '.join(lag.state)})" if lag else ""))
     if args.out is None:
         sys.stdout.write(text)
         return 0
-    with open(args.out, "w") as handle:
-        handle.write(text)
+    atomic_write(args.out, text)  # a failed write leaves the old file as it was
     for line in summary(session):
         print(line)
     print(f"wrote {args.out}")
     return 0
 
 
-def _learn_file(session: Learning, path: str, lag: Lag | None) -> Learning:
+def _learn_file(session: Learning, path: str, lag: Lag | None, files: FilePolicy) -> Learning:
     if lag is not None:
-        return session.update(lag.apply(read_csv(path, _series_columns(lag))))
+        return session.update(lag.apply(read_csv(path, _series_columns(lag), files=files)))
     if any(term.learner.config.lag is not None for term in session.terms):  # pairs must not be cut at chunks
-        return session.update(read_csv(path, session.raw_columns(), session.purpose()))
-    for chunk in iter_csv(path, session.raw_columns(), purpose=session.purpose()):
+        return session.update(read_csv(path, session.raw_columns(), session.purpose(), files=files))
+    for chunk in iter_csv(path, session.raw_columns(), purpose=session.purpose(), files=files):
         session = session.update(chunk)
     return session
 

@@ -26,7 +26,7 @@ def run(args: argparse.Namespace) -> int:
     if args.limit < 1:
         raise ReplError(f"--limit must be at least 1, got {args.limit}")
     options = Options(json=args.json, limit=args.limit, echo=args.echo)
-    session = Session(options=options, rng=np.random.default_rng(args.seed))
+    session = Session(options=options, rng=np.random.default_rng(args.seed), files=args.files)
     return start(session, args.specs, default_table(), sys.stdin, Streams(sys.stdout, sys.stderr))
 
 

@@ -115,7 +115,7 @@ def load(session: "Session", args: str) -> Reply:
     paths, alias = split_as(words, usage)
     if len(paths) != 1:
         raise ReplError(f"expected: {usage}")
-    name = session.load(paths[0], alias)
+    name = session.load(session.typed_path(paths[0]), alias)
     program = session.program
     return Reply(f"loaded {name}: {len(program.variables)} variables, {len(program.terms)} terms")
 

@@ -2,7 +2,11 @@
 
 On a terminal: prompt, line editing, history, completion; Ctrl-C cancels the
 line, Ctrl-D leaves. From a pipe: no prompt, and the exit status is 1 if any
-command failed. Either way an error prints one line and the loop goes on.
+command failed. Either way an error (a :class:`~bprog.errors.BprogError`)
+prints one line and the loop goes on; any other exception is a bug and ends
+the session (the CLI reports it in one line). A line is at most
+``repl_line_chars`` long (longer ones are refused, never read whole) and
+whatever is echoed back is cut with an ellipsis.
 """
 
 from __future__ import annotations
@@ -12,13 +16,14 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Iterable, Mapping, Sequence
+from typing import IO, Iterable, Iterator, Mapping, Sequence
 
-from ..errors import BprogError
+from ..errors import BprogError, one_line
+from ..limits import over
 from .builtin import Quit
 from .complete import DELIMITERS, ReadlineCompleter
 from .session import Session
-from .table import CommandTable, Reply
+from .table import CommandTable, Reply, ReplError
 
 PROMPT = "bprog> "
 HISTORY_ENV = "BPROG_HISTORY"
@@ -29,6 +34,9 @@ _COMMENT = re.compile(r"(^|\s)#.*$")
 
 def execute(session: Session, table: CommandTable, line: str) -> Reply | None:
     """Run one line; None for a blank line or a comment. Raises BprogError on bad input."""
+    limit = session.files.limits.repl_line_chars
+    if len(line.rstrip("\n")) > limit:
+        raise ReplError(over(f"characters in the line {one_line(line, 40)}", None, "repl_line_chars", limit))
     line = _COMMENT.sub("", line).strip()
     if not line:
         return None
@@ -64,7 +72,7 @@ def show(reply: Reply | None, session: Session, streams: Streams) -> None:
 
 def error_line(exc: BaseException) -> str:
     """One line for any error; an unexpected one says it is a bug."""
-    message = " ".join(str(exc).split()) or type(exc).__name__
+    message = one_line(str(exc)) or type(exc).__name__
     if isinstance(exc, BprogError):
         return f"error: {message}"
     return f"internal error ({type(exc).__name__}): {message}"
@@ -75,15 +83,28 @@ def run_lines(session: Session, table: CommandTable, lines: Iterable[str], strea
     failed = False
     for line in lines:
         if session.options.echo:
-            print(PROMPT + line.rstrip("\n"), file=streams.out, flush=True)
+            print(PROMPT + one_line(line.rstrip("\n")), file=streams.out, flush=True)
         try:
             show(execute(session, table, line), session, streams)
         except Quit:
             break
-        except Exception as exc:  # a REPL reports every failure and goes on
+        except BprogError as exc:  # a REPL reports every mistake and goes on
             failed = True
             print(error_line(exc), file=streams.err, flush=True)
     return 1 if failed else 0
+
+
+def bounded_lines(stream: IO[str], limit: int) -> Iterator[str]:
+    """The lines of ``stream``, a line longer than ``limit`` cut just past it (the rest is skipped, never held)."""
+    while True:
+        line = stream.readline(limit + 1)
+        if not line:
+            return
+        if len(line) > limit and not line.endswith("\n"):
+            rest = line
+            while rest and not rest.endswith("\n"):
+                rest = stream.readline(limit + 1)
+        yield line
 
 
 def history_path() -> Path | None:
@@ -128,7 +149,7 @@ def _one_line(session: Session, table: CommandTable, streams: Streams) -> bool:
         return False
     except KeyboardInterrupt:
         print("\ninterrupted", file=streams.err, flush=True)
-    except Exception as exc:  # a REPL reports every failure and goes on
+    except BprogError as exc:  # a REPL reports every mistake and goes on
         print(error_line(exc), file=streams.err, flush=True)
     return True
 
@@ -168,7 +189,8 @@ def start(session: Session, specs: Sequence[str], table: CommandTable, stdin: IO
     if stdin.isatty():
         banner(session, streams)
         return run_terminal(session, table, streams)
-    return max(run_lines(session, table, stdin, streams), int(failed))
+    lines = bounded_lines(stdin, session.files.limits.repl_line_chars)
+    return max(run_lines(session, table, lines, streams), int(failed))
 
 
 def load_specs(session: Session, specs: Sequence[str], streams: Streams) -> bool:
@@ -179,7 +201,8 @@ def load_specs(session: Session, specs: Sequence[str], streams: Streams) -> bool
         try:
             alias = session.load(path)
             first = first or alias
-        except Exception as exc:  # reported like any REPL error
+            session.folders += (Path(os.path.realpath(Path(path).parent)),)
+        except BprogError as exc:  # reported like any REPL error
             failed = True
             print(error_line(exc), file=streams.err, flush=True)
     if first is not None:

@@ -7,13 +7,16 @@ evidence a question receives.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Callable, Mapping
 
 import numpy as np
 
 from ..distribution import ConditionalTable, Distribution
 from ..errors import ImpossibleEvidence
+from ..files import REPL_RULE, FilePolicy
 from ..loading import load_any
 from ..program import Program
 from ..question import Question
@@ -44,7 +47,9 @@ class Session:
 
     options: Options = field(default_factory=Options)
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(DEFAULT_SEED))
-    loader: Callable[[str], Program] = load_any
+    files: FilePolicy = field(default_factory=FilePolicy)  # the folders allowed and the limits (--allow-path, --max)
+    folders: tuple[Path, ...] = ()  # the folders of the specs given on the command line
+    loader: Callable[[str, FilePolicy], Program] = load_any
     programs: dict[str, Program] = field(default_factory=dict)
     evidence_by_alias: dict[str, dict[str, Value]] = field(default_factory=dict)
     current: str | None = None
@@ -52,10 +57,17 @@ class Session:
     # -- programs ----------------------------------------------------------
     def load(self, path: str, alias: str | None = None) -> str:
         """Load a file under ``alias`` (default: the program's name), make it current."""
-        program = self.loader(path)
+        program = self.loader(path, self.files)
         name = alias or program.name
         self.add(name, program)
         return name
+
+    def typed_path(self, text: str) -> str:
+        """A file named in a REPL line, if it is in the working folder, the folder of a spec given on the
+        command line or an allowed folder (a script from elsewhere must not read the user's files)."""
+        here = Path(os.path.realpath(Path.cwd()))
+        policy = replace(self.files, root=here, allow=self.files.allow + self.folders)
+        return str(policy.reference(text, Path(), None, None, "load", REPL_RULE))
 
     def add(self, alias: str, program: Program) -> None:
         """Register (or replace) a program under ``alias`` and make it current; its evidence starts empty."""

@@ -11,7 +11,7 @@ import difflib
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator
 
-from ..errors import BprogError
+from ..errors import BprogError, shown
 
 if TYPE_CHECKING:
     from .session import Session
@@ -77,9 +77,9 @@ class CommandTable:
     def get(self, name: str) -> ReplCommand:
         command = self.find(name)
         if command is None:
-            close = difflib.get_close_matches(name, self.names(), n=3)
+            close = difflib.get_close_matches(name[:40], self.names(), n=3)
             hint = f" (did you mean {', '.join(close)}?)" if close else ""
-            raise ReplError(f"unknown command {name!r}{hint}; type 'help' for the list")
+            raise ReplError(f"unknown command {shown(name)}{hint}; type 'help' for the list")
         return command
 
     def names(self) -> list[str]:
