@@ -23,10 +23,16 @@ current value of a location variable), ``{param: name}`` (a value supplied
 when the behaviour runs, declared under ``params``) or ``free`` (no goal for
 that variable: it is summed out, so a rule can aim at part of the next
 location, e.g. only the light's direction in a superposed map).
+
+Files are read through bprog's file policy (docs/security.md): the ``map:``
+must be in the behaviour's folder or below, in koala's own specs folder
+(:data:`SHIPPED_SPECS`: the shipped behaviours name ``../proximity_map.yaml``),
+or in a folder given in ``allow_paths``.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -45,6 +51,7 @@ KEYS = ("behaviour", "description", "map", "localisation", "question", "translat
 READINGS = ("proximity", "ambient")
 DEFAULT_SENSORS = (("Px", "proximity"), ("Amb", "ambient"))
 CHOICES = ("draw", "best")
+SHIPPED_SPECS = Path(__file__).resolve().parent.parent / "specs" / "koala"  # the maps koala ships, always allowed
 
 
 @dataclass(frozen=True)
@@ -91,6 +98,7 @@ class Behaviour:
     arena: str
     source: str
     sensors: tuple[tuple[str, str], ...] = DEFAULT_SENSORS  # perception name prefix -> reading kind
+    allow_paths: tuple[Path, ...] = (SHIPPED_SPECS,)  # the folders the map may name files in, besides its own
 
     def goal(self, location: Mapping[str, Any], params: Mapping[str, Any] | None = None) -> dict[str, Any]:
         """The goal location for the current one: the first rule that matches."""
@@ -105,7 +113,7 @@ class Behaviour:
         raise bprog.BprogError(f"{self.source}: no goal rule of {self.name} matches {shown}")
 
     def load_map(self) -> bprog.Program:
-        return bprog.load(self.map_path)
+        return bprog.load(self.map_path, allow_paths=self.allow_paths)
 
     def policy(self, program: bprog.Program, rng: np.random.Generator, params: Mapping[str, Any] | None = None,
                rot_gain: int = DEFAULT_ROT_GAIN) -> "BehaviourPolicy":
@@ -198,18 +206,21 @@ def check_binding(behaviour: Behaviour, location: tuple[str, ...], search: tuple
                                 where, rule.line)
 
 
-def load_behaviour(path: str | Path) -> Behaviour:
-    """Read and validate a behaviour spec (located errors, like bprog specs)."""
+def load_behaviour(path: str | Path, allow_paths: tuple[str | Path, ...] = ()) -> Behaviour:
+    """Read and validate a behaviour spec (located errors, like bprog specs).
+
+    Its ``map:`` may name a file in its folder, in :data:`SHIPPED_SPECS` or in ``allow_paths``.
+    """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise SpecError(f"cannot read the behaviour: {exc.strerror or exc}", str(path)) from None
+    allowed = (SHIPPED_SPECS, *map(Path, allow_paths))
+    files = bprog.FilePolicy.make(allowed).rooted(path.parent)
+    text = files.read_text(path, "spec_bytes", "behaviour")
     doc = load_yaml(text, str(path))
-    return _read(doc, str(path), path.parent)
+    return _read(doc, str(path), path.parent, files, allowed)
 
 
-def _read(doc: Any, source: str, directory: Path) -> Behaviour:
+def _read(doc: Any, source: str, directory: Path, files: bprog.FilePolicy,
+          allowed: tuple[Path, ...]) -> Behaviour:
     def fail(message: str, key: Any = None, container: Any = None) -> SpecError:
         container = doc if container is None else container
         line = container.line_of(key) if key is not None and hasattr(container, "line_of") else getattr(container, "line", None)
@@ -236,13 +247,14 @@ def _read(doc: Any, source: str, directory: Path) -> Behaviour:
     if not isinstance(rules, list) or not rules:
         raise fail("goal must be a list of rules, each {when: ..., set: ...}", "goal")
     parsed = tuple(_rule(rule, rules.line_of(i), params, source) for i, rule in enumerate(rules))
+    map_path = files.reference(str(doc["map"]), directory, source, doc.line_of("map"), "map")
     return Behaviour(
         name=str(doc["behaviour"]), description=str(doc.get("description", "")),
-        map_path=(directory / str(doc["map"])).resolve(), localisation=str(doc.get("localisation", "localisation")),
+        map_path=Path(os.path.realpath(map_path)), localisation=str(doc.get("localisation", "localisation")),
         question=str(doc["question"]), translation=translation, choose=doc.get("choose", "draw"),
         localise=doc.get("localise", "draw"), action=str(doc.get("action", "Rot")), params=tuple(params),
         rules=parsed, arena=str(doc.get("arena", "box_room")), source=source,
-        sensors=_sensors(doc, fail),
+        sensors=_sensors(doc, fail), allow_paths=allowed,
     )
 
 

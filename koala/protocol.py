@@ -47,6 +47,7 @@ ERROR_TEXT: Final = "Protocol error"
 
 _INT = re.compile(rb"-?[0-9]{1,11}")
 _TOKEN = re.compile(rb"[!-+\--~]{1,32}")  # printable ASCII without space and comma
+SHOWN_BYTES = 64  # a reply quoted in an error is cut here: a flooding peer must not flood the log
 
 
 @dataclass(frozen=True)
@@ -195,14 +196,14 @@ def decode_reply(data: bytes, letter: str) -> Reply:
     """
     spec = command_spec(letter)
     if not data.endswith((b"\r", b"\n")):
-        raise PartialReply(f"reply to {letter} cut short: {data!r}", command=letter, raw=data)
+        raise PartialReply(f"reply to {letter} cut short: {_shown(data)}", command=letter, raw=data)
     body = data.rstrip(b"\r\n")
     if b"\r" in body or b"\n" in body:
-        raise MalformedReply(f"reply to {letter} holds several lines: {data!r}", command=letter, raw=data)
+        raise MalformedReply(f"reply to {letter} holds several lines: {_shown(data)}", command=letter, raw=data)
     parts = body.split(b",")
     head = parts[0]
     if head == ERROR_LETTER.encode():
-        raise CommandRejected(f"robot rejected command {letter}: {body!r}", command=letter, raw=data)
+        raise CommandRejected(f"robot rejected command {letter}: {_shown(body)}", command=letter, raw=data)
     if head != letter.lower().encode():
         raise WrongReplyLetter(
             f"reply to {letter} should start with {letter.lower()!r}, got {head[:8]!r}",
@@ -210,6 +211,13 @@ def decode_reply(data: bytes, letter: str) -> Reply:
             raw=data,
         )
     return _decode_values(spec, parts[1:], data)
+
+
+def _shown(data: bytes) -> str:
+    """A reply as an error message quotes it: at most SHOWN_BYTES of it, and its length when cut."""
+    if len(data) <= SHOWN_BYTES:
+        return repr(data)
+    return f"{data[:SHOWN_BYTES]!r}... ({len(data):,} bytes)"
 
 
 def _decode_values(spec: CommandSpec, parts: list[bytes], raw: bytes) -> Reply:
@@ -227,15 +235,16 @@ def _decode_values(spec: CommandSpec, parts: list[bytes], raw: bytes) -> Reply:
         return Ack(letter)
     if spec.reply == "version":
         if not all(_TOKEN.fullmatch(p) for p in parts):
-            raise MalformedReply(f"bad version reply: {raw!r}", command=letter, raw=raw)
+            raise MalformedReply(f"bad version reply: {_shown(raw)}", command=letter, raw=raw)
         return Version(parts[0].decode("ascii"), parts[1].decode("ascii") if len(parts) == 2 else "")
     if not all(_INT.fullmatch(p) for p in parts):
-        raise MalformedReply(f"reply to {letter} holds a non-integer value: {raw!r}", command=letter, raw=raw)
+        raise MalformedReply(f"reply to {letter} holds a non-integer value: {_shown(raw)}", command=letter, raw=raw)
     values = tuple(int(p) for p in parts)
     if spec.reply == "pair":
         if not all(INT_MIN <= v <= INT_MAX for v in values):
-            raise MalformedReply(f"reply to {letter}: value out of range: {raw!r}", command=letter, raw=raw)
+            raise MalformedReply(f"reply to {letter}: value out of range: {_shown(raw)}", command=letter, raw=raw)
         return Speeds(*values) if letter == "E" else Counters(*values)
     if not all(0 <= v <= SENSOR_MAX for v in values):
-        raise MalformedReply(f"reply to {letter}: reading outside 0..{SENSOR_MAX}: {raw!r}", command=letter, raw=raw)
+        raise MalformedReply(f"reply to {letter}: reading outside 0..{SENSOR_MAX}: {_shown(raw)}", command=letter,
+                             raw=raw)
     return SensorValues(letter, values)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 from typing import Any
 
@@ -31,8 +32,10 @@ def _saver(plt, folder: Path, written: dict[str, str]):
     """``save(fig, name)``: write ``folder/name.png``, close it, note its path relative to the report."""
 
     def save(fig, name: str) -> None:
-        fig.savefig(folder / f"{name}.png", dpi=90, bbox_inches="tight")
+        image = io.BytesIO()
+        fig.savefig(image, format="png", dpi=90, bbox_inches="tight")
         plt.close(fig)
+        bprog.atomic_write(folder / f"{name}.png", image.getvalue())
         written[name] = f"figures/{name}.png"
 
     return save

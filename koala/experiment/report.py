@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import bprog
+
 from koala.experiment.config import ExperimentConfig
 
 
@@ -45,7 +47,7 @@ def _ci(summary: dict[str, Any]) -> str:
 
 
 def write_report(path: Path, results: dict[str, Any], config: ExperimentConfig) -> None:
-    path.write_text("\n".join(report_lines(results, config)) + "\n")
+    bprog.atomic_write(path, "\n".join(report_lines(results, config)) + "\n")
 
 
 def report_lines(r: dict[str, Any], config: ExperimentConfig) -> list[str]:

@@ -142,7 +142,7 @@ def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None)
     results["figures"] = figures
     from koala.experiment.report import write_report
 
-    (out / "results.json").write_text(json.dumps(results, indent=2, default=_plain) + "\n")
+    bprog.atomic_write(out / "results.json", json.dumps(results, indent=2, default=_plain) + "\n")
     write_report(out / "report.md", results, config)
     return results
 

@@ -103,7 +103,7 @@ def _save(light: bprog.Program, both: bprog.Program, folder: Path | None, config
         f"LightDir (supervised), prediction term from the localised series with a lag of {config.light_lag}."))
     saved = {"light_map": "learned/light_map.yaml"}
     if (folder / "proximity_map.yaml").exists():
-        (folder / "superposition.yaml").write_text(SUPERPOSITION_SPEC)
+        bprog.atomic_write(folder / "superposition.yaml", SUPERPOSITION_SPEC)
         saved["superposition"] = "learned/superposition.yaml"
     return saved
 
