@@ -14,6 +14,22 @@ settings.register_profile("bprog", deadline=None, derandomize=True, print_blob=T
 settings.load_profile("bprog")
 
 
+def run_cli(capsys, *argv: str, stdin: str = "") -> tuple[int, str, str]:
+    """``bprog ARGV`` in this process, with ``stdin`` as its standard input: (status, stdout, stderr)."""
+    import io
+    import sys
+
+    from bprog.cli import main
+
+    old, sys.stdin = sys.stdin, io.StringIO(stdin)
+    try:
+        status = main(list(argv))
+    finally:
+        sys.stdin = old
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
 @pytest.fixture
 def write_spec(tmp_path):
     """Write spec text to a file in a temporary folder and return its path."""

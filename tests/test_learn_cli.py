@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -99,8 +100,8 @@ def test_bad_data_is_one_line_and_exit_2(work, log, message):
 def test_unlearned_term_through_ask_is_one_line(work):
     done = bprog_cli("ask", "walker.yaml", "P(Rot | Mode=walk)", cwd=work)
     assert done.returncode == 2
-    assert done.stderr.startswith("bprog: P(Mode) must be learned before it can be used") or \
-        done.stderr.startswith("bprog: P(Rot | Mode) must be learned before it can be used")
+    assert re.match(r"^bprog: walker.yaml:\d+: (P\(Mode\)|P\(Rot \| Mode\)) must be learned before it can be used",
+                    done.stderr), done.stderr  # located at the term's line
     assert len(done.stderr.splitlines()) == 1
 
 

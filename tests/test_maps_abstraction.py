@@ -107,7 +107,7 @@ def test_the_prediction_term_waits_for_data(maps):
 
 def test_saved_and_loaded_it_gives_identical_answers(places, tmp_path):
     places.save(tmp_path / "places.yaml")
-    again = bprog.load(tmp_path / "places.yaml")
+    again = bprog.load(tmp_path / "places.yaml", allow_paths=[MAPS])  # it names the maps' files by their absolute paths
     assert BayesianMap.of(again).roles == BayesianMap.of(places).roles
     for text in ("P(Place | IrL=high IrR=low)", "P(Behaviour | Place=obstacle Place_next=wall)"):
         assert np.array_equal(again.ask(text).probs, places.ask(text).probs)

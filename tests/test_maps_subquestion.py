@@ -84,7 +84,10 @@ def test_saved_with_its_reference_and_loaded_again(other, write_spec, tmp_path):
     assert saved == {"spec": str(other.resolve()), "ask": "P(B | A)", "rename": {"A": "X", "B": "Y"}}
     (tmp_path / "sub").mkdir()
     prog.save(tmp_path / "sub" / "copy.yaml")
-    again = bprog.load(tmp_path / "sub" / "copy.yaml")
+    # the saved spec names other.yaml by its absolute path, outside its own folder: refused unless allowed
+    with pytest.raises(bprog.SpecError, match=r"copy.yaml:\d+: spec: .*other.yaml is outside the spec's folder"):
+        bprog.load(tmp_path / "sub" / "copy.yaml")
+    again = bprog.load(tmp_path / "sub" / "copy.yaml", allow_paths=[tmp_path])
     assert np.array_equal(again.term_for("Y").log_table, prog.term_for("Y").log_table)
 
 

@@ -97,7 +97,7 @@ def test_the_superposition_is_a_map_with_the_joined_roles(both):
 
 def test_saved_and_loaded_it_gives_identical_answers(both, tmp_path):
     both.save(tmp_path / "both.yaml")
-    again = bprog.load(tmp_path / "both.yaml")
+    again = bprog.load(tmp_path / "both.yaml", allow_paths=[MAPS])  # it names the maps' files by their absolute paths
     assert BayesianMap.of(again).roles == BayesianMap.of(both).roles
     for text in ("P(Obs Light | IrL=high Lum=bright)", "P(Rot | Obs=near Light=behind Obs_next=far Light_next=side)"):
         assert np.array_equal(again.ask(text).probs, both.ask(text).probs)
@@ -111,7 +111,7 @@ def test_a_map_learned_in_memory_is_saved_with_its_numbers(obstacle, light, tmp_
     text = (tmp_path / "saved.yaml")
     both.save(text)
     assert "light.yaml" not in text.read_text()  # the file is not what the learned program is
-    again = bprog.load(text)
+    again = bprog.load(text, allow_paths=[MAPS])  # it names obstacle.yaml by its absolute path
     # P(Light_next | Rot = left, Light = ahead) with Laplace's rule: (0 + 1, 2 + 1, 0 + 1) / (2 + 3)
     answer = again.ask("P(Light_next | Rot=left Light=ahead)")
     assert np.allclose(answer.probs, [1 / 5, 3 / 5, 1 / 5], atol=1e-12)

@@ -167,7 +167,7 @@ def test_a_spec_that_fails_to_load_is_reported_and_the_session_goes_on(write_spe
 def test_load_as_and_use_switch_programs_each_with_its_own_evidence(write_spec):
     coin = write_spec(COIN, "coin.yaml")
     script = f"given Wet=wet\nload {coin} as other\nP(Bent | Side=tails)\nuse sprinkler\nP(Rain)\nuse\n"
-    result = repl(script, SPRINKLER, "--json")
+    result = repl(script, SPRINKLER, "--json", "--allow-path", str(coin.parent))  # coin.yaml is outside the cwd
     assert result.returncode == 0, result.stderr
     lines = result.stdout.splitlines()
     assert lines[1] == "loaded other: 2 variables, 2 terms"
