@@ -17,6 +17,7 @@ locate a malformed line when numpy refuses the chunk.
 from __future__ import annotations
 
 import csv
+import itertools
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -208,41 +209,59 @@ def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines
 
 
 class _Lines:
-    """The lines of a CSV file, decoded and numbered, never longer than ``limits.csv_line_bytes``."""
+    """The lines of a CSV file, decoded and numbered, none longer than ``limits.csv_line_bytes``.
+
+    The file is read in blocks of ``CHUNK_BYTES``, cut at their last line end:
+    a line is never read whole past the limit, and the splitting and decoding
+    run in C, a block at a time.
+    """
 
     def __init__(self, handle: BinaryIO, name: str, limits: Limits) -> None:
         self.handle, self.name, self.limits = handle, name, limits
-        self.number = 0  # lines read so far
+        self.number = 0  # lines handed out so far
+        self._lines: list[str] = []  # decoded lines read and not handed out yet, from self._at
+        self._at = 0
+        self._rest = b""  # the bytes after the last line end read
+        self._start = True
 
     def next(self) -> str | None:
         lines = self.chunk(1)
         return lines[0] if lines else None
 
     def chunk(self, max_lines: int) -> list[str]:
-        """The next lines (at most ``max_lines``, or about ``CHUNK_BYTES``); empty at the end of the file."""
+        """The next lines (at most ``max_lines``, and at most one block's); empty at the end of the file."""
+        if self._at >= len(self._lines):
+            self._lines, self._at = self._read_block(), 0
+        lines = self._lines[self._at:self._at + max_lines]
+        self._at += len(lines)
+        self.number += len(lines)
+        return lines
+
+    def _read_block(self) -> list[str]:
         limit = self.limits.csv_line_bytes
-        raw: list[bytes] = []
-        size = 0
-        readline = self.handle.readline
-        while len(raw) < max_lines and size < CHUNK_BYTES:
-            line = readline(limit + 1)
-            if not line:
-                break
-            if len(line) > limit and not (len(line) == limit + 1 and line.endswith(b"\n")):
-                raise LimitError(over("bytes in one line", None, "csv_line_bytes", limit), self.name,
-                                 self.number + len(raw) + 1)
-            raw.append(line)
-            size += len(line)
         first = self.number + 1
-        self.number += len(raw)
-        if first == 1 and raw:
-            raw[0] = raw[0].removeprefix(BOM)  # every spreadsheet writes one
-        try:
-            return [line.decode("utf-8") for line in raw]
-        except UnicodeDecodeError:
-            for offset, line in enumerate(raw):
-                decode_utf8(line, self.name, first + offset)  # raises, with the line and the column
-            raise
+        while True:  # until a line ends, or the file does
+            data = self.handle.read(CHUNK_BYTES)
+            if self._start:
+                data = data.removeprefix(BOM)  # every spreadsheet writes one
+                self._start = False
+            data, end = self._rest + data, not data
+            cut = len(data) if end else data.rfind(b"\n") + 1
+            block, self._rest = data[:cut], data[cut:]
+            if len(self._rest) > limit:  # a line that has not ended within the limit
+                raise LimitError(over("bytes in one line", None, "csv_line_bytes", limit), self.name,
+                                 first + block.count(b"\n"))
+            if block or end:
+                break
+        ends = np.flatnonzero(np.frombuffer(block, np.uint8) == 10)
+        lengths = np.diff(ends, prepend=-1) - 1
+        if lengths.size and lengths.max() > limit or (end and len(block) - 1 - (ends[-1] if ends.size else -1) > limit):
+            row = int(np.argmax(lengths)) if lengths.size and lengths.max() > limit else len(ends)
+            raise LimitError(over("bytes in one line", None, "csv_line_bytes", limit), self.name, first + row)
+        lines = decode_utf8(block, self.name, first).replace("\r\n", "\n").split("\n")
+        if lines[-1] == "":
+            lines.pop()  # the text after the last line end
+        return lines  # without their line ends
 
 
 def _read_header(lines: _Lines, name: str) -> tuple[list[str], int]:
@@ -326,8 +345,11 @@ def _parse_chunk(lines: list[str], first_line: int, header: list[str], wanted: d
 def _check_widths(lines: list[str], first_line: int, width: int, name: str) -> None:
     """Every row has as many cells as the header (a quoted cell may hold a comma: those lines are parsed)."""
     commas = width - 1
+    counts = list(map(str.count, lines, itertools.repeat(",")))
+    if min(counts) == max(counts) == commas:
+        return
     for offset, text in enumerate(lines):
-        if text.count(",") != commas and text.strip():
+        if counts[offset] != commas and text.strip():
             found = len(next(csv.reader([text]))) if '"' in text else text.count(",") + 1
             if found != width:
                 raise DataError(f"expected {width} cells as in the header, found {found}", name, first_line + offset)
