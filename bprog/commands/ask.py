@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     if (batched := ask_batch(args)) is not None:
         return batched
     memory = parse_memory(args.memory) if args.memory is not None else None  # checked before loading
-    program = load_any(args.spec, memory=memory)
+    program = load_any(args.spec, args.files, memory=memory)
     if args.best:
         if args.method != "exact":
             raise QuestionError("--best is exact (max-product); it does not take --method")

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import os
-import tempfile
 from pathlib import Path
 
 from ..drawing import program_picture
 from ..errors import BprogError
+from ..files import atomic_write
 from ..loading import load_any
 from ..plot import require_matplotlib
 from . import Command
@@ -34,32 +33,13 @@ def run(args: argparse.Namespace) -> int:
         require_matplotlib("bprog draw FILE.png")
     program = load_any(args.spec)
     picture = program_picture(program, suffix)
-    write_atomically(out, picture.encode() if isinstance(picture, str) else picture)
+    atomic_write(out, picture)
     print(f"wrote {args.out}: {_count(len(program.variables), 'variable')}, {_count(len(program.terms), 'term')}")
     return 0
 
 
 def _count(n: int, noun: str) -> str:
     return f"{n} {noun}" + ("" if n == 1 else "s")
-
-
-def write_atomically(path: Path, data: bytes) -> None:
-    """Write ``data`` to a temporary file in ``path``'s folder, flush, fsync, then rename it over ``path``."""
-    try:
-        handle, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        raise BprogError(f"{path}: cannot write here: {exc.strerror}") from None
-    mode = path.stat().st_mode & 0o777 if path.is_file() else 0o644  # mkstemp's file is private (0600)
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            os.fchmod(stream.fileno(), mode)
-            stream.write(data)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temp, path)
-    except OSError as exc:
-        Path(temp).unlink(missing_ok=True)
-        raise BprogError(f"{path}: cannot write: {exc.strerror}") from None
 
 
 COMMAND = Command("draw", "draw a program's decomposition as a graph (SVG or PNG)", configure, run)

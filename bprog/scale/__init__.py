@@ -4,12 +4,10 @@
 :mod:`.learn` (``bprog learn`` from many files), :mod:`.atomic` (write then rename).
 """
 
-from .atomic import atomic_writer, write_text_atomically
 from .executors import (CLUSTER_EXTRA, ClusterError, DaskExecutor, LocalExecutor, SerialExecutor, WorkerLost,
                         add_executor_arguments, cluster_executor, executor, executor_from_args)
 
 __all__ = [
     "CLUSTER_EXTRA", "ClusterError", "DaskExecutor", "LocalExecutor", "SerialExecutor", "WorkerLost",
-    "add_executor_arguments", "atomic_writer", "cluster_executor", "executor", "executor_from_args",
-    "write_text_atomically",
+    "add_executor_arguments", "cluster_executor", "executor", "executor_from_args",
 ]

@@ -10,6 +10,8 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
+import bprog
+
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.hierarchy.report import hierarchy_sections
 from koala.experiment.results import ExperimentResults, GoalSummary, PredictionSettings
@@ -19,7 +21,7 @@ PAPER_COLLISION_FREE = ("obstacle_avoidance", "wall_following_right", "wall_foll
 
 
 def write_report(path: Path, results: ExperimentResults, config: ExperimentConfig) -> None:
-    path.write_text("\n".join(report_lines(results, config)) + "\n")
+    bprog.atomic_write(path, "\n".join(report_lines(results, config)) + "\n")
 
 
 def report_lines(r: ExperimentResults, config: ExperimentConfig) -> list[str]:

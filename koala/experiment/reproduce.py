@@ -192,7 +192,7 @@ def _prediction_settings(program: bprog.Program) -> PredictionSettings:
 
 def _write_results(out: Path, config: ExperimentConfig, measured: ExperimentResults) -> None:
     results = measured.to_json(_config_json(config))
-    (out / "results.json").write_text(json.dumps(results, indent=2, default=_plain) + "\n")
+    bprog.atomic_write(out / "results.json", json.dumps(results, indent=2, default=_plain) + "\n")
 
 
 def _save_maps(main: dict[str, bprog.Program], folder: Path, config: ExperimentConfig) -> None:

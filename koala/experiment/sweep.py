@@ -26,7 +26,8 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, TextIO
 
-from bprog.scale import WorkerLost, write_text_atomically
+from bprog import atomic_write
+from bprog.scale import WorkerLost
 
 from koala.errors import CommandLineError, KoalaError
 from koala.experiment.config import ExperimentConfig
@@ -146,8 +147,8 @@ def write_summary(out: Path, seeds: Sequence[int], template: ExperimentConfig) -
         from koala.experiment.summary_figures import draw_summary_figures
 
         figures = draw_summary_figures(out / "figures", summary, template.main_dt_ms)
-    write_text_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
-    write_text_atomically(out / "summary.md", "\n".join(summary_lines(summary, template.main_dt_ms, figures)) + "\n")
+    atomic_write(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    atomic_write(out / "summary.md", "\n".join(summary_lines(summary, template.main_dt_ms, figures)) + "\n")
     return summary
 
 
@@ -171,7 +172,7 @@ def _claim(out: Path, template: ExperimentConfig) -> None:
             raise SweepError(f"{out} holds a sweep with other settings ({', '.join(changed)}); "
                              "give another --out, or the same settings to go on with it")
         return
-    write_text_atomically(path, json.dumps(settings, indent=2) + "\n")
+    atomic_write(path, json.dumps(settings, indent=2) + "\n")
 
 
 def _remove_partials(out: Path) -> None:

@@ -75,7 +75,7 @@ def test_behaviour_spec_errors_are_located(tmp_path, text, line, message):
 
 
 def test_an_unreadable_or_broken_behaviour_file_is_a_behaviour_error(tmp_path):
-    with pytest.raises(BehaviourError, match=r"missing\.yaml: cannot read the behaviour"):
+    with pytest.raises(BehaviourError, match=r"missing\.yaml: no such file"):  # through bprog's file policy
         load_behaviour(tmp_path / "missing.yaml")
     (tmp_path / "broken.yaml").write_text("behaviour: b\ngoal: [\n")
     with pytest.raises(BehaviourError) as info:
