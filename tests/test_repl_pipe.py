@@ -176,3 +176,17 @@ def test_load_as_and_use_switch_programs_each_with_its_own_evidence(write_spec):
     assert lines[3] == "current: sprinkler"
     assert json.loads(lines[4])["known"] == {"Wet": "wet"}
     assert lines[5].split() == ["*", "sprinkler", SPRINKLER] and lines[6].split() == ["other", str(coin)]
+
+
+def test_the_memory_budget_applies_to_every_question_of_the_session(tmp_path):
+    spec = tmp_path / "big.yaml"
+    spec.write_text("variables:\n  X: {range: [0, 999], count: 2}\ndecomposition: ['P(X[i]) for i in 0..1']\n"
+                    "forms:\n  'P(X[i]) for i in 0..1': uniform\n")
+    refused = repl("P(X0 X1)\nbest P(X0 X1)\n", "--memory", "8M", str(spec))
+    assert "P(X0 X1) needs a table of 1,000,000 entries (22.9 MiB with working copies), over the memory budget " \
+           "of 8 MiB" in refused.stderr
+    assert "X0   X1   P\n0    0    0.000" in refused.stdout  # best still answers: tables of 1000 entries
+    answered = repl("P(X0)\n", "--memory", "8M", str(spec))
+    assert answered.returncode == 0 and answered.stdout.count("0.001") == 40  # 40 of the 1000 rows shown
+    bad = repl("", "--memory", "lots", str(spec))
+    assert bad.returncode == 2 and "memory: expected a size such as 512M" in bad.stderr

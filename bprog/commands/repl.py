@@ -8,6 +8,7 @@ import sys
 import numpy as np
 
 from ..repl import DEFAULT_LIMIT, DEFAULT_SEED, Options, ReplError, Session, Streams, default_table, start
+from ..engine.budget import parse_memory
 from . import Command
 
 
@@ -18,6 +19,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help=f"rows shown at most in a table (default {DEFAULT_LIMIT})")
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED,
                         help=f"seed of the generator used by draw (default {DEFAULT_SEED}, so scripts repeat)")
+    parser.add_argument("--memory", default=None, metavar="SIZE",
+                        help="memory budget of every question, e.g. 512M or 4G (default 2G); over it is refused")
     parser.add_argument("--echo", action="store_true",
                         help="when reading a script, print each command after the prompt (for transcripts)")
 
@@ -26,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
     if args.limit < 1:
         raise ReplError(f"--limit must be at least 1, got {args.limit}")
     options = Options(json=args.json, limit=args.limit, echo=args.echo)
-    session = Session(options=options, rng=np.random.default_rng(args.seed), files=args.files)
+    memory = parse_memory(args.memory) if args.memory is not None else None
+    session = Session(options=options, rng=np.random.default_rng(args.seed), files=args.files, memory=memory)
     return start(session, args.specs, default_table(), sys.stdin, Streams(sys.stdout, sys.stderr))
 
 

@@ -18,7 +18,7 @@ from ..distribution import ConditionalTable, Distribution, MostProbable
 from ..errors import ImpossibleEvidence
 from ..files import REPL_RULE, FilePolicy
 from ..loading import load_any
-from ..program import Program
+from ..program import Program, with_memory
 from ..question import Question, soft_weights
 from ..syntax import QuestionText
 from ..variables import Value
@@ -51,6 +51,7 @@ class Session:
     files: FilePolicy = field(default_factory=FilePolicy)  # the folders allowed and the limits (--allow-path, --max)
     folders: tuple[Path, ...] = ()  # the folders of the specs given on the command line
     loader: Callable[[str, FilePolicy], Program] = load_any
+    memory: int | None = None  # the budget of every question asked here (--memory); None: each program's own
     programs: dict[str, Program] = field(default_factory=dict)
     evidence_by_alias: dict[str, dict[str, Value]] = field(default_factory=dict)
     soft_by_alias: dict[str, dict[str, dict[Value, float]]] = field(default_factory=dict)
@@ -60,6 +61,8 @@ class Session:
     def load(self, path: str, alias: str | None = None) -> str:
         """Load a file under ``alias`` (default: the program's name), make it current."""
         program = self.loader(path, self.files)
+        if self.memory is not None:
+            program = with_memory(program, self.memory)
         name = alias or program.name
         self.add(name, program)
         return name

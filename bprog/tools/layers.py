@@ -35,7 +35,7 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("front ends: command line and REPL", ("bprog.cli", "bprog.commands", "bprog.repl")),
     ("network files and other libraries", ("bprog.interop",)),
     ("operators and learning", ("bprog.maps", "bprog.learn", "bprog.approximate")),
-    ("reading and writing specs", ("bprog.reading", "bprog.loading", "bprog.files", "bprog.limits")),
+    ("reading and writing specs", ("bprog.reading", "bprog.loading", "bprog.spec")),
     ("programs and questions", ("bprog.program", "bprog.question", "bprog.render", "bprog.graph", "bprog.drawing")),
     ("the engine", ("bprog.engine",)),
     ("forms", ("bprog.forms",)),
