@@ -47,7 +47,7 @@ import sys
 import tempfile
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +56,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import bprog  # noqa: E402
+from bprog.files import FilePolicy  # noqa: E402
+from bprog.limits import DEFAULT_LIMITS  # noqa: E402
 from bench import peers_mpe, peers_sampling  # noqa: E402
 from bench.report_file import fmt, merge, ratio, table, write_atomically  # noqa: E402
 from bench.timing import now, profiled, timed  # noqa: E402
@@ -65,6 +67,8 @@ from bprog.loading import load_any  # noqa: E402
 from bprog.question import Question  # noqa: E402
 from bprog.spec import dump_spec  # noqa: E402
 
+# pathfinder and munin are larger than the default network_bytes limit (pgmpy parses about 1 MB in 20 s)
+FILES = FilePolicy.make((), replace(DEFAULT_LIMITS, network_bytes=64 * 1024**2))
 DEFAULT_NETWORKS = "asia,child,insurance,alarm,hailfinder,win95pts,water,andes,pathfinder,munin"
 AGREEMENT = 1e-9
 US, MS = 1e6, 1e3
@@ -204,7 +208,7 @@ def measure_loads(name: str, folder: Path, result: Result) -> None:
     plain.write_bytes(gzip.decompress(example_network(name).read_bytes()))
     readers = libraries.pgmpy_readers()
     gum = libraries.pyagrum()
-    result.load["bprog (.bif)"], program = timed(lambda: load_any(plain))
+    result.load["bprog (.bif)"], program = timed(lambda: load_any(plain, FILES))
     spec = folder / f"{name}.yaml"
     spec.write_text(dump_spec(program))
     result.load["bprog (spec)"], _ = timed(lambda: bprog.load(spec))
@@ -295,7 +299,7 @@ def batch_workload(program, engines, rows: int, seed: int, budget: float, result
 
 def run_network(name: str, args) -> Result:
     with tempfile.TemporaryDirectory(prefix="bprog-peers-") as folder:
-        raw = load_any(example_network(name))  # also warms pgmpy's reader up before it is timed
+        raw = load_any(example_network(name), FILES)  # also warms pgmpy's reader up before it is timed
         result = Result(name, len(raw.variables), args.queries)
         measure_loads(name, Path(folder), result)
     program = normalised(raw)
@@ -323,7 +327,7 @@ def run_network(name: str, args) -> Result:
 
 # -- where bprog's time goes -----------------------------------------------------
 def profile(name: str, args) -> str:
-    program = normalised(load_any(example_network(name)))
+    program = normalised(load_any(example_network(name), FILES))
     queries = random_queries(program, args.queries, seed=args.seed)
     sections = []
     for label, tabulate in (("plan executed on every call (tabulate=False)", False),
@@ -547,7 +551,7 @@ def run_exact(networks: list[str], sections: list[str], args, versions: dict[str
     mpe, sampling = [], []
     for name in networks:
         start = now()
-        program = normalised(load_any(example_network(name)))
+        program = normalised(load_any(example_network(name), FILES))
         bn, model = bprog.to_pyagrum(program), bprog.to_pgmpy(program)
         if "mpe" in sections:
             mpe.append(peers_mpe.run_mpe(name, program, bn, model, args))

@@ -205,7 +205,7 @@ def problems(modules: dict[str, Module]) -> list[str]:
             if floor_of(target) < mine:
                 out.append(f"{name} ({FLOORS[mine][0]}) imports {target} ({FLOORS[floor_of(target)][0]}), a floor above")
         if module.string_imports and name != ROOT_MODULE:
-            lines = ", ".join(map(str, module.string_imports))
+            lines = ", ".join(map(str, sorted(module.string_imports)))
             out.append(f"{name}: imports through a string (line {lines}); only {ROOT_MODULE} may")
     return out
 
