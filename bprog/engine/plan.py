@@ -237,8 +237,10 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
             holding.setdefault(v, {})[fid] = None
     for var, reduce in phases:
         inputs = tuple(holding.pop(var, {}))
-        out_vars = tuple(v for v in _union(inputs, factor_vars) if v != var)
-        union = out_vars + (var,)  # the eliminated variable last: its reductions run over contiguous memory
+        union = _union(inputs, factor_vars)
+        out_vars = tuple(v for v in union if v != var)
+        if mode != "answer":  # large recorded tables: max and argmax run fastest over the last, contiguous axis
+            union = out_vars + (var,)
         record = reduce != "sum" or mode == "sum" and var in search_set
         steps.append(_step(inputs, union, var, reduce, next_id, factor_vars, cards, record))
         factor_vars[next_id] = out_vars
