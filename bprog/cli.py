@@ -57,6 +57,7 @@ def file_policy(args: argparse.Namespace) -> FilePolicy:
 
 def build_parser(found: dict[str, commands.Command]) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bprog", description="Declarative Bayesian programming.")
+    parser.add_argument("--version", action="version", version=f"bprog {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, command in found.items():
         p = sub.add_parser(name, help=command.help, description=command.help)
@@ -92,6 +93,15 @@ def report_bug(exc: BaseException, debug: bool) -> int:
     hint = "" if debug else " (--debug shows the traceback)"
     print(f"bprog: internal error ({detail}); {BUG_REPORT}{hint}", file=sys.stderr)
     return BUG_STATUS
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("bprog")
+    except PackageNotFoundError:
+        return "(not installed)"
 
 
 if __name__ == "__main__":

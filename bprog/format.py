@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Sequence
 
 from .distribution import ConditionalTable, Distribution
 
@@ -42,3 +42,13 @@ def render(answer: Distribution | ConditionalTable, limit: int | None = 40) -> s
     text = render_rows([n for n in names if n != "stderr"], rows, limit)
     quality = answer.quality() if isinstance(answer, Distribution) else ""
     return f"{text}\n({quality})" if quality else text
+
+
+def columns(rows: Sequence[Sequence[str]], header: Sequence[str] | None = None) -> str:
+    """Left-aligned columns three spaces apart, trailing spaces trimmed."""
+    table = [list(header)] if header else []
+    table += [list(map(str, row)) for row in rows]
+    if not table:
+        return ""
+    widths = [max(len(row[i]) for row in table if i < len(row)) for i in range(max(map(len, table)))]
+    return "\n".join("   ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in table)

@@ -140,3 +140,27 @@ def test_ask_with_an_approximate_method_reports_its_quality():
     assert data["method"] == "lbp" and data["converged"] is True
     bad = bprog("ask", SPRINKLER, "P(Rain | Wet=wet)", "--method", "magic")
     assert bad.returncode == 2 and "invalid choice: 'magic'" in bad.stderr
+
+
+def test_ask_draw_explain_limit_and_version():
+    drawn = bprog("ask", SPRINKLER, "P(Rain Sprinkler | Wet=wet)", "--draw", "400", "--seed", "5")
+    lines = drawn.stdout.splitlines()
+    assert drawn.returncode == 0 and lines[0].split() == ["Rain", "Sprinkler"] and len(lines) == 401
+    assert bprog("ask", SPRINKLER, "P(Rain Sprinkler | Wet=wet)", "--draw", "400", "--seed", "5").stdout == drawn.stdout
+    rows = [tuple(line.split()) for line in lines[1:]]
+    assert ("no", "no") not in rows  # P(Rain=no, Sprinkler=no | Wet=wet) = 0
+    share = rows.count(("yes", "no")) / 400  # 0.570: within 4 standard errors of 400 draws
+    assert abs(share - 0.5702) < 4 * (0.5702 * 0.4298 / 400) ** 0.5
+    as_json = json.loads(bprog("ask", SPRINKLER, "P(Rain | Wet=wet)", "--draw", "3", "--json").stdout)
+    assert len(as_json) == 3 and all(set(d) == {"Rain"} for d in as_json)
+    explained = bprog("ask", SPRINKLER, "P(Rain | Wet)", "--explain")
+    assert explained.returncode == 0 and explained.stdout.startswith("P(Rain | Wet)\nsearch: Rain\nknown:  Wet\n")
+    assert "elimination order: Cloudy Sprinkler" in explained.stdout
+    everything = bprog("ask", SPRINKLER, "P(Cloudy Rain Sprinkler Wet)", "--limit", "0")
+    assert len(everything.stdout.splitlines()) == 17  # 16 rows and the header
+    assert "rows not shown" in bprog("ask", SPRINKLER, "P(Cloudy Rain Sprinkler Wet)", "--limit", "3").stdout
+    assert bprog("--version").stdout.startswith("bprog ")
+    both = bprog("ask", SPRINKLER, "P(Rain | Wet=wet)", "--best", "--draw", "2")
+    assert both.returncode == 2 and both.stderr == "bprog: give one of --best, --draw, not several\n"
+    assert bprog("ask", SPRINKLER, "P(Rain | Wet)", "--draw", "2").stderr.startswith(
+        "bprog: --draw needs a value for every Known variable; no value for: Wet")

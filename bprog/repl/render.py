@@ -5,21 +5,11 @@ from __future__ import annotations
 from typing import Any, Mapping, Sequence
 
 from ..distribution import ConditionalTable, Distribution, MostProbable
-from ..format import render, render_rows
+from ..format import columns, render, render_rows
 from ..program import Program
 from ..question import Question
 from ..variables import Value
 from .table import Reply, ReplError
-
-
-def columns(rows: Sequence[Sequence[str]], header: Sequence[str] | None = None) -> str:
-    """Left-aligned columns three spaces apart, trailing spaces trimmed."""
-    table = [list(header)] if header else []
-    table += [list(map(str, row)) for row in rows]
-    if not table:
-        return ""
-    widths = [max(len(row[i]) for row in table if i < len(row)) for i in range(max(map(len, table)))]
-    return "\n".join("   ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in table)
 
 
 def plain(value: Value) -> Any:
