@@ -153,9 +153,10 @@ def _column(values: Any, name: str) -> np.ndarray:
 
 # -- CSV ------------------------------------------------------------------
 def read_csv(path: str | Path, columns: Sequence[str] | None = None, purpose: str = "",
-             files: FilePolicy | None = None) -> Data:
-    """All rows of a CSV file (only ``columns`` if given) as one :class:`Data`."""
-    chunks = list(iter_csv(path, columns, purpose=purpose, files=files))
+             files: FilePolicy | None = None, rename: Mapping[str, str] | None = None) -> Data:
+    """All rows of a CSV file (only ``columns`` if given) as one :class:`Data`; ``rename`` maps header names
+    (as in the file) to the names used here."""
+    chunks = list(iter_csv(path, columns, purpose=purpose, files=files, rename=rename))
     if len(chunks) == 1:
         return chunks[0]
     merged = {name: _concatenate([c.columns[name] for c in chunks]) for name in chunks[0].columns}
@@ -182,7 +183,8 @@ def _lines_of(chunk: Data) -> np.ndarray:
 
 
 def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines: int = CHUNK_LINES,
-             purpose: str = "", files: FilePolicy | None = None) -> Iterator[Data]:
+             purpose: str = "", files: FilePolicy | None = None,
+             rename: Mapping[str, str] | None = None) -> Iterator[Data]:
     """The rows of a CSV file as successive :class:`Data` chunks of at most ``chunk_lines`` rows.
 
     The file is opened through ``files`` (default: any regular file, within the
@@ -193,6 +195,8 @@ def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines
     with files.open(path, "data_bytes", "data") as handle:
         lines = _Lines(handle, name, files.limits)
         header, header_line = _read_header(lines, name)
+        if rename:
+            header = [rename.get(c, c) for c in header]
         wanted = _wanted_columns(header, columns, name, purpose)
         rows = 0
         while True:
@@ -297,6 +301,14 @@ def columns_text(names: Sequence[str], most: int = 12) -> str:
     return (shown_names + (f" and {len(names) - most} more" if len(names) > most else "")) or "(none)"
 
 
+def _rename_hint(missing: str, header: list[str]) -> str:
+    """A hint when the file names the column in another case (a koala log writes dir, the map says Dir)."""
+    for column in header:
+        if column.lower() == missing.lower():
+            return f" (the file has {shown_name(column)}: give bprog learn --rename {column}={missing})"
+    return ""
+
+
 def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str, purpose: str) -> dict[str, int]:
     twice = repeated(header)
     if twice:
@@ -307,7 +319,8 @@ def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str,
     missing = [c for c in columns if c not in position]
     if missing:
         why = f" (needed by {purpose})" if purpose else ""
-        raise DataError(f"missing column {shown(missing[0])}{why}; columns: {columns_text(header)}", name)
+        raise DataError(f"missing column {shown(missing[0])}{why}; columns: {columns_text(header)}"
+                        f"{_rename_hint(missing[0], header)}", name)
     return {c: position[c] for c in columns}
 
 

@@ -138,3 +138,23 @@ forms: {P(S): uniform, P(A): uniform, 'P(S_next | S A)': {learn: {form: table}}}
 def test_lag_options_are_checked(work):
     done = bprog_cli("learn", "walker.yaml", "--data", "log.csv", "--lag", "2", cwd=work)
     assert (done.returncode, done.stderr.strip()) == (2, "bprog: --lag needs --state (the columns observed at t and t+K)")
+
+
+def test_a_log_whose_columns_differ_in_case_is_learned_with_rename(tmp_path):
+    """A koala log writes dir, prox where the map's variables are Dir, Prox: the error says how to rename."""
+    (tmp_path / "spec.yaml").write_text("variables:\n  Dir: [a, b]\n  Prox: [0, 1, 2]\ndecomposition: [P(Dir), P(Prox | Dir)]\n"
+                                        "forms:\n  P(Dir): {learn: {form: table, prior: none}}\n"
+                                        "  P(Prox | Dir): {learn: {form: table, prior: none}}\n")
+    (tmp_path / "log.csv").write_text("t,dir,prox\n" + "".join(f"{i},{'ab'[i % 2]},{i % 3}\n" for i in range(12)))
+    refused = bprog_cli("learn", "spec.yaml", "--data", "log.csv", cwd=tmp_path)
+    assert refused.returncode == 2
+    assert "missing column 'Dir'" in refused.stderr and "give bprog learn --rename dir=Dir" in refused.stderr
+    learned = bprog_cli("learn", "spec.yaml", "--data", "log.csv", "--rename", "dir=Dir", "--rename", "prox=Prox",
+                        "--out", "learned.yaml", cwd=tmp_path)
+    assert learned.returncode == 0, learned.stderr
+    program = bprog.load(tmp_path / "learned.yaml")
+    # Dir=a at even i (0, 2, 4, 6, 8, 10), whose Prox = i % 3 are 0, 2, 1, 0, 2, 1: counts 2, 2, 2 of 6
+    assert program.ask("P(Dir)")["a"] == pytest.approx(6 / 12, abs=1e-12)
+    assert program.ask("P(Prox | Dir=a)")[1] == pytest.approx(2 / 6, abs=1e-12)
+    bad = bprog_cli("learn", "spec.yaml", "--data", "log.csv", "--rename", "dir", cwd=tmp_path)
+    assert bad.returncode == 2 and "--rename: expected OLD=NEW" in bad.stderr

@@ -41,6 +41,9 @@ def lag_from_args(args: argparse.Namespace, lag: int | None) -> Lag | None:
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("spec", help="a spec file (YAML) with terms to learn")
+    parser.add_argument("--rename", action="append", default=[], metavar="OLD=NEW",
+                        help="read the data column OLD as the variable NEW (repeatable); a koala log writes dir, prox,"
+                             " rot where the map says Dir, Prox, Rot")
     parser.add_argument("--data", required=True, action="append", metavar="CSV",
                         help="a CSV file with a header naming the variables (repeat for several files; a glob "
                              "pattern such as 'logs/*.csv' stands for its files in sorted path order)")
@@ -58,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
     lag = lag_from_args(args, args.lag)
     if lag is not None:
         _refuse_double_lag(session)
-    session = learn_data(session, args, lag, partial(_learn_file, files=args.files))
+    rename = _renames(args.rename)
+    session = learn_data(session, args, lag, partial(_learn_file, files=args.files, rename=rename))
     learned = session.finalize()
     text = dump_spec(learned, header=f"learned by `bprog learn` from {args.spec} with data {', '.join(args.data)}"
                      + (f" (lag {lag.lag} of {' '.join(lag.state)})" if lag else ""))
@@ -72,12 +76,13 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _learn_file(session: Learning, path: str, lag: Lag | None, files: FilePolicy) -> Learning:
+def _learn_file(session: Learning, path: str, lag: Lag | None, files: FilePolicy,
+                rename: dict[str, str] | None = None) -> Learning:
     if lag is not None:
-        return session.update(lag.apply(read_csv(path, _series_columns(lag), files=files)))
+        return session.update(lag.apply(read_csv(path, _series_columns(lag), files=files, rename=rename)))
     if any(term.learner.config.lag is not None for term in session.terms):  # pairs must not be cut at chunks
-        return session.update(read_csv(path, session.raw_columns(), session.purpose(), files=files))
-    for chunk in iter_csv(path, session.raw_columns(), purpose=session.purpose(), files=files):
+        return session.update(read_csv(path, session.raw_columns(), session.purpose(), files=files, rename=rename))
+    for chunk in iter_csv(path, session.raw_columns(), purpose=session.purpose(), files=files, rename=rename):
         session = session.update(chunk)
     return session
 
@@ -102,5 +107,17 @@ def summary(session: Learning) -> Sequence[str]:
                      f"{term.stats.rows} rows, {cells.size} cells" + (f", {empty} without data" if empty else ""))
     return lines
 
+
+
+
+def _renames(pairs: list[str]) -> dict[str, str]:
+    """``--rename old=new`` (repeatable): a data column's name in the file -> the variable it holds."""
+    out: dict[str, str] = {}
+    for pair in pairs:
+        old, sep, new = pair.partition("=")
+        if not sep or not old or not new:
+            raise DataError(f"--rename: expected OLD=NEW (a column of the file, a variable of the spec), got {pair!r:.60}")
+        out[old] = new
+    return out
 
 COMMAND = Command("learn", "learn a spec's terms from data (CSV) and write the learned spec", configure, run)
