@@ -65,7 +65,7 @@ from bprog.interop import example_network, libraries  # noqa: E402
 from bprog.interop.queries import Query, evidence_rows, normalised, random_queries  # noqa: E402
 from bprog.loading import load_any  # noqa: E402
 from bprog.question import Question  # noqa: E402
-from bprog.spec import dump_spec  # noqa: E402
+from bprog.writing import dump_spec  # noqa: E402
 
 # pathfinder and munin are larger than the default network_bytes limit (pgmpy parses about 1 MB in 20 s)
 FILES = FilePolicy.make((), replace(DEFAULT_LIMITS, network_bytes=64 * 1024**2))

@@ -15,8 +15,10 @@ from .engine.ancestral import ancestral_sample
 from .engine.budget import parse_memory
 from .engine.structure import TermShape, shapes_of
 from .errors import QuestionError
+from .files import atomic_write
 from .forms import Form
 from .question import Question, draw_request
+from .writing import dump_spec, program_to_spec
 from .syntax import QuestionText, parse_question
 from .variables import Variable
 
@@ -137,15 +139,10 @@ class Program:
         return program_html(self)
 
     def to_spec(self) -> dict[str, Any]:
-        from .spec import program_to_spec
-
         return program_to_spec(self)
 
     def save(self, path: str | Path, header: str = "") -> None:
         """Write the program as a spec, atomically (a failed write leaves the old file as it was)."""
-        from .files import atomic_write
-        from .spec import dump_spec
-
         atomic_write(path, dump_spec(self, header))
 
 

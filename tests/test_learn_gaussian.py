@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 import bprog
 from bprog.errors import DataError
 from bprog.learn import parameter_count
-from bprog.spec import dump_spec
+from bprog.writing import dump_spec
 
 SPEC = """
 variables:

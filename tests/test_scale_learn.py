@@ -13,7 +13,7 @@ import pytest
 import bprog
 from bprog.data import iter_csv
 from bprog.learn import learning
-from bprog.spec import dump_spec
+from bprog.writing import dump_spec
 from bprog.scale import SerialExecutor
 from bprog.scale.learn import expand_data, learn_files
 

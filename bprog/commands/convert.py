@@ -9,7 +9,7 @@ from pathlib import Path
 from ..errors import BprogError
 from ..files import atomic_write
 from ..loading import load_any
-from ..spec import dump_spec
+from ..writing import dump_spec
 from . import Command
 
 

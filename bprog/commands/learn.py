@@ -13,7 +13,7 @@ from ..files import FilePolicy, atomic_write
 from ..learn import Lag, Learning, learning
 from ..loading import load_any
 from ..scale.commands import add_parallel_arguments, learn_data
-from ..spec import dump_spec
+from ..writing import dump_spec
 from . import Command
 
 

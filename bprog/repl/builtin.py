@@ -33,7 +33,7 @@ from .render import (
     terms_text,
     variables_text,
 )
-from ..maps.repl import abstract_maps, superpose_maps
+from .maps import abstract_maps, superpose_maps
 from .table import CommandTable, Reply, ReplCommand, ReplError, prefixed, split_as
 
 if TYPE_CHECKING:

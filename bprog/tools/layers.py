@@ -33,14 +33,17 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("package", ("bprog",)),  # the public names, resolved lazily from the composition root
     ("composition root", ("bprog.api", "bprog.tools")),
     ("front ends: command line and REPL", ("bprog.cli", "bprog.commands", "bprog.repl")),
+    ("scale-out: executors, batches and parallel learning", ("bprog.scale",)),
     ("network files and other libraries", ("bprog.interop",)),
-    ("operators and learning", ("bprog.maps", "bprog.learn", "bprog.approximate")),
+    ("operators and learning", ("bprog.maps", "bprog.learn")),
     ("reading and writing specs", ("bprog.reading", "bprog.loading", "bprog.spec")),
-    ("programs and questions", ("bprog.program", "bprog.question", "bprog.render", "bprog.graph", "bprog.drawing")),
+    ("programs and questions", ("bprog.program", "bprog.question", "bprog.approximate", "bprog.graph",
+                                "bprog.drawing")),
     ("the engine", ("bprog.engine",)),
     ("forms", ("bprog.forms",)),
     ("foundations", ("bprog.variables", "bprog.distribution", "bprog.errors", "bprog.logspace", "bprog.yamlsrc",
-                     "bprog.syntax", "bprog.data", "bprog.atomic", "bprog.html", "bprog.plot")),
+                     "bprog.syntax", "bprog.data", "bprog.files", "bprog.limits", "bprog.format", "bprog.writing", "bprog.html",
+                     "bprog.plot")),
 )
 
 

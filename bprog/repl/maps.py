@@ -10,10 +10,10 @@ import shlex
 from typing import TYPE_CHECKING
 
 from ..program import Program
-from ..repl.table import Reply, ReplError, split_as
-from .abstraction import abstract
-from .roles import roles_of
-from .superposition import superpose
+from ..maps.abstraction import abstract
+from ..maps.roles import roles_of
+from ..maps.superposition import superpose
+from .table import Reply, ReplError, split_as
 
 if TYPE_CHECKING:
     from ..repl.session import Session
