@@ -63,7 +63,7 @@ from bench.report_file import fmt, merge, ratio, table, write_atomically  # noqa
 from bench.timing import now, profiled, timed  # noqa: E402
 from bprog.interop import example_network, libraries  # noqa: E402
 from bprog.interop.queries import Query, evidence_rows, normalised, random_queries  # noqa: E402
-from bprog.loading import load_any  # noqa: E402
+from bprog.api import load_any  # noqa: E402
 from bprog.question import Question  # noqa: E402
 from bprog.writing import dump_spec  # noqa: E402
 

@@ -6,41 +6,36 @@ P(Search | Known) exactly::
     import bprog
     prog = bprog.load("specs/examples/sprinkler.yaml")
     prog.ask("P(Rain | Wet=wet)").best()
+
+The public names come from the composition root, :mod:`bprog.api` (which also
+binds ``bprog.learn`` to the learning function, the name of its subpackage too),
+and the network converters from :mod:`bprog.interop`, loaded on first use (they
+need the optional extra ``bprog[interop]``).
 """
 
-from .distribution import ConditionalTable, Distribution
-from .errors import (BprogError, DataError, EvidenceError, FileError, ImpossibleEvidence, LimitError, QuestionError,
-                     SpecError)
-from .files import FilePolicy, atomic_write
-from .limits import DEFAULT_LIMITS, Limits
-from .forms import Form, FormRegistry, Scope, default_registry
-from .program import Program
-from .question import Question
-from .spec import load, read_spec
-from .variables import Variable
-from .data import Data, as_data, iter_csv, read_csv
-from .learn import Comparison, Lag, Learning, NotLearnedError, Score, compare, lagged, learn, learning, score
-from .maps import BayesianMap, abstract, superpose
-from .yamlsrc import LMap, load_yaml
+from .api import *  # noqa: F401,F403  (the composition root; see __all__)
+from .api import learn  # noqa: F401  (the function, not the subpackage bprog.learn)
 
 _INTEROP = ("example_network", "from_pgmpy", "from_pyagrum", "to_pgmpy", "to_pyagrum")
-
-
-def __getattr__(name: str):
-    # The interop converters load on first use (they need the optional extra bprog[interop]).
-    if name in _INTEROP or name == "interop":
-        import importlib
-
-        interop = importlib.import_module(".interop", __name__)
-        return interop if name == "interop" else getattr(interop, name)
-    raise AttributeError(f"module 'bprog' has no attribute {name!r}")
 
 __all__ = [
     "BprogError", "ConditionalTable", "DataError", "Distribution", "EvidenceError", "FileError", "Form", "FormRegistry",
     "DEFAULT_LIMITS", "FilePolicy", "LimitError", "Limits", "atomic_write",
     "ImpossibleEvidence", "Program", "Question", "QuestionError", "Scope", "SpecError", "Variable",
-    "default_registry", "load", "read_spec",
+    "default_registry", "load", "load_any", "read_spec",
     "Comparison", "Data", "Lag", "Learning", "NotLearnedError", "Score", "as_data", "compare", "iter_csv", "lagged",
     "learn", "learning", "BayesianMap", "abstract", "superpose", "read_csv", "score", "LMap", "load_yaml",
     *_INTEROP,
 ]
+
+
+def __getattr__(name: str):
+    if name in _INTEROP or name == "interop":
+        import bprog.interop as interop  # not "from . import": that asks this hook for the name again
+
+        return interop if name == "interop" else getattr(interop, name)
+    raise AttributeError(f"module 'bprog' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

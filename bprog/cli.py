@@ -13,13 +13,13 @@ limits of :mod:`bprog.limits` (see docs/security.md).
 from __future__ import annotations
 
 import argparse
-import importlib
-import pkgutil
 import sys
 import traceback
 from typing import Sequence
 
 from . import commands
+from .commands import ask, check, compare, convert, draw, learn, repl
+from .commands import map as map_
 from .errors import BprogError, one_line
 from .files import FilePolicy
 from .limits import DEFAULT_LIMITS, NAMES
@@ -28,14 +28,12 @@ BUG_STATUS = 70  # EX_SOFTWARE: an internal error, not the user's
 BUG_REPORT = "this is a bug in bprog; please report it with the command that caused it"
 
 
+COMMAND_MODULES = (ask, check, compare, convert, draw, learn, map_, repl)  # adding a command is adding it here
+
+
 def discover() -> dict[str, commands.Command]:
-    found: dict[str, commands.Command] = {}
-    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        module = importlib.import_module(f"{commands.__name__}.{info.name}")
-        command = getattr(module, "COMMAND", None)
-        if command is not None:
-            found[command.name] = command
-    return found
+    """Every command, by name (the modules of :mod:`bprog.commands`, listed in COMMAND_MODULES)."""
+    return {module.COMMAND.name: module.COMMAND for module in sorted(COMMAND_MODULES, key=lambda m: m.COMMAND.name)}
 
 
 def add_file_options(parser: argparse.ArgumentParser) -> None:

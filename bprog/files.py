@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import errno
 import gzip
+import hashlib
 import os
 from contextlib import contextmanager
 from collections.abc import Iterator
@@ -324,3 +325,8 @@ def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+def text_digest(text: str) -> str:
+    """A digest of a spec's text (as read: decoded, without a byte-order mark)."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()

@@ -31,7 +31,10 @@ class Program:
     distribution as the product of the terms. ``questions`` maps names to
     question texts. ``extras`` keeps sections other layers understand (map roles).
     ``memory`` is the budget of its questions in bytes (None: 2 GiB; see
-    :mod:`bprog.engine.budget`).
+    :mod:`bprog.engine.budget`). ``origin`` is set by the reader: the digest
+    of the file's text, so an operator can tell that a program is still
+    exactly its file without reading it again through the reader; any new
+    program built from this one (learned, replaced terms) has none.
     """
 
     name: str
@@ -41,6 +44,7 @@ class Program:
     source: str = "<program>"
     extras: Mapping[str, Any] = field(default_factory=dict)
     memory: int | None = None
+    origin: str | None = None  # the digest of the spec text it was read from, as read (None once changed)
     _compiled: dict = field(default_factory=dict, repr=False, compare=False)
 
     def variable(self, name: str) -> Variable:

@@ -9,12 +9,13 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
-from typing import Any, Iterable
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Iterable, Mapping
 
 
 from .errors import BprogError, LimitError, QuestionError, SpecError, excerpt, shown, shown_name
-from .files import FilePolicy
-from .forms import BuildContext, Form, FormRegistry, Scope, default_registry
+from .files import FilePolicy, text_digest
+from .forms import BuildContext, Form, FormRegistry, Scope, basic_registry
 from .limits import Limits, over
 from .program import Program, unknown_name_message, with_memory
 from .syntax import NAME, expand_term, parse_question, parse_term, repeated
@@ -24,19 +25,33 @@ from .yamlsrc import LList, LMap, load_yaml
 TOP_LEVEL = ("program", "variables", "decomposition", "forms", "questions")
 # Sections read by layers built on the engine, as "module:function", imported only when a spec has them:
 # a hook gets (program, raw section, reader, line) and returns the program; ``compose`` reads the whole document.
-LAYER_SECTIONS = {"map": "bprog.maps.section:read_map_section"}
-COMPOSE = "bprog.maps.compose:read_compose"
 VARIABLE_KEYS = ("range", "values", "labels", "like", "circular", "count")
 _NAME_RE = re.compile(rf"^{NAME}$")
+
+
+@dataclass(frozen=True)
+class Assembly:
+    """What a spec may use: its form kinds, the sections layers above add (``map:``), the ``compose``
+    reader, and the loaders of other file kinds. Assembled once by the composition root (:mod:`bprog.api`);
+    this floor sees only what it is handed."""
+
+    registry: FormRegistry
+    sections: Mapping[str, Callable[..., Program]] = field(default_factory=dict)  # (program, raw, reader, line)
+    compose: Callable[["SpecReader"], Program] | None = None
+    loaders: Mapping[str, Callable[..., Program]] = field(default_factory=dict)  # suffix -> (path, files=, referrer=)
+
+
+BASIC = Assembly(basic_registry())  # this floor's own: the basic form kinds, no layers
 
 
 class SpecReader:
     """Reads one spec document; ``fail`` raises located errors."""
 
-    def __init__(self, doc: Any, source: str, directory: Path, registry: FormRegistry,
+    def __init__(self, doc: Any, source: str, directory: Path, assembly: Assembly = BASIC,
                  extra_sections: tuple[str, ...] = (), shared: dict[str, Any] | None = None,
                  files: FilePolicy | None = None) -> None:
-        self.doc, self.source, self.directory, self.registry = doc, source, directory, registry
+        self.doc, self.source, self.directory = doc, source, directory
+        self.assembly, self.registry = assembly, assembly.registry
         self.extra_sections = extra_sections
         self.shared = {} if shared is None else shared  # work form builders share within one load
         self.files = (files or FilePolicy()).rooted(directory)  # the files this spec may name
@@ -44,7 +59,7 @@ class SpecReader:
 
     def context(self, line: int | None) -> BuildContext:
         """What a form builder or an operator needs: where it is, and the files it may read."""
-        return BuildContext(self.source, line, self.directory, self.shared, self.files)
+        return BuildContext(self.source, line, self.directory, self.shared, self.files, self.assembly)
 
     def fail(self, message: str, line: int | None) -> SpecError:
         return SpecError(message, self.source, line)
@@ -53,9 +68,10 @@ class SpecReader:
         doc = self.doc
         if not isinstance(doc, dict):
             raise self.fail("a spec is a mapping with keys: " + ", ".join(TOP_LEVEL), getattr(doc, "line", 1))
-        if "compose" in doc:
-            return _layer(COMPOSE)(self)
-        valid = TOP_LEVEL + tuple(LAYER_SECTIONS) + ("compose",) + self.extra_sections
+        if "compose" in doc and self.assembly.compose is not None:
+            return self.assembly.compose(self)
+        valid = TOP_LEVEL + tuple(self.assembly.sections) + (("compose",) if self.assembly.compose else ()) \
+            + self.extra_sections
         for key in doc:
             if key not in valid:
                 raise self.fail(f"unknown top-level key {shown_name(key)}; valid: {', '.join(valid)}", doc.line_of(key))
@@ -71,9 +87,9 @@ class SpecReader:
         questions = self.read_questions(doc.get("questions") or {}, variables, doc.line_of("questions"))
         extras = {key: doc[key] for key in self.extra_sections if key in doc}
         program = Program(name, variables, terms, questions, self.source, extras)
-        for key, target in LAYER_SECTIONS.items():
+        for key, read_section in self.assembly.sections.items():
             if key in doc:
-                program = _layer(target)(program, doc[key], self, doc.line_of(key))
+                program = read_section(program, doc[key], self, doc.line_of(key))
         return program
 
     # -- variables -------------------------------------------------------
@@ -332,13 +348,6 @@ class SpecReader:
         return out
 
 
-def _layer(target: str):
-    import importlib
-
-    module, function = target.split(":")
-    return getattr(importlib.import_module(module), function)
-
-
 def _scope_key(scope: Scope) -> tuple:
     return (frozenset(v.name for v in scope.left), frozenset(v.name for v in scope.right))
 
@@ -357,7 +366,7 @@ def _template_key(text: str) -> tuple | None:
 
 
 def read_spec(text: str, source: str = "<string>", directory: Path | None = None,
-              registry: FormRegistry | None = None, extra_sections: tuple[str, ...] = (), *,
+              assembly: Assembly = BASIC, extra_sections: tuple[str, ...] = (), *,
               allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> Program:
     """Build a program from spec text; the files it names are looked for in ``directory`` (default: here).
 
@@ -365,12 +374,11 @@ def read_spec(text: str, source: str = "<string>", directory: Path | None = None
     """
     files = FilePolicy.make(allow_paths, limits)
     doc = load_yaml(text, source, files.limits)
-    reader = SpecReader(doc, source, directory or Path.cwd(), registry or default_registry(), extra_sections,
-                        files=files)
+    reader = SpecReader(doc, source, directory or Path.cwd(), assembly, extra_sections, files=files)
     return reader.read()
 
 
-def load(path: str | Path, registry: FormRegistry | None = None, *,
+def load(path: str | Path, assembly: Assembly = BASIC, *,
          allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None,
          memory: int | str | None = None) -> Program:
     """Load a spec file into a :class:`Program`.
@@ -380,11 +388,11 @@ def load(path: str | Path, registry: FormRegistry | None = None, *,
     (a :class:`~bprog.limits.Limits`) bounds what is read. See docs/security.md.
     ``memory`` is its questions' budget (``"512M"``, ``"2G"``, bytes; see bprog.engine.budget).
     """
-    program = load_file(path, FilePolicy.make(allow_paths, limits), registry)
+    program = load_file(path, FilePolicy.make(allow_paths, limits), assembly)
     return program if memory is None else with_memory(program, memory)
 
 
-def load_file(path: str | Path, files: FilePolicy, registry: FormRegistry | None = None,
+def load_file(path: str | Path, files: FilePolicy, assembly: Assembly = BASIC,
               shared: dict[str, Any] | None = None, referrer: tuple[str, int | None] | None = None) -> Program:
     """The one way a spec file is read: through the file policy, within its limits.
 
@@ -395,5 +403,5 @@ def load_file(path: str | Path, files: FilePolicy, registry: FormRegistry | None
     source, line = referrer if referrer is not None else (None, None)
     text = files.read_text(path, "spec_bytes", "spec", source, line)
     doc = load_yaml(text, str(path), files.limits)
-    return SpecReader(doc, str(path), path.parent, registry or default_registry(), shared=shared,
-                      files=files).read()
+    program = SpecReader(doc, str(path), path.parent, assembly, shared=shared, files=files).read()
+    return replace(program, origin=text_digest(text))

@@ -18,7 +18,7 @@ from approximate_programs import within
 from bprog.engine.approximate import approximate
 from bprog.interop import example_network
 from bprog.interop.queries import normalised, random_queries
-from bprog.loading import load_any
+from bprog.api import load_any
 
 pytest.importorskip("pgmpy", reason="needs the optional extra: pip install 'bprog[interop]'")
 

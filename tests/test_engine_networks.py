@@ -19,7 +19,7 @@ import bprog
 from bprog.engine.oracle import log_joint, naive_elimination
 from bprog.interop import example_network
 from bprog.interop.queries import normalised, random_queries
-from bprog.loading import load_any
+from bprog.api import load_any
 
 REASON = "needs the optional extra: pip install 'bprog[interop]'"
 with warnings.catch_warnings():  # pyAgrum's SWIG layer warns on import (and crashes if that is an error)

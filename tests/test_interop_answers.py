@@ -15,7 +15,7 @@ import pytest
 import bprog
 from bprog.interop import example_network
 from bprog.interop.queries import evidence_rows, normalised, random_queries
-from bprog.loading import load_any
+from bprog.api import load_any
 
 REASON = "needs the optional extra: pip install 'bprog[interop]'"
 with warnings.catch_warnings():  # pyAgrum's SWIG layer warns on import (and crashes if that is an error)

@@ -15,7 +15,7 @@ from bprog.forms import Scope, Table, Uniform
 from bprog.interop import MissingExtra, example_network, example_networks, load_network
 from bprog.interop.files import LossyReadWarning
 from bprog.interop.networks import Node, RescaledWarning, program_from_nodes
-from bprog.loading import load_any
+from bprog.api import load_any
 from bprog.program import Program
 from bprog.variables import Variable
 

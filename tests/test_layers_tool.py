@@ -52,9 +52,22 @@ def test_an_import_from_a_floor_above_and_a_string_import_are_named(tmp_path):
     assert "bprog.engine.plan: imports through a string (line 2, 3); only bprog.api may" in found
 
 
-def test_the_root_package_must_import_nothing_when_loaded(tmp_path):
+def test_the_root_package_re_exports_the_composition_root_only(tmp_path):
     modules = package(tmp_path, {"bprog/__init__.py": "from .errors import E\n", "bprog/errors.py": ""})
-    assert any("bprog/__init__.py imports bprog modules when loaded" in p for p in layers.problems(modules))
-    lazy = package(tmp_path, {"bprog/__init__.py": "def __getattr__(name):\n    from . import api\n"
-                                                    "    return getattr(api, name)\n", "bprog/api.py": ""})
-    assert not any("when loaded" in p for p in layers.problems(lazy))
+    assert any("bprog/__init__.py imports bprog modules other than bprog.api when loaded" in p
+               for p in layers.problems(modules))
+    root = package(tmp_path, {"bprog/__init__.py": "from .api import *\n", "bprog/api.py": "", "bprog/errors.py": ""})
+    assert not any("when loaded" in p for p in layers.problems(root))
+
+
+def test_bprog_floors_hold():
+    """The real package: no cycle, no import from a floor above, no string import outside the composition root,
+    no import of koala (``python -m bprog.tools.layers`` prints the same)."""
+    from conftest import ROOT
+
+    assert layers.problems(layers.read_package(ROOT)) == []
+
+
+def test_bprog_importing_koala_is_named(tmp_path):
+    modules = package(tmp_path, {"bprog/errors.py": "def f():\n    import koala.sim\n"})
+    assert "bprog.errors imports koala.sim: bprog never imports koala" in layers.problems(modules)

@@ -1,6 +1,6 @@
 """CLI commands: one module each, exposing ``COMMAND`` (a :class:`Command`).
 
-The CLI finds every module of this package; adding a command is adding a file.
+Each module exposes ``COMMAND``; :data:`bprog.cli.COMMAND_MODULES` lists them (adding a command is adding it there).
 """
 
 from __future__ import annotations

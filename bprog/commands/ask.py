@@ -10,7 +10,7 @@ import numpy as np
 from ..engine.budget import parse_memory
 from ..errors import QuestionError
 from ..format import columns, render, render_rows
-from ..loading import load_any
+from ..api import load_any
 from ..scale.commands import add_batch_arguments, ask_batch
 from . import Command
 

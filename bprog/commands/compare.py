@@ -8,7 +8,7 @@ import json
 from ..data import read_csv
 from ..files import FilePolicy
 from ..learn import Comparison, Lag, learn, score
-from ..loading import load_any
+from ..api import load_any
 from . import Command
 from .learn import add_lag_arguments, lag_from_args
 

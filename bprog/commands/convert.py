@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import BprogError
 from ..files import atomic_write
-from ..loading import load_any
+from ..api import load_any
 from ..writing import dump_spec
 from . import Command
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from ..drawing import program_picture
 from ..errors import BprogError
 from ..files import atomic_write
-from ..loading import load_any
+from ..api import load_any
 from ..plot import require_matplotlib
 from . import Command
 

@@ -11,7 +11,7 @@ from ..data import iter_csv, read_csv
 from ..errors import DataError
 from ..files import FilePolicy, atomic_write
 from ..learn import Lag, Learning, learning
-from ..loading import load_any
+from ..api import load_any
 from ..scale.commands import add_parallel_arguments, learn_data
 from ..writing import dump_spec
 from . import Command

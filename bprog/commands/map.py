@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..loading import load_any
+from ..api import load_any
 from ..maps import BayesianMap
 from . import Command
 

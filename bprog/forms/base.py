@@ -90,6 +90,7 @@ class BuildContext:
     directory: Path = field(default_factory=Path.cwd)
     options: dict[str, Any] = field(default_factory=dict)
     files: FilePolicy = field(default_factory=FilePolicy)
+    assembly: Any = None  # what the reading spec may use (bprog.spec.Assembly), passed on to the specs it names
 
     @property
     def limits(self) -> Limits:
@@ -97,7 +98,7 @@ class BuildContext:
 
     def at(self, line: int | None) -> "BuildContext":
         """The same context at another line."""
-        return BuildContext(self.source, line, self.directory, self.options, self.files)
+        return BuildContext(self.source, line, self.directory, self.options, self.files, self.assembly)
 
     def file(self, text: str, what: str) -> Path:
         """The file this spec names as ``text`` (relative to its folder), if the policy lets it read it."""

@@ -5,7 +5,7 @@ package imports neither library: each function imports what it needs when
 called, and says how to install it if it is missing. For example::
 
     from bprog.interop import example_network, to_pyagrum
-    from bprog.loading import load_any
+    from bprog.api import load_any
 
     program = load_any(example_network("asia"))  # pgmpy's asia.bif.gz
     program.ask("P(lung | smoke=yes)")["yes"]     # 0.1

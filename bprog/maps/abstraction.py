@@ -35,7 +35,7 @@ import re
 from typing import Any, Mapping, Sequence
 
 from ..data import DataLike
-from ..forms import default_registry
+from ..learn.builder import build_learn
 from ..forms.base import BuildContext, Form, Scope
 from ..forms.uniform import Uniform
 from ..program import Program
@@ -107,7 +107,7 @@ def abstraction_of(parts: Sequence[Part], behaviours: Any = None, *, name: str |
             raise MapError(f"abstraction: {exc}: a sub-map's sensor term is its joint over the variables it "
                            "observes; observe fewer (e.g. observe=['location'])") from None
     params = dict(prediction or DEFAULT_PREDICTION)
-    terms.append(default_registry().build("learn", Scope((place_next,), (act, place)), params, ctx))
+    terms.append(build_learn(Scope((place_next,), (act, place)), params, ctx))
     variables = {v.name: v for v in (place, act, *union.values(), place_next)}
     roles = Roles(tuple(union), (location,), (place_next.name,), (action,), tuple(named))
     name = name or "abstraction of " + ", ".join(places)

@@ -7,10 +7,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import numpy as np
 
+from ..files import FilePolicy, text_digest
 from ..errors import BprogError
-from ..forms.base import Form
+
 from ..program import Program
 from ..syntax import NAME
 from ..variables import Variable
@@ -78,32 +78,16 @@ def part_of(item: Any, rename: Mapping[str, str] | None = None, spec: str | None
 
 
 def file_of(program: Program) -> str | None:
-    """The absolute path of ``program.source`` if loading that file again gives exactly this program."""
+    """The absolute path of ``program.source`` if that file still holds exactly this program: the program
+    was read from it unchanged (its ``origin``) and the file's text has not changed since."""
+    if program.origin is None:
+        return None
     path = Path(program.source)
     try:
-        if not path.is_file():
-            return None
-        from ..loading import load_any
-
-        again = load_any(path)
-        if not same_program(program, again):
-            return None
-    except (BprogError, OSError, ValueError):
+        text = FilePolicy().read_text(path, "spec_bytes", "spec")
+    except (BprogError, OSError):
         return None
-    return str(path.resolve())
-
-
-def same_program(a: Program, b: Program) -> bool:
-    """Same variables, same terms (scopes), same numbers."""
-    if list(a.variables.items()) != list(b.variables.items()) or len(a.terms) != len(b.terms):
-        return False
-    return all(_same_term(x, y) for x, y in zip(a.terms, b.terms))
-
-
-def _same_term(x: Form, y: Form) -> bool:
-    if x.scope != y.scope:
-        return False
-    return bool(np.array_equal(x.log_table, y.log_table))
+    return str(path.resolve()) if text_digest(text) == program.origin else None
 
 
 def parts_of(maps: Sequence[Any], rename: Sequence[Mapping[str, str]] | Mapping[str, Mapping[str, str]] | None) -> list[Part]:

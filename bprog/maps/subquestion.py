@@ -20,6 +20,7 @@ from ..forms.base import BuildContext, Form, Scope
 from ..limits import SUB_QUESTION_ANSWERS
 from ..forms.question import IMPOSSIBLE, Answers, Reference, impossible_rows, sub_question, sub_question_cases
 from ..program import Program, unknown_name_message
+from ..spec import BASIC, load_file
 from .roles import question_text
 from ..syntax import parse_question
 from ..variables import Variable
@@ -152,14 +153,12 @@ def load_other(path_text: str, ctx: BuildContext) -> tuple[Program, str]:
         if real.suffix.lower() in ("", ".yaml", ".yml"):
             programs[real] = _read_nested(real, {"programs": programs, "chain": chain + (real,)}, ctx)
         else:
-            programs[real] = load_any(real, ctx.files, referrer=(ctx.source, ctx.line))
+            programs[real] = load_any(real, ctx.files, referrer=(ctx.source, ctx.line), assembly=ctx.assembly or BASIC)
     return programs[real], str(real)
 
 
 def _read_nested(path: Path, shared: dict[str, Any], ctx: BuildContext) -> Program:
-    from ..spec import load_file
-
-    return load_file(path, ctx.files, shared=shared, referrer=(ctx.source, ctx.line))
+    return load_file(path, ctx.files, ctx.assembly or BASIC, shared=shared, referrer=(ctx.source, ctx.line))
 
 
 # -- the ``question`` form kind ---------------------------------------------------

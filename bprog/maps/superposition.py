@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Sequence
 
-from ..forms import default_registry
+from ..learn.builder import build_learn
 from ..forms.base import BuildContext, Form, Scope
 from ..forms.uniform import Uniform
 from ..program import Program
@@ -103,7 +103,7 @@ def _joint_prediction(parts: Sequence[Part], a_vars, settings: bool | Mapping[st
     left = sum((p.variables(p.roles.next) for p in parts), ())
     right = a_vars + sum((p.variables(p.roles.location) for p in parts), ())
     params = dict(DEFAULT_JOINT if settings is True else settings)
-    return default_registry().build("learn", Scope(left, right), params, ctx)
+    return build_learn(Scope(left, right), params, ctx)
 
 
 def _shared_action(parts: Sequence[Part]) -> tuple[str, ...]:

@@ -17,7 +17,7 @@ import numpy as np
 from ..distribution import ConditionalTable, Distribution, MostProbable
 from ..errors import ImpossibleEvidence
 from ..files import REPL_RULE, FilePolicy
-from ..loading import load_any
+from ..api import load_any
 from ..program import Program, with_memory
 from ..question import Question, soft_weights
 from ..syntax import QuestionText

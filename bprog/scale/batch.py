@@ -26,7 +26,7 @@ import numpy as np
 
 from ..data import Data, iter_csv, to_indices
 from ..errors import BprogError, DataError, EvidenceError, ImpossibleEvidence, QuestionError
-from ..loading import load_any
+from ..api import load_any
 from ..files import atomic_writer
 
 CHUNK_VALUES = 1 << 21  # answer values per chunk at most (16 MiB of float64)

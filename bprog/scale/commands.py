@@ -7,7 +7,7 @@ import argparse
 from ..engine.budget import parse_memory
 from ..errors import BprogError
 from ..learn import Lag, Learning
-from ..loading import load_any
+from ..api import load_any
 from .batch import answer_file, batch_task
 from .executors import add_executor_arguments, executor_from_args
 from .learn import FileReader, expand_data, learn_files

@@ -21,7 +21,7 @@ from typing import Any
 
 from ..errors import BprogError, DataError
 from ..learn import Lag, Learning, learning
-from ..loading import load_any
+from ..api import load_any
 
 FileReader = Callable[[Learning, str, "Lag | None"], Learning]  # (session, path, lag) -> session after the file
 Parts = tuple[tuple[tuple[Any, tuple[str, ...]], ...], ...]  # per batch, per term: (statistics, sources)

@@ -6,15 +6,17 @@ The import graph is read from the source (``ast``, nothing is imported):
   ``if TYPE_CHECKING:`` do not (they never run);
 - importing ``bprog.a.b`` also runs the ``__init__`` of the package ``bprog.a``, so it counts as an
   import of ``bprog.a`` as well, except from inside ``bprog.a`` (a module's own packages are loaded
-  before it is); the root package ``bprog`` imports nothing when it is loaded (its public names are
-  resolved on first use), which the check asserts, so it is not such an edge.
+  before it is); the root package ``bprog`` only re-exports the composition root (it imports nothing
+  else when it is loaded, which the check asserts), so it is not such an edge.
 
-Three rules hold (each a failure naming the modules involved):
+Four rules hold (each a failure naming the modules involved):
 
 1. no cycle: no module reaches itself through the graph;
 2. floors: a module imports only from its own floor or the floors below it (:data:`FLOORS`, top first);
-3. one composition root: no module but :data:`ROOT_MODULE` imports through a string
-   (``importlib.import_module``, ``__import__``, ``"pkg.mod:attr"`` loader strings).
+3. one composition root: no module imports through a string (``importlib.import_module``,
+   ``__import__``, ``"pkg.mod:attr"`` loader strings), but :data:`ROOT_MODULE` and the loader of
+   optional third-party libraries, :data:`LIBRARY_LOADER`;
+4. bprog never imports koala (koala is built on bprog's public names; its own test checks that side).
 """
 
 from __future__ import annotations
@@ -27,13 +29,15 @@ from typing import Iterable
 
 PACKAGE = "bprog"
 ROOT_MODULE = "bprog.api"  # the composition root: registers every form kind, section and loader
+# The one module that imports optional third-party libraries (pgmpy, pyAgrum) by name, never a bprog module.
+LIBRARY_LOADER = "bprog.interop.libraries"
 
 # Top first. A module belongs to the first floor with a prefix it starts with (a package name covers its modules).
 FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("package", ("bprog",)),  # the public names, resolved lazily from the composition root
-    ("composition root", ("bprog.api", "bprog.tools")),
-    ("front ends: command line and REPL", ("bprog.cli", "bprog.commands", "bprog.repl")),
-    ("scale-out: executors, batches and parallel learning", ("bprog.scale",)),
+    ("front ends: command line, REPL, scale-out, tools", ("bprog.cli", "bprog.commands", "bprog.repl", "bprog.scale",
+                                                           "bprog.tools")),
+    ("composition root", ("bprog.api",)),
     ("network files and other libraries", ("bprog.interop",)),
     ("operators and learning", ("bprog.maps", "bprog.learn")),
     ("reading and writing specs", ("bprog.reading", "bprog.loading", "bprog.spec")),
@@ -53,7 +57,8 @@ class Module:
     path: Path
     imports: frozenset[str]
     string_imports: tuple[int, ...]  # lines importing through a string
-    root_imports: bool  # for the root package: whether it imports anything when loaded
+    root_imports: bool  # for the root package: whether it imports anything but the composition root when loaded
+    koala: tuple[str, ...] = ()  # koala modules it imports (bprog never may: koala is built on bprog)
 
 
 def module_name(path: Path, src: Path) -> str:
@@ -107,7 +112,8 @@ def read_module(path: Path, src: Path, known: set[str]) -> Module:
     tree = ast.parse(path.read_text(), str(path))
     imports: set[str] = set()
     strings: list[int] = []
-    at_load = False
+    koala: list[str] = []
+    at_load: set[str] = set()
     for node, top in _statements(tree):
         targets: list[str] = []
         if isinstance(node, ast.Import):
@@ -118,8 +124,11 @@ def read_module(path: Path, src: Path, known: set[str]) -> Module:
         elif _string_import(node):
             strings.append(getattr(node, "lineno", 0))
         for target in targets:
+            if target == "koala" or target.startswith("koala."):
+                koala.append(target)
             if target == PACKAGE or target.startswith(PACKAGE + "."):
-                at_load = at_load or top
+                if top:
+                    at_load.add(target)
                 parts = target.split(".")
                 for i in range(2, len(parts) + 1):  # the module and the packages above it, but not the root
                     candidate = ".".join(parts[:i])
@@ -128,7 +137,7 @@ def read_module(path: Path, src: Path, known: set[str]) -> Module:
                         imports.add(candidate)
                 if target == PACKAGE and name != PACKAGE:
                     imports.add(PACKAGE)
-    return Module(name, path, frozenset(imports), tuple(strings), at_load)
+    return Module(name, path, frozenset(imports), tuple(strings), bool(at_load - {ROOT_MODULE}), tuple(koala))
 
 
 def read_package(src: Path) -> dict[str, Module]:
@@ -197,7 +206,7 @@ def problems(modules: dict[str, Module]) -> list[str]:
     out: list[str] = []
     root = modules.get(PACKAGE)
     if root is not None and root.root_imports:
-        out.append(f"{PACKAGE}/__init__.py imports bprog modules when loaded: resolve public names on first use")
+        out.append(f"{PACKAGE}/__init__.py imports bprog modules other than {ROOT_MODULE} when loaded")
     for group in cycles(modules):
         out.append("import cycle: " + " -> ".join(group))
     for name, module in sorted(modules.items()):
@@ -207,7 +216,9 @@ def problems(modules: dict[str, Module]) -> list[str]:
         for target in sorted(module.imports):
             if floor_of(target) < mine:
                 out.append(f"{name} ({FLOORS[mine][0]}) imports {target} ({FLOORS[floor_of(target)][0]}), a floor above")
-        if module.string_imports and name != ROOT_MODULE:
+        for target in module.koala:
+            out.append(f"{name} imports {target}: bprog never imports koala")
+        if module.string_imports and name not in (ROOT_MODULE, LIBRARY_LOADER):
             lines = ", ".join(map(str, sorted(module.string_imports)))
             out.append(f"{name}: imports through a string (line {lines}); only {ROOT_MODULE} may")
     return out
