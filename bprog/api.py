@@ -70,11 +70,10 @@ def load(path: str | Path, *, allow_paths: Iterable[str | os.PathLike[str]] = ()
     return _load(path, ASSEMBLY, allow_paths=allow_paths, limits=limits, memory=memory)
 
 
-def read_spec(text: str, source: str = "<string>", directory: Path | None = None,
-              extra_sections: tuple[str, ...] = (), *, allow_paths: Iterable[str | os.PathLike[str]] = (),
-              limits: Limits | None = None) -> Program:
+def read_spec(text: str, source: str = "<string>", directory: Path | None = None, *,
+              allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> Program:
     """Build a program from spec text (see :func:`bprog.spec.read_spec`)."""
-    return _read_spec(text, source, directory, ASSEMBLY, extra_sections, allow_paths=allow_paths, limits=limits)
+    return _read_spec(text, source, directory, ASSEMBLY, allow_paths=allow_paths, limits=limits)
 
 
 def load_any(path: str | Path, files: FilePolicy | None = None, referrer: tuple[str, int | None] | None = None,

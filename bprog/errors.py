@@ -131,8 +131,3 @@ def shown_name(value: object, quoted: bool = True) -> str:
         return repr(value) if quoted else text
     return f"<{len(text)} characters>"
 
-
-def suggest(name: str, choices: list[str] | tuple[str, ...]) -> str:
-    """A short ' ; valid: a, b, c' suffix listing the valid choices."""
-    shown_choices = ", ".join(sorted(map(str, choices)))
-    return f"; valid: {shown_choices}" if choices else ""

@@ -48,11 +48,10 @@ class SpecReader:
     """Reads one spec document; ``fail`` raises located errors."""
 
     def __init__(self, doc: Any, source: str, directory: Path, assembly: Assembly = BASIC,
-                 extra_sections: tuple[str, ...] = (), shared: dict[str, Any] | None = None,
+                 shared: dict[str, Any] | None = None,
                  files: FilePolicy | None = None) -> None:
         self.doc, self.source, self.directory = doc, source, directory
         self.assembly, self.registry = assembly, assembly.registry
-        self.extra_sections = extra_sections
         self.shared = {} if shared is None else shared  # work form builders share within one load
         self.files = (files or FilePolicy()).rooted(directory)  # the files this spec may name
         self.limits: Limits = self.files.limits
@@ -70,8 +69,7 @@ class SpecReader:
             raise self.fail("a spec is a mapping with keys: " + ", ".join(TOP_LEVEL), getattr(doc, "line", 1))
         if "compose" in doc and self.assembly.compose is not None:
             return self.assembly.compose(self)
-        valid = TOP_LEVEL + tuple(self.assembly.sections) + (("compose",) if self.assembly.compose else ()) \
-            + self.extra_sections
+        valid = TOP_LEVEL + tuple(self.assembly.sections) + (("compose",) if self.assembly.compose else ())
         for key in doc:
             if key not in valid:
                 raise self.fail(f"unknown top-level key {shown_name(key)}; valid: {', '.join(valid)}", doc.line_of(key))
@@ -85,8 +83,7 @@ class SpecReader:
         scopes = self.read_decomposition(doc["decomposition"], variables, doc.line_of("decomposition"))
         terms = self.read_forms(doc["forms"], scopes, variables, doc.line_of("forms"))
         questions = self.read_questions(doc.get("questions") or {}, variables, doc.line_of("questions"))
-        extras = {key: doc[key] for key in self.extra_sections if key in doc}
-        program = Program(name, variables, terms, questions, self.source, extras)
+        program = Program(name, variables, terms, questions, self.source)
         for key, read_section in self.assembly.sections.items():
             if key in doc:
                 program = read_section(program, doc[key], self, doc.line_of(key))
@@ -366,7 +363,7 @@ def _template_key(text: str) -> tuple | None:
 
 
 def read_spec(text: str, source: str = "<string>", directory: Path | None = None,
-              assembly: Assembly = BASIC, extra_sections: tuple[str, ...] = (), *,
+              assembly: Assembly = BASIC, *,
               allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> Program:
     """Build a program from spec text; the files it names are looked for in ``directory`` (default: here).
 
@@ -374,7 +371,7 @@ def read_spec(text: str, source: str = "<string>", directory: Path | None = None
     """
     files = FilePolicy.make(allow_paths, limits)
     doc = load_yaml(text, source, files.limits)
-    reader = SpecReader(doc, source, directory or Path.cwd(), assembly, extra_sections, files=files)
+    reader = SpecReader(doc, source, directory or Path.cwd(), assembly, files=files)
     return reader.read()
 
 

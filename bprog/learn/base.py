@@ -9,36 +9,16 @@ A *cell* is one configuration of the term's Right variables.
 
 from __future__ import annotations
 
-from typing import Mapping, Protocol, Sequence, TypeVar
+from typing import Mapping, Sequence
 
 import numpy as np
 
 from ..errors import DataError
-from ..forms.base import Form, Scope
+from ..forms.base import Scope
 from ..variables import Variable
 from .config import LearnConfig
 
 Batch = Mapping[str, np.ndarray]  # variable name -> domain indices, one entry per row
-S = TypeVar("S")
-
-
-class Stats(Protocol):
-    @property
-    def cell_counts(self) -> np.ndarray:
-        """Samples per Right configuration, shape (right cards...)."""
-
-    def merge(self, other): ...
-
-
-class Learner(Protocol[S]):
-    scope: Scope
-    config: LearnConfig
-
-    def empty(self) -> S: ...
-
-    def accumulate(self, stats: S, batch: Batch) -> S: ...
-
-    def finalize(self, stats: S, sources: tuple[str, ...] = ()) -> Form: ...
 
 
 def flat_index(batch: Batch, variables: Sequence[Variable]) -> np.ndarray:
@@ -47,10 +27,6 @@ def flat_index(batch: Batch, variables: Sequence[Variable]) -> np.ndarray:
     if not variables:
         return np.zeros(rows, dtype=np.intp)
     return np.ravel_multi_index([batch[v.name] for v in variables], tuple(v.card for v in variables))
-
-
-def batch_rows(batch: Batch) -> int:
-    return len(next(iter(batch.values()))) if batch else 0
 
 
 def cell_label(right: Sequence[Variable], combo: Sequence[int]) -> str:
