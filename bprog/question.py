@@ -209,8 +209,9 @@ class Question:
         self._check_names(columns)
         indices = {v.name: v.indices(columns[v.name]) for v in self.known}
         lengths = {len(ix) for ix in indices.values()}
-        if likelihood:
-            lengths |= {len(w) for w in self._soft(likelihood, None).values() if len(w) > 1}
+        soft = self._soft(likelihood, None) if likelihood else None  # validated once; row counts checked here
+        if soft:
+            lengths |= {len(w) for w in soft.values() if len(w) > 1}
         if len(lengths) > 1:
             raise EvidenceError(f"evidence columns have different lengths: {sorted(lengths)}")
         rows = lengths.pop() if lengths else 1
@@ -224,7 +225,6 @@ class Question:
                 row = int(impossible[0])
                 raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
             return answers.probs[flat]
-        soft = self._soft(likelihood, rows) if likelihood else None
         log_probs = self._answer(indices, rows, evidence_of, soft)
         with np.errstate(under="ignore"):
             return np.exp(log_probs).reshape(rows, -1)
