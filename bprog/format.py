@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any, Sequence
 
 from .distribution import ConditionalTable, Distribution
+from .html import kept_rows
 
 BAR_WIDTH = 20
 _EIGHTHS = " ▏▎▍▌▋▊▉"
@@ -19,12 +20,8 @@ def bar(p: float, width: int = BAR_WIDTH) -> str:
 
 def render_rows(header: list[str], rows: list[tuple[list[Any], float]], limit: int | None = None) -> str:
     """Columns of values, then P with three decimals and a bar; most probable rows kept if ``limit``."""
-    shown = rows
-    hidden = 0
-    if limit is not None and len(rows) > limit:
-        keep = sorted(range(len(rows)), key=lambda i: -rows[i][1])[:limit]
-        shown = [rows[i] for i in sorted(keep)]
-        hidden = len(rows) - limit
+    shown = [rows[i] for i in kept_rows([p for _, p in rows], limit)]
+    hidden = len(rows) - len(shown)
     cells = [[str(v) for v in values] for values, _ in shown]
     widths = [max([len(h)] + [len(c[i]) for c in cells]) for i, h in enumerate(header)]
     lines = ["   ".join(h.ljust(w) for h, w in zip(header, widths)) + "   P"]
