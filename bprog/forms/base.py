@@ -7,7 +7,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Callable, ClassVar
+from typing import Any, Callable, ClassVar, Mapping
 
 import numpy as np
 
@@ -91,6 +91,7 @@ class BuildContext:
     options: dict[str, Any] = field(default_factory=dict)
     files: FilePolicy = field(default_factory=FilePolicy)
     assembly: Any = None  # what the reading spec may use (bprog.spec.Assembly), passed on to the specs it names
+    constants: Mapping[str, int] = field(default_factory=dict)  # named integers a parameter expression may use
 
     @property
     def limits(self) -> Limits:
@@ -98,7 +99,13 @@ class BuildContext:
 
     def at(self, line: int | None) -> "BuildContext":
         """The same context at another line."""
-        return BuildContext(self.source, line, self.directory, self.options, self.files, self.assembly)
+        return BuildContext(self.source, line, self.directory, self.options, self.files, self.assembly,
+                            self.constants)
+
+    def with_constants(self, constants: Mapping[str, int]) -> "BuildContext":
+        """The same context with more named integers (a spec's constants, a family's index)."""
+        return BuildContext(self.source, self.line, self.directory, self.options, self.files, self.assembly,
+                            {**self.constants, **constants})
 
     def file(self, text: str, what: str) -> Path:
         """The file this spec names as ``text`` (relative to its folder), if the policy lets it read it."""
