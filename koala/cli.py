@@ -100,8 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--port", help="serial port of a real Koala")
     where.add_argument("--sim", action="store_true", help="run in the simulator, in the behaviour's arena")
     run.add_argument("--steps", type=_nonneg_int, required=True)
-    run.add_argument("--map", default="report/learned/proximity_map.yaml",
-                     help="the learned map the behaviour asks (default: the one `make demo` writes)")
+    run.add_argument("--map", default=None,
+                     help="the learned map the behaviour asks (default: the learned counterpart of the behaviour's "
+                          "own map that `make demo` writes, e.g. report/learned/light_map.yaml for phototaxis)")
     run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                      help="a behaviour parameter, e.g. goal=-5 for turn_to_goal")
     run.add_argument("--out", help="CSV log to write")
@@ -216,7 +217,7 @@ def _run(args: argparse.Namespace) -> int:
     if behaviour is None:
         policy = RandomRotPolicy(rng, translation=args.translation)
     else:
-        policy = behaviour.policy(_learned_map(args.map), rng, params)
+        policy = behaviour.policy(_learned_map(args.map or _default_map(behaviour)), rng, params)
     if args.sim:
         return _run_simulated(args, behaviour, policy, rng)
     robot = KoalaRobot(SerialTransport(args.port), timeout=args.timeout)
@@ -245,6 +246,11 @@ def _behaviour(name: str):
             names = sorted(p.stem for p in (SPECS / "behaviours").glob("*.yaml"))
             raise CommandLineError(f"no behaviour {name!r}; valid: random, {', '.join(names)}, or a spec file")
     return load_behaviour(path)
+
+
+def _default_map(behaviour) -> str:
+    """Where `make demo` writes the learned version of the map this behaviour names (same file name)."""
+    return f"report/learned/{behaviour.map_path.name}"
 
 
 def _learned_map(path: str):

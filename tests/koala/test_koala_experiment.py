@@ -178,6 +178,20 @@ def test_cli_run_a_behaviour_in_the_simulator(tmp_path, learned_koala):
     assert len(log) == 51 and "est_dir" in log[0] and "goal_dir_next" in log[0]
 
 
+@pytest.mark.parametrize("behaviour,learned", [
+    ("obstacle_avoidance", "proximity_map.yaml"),
+    ("phototaxis", "light_map.yaml"),
+    ("phototaxis_avoiding", "superposition.yaml"),
+])
+def test_cli_run_defaults_to_the_learned_copy_of_the_behaviours_own_map(tmp_path, behaviour, learned):
+    # A light behaviour must not be bound to the proximity map: without --map, `koala run` looks for the
+    # learned map named like the behaviour's `map:` under report/learned/ (where `make demo` writes them).
+    out = koala("run", behaviour, "--sim", "--steps", "5", cwd=tmp_path)
+    assert out.returncode == 2
+    assert out.stderr.strip() == (f"koala run: no learned map at report/learned/{learned}: run `koala reproduce "
+                                  "--out report/` (or `make demo`) first, or give --map")
+
+
 @pytest.mark.parametrize("args,message", [
     (("run", "no_such_behaviour", "--sim", "--steps", "5"), "no behaviour 'no_such_behaviour'; valid: random, "),
     (("run", "obstacle_avoidance", "--sim", "--steps", "5", "--map", "missing.yaml"), "no learned map at missing.yaml"),
