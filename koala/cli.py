@@ -221,12 +221,13 @@ def _run(args: argparse.Namespace) -> int:
     if args.sim:
         return _run_simulated(args, behaviour, policy, rng)
     robot = KoalaRobot(SerialTransport(args.port), timeout=args.timeout)
+    ambient = bool(getattr(policy, "needs_ambient", False))  # a light behaviour reads `O` every step
     try:
         if args.out:
             with CsvRecorder(args.out) as recorder:
-                result = run_loop(robot, policy, RealClock(), steps=args.steps, recorder=recorder)
+                result = run_loop(robot, policy, RealClock(), steps=args.steps, ambient=ambient, recorder=recorder)
         else:
-            result = run_loop(robot, policy, RealClock(), steps=args.steps)
+            result = run_loop(robot, policy, RealClock(), steps=args.steps, ambient=ambient)
     finally:
         robot.close()
     print(f"{result.steps} steps, {result.overruns} overruns")

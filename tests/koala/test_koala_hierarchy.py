@@ -151,3 +151,25 @@ def test_the_hierarchy_phase_end_to_end(learned_koala, tmp_path):
     light = bprog.load(tmp_path / "light_map.yaml")
     assert np.allclose(again.ask(q).probs, superpose_maps(learned_koala["plain"], light).ask(q).probs, atol=1e-9)
     assert len(runs.abstract_trials["best"]) == 2
+
+
+def test_cli_run_of_a_light_behaviour_reads_the_ambient_sensors_over_the_port(peer_factory, tmp_path, capsys,
+                                                                               light_map):
+    pytest.importorskip("serial")
+    from koala.cli import main
+    from koala.firmware import SimulatedKoala
+    from koala.recording import read_log
+    from koala.sim import Arena, Simulator
+
+    path = tmp_path / "light_map.yaml"
+    light_map.save(path)
+
+    firmware = SimulatedKoala(Simulator(Arena.lamp_room(), rng=0))
+    peer = peer_factory(lambda line: [firmware.execute(line)])
+    out = tmp_path / "run.csv"
+    assert main(["run", "phototaxis", "--port", peer.path, "--steps", "3", "--map", str(path),
+                 "--out", str(out)]) == 0
+    assert "3 steps" in capsys.readouterr().out
+    assert peer.received.count(b"O") == 3 and peer.received.count(b"N") == 3
+    log = read_log(out)
+    assert len(log["amb0"]) == 3 and len(log["t"]) == 3

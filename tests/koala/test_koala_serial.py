@@ -2,12 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import select
-import threading
-import time
-from collections.abc import Callable
-
 import pytest
 
 from koala import protocol
@@ -17,64 +11,11 @@ from koala.robot import KoalaRobot
 from koala.sim import Arena, Simulator
 from koala.transport import SerialTransport
 
+
 pytest.importorskip("serial")
 
-Script = Callable[[bytes], list[bytes]]  # command line -> chunks to send back
 
-
-class Peer:
-    """A thread on the master side of a pty, answering each command line by a script."""
-
-    def __init__(self, script: Script, *, chunk_delay: float = 0.0) -> None:
-        self.master, self.slave = os.openpty()
-        self.path = os.ttyname(self.slave)
-        self.script = script
-        self.chunk_delay = chunk_delay
-        self.received: list[bytes] = []
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-
-    def _run(self) -> None:
-        buffer = b""
-        while not self._stop.is_set():
-            ready, _, _ = select.select([self.master], [], [], 0.02)
-            if not ready:
-                continue
-            try:
-                buffer += os.read(self.master, 1024)
-            except OSError:
-                return
-            lines, buffer = protocol.split_lines(buffer)
-            for line in lines:
-                self.received.append(line)
-                for chunk in self.script(line):
-                    os.write(self.master, chunk)
-                    if self.chunk_delay:
-                        time.sleep(self.chunk_delay)
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=2)
-        os.close(self.master)
-        os.close(self.slave)
-
-
-@pytest.fixture
-def peer_factory():
-    peers: list[Peer] = []
-
-    def make(script: Script, **kwargs) -> Peer:
-        peer = Peer(script, **kwargs)
-        peers.append(peer)
-        return peer
-
-    yield make
-    for peer in peers:
-        peer.close()
-
-
-def open_robot(peer: Peer, timeout: float = 0.3) -> KoalaRobot:
+def open_robot(peer, timeout: float = 0.3) -> KoalaRobot:
     return KoalaRobot(SerialTransport(peer.path), timeout=timeout)
 
 
@@ -204,3 +145,4 @@ def test_cli_run_drives_a_robot_over_a_pty_and_stops_it(peer_factory, tmp_path, 
     assert "3 steps" in capsys.readouterr().out
     assert len(read_log(out)["t"]) == 3
     assert peer.received[-1] == b"D,0,0"
+
