@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
@@ -23,6 +24,37 @@ from .syntax import QuestionText, parse_question
 from .variables import Variable
 
 
+COMPILED_QUESTIONS = 256  # the compiled questions a program keeps (the least recently asked go first)
+
+
+class CompiledQuestions:
+    """A program's memo of compiled questions, keyed by what was asked; bounded, least recently used out.
+
+    It never changes an answer: a question dropped from it is compiled again when next asked.
+    """
+
+    def __init__(self, size: int = COMPILED_QUESTIONS) -> None:
+        if size < 1:
+            raise ValueError(f"a memo of compiled questions needs room for one, got {size}")
+        self.size = size
+        self._entries: OrderedDict[tuple, Question] = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def get(self, key: tuple, compile: Any) -> Question:
+        """The question compiled for ``key``, compiling it with ``compile()`` if it is not kept."""
+        found = self._entries.get(key)
+        if found is not None:
+            self._entries.move_to_end(key)
+            return found
+        question = compile()
+        self._entries[key] = question
+        if len(self._entries) > self.size:
+            self._entries.popitem(last=False)
+        return question
+
+
 @dataclass(frozen=True, eq=False)
 class Program:
     """A Bayesian program. Build with :func:`bprog.load`; never mutated.
@@ -34,7 +66,9 @@ class Program:
     :mod:`bprog.engine.budget`). ``origin`` is set by the reader: the digest
     of the file's text, so an operator can tell that a program is still
     exactly its file without reading it again through the reader; any new
-    program built from this one (learned, replaced terms) has none.
+    program built from this one (learned, replaced terms) has none. The
+    program keeps its most recently compiled questions (:class:`CompiledQuestions`),
+    a bounded memo that never changes an answer.
     """
 
     name: str
@@ -45,7 +79,7 @@ class Program:
     extras: Mapping[str, Any] = field(default_factory=dict)
     memory: int | None = None
     origin: str | None = None  # the digest of the spec text it was read from, as read (None once changed)
-    _compiled: dict = field(default_factory=dict, repr=False, compare=False)
+    _compiled: CompiledQuestions = field(default_factory=CompiledQuestions, init=False, repr=False, compare=False)
 
     def variable(self, name: str) -> Variable:
         try:
@@ -74,9 +108,7 @@ class Program:
         ``log_space`` forces log-space execution; ``memory`` the budget (see :class:`Question`).
         """
         key = (tuple(search), tuple(known), tabulate, log_space, memory)
-        if key not in self._compiled:
-            self._compiled[key] = Question(self, search, known, tabulate, log_space, memory)
-        return self._compiled[key]
+        return self._compiled.get(key, lambda: Question(self, search, known, tabulate, log_space, memory))
 
     def parse(self, text: str) -> QuestionText:
         """Parse a question text, or a name from ``questions:``."""
@@ -159,4 +191,4 @@ def unknown_name_message(name: str, known: list[str]) -> str:
 
 def with_memory(program: Program, memory: int | str) -> Program:
     """The program with another memory budget for its questions (checked and parsed here)."""
-    return replace(program, memory=parse_memory(memory), _compiled={})
+    return replace(program, memory=parse_memory(memory))  # a fresh memo: replace() builds a new program

@@ -225,3 +225,37 @@ def test_approximate_answers_say_how_good_they_are(sprinkler):
     with pytest.raises(bprog.ImpossibleEvidence, match="Wet=wet Sprinkler=no Rain=no"):
         sprinkler.ask("P(Cloudy | Wet=wet Sprinkler=no Rain=no)", method="importance", rng=np.random.default_rng(0))
     assert exact.method == "exact" and exact.quality() == ""
+
+
+# -- the memo of compiled questions -------------------------------------------------------------------
+def test_a_program_keeps_a_bounded_memo_of_compiled_questions():
+    from bprog.program import CompiledQuestions
+
+    program = bprog.load(EX / "sprinkler.yaml")
+    first = program.question(["Rain"], ["Wet"])
+    assert program.question(["Rain"], ["Wet"]) is first  # compiled once
+    memo = CompiledQuestions(size=2)
+    made = []
+
+    def compile_as(name):
+        return lambda: made.append(name) or name
+
+    assert memo.get(("a",), compile_as("a")) == "a" and memo.get(("b",), compile_as("b")) == "b"
+    memo.get(("a",), compile_as("a"))  # a is now the most recently used
+    memo.get(("c",), compile_as("c"))  # so b goes
+    assert len(memo) == 2 and made == ["a", "b", "c"]
+    memo.get(("a",), compile_as("a"))
+    memo.get(("b",), compile_as("b"))  # compiled again
+    assert made == ["a", "b", "c", "b"]
+    with pytest.raises(ValueError, match="needs room for one"):
+        CompiledQuestions(size=0)
+
+
+def test_a_program_built_from_another_does_not_share_its_compiled_questions():
+    from dataclasses import replace
+
+    program = bprog.load(EX / "sprinkler.yaml")
+    asked = program.question(["Rain"], ["Wet"])
+    other = replace(program, questions={})
+    assert other.question(["Rain"], ["Wet"]) is not asked
+    assert other.question(["Rain"], ["Wet"]).program is other
