@@ -13,6 +13,7 @@ computed from these numbers.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -20,6 +21,17 @@ from typing import Any
 from scipy import stats
 
 NOT_MEASURED = ("config", "seconds", "figures")  # the settings, and the run's wall-clock time
+# Measurements that are shares of something (a success rate, the share of cells covered, of data unchanged,
+# of steps at a location): their mean lies in [0, 1], so the interval of the mean is cut at 0 and 1.
+SHARES = re.compile(r"(^|\.)(success|reached|accuracy|dir_accuracy|prox_accuracy|within_one|dir_within_one|"
+                    r"at_intended_location|phototaxis_agreement|transition_localisation_agreement|near_wall|"
+                    r"light_left|near_wall_light_left|localisation_accuracy)$|^coverage\.(?!minutes)|^fig7\.|"
+                    r"\.success_by_prox\.")
+
+
+def is_share(key: str) -> bool:
+    """Whether the measurement ``key`` is a share in [0, 1] (its interval is cut at 0% and 100%)."""
+    return bool(SHARES.search(key))
 
 
 def paper_values(main_dt: int) -> dict[str, float]:
@@ -36,6 +48,7 @@ def paper_values(main_dt: int) -> dict[str, float]:
 class Measurement:
     values: tuple[float | None, ...]  # one per seed, in the sweep's seed order
     paper: float | None = None
+    share: bool = False  # a share in [0, 1]: the interval is cut at 0 and 1
 
     @property
     def present(self) -> list[float]:
@@ -48,7 +61,10 @@ class Measurement:
 
     @property
     def ci95(self) -> tuple[float, float] | None:
-        return mean_interval(self.present)
+        found = mean_interval(self.present)
+        if found is None or not self.share:
+            return found
+        return max(0.0, found[0]), min(1.0, found[1])
 
     def to_json(self) -> dict[str, Any]:
         xs = self.present
@@ -90,7 +106,7 @@ def summarize(seeds: Sequence[int], results: Sequence[Mapping[str, Any]], main_d
     per_seed = [measurements(r) for r in results]
     keys = list(dict.fromkeys(key for m in per_seed for key in m))  # first-seen order: results.json's order
     paper = paper_values(main_dt)
-    table = {key: Measurement(tuple(m.get(key) for m in per_seed), paper.get(key)) for key in keys}
+    table = {key: Measurement(tuple(m.get(key) for m in per_seed), paper.get(key), is_share(key)) for key in keys}
     return {"seeds": list(seeds), "measurements": {key: m.to_json() for key, m in table.items()}}
 
 
@@ -178,7 +194,8 @@ def summary_lines(summary: Mapping[str, Any], main_dt: int, figures: Mapping[str
         "",
         f"`koala sweep` ran `koala reproduce` for {len(seeds)} seeds ({_seed_list(seeds)}); each seed's report is in "
         "`seed-S/`. Each row: the mean over the seeds, the 95% confidence interval of that mean (Student's t), the "
-        "lowest and highest seed, and the paper's value. Every number of results.json is in summary.json.",
+        "lowest and highest seed, and the paper's value (intervals of shares are cut at 0% and 100%). Every number of "
+        "results.json is in summary.json.",
         "",
         "| measurement | paper | mean | 95% interval | min | max | the paper against the interval |",
         "|---|---|---:|---|---:|---:|---|",

@@ -63,7 +63,8 @@ def test_a_sweep_writes_each_seed_as_reproduce_does_and_the_statistics(serial_sw
     assert entry["mean"] == pytest.approx((a + b) / 2) and entry["min"] == min(a, b) and entry["max"] == max(a, b)
     assert a != b  # (else the interval below is a point, and checks less)
     half = 12.706204736174698 * abs(a - b) / math.sqrt(2) / math.sqrt(2)  # t(0.975, 1) * sd / sqrt(n)
-    assert entry["ci95"] == pytest.approx([(a + b) / 2 - half, (a + b) / 2 + half])
+    # a success rate is a share: its interval is cut at 0 and 1
+    assert entry["ci95"] == pytest.approx([max(0.0, (a + b) / 2 - half), min(1.0, (a + b) / 2 + half)])
     assert summary["measurements"]["coverage.obstacle_avoidance"]["paper"] == 0.188
     assert "turn_to_goal.900.ci95[1]" in summary["measurements"]  # list items by position
     text = (serial_sweep / "summary.md").read_text()
@@ -76,6 +77,24 @@ def test_mean_interval_by_hand():
     low, high = mean_interval([1.0, 2.0, 3.0, 4.0])  # mean 2.5, sd 1.2910, t(0.975, 3) = 3.1824
     assert low == pytest.approx(2.5 - 3.182446305284263 * 1.2909944487358056 / 2)
     assert high == pytest.approx(2.5 + 3.182446305284263 * 1.2909944487358056 / 2)
+
+
+def test_the_interval_of_a_share_is_cut_at_0_and_1_and_no_other():
+    from koala.experiment.summary import is_share
+
+    results = [{"turn_to_goal": {"900": {"success": 0.9, "goals": 20}}, "coverage": {"obstacle_avoidance": 0.3}},
+               {"turn_to_goal": {"900": {"success": 1.0, "goals": 40}}, "coverage": {"obstacle_avoidance": 0.1}}]
+    m = summarize([0, 1], results, 900)["measurements"]
+    half = 12.706204736174698 * math.sqrt(0.005) / math.sqrt(2)  # t(0.975, 1) * sd / sqrt(n)
+    assert m["turn_to_goal.900.success"]["ci95"] == pytest.approx([0.95 - half, 1.0])
+    assert m["coverage.obstacle_avoidance"]["ci95"] == [0.0, 1.0]  # 0.2 -/+ 1.27, cut at both ends
+    goals_half = 12.706204736174698 * math.sqrt(200) / math.sqrt(2)
+    assert m["turn_to_goal.900.goals"]["ci95"] == pytest.approx([30 - goals_half, 30 + goals_half])  # a count
+    assert [is_share(k) for k in ("fig7.100", "behaviours.wall_following_left.at_intended_location",
+                                  "turn_to_goal.900.success_by_prox.2", "coverage.minutes",
+                                  "behaviours.obstacle_avoidance.collisions_per_min",
+                                  "turn_to_goal.900.median_seconds_to_reach")] == [True, True, True, False, False,
+                                                                                  False]
 
 
 def test_a_seed_missing_a_value_counts_as_none():
