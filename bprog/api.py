@@ -19,9 +19,12 @@ from .distribution import ConditionalTable, Distribution
 from .errors import (BprogError, DataError, EvidenceError, FileError, ImpossibleEvidence, LimitError, QuestionError,
                      SpecError)
 from .files import FilePolicy, atomic_write
-from .forms import Form, FormRegistry, Scope, basic_registry
+from .forms.question import Reference, SubQuestion, SubQuestionCases
+from .forms import Deterministic, Form, FormRegistry, Gaussian, Scope, Table, Uniform, basic_registry
 from .learn import Comparison, Lag, Learning, NotLearnedError, Score, compare, lagged, learn, learning, score
 from .learn.builder import build_learn
+from .learn.config import LearnConfig
+from .learn.forms import LearnedGaussian, LearnedTable, Provenance, Unlearned
 from .limits import DEFAULT_LIMITS, Limits
 from .loading import load_any as _load_any
 from .maps import BayesianMap, abstract, superpose
@@ -60,14 +63,19 @@ def _compressed(path: Path, *, files: FilePolicy, referrer: Any = None) -> Progr
     return load_compressed(path, files=files, referrer=referrer)
 
 
+# What a cached program may hold (bprog.cache): the forms a spec's own terms build, and the values inside them.
+CACHEABLE = (Scope, Table, Uniform, Gaussian, Deterministic, LearnedTable, LearnedGaussian, Unlearned, Provenance,
+             LearnConfig, Lag, SubQuestion, SubQuestionCases, Reference)
+
 ASSEMBLY = Assembly(default_registry(), {"map": read_map_section}, read_compose,
-                    {**dict.fromkeys(NETWORK_SUFFIXES, _network), ".gz": _compressed})
+                    {**dict.fromkeys(NETWORK_SUFFIXES, _network), ".gz": _compressed}, CACHEABLE)
 
 
 def load(path: str | Path, *, allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None,
-         memory: int | str | None = None) -> Program:
-    """Load a spec file into a :class:`Program` (see :func:`bprog.spec.load` for the options)."""
-    return _load(path, ASSEMBLY, allow_paths=allow_paths, limits=limits, memory=memory)
+         memory: int | str | None = None, cache: bool = True) -> Program:
+    """Load a spec file into a :class:`Program` (see :func:`bprog.spec.load` for the options; ``cache`` False
+    builds it even if the program cache holds it, see :mod:`bprog.cache`)."""
+    return _load(path, ASSEMBLY, allow_paths=allow_paths, limits=limits, memory=memory, cache=cache)
 
 
 def read_spec(text: str, source: str = "<string>", directory: Path | None = None, *,
@@ -77,9 +85,10 @@ def read_spec(text: str, source: str = "<string>", directory: Path | None = None
 
 
 def load_any(path: str | Path, files: FilePolicy | None = None, referrer: tuple[str, int | None] | None = None,
-             memory: int | str | None = None) -> Program:
-    """The program in ``path``: a spec, or a network file pgmpy or pyAgrum reads."""
-    return _load_any(path, files, referrer, memory, ASSEMBLY)
+             memory: int | str | None = None, cache: bool = True) -> Program:
+    """The program in ``path``: a spec, or a network file pgmpy or pyAgrum reads (a spec through the program
+    cache unless ``cache`` is False)."""
+    return _load_any(path, files, referrer, memory, ASSEMBLY, cache)
 
 
 __all__ = [

@@ -45,6 +45,9 @@ def add_file_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--max", action="append", default=[], metavar="NAME=VALUE",
                        help="change a limit on what is read, e.g. --max spec_bytes=64M (repeatable); limits: "
                             + ", ".join(NAMES))
+    group.add_argument("--no-cache", dest="cache", action="store_false",
+                       help="read and build the spec even if the program cache holds it (BPROG_CACHE=0 does it "
+                            "for every command; docs/loading.md)")
     group.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
 
 

@@ -60,6 +60,11 @@ class FilePolicy:
     root: Path | None = None
     allow: tuple[Path, ...] = ()
     limits: Limits = field(default=DEFAULT_LIMITS)
+    reads: "ReadLog | None" = field(default=None, compare=False)  # where the files opened are noted, if anywhere
+
+    def recording(self, log: "ReadLog") -> "FilePolicy":
+        """The same policy, noting in ``log`` every file it opens (what a build read, for the program cache)."""
+        return replace(self, reads=log)
 
     @classmethod
     def make(cls, allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> "FilePolicy":
@@ -130,7 +135,8 @@ class FilePolicy:
         except BaseException:
             os.close(fd)
             raise
-        return _Bounded(os.fdopen(fd, "rb"), size_limit, refuse, limit)
+        noted = None if self.reads is None else self.reads.opened(real, limit, info.st_size)
+        return _Bounded(os.fdopen(fd, "rb"), size_limit, refuse, limit, noted)
 
     def read_bytes(self, path: str | os.PathLike[str], limit: str, what: str = "file",
                    source: str | None = None, line: int | None = None) -> bytes:
@@ -160,8 +166,9 @@ class FilePolicy:
 class _Bounded:
     """A binary file that refuses to read past its size limit (a file may grow after it is checked)."""
 
-    def __init__(self, handle: BinaryIO, limit: int, refuse, name: str) -> None:
+    def __init__(self, handle: BinaryIO, limit: int, refuse, name: str, noted: "FileRead | None" = None) -> None:
         self._handle, self._left, self._refuse, self._name, self.limit = handle, limit, refuse, name, limit
+        self._noted = noted
 
     def read(self, size: int = -1) -> bytes:
         want = self._left + 1 if size is None or size < 0 else min(size, self._left + 1)
@@ -172,6 +179,8 @@ class _Bounded:
         return self._take(self._handle.readline(want))
 
     def _take(self, data: bytes) -> bytes:
+        if self._noted is not None:
+            self._noted.add(data)
         self._left -= len(data)
         if self._left < 0:
             raise self._refuse(over("bytes read (the file grew while it was read)", None, self._name, self.limit))
@@ -181,6 +190,8 @@ class _Bounded:
         return True
 
     def close(self) -> None:
+        if self._noted is not None and not self._handle.closed:
+            self._noted.finish(self._handle.read(1) == b"")  # complete only if nothing was left unread
         self._handle.close()
 
     @property
@@ -192,6 +203,41 @@ class _Bounded:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class FileRead:
+    """One file a build opened: its real path, the limit it was read under, and the digest of what was read."""
+
+    def __init__(self, path: str, limit: str, size: int) -> None:
+        self.path, self.limit, self.size = path, limit, size
+        self._hash = hashlib.sha256()
+        self.read = 0
+        self.complete = False
+        self.digest: str | None = None
+
+    def add(self, data: bytes) -> None:
+        self._hash.update(data)
+        self.read += len(data)
+
+    def finish(self, at_end: bool) -> None:
+        self.complete = at_end and self.read == self.size
+        self.digest = self._hash.hexdigest()
+
+
+class ReadLog:
+    """The files opened through a recording :class:`FilePolicy`, in order (see :meth:`FilePolicy.recording`)."""
+
+    def __init__(self) -> None:
+        self.files: list[FileRead] = []
+
+    def opened(self, path: str, limit: str, size: int) -> FileRead:
+        read = FileRead(path, limit, size)
+        self.files.append(read)
+        return read
+
+    def complete(self) -> bool:
+        """Whether every file opened was read whole and closed (only then do the digests stand for the files)."""
+        return all(f.complete and f.digest is not None for f in self.files)
 
 
 def _kind(mode: int) -> str:
@@ -325,6 +371,11 @@ def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+def bytes_digest(data: bytes) -> str:
+    """The SHA-256 digest of ``data``, in hex (how the program cache names the files a spec read)."""
+    return hashlib.sha256(data).hexdigest()
 
 
 def text_digest(text: str) -> str:

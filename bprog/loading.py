@@ -18,19 +18,21 @@ from .spec import BASIC, Assembly, load_file
 
 def load_any(path: str | Path, files: FilePolicy | None = None,
              referrer: tuple[str, int | None] | None = None, memory: int | str | None = None,
-             assembly: Assembly = BASIC) -> Program:
+             assembly: Assembly = BASIC, cache: bool = True) -> Program:
     """The program in ``path`` (a spec or a network file), read through ``files`` (default: no folder allowed
     besides the spec's own, default limits). ``referrer``: the (file, line) of a spec naming this file.
-    ``memory`` is its questions' budget (see :mod:`bprog.engine.budget`)."""
-    program = _load_by_suffix(Path(path), files or FilePolicy(), referrer, assembly)
+    ``memory`` is its questions' budget (see :mod:`bprog.engine.budget`). A spec the user named is taken
+    from the program cache (:mod:`bprog.cache`) unless ``cache`` is False."""
+    program = _load_by_suffix(Path(path), files or FilePolicy(), referrer, assembly, cache)
     return program if memory is None else with_memory(program, memory)
 
 
 def _load_by_suffix(path: Path, files: FilePolicy, referrer: tuple[str, int | None] | None,
-                    assembly: Assembly) -> Program:
+                    assembly: Assembly, cache: bool) -> Program:
     suffix = path.suffix.lower()
     if suffix in ("", ".yaml", ".yml"):
-        return load_file(path, files, assembly, referrer=referrer)
+        return load_file(path, files, assembly, referrer=referrer,
+                         cache=assembly.cache(cache) if referrer is None else None)
     loader = assembly.loaders.get(suffix)
     if loader is None:
         valid = ", ".join([".yaml", ".yml"] + sorted(assembly.loaders))

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Iterable, Mapping
 
 
+from .cache import ProgramCache
 from .errors import BprogError, LimitError, QuestionError, SpecError, excerpt, shown, shown_name
 from .files import FilePolicy, text_digest
 from .forms import BuildContext, Form, FormRegistry, Scope, basic_registry
@@ -39,6 +40,17 @@ class Assembly:
     sections: Mapping[str, Callable[..., Program]] = field(default_factory=dict)  # (program, raw, reader, line)
     compose: Callable[["SpecReader"], Program] | None = None
     loaders: Mapping[str, Callable[..., Program]] = field(default_factory=dict)  # suffix -> (path, files=, referrer=)
+    cacheable: tuple[type, ...] = ()  # the frozen dataclasses a cached program may hold (bprog.cache.codec)
+
+    def describe(self) -> str:
+        """What this assembly builds, as the program cache's key sees it."""
+        classes = sorted(f"{c.__module__}.{c.__qualname__}" for c in self.cacheable)
+        return (f"kinds {' '.join(self.registry.kinds())}; sections {' '.join(sorted(self.sections))}; "
+                f"compose {self.compose is not None}; classes {' '.join(classes)}")
+
+    def cache(self, use: bool) -> "ProgramCache | None":
+        """The program cache the environment sets (``BPROG_CACHE_DIR``, ``BPROG_CACHE=0``), if ``use``."""
+        return ProgramCache.from_environment(self.cacheable) if use else None
 
 
 BASIC = Assembly(basic_registry())  # this floor's own: the basic form kinds, no layers
@@ -377,28 +389,37 @@ def read_spec(text: str, source: str = "<string>", directory: Path | None = None
 
 def load(path: str | Path, assembly: Assembly = BASIC, *,
          allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None,
-         memory: int | str | None = None) -> Program:
+         memory: int | str | None = None, cache: bool = True) -> Program:
     """Load a spec file into a :class:`Program`.
 
     The files the spec names (``data:``, ``spec:``, compose parts) must be in
     the spec's folder or below, or in one of ``allow_paths``; ``limits``
     (a :class:`~bprog.limits.Limits`) bounds what is read. See docs/security.md.
     ``memory`` is its questions' budget (``"512M"``, ``"2G"``, bytes; see bprog.engine.budget).
+    ``cache`` False reads and builds it even if the program cache (:mod:`bprog.cache`) holds it.
     """
-    program = load_file(path, FilePolicy.make(allow_paths, limits), assembly)
+    program = load_file(path, FilePolicy.make(allow_paths, limits), assembly, cache=assembly.cache(cache))
     return program if memory is None else with_memory(program, memory)
 
 
 def load_file(path: str | Path, files: FilePolicy, assembly: Assembly = BASIC,
-              shared: dict[str, Any] | None = None, referrer: tuple[str, int | None] | None = None) -> Program:
+              shared: dict[str, Any] | None = None, referrer: tuple[str, int | None] | None = None,
+              cache: ProgramCache | None = None) -> Program:
     """The one way a spec file is read: through the file policy, within its limits.
 
     ``referrer`` is the (file, line) of the spec that names this one, if any:
-    the errors about opening it are located there.
+    the errors about opening it are located there. With a ``cache``, a spec
+    the user named (no referrer) is taken from it when its entry still holds.
     """
     path = Path(path)
     source, line = referrer if referrer is not None else (None, None)
     text = files.read_text(path, "spec_bytes", "spec", source, line)
-    doc = load_yaml(text, str(path), files.limits)
-    program = SpecReader(doc, str(path), path.parent, assembly, shared=shared, files=files).read()
-    return replace(program, origin=text_digest(text))
+
+    def build(policy: FilePolicy) -> Program:
+        doc = load_yaml(text, str(path), policy.limits)
+        program = SpecReader(doc, str(path), path.parent, assembly, shared=shared, files=policy).read()
+        return replace(program, origin=text_digest(text))
+
+    if cache is None or referrer is not None or shared is not None:
+        return build(files)
+    return cache.load(path, text, files, assembly.describe(), build)

@@ -14,6 +14,25 @@ settings.register_profile("bprog", deadline=None, derandomize=True, print_blob=T
 settings.load_profile("bprog")
 
 
+def pytest_configure(config) -> None:
+    """The program cache (bprog.cache) of the whole run, collection included, in a temporary folder: the suite
+    never writes to the user's cache. Subprocesses inherit it; BPROG_CACHE=0 set outside is ignored here."""
+    import os
+    import tempfile
+
+    config._bprog_cache = tempfile.mkdtemp(prefix="bprog-cache-")
+    os.environ["BPROG_CACHE_DIR"] = config._bprog_cache
+    os.environ.pop("BPROG_CACHE", None)
+
+
+def pytest_unconfigure(config) -> None:
+    import shutil
+
+    folder = getattr(config, "_bprog_cache", None)
+    if folder:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def run_cli(capsys, *argv: str, stdin: str = "") -> tuple[int, str, str]:
     """``bprog ARGV`` in this process, with ``stdin`` as its standard input: (status, stdout, stderr)."""
     import io

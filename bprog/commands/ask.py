@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     if len(chosen) > 1:
         raise QuestionError(f"give one of {', '.join(chosen)}, not several")
     memory = parse_memory(args.memory) if args.memory is not None else None  # checked before loading
-    program = load_any(args.spec, args.files, memory=memory)
+    program = load_any(args.spec, args.files, memory=memory, cache=args.cache)
     if args.best:
         return _print_best(best_of(program, args.question), args.json)
     if args.draw is not None:

@@ -13,7 +13,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    program = load_any(args.spec, args.files)
+    program = load_any(args.spec, args.files, cache=args.cache)
     print(f"{args.spec}: program {program.name!r} is valid")
     print(f"  {len(program.variables)} variables: " + _short(", ".join(program.variables)))
     print(f"  {len(program.terms)} terms: " + _short(" ".join(t.scope.text() for t in program.terms)))

@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
     for spec in args.specs:
         for k in args.lag or [None]:
             lag = lag_from_args(args, k)
-            program = load_any(spec, args.files)
+            program = load_any(spec, args.files, cache=args.cache)
             if args.train:
                 program = learn(program, _records(args.train, lag, args.files), args.term)
             name = spec + (f" lag={k}" if k is not None else "")

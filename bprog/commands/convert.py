@@ -20,7 +20,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    program = load_any(args.network, args.files)
+    program = load_any(args.network, args.files, cache=args.cache)
     from ..interop.networks import invalid_names  # after loading: the interop layer is needed anyway
 
     bad = invalid_names(program)

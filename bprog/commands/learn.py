@@ -56,7 +56,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    program = load_any(args.spec, args.files)
+    program = load_any(args.spec, args.files, cache=args.cache)
     session = learning(program, args.term)
     lag = lag_from_args(args, args.lag)
     if lag is not None:

@@ -14,7 +14,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    m = BayesianMap.of(load_any(args.spec, args.files))
+    m = BayesianMap.of(load_any(args.spec, args.files, cache=args.cache))
     roles = m.roles
     print(f"{args.spec}: map {m.name!r}")
     for key in ("perception", "location", "next", "action"):

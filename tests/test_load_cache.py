@@ -1,0 +1,302 @@
+"""The program cache (bprog.cache): a cached load is the program a fresh build gives, and never a stale one.
+
+Every test of the suite already loads through a cache in a temporary folder
+(conftest's ``_program_cache``); these tests each use a folder of their own,
+so what they count is what they did.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import bprog
+from bprog import spec as spec_module
+from bprog.api import CACHEABLE
+from bprog.cache import SUFFIX, ProgramCache, default_folder, prune
+from bprog.cache.codec import BadEntry, Codec, Uncacheable
+from bprog.cache.entry import Entry, pack, unpack
+from bprog.forms import Table
+from bprog.variables import Variable
+
+from conftest import ROOT, SPECS, run_cli
+
+# every spec of specs/ that loads alone (behaviours are koala's files; deaf.yaml is an example of an error;
+# superposition.yaml needs the maps koala learns)
+LOADABLE = sorted(str(p.relative_to(ROOT)) for p in SPECS.rglob("*.yaml")
+                  if "behaviours" not in p.parts and p.name not in ("deaf.yaml", "superposition.yaml"))
+
+
+@pytest.fixture
+def folder(tmp_path, monkeypatch) -> Path:
+    """A cache folder of this test's own."""
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("BPROG_CACHE_DIR", str(cache))
+    return cache
+
+
+@pytest.fixture
+def no_build(monkeypatch):
+    """Make reading a spec document fail: a load that succeeds then came from the cache."""
+
+    def refuse(self):
+        raise AssertionError(f"{self.source} was read and built, not taken from the cache")
+
+    def set_on() -> None:
+        monkeypatch.setattr(spec_module.SpecReader, "read", refuse)
+
+    return set_on
+
+
+def entries(folder: Path) -> list[Path]:
+    return sorted(folder.glob(f"*{SUFFIX}")) if folder.exists() else []
+
+
+# -- the same program --------------------------------------------------------
+def same(a, b, where: str = "program") -> None:
+    """``a`` and ``b`` hold the same values all the way down (arrays by dtype, shape and every entry)."""
+    if isinstance(a, np.ndarray):
+        assert isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape, where
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), where
+    elif isinstance(a, Variable) or isinstance(a, bprog.Program) or (dataclasses.is_dataclass(a)
+                                                                      and not isinstance(a, type)):
+        assert type(a) is type(b), f"{where}: {type(a).__name__} vs {type(b).__name__}"
+        for f in dataclasses.fields(a):
+            if f.name not in ("_compiled", "_index"):
+                same(getattr(a, f.name), getattr(b, f.name), f"{where}.{f.name}")
+    elif isinstance(a, dict):
+        assert type(a) is type(b) and list(a) == list(b), where
+        for key in a:
+            same(a[key], b[key], f"{where}[{key!r}]")
+    elif isinstance(a, (list, tuple)):
+        assert type(a) is type(b) and len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            same(x, y, f"{where}[{i}]")
+    else:
+        assert type(a) is type(b) and (a == b or (a != a and b != b)), f"{where}: {a!r} vs {b!r}"
+
+
+def same_answers(fresh, cached) -> None:
+    """Every term's log table (where it has one) is the same, and so is a question on the whole program."""
+    for i, (x, y) in enumerate(zip(fresh.terms, cached.terms)):
+        try:
+            table = x.log_table
+        except bprog.NotLearnedError:
+            with pytest.raises(bprog.NotLearnedError):
+                y.log_table
+            continue
+        np.testing.assert_array_equal(table, y.log_table, err_msg=f"term {i}")
+
+
+@pytest.mark.parametrize("path", LOADABLE)
+def test_a_cached_program_is_the_program_built_afresh(path, folder, no_build):
+    fresh = bprog.load(ROOT / path, cache=False)
+    assert entries(folder) == []  # cache=False neither reads nor writes
+    first = bprog.load(ROOT / path)
+    assert len(entries(folder)) == 1
+    no_build()
+    cached = bprog.load(ROOT / path)
+    for loaded in (first, cached):
+        same(fresh, loaded)
+        same_answers(fresh, loaded)
+    assert cached.origin == fresh.origin and cached.extras == fresh.extras and cached.source == fresh.source
+
+
+def test_the_koala_maps_answer_the_same_from_the_cache(folder, no_build, learned_koala):
+    """A learned Koala map saved as a spec (learned gaussians with their provenance) answers the same cached."""
+    path = folder.parent / "learned_map.yaml"
+    learned_koala["plain"].save(path)
+    fresh = bprog.load(path, cache=False)
+    bprog.load(path)
+    no_build()
+    cached = bprog.load(path)
+    same(fresh, cached)
+    evidence = {f"Px{i}": 100 for i in range(16)}
+    question = "P(Dir Prox | " + " ".join(evidence) + ")"
+    np.testing.assert_array_equal(fresh.ask(question, **evidence).probs, cached.ask(question, **evidence).probs)
+
+
+def test_the_oracle_agrees_with_a_cached_program(folder, no_build):
+    from bprog.engine.oracle import enumerate_answer
+
+    path = SPECS / "examples" / "diagnosis.yaml"
+    bprog.load(path)
+    no_build()
+    cached = bprog.load(path)
+    for name, text in cached.questions.items():
+        parsed = cached.parse(text)
+        if any(value is None for _, value in parsed.known):
+            continue
+        answer = cached.ask(text)
+        evidence = {n: cached.variable(n).parse(v) for n, v in parsed.known}
+        expected = enumerate_answer(cached, parsed.search, evidence)
+        np.testing.assert_allclose(answer.probs.ravel(), np.ravel(expected), atol=1e-12, err_msg=name)
+
+
+# -- never stale ---------------------------------------------------------------
+def copy_examples(tmp_path: Path) -> Path:
+    target = tmp_path / "examples"
+    shutil.copytree(SPECS / "examples", target)
+    return target
+
+
+def test_an_edited_spec_is_built_again(tmp_path, folder):
+    path = copy_examples(tmp_path) / "sprinkler.yaml"
+    assert bprog.load(path).ask("P(Cloudy)").probs.tolist() == [0.5, 0.5]
+    path.write_text(path.read_text().replace("P(Cloudy): {table: [0.5, 0.5]}", "P(Cloudy): {table: [0.3, 0.7]}"))
+    after = bprog.load(path)
+    assert after.ask("P(Cloudy)").probs.tolist() == [0.3, 0.7]
+    same(bprog.load(path, cache=False), after)
+    assert len(entries(folder)) == 2  # a new key; the old entry stays until it is pruned
+
+
+def test_an_edited_data_file_is_learned_again(tmp_path, folder, no_build):
+    examples = copy_examples(tmp_path)
+    spec, data = examples / "robot.yaml", examples / "data" / "sensor.csv"
+    before = bprog.load(spec)
+    lines = data.read_text().splitlines()
+    header, first = lines[0], lines[1].split(",")
+    first[2] = str(int(first[2]) + 400)  # one Px0 reading moved: the learned mean of its cell moves
+    data.write_text("\n".join([header, ",".join(first), *lines[2:]]) + "\n")
+    after = bprog.load(spec)
+    same(bprog.load(spec, cache=False), after)
+    term = next(i for i, t in enumerate(before.terms) if t.scope.left[0].name == "Px0")
+    assert not np.array_equal(before.terms[term].mean, after.terms[term].mean)
+    no_build()
+    same(after, bprog.load(spec))  # and the new program is the one cached now
+
+
+def test_an_edited_sub_spec_is_asked_again(tmp_path, folder, write_spec):
+    write_spec("variables: {A: [a, b]}\ndecomposition: [P(A)]\nforms: {P(A): {table: [0.3, 0.7]}}\n", "other.yaml")
+    main = write_spec("variables: {B: [a, b]}\ndecomposition: [P(B)]\n"
+                      "forms: {P(B): {question: {spec: other.yaml, ask: P(A), rename: {A: B}}}}\n", "main.yaml")
+    assert bprog.load(main).ask("P(B)").probs.tolist() == pytest.approx([0.3, 0.7])
+    write_spec("variables: {A: [a, b]}\ndecomposition: [P(A)]\nforms: {P(A): {table: [0.6, 0.4]}}\n", "other.yaml")
+    assert bprog.load(main).ask("P(B)").probs.tolist() == pytest.approx([0.6, 0.4])
+
+
+def test_a_file_the_policy_now_refuses_is_refused_on_a_cached_load(tmp_path, folder):
+    """Loaded once with --allow-path, the cached program is not given to a load without it."""
+    (tmp_path / "shared").mkdir()
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "shared" / "other.yaml").write_text(
+        "variables: {A: [a, b]}\ndecomposition: [P(A)]\nforms: {P(A): {table: [0.3, 0.7]}}\n")
+    spec = tmp_path / "mine" / "main.yaml"
+    spec.write_text("variables: {B: [a, b]}\ndecomposition: [P(B)]\n"
+                    "forms: {P(B): {question: {spec: ../shared/other.yaml, ask: P(A), rename: {A: B}}}}\n")
+    allowed = bprog.load(spec, allow_paths=[tmp_path / "shared"])
+    assert len(entries(folder)) == 1
+    with pytest.raises(bprog.FileError, match=r"main\.yaml:3: .*outside the spec's folder"):
+        bprog.load(spec)
+    same(allowed, bprog.load(spec, allow_paths=[tmp_path / "shared"]))
+
+
+def test_a_smaller_limit_is_applied_on_a_cached_load(tmp_path, folder):
+    spec = copy_examples(tmp_path) / "robot.yaml"
+    bprog.load(spec)
+    small = dataclasses.replace(bprog.DEFAULT_LIMITS, data_bytes=100)
+    with pytest.raises(bprog.BprogError, match=r"robot\.yaml:\d+: .*data_bytes = 100"):
+        bprog.load(spec, limits=small)
+
+
+# -- never corrupt -------------------------------------------------------------
+@pytest.mark.parametrize("damage", ["truncate", "flip", "empty", "garbage"])
+def test_a_damaged_entry_is_rebuilt(damage, folder):
+    path = SPECS / "examples" / "sensors.yaml"
+    fresh = bprog.load(path, cache=False)
+    bprog.load(path)
+    [entry] = entries(folder)
+    data = entry.read_bytes()
+    damaged = {"truncate": data[: len(data) // 2], "flip": data[:-9] + bytes([data[-9] ^ 1]) + data[-8:],
+               "empty": b"", "garbage": os.urandom(len(data))}[damage]
+    entry.write_bytes(damaged)
+    same(fresh, bprog.load(path))
+    assert entry.read_bytes() == data  # rebuilt and stored again
+
+
+def test_an_entry_that_names_another_class_is_not_trusted(folder):
+    """A well-formed entry (its digest right) asking for a class the codec does not write is refused."""
+    path = SPECS / "examples" / "sensors.yaml"
+    fresh = bprog.load(path, cache=False)
+    bprog.load(path)
+    [file] = entries(folder)
+    key = file.name[: -len(SUFFIX)]
+    entry = unpack(file.read_bytes(), key)
+    tree = dict(entry.tree)
+    tree["terms"] = [{"c": "os.system", "f": {"command": "true"}}] + list(tree["terms"][1:])
+    file.write_bytes(pack(Entry(key, entry.files, tree, entry.arrays)))
+    with pytest.raises(BadEntry, match="not one the codec writes"):
+        Codec(CACHEABLE).decode(tree, entry.arrays)
+    same(fresh, bprog.load(path))
+
+
+def test_unpack_checks_the_key_and_the_arrays():
+    arrays = [np.arange(6.0).reshape(2, 3), np.array(["a", "bc"]), np.zeros((0, 2), dtype=np.intp)]
+    data = pack(Entry("k", (), {"x": 1}, arrays))
+    out = unpack(data, "k")
+    for a, b in zip(arrays, out.arrays):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+    with pytest.raises(BadEntry):
+        unpack(data, "another key")
+    with pytest.raises(BadEntry):
+        unpack(data[:-1], "k")
+
+
+def test_what_the_codec_cannot_write_is_not_cached(folder):
+    program = bprog.load(SPECS / "examples" / "sprinkler.yaml", cache=False)
+    odd = program.replace_terms({0: Table(program.terms[0].scope, program.terms[0].probs.astype(object))})
+    with pytest.raises(Uncacheable, match="object"):
+        Codec(CACHEABLE).encode(odd)
+
+
+# -- where, when, how much -------------------------------------------------------
+def test_the_cache_folder_follows_the_environment(tmp_path):
+    assert default_folder({"BPROG_CACHE_DIR": "/x/y", "XDG_CACHE_HOME": "/z"}) == Path("/x/y")
+    assert default_folder({"XDG_CACHE_HOME": "/z"}) == Path("/z/bprog")
+    assert ProgramCache.from_environment(environ={"BPROG_CACHE": "0"}) is None
+    assert ProgramCache.from_environment(environ={"BPROG_CACHE_DIR": str(tmp_path)}).folder == tmp_path
+
+
+def test_bprog_cache_0_turns_it_off(folder, monkeypatch):
+    monkeypatch.setenv("BPROG_CACHE", "0")
+    bprog.load(SPECS / "examples" / "dice.yaml")
+    assert entries(folder) == []
+
+
+def test_the_cli_uses_the_cache_unless_told_not_to(folder, capsys, no_build):
+    spec = str(SPECS / "examples" / "sprinkler.yaml")
+    status, uncached, _ = run_cli(capsys, "ask", spec, "P(Rain | Wet=wet)", "--no-cache")
+    assert status == 0 and entries(folder) == []
+    assert run_cli(capsys, "ask", spec, "P(Rain | Wet=wet)")[0] == 0
+    assert len(entries(folder)) == 1
+    no_build()
+    status, cached, _ = run_cli(capsys, "ask", spec, "P(Rain | Wet=wet)")
+    assert status == 0 and cached == uncached
+
+
+def test_prune_removes_old_entries_then_the_least_recently_used(tmp_path):
+    now = time.time()
+    for i, age_days in enumerate([40, 3, 2, 1]):
+        path = tmp_path / f"{i}{SUFFIX}"
+        path.write_bytes(b"x" * 100)
+        os.utime(path, (now - age_days * 86400, now - age_days * 86400))
+    (tmp_path / ".dead.tmp").write_bytes(b"x")
+    os.utime(tmp_path / ".dead.tmp", (now - 7200, now - 7200))
+    removed = prune(tmp_path, max_bytes=250, max_age=30 * 86400, now=now)
+    assert sorted(p.name for p in removed) == [".dead.tmp", f"0{SUFFIX}", f"1{SUFFIX}"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"2{SUFFIX}", f"3{SUFFIX}"]
+
+
+def test_a_hit_refreshes_the_entry_so_it_is_pruned_last(folder):
+    path = SPECS / "examples" / "dice.yaml"
+    bprog.load(path)
+    [entry] = entries(folder)
+    os.utime(entry, (0, 0))
+    bprog.load(path)
+    assert entry.stat().st_mtime > time.time() - 3600
