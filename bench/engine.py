@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -25,6 +24,7 @@ sys.path.insert(0, str(ROOT))
 import bprog  # noqa: E402
 from bprog.engine.oracle import enumerate_answer, enumerate_best  # noqa: E402
 from bprog.program import Program  # noqa: E402
+from bench.timing import median_time  # noqa: E402
 
 CASES = [
     ("sprinkler.yaml", ["Rain"], {"Wet": "wet"}),
@@ -34,15 +34,6 @@ CASES = [
     ("prediction.yaml", ["Rot"], {"Dir": 0, "Dir_next": 2, "Prox_next": 1}),
     ("sensors.yaml", ["Pos"], {"S0": 5, "S1": 6, "S2": 4, "S3": 9}),
 ]
-
-
-def median_time(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def bench_case(spec: str, search: list[str], evidence: dict, repeat: int, rows: int) -> dict:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import cProfile
 import io
 import pstats
+import statistics
 import time
 from typing import Any, Callable, Sequence
 
@@ -18,6 +19,16 @@ def timed(fn: Callable[[], Any]) -> tuple[float, Any]:
     start = now()
     out = fn()
     return now() - start, out
+
+
+def median_time(fn: Callable[[], Any], repeat: int) -> float:
+    """The median of ``repeat`` calls, in seconds."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
 
 
 def best_of(fn: Callable[[], Any], repeat: int) -> float:

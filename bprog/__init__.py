@@ -7,14 +7,16 @@ P(Search | Known) exactly::
     prog = bprog.load("specs/examples/sprinkler.yaml")
     prog.ask("P(Rain | Wet=wet)").best()
 
-The public names come from the composition root, :mod:`bprog.api` (which also
-binds ``bprog.learn`` to the learning function, the name of its subpackage too),
-and the network converters from :mod:`bprog.interop`, loaded on first use (they
-need the optional extra ``bprog[interop]``).
+The public names come from the composition root, :mod:`bprog.api`, and the
+network converters from :mod:`bprog.interop` (they need the optional extra
+``bprog[interop]``), each loaded on first use: ``import bprog`` itself
+imports nothing, so a command that needs little (``bprog ask`` on a cached
+spec) loads little. ``bprog.learn`` is the learning function, though a
+subpackage has that name too (see :class:`_Package`).
 """
 
-from .api import *  # noqa: F401,F403  (the composition root; see __all__)
-from .api import learn  # noqa: F401  (the function, not the subpackage bprog.learn)
+import sys
+import types
 
 _INTEROP = ("example_network", "from_pgmpy", "from_pyagrum", "to_pgmpy", "to_pyagrum")
 
@@ -27,9 +29,16 @@ __all__ = [
     "learn", "learning", "BayesianMap", "abstract", "superpose", "read_csv", "score", "LMap", "load_yaml",
     *_INTEROP,
 ]
+_API = frozenset(__all__) - set(_INTEROP) - {"learn"}
 
 
 def __getattr__(name: str):
+    if name in _API:
+        from . import api
+
+        value = getattr(api, name)
+        globals()[name] = value  # found once; later lookups do not come here
+        return value
     if name in _INTEROP or name == "interop":
         import bprog.interop as interop  # not "from . import": that asks this hook for the name again
 
@@ -39,3 +48,32 @@ def __getattr__(name: str):
 
 def __dir__() -> list[str]:
     return sorted(__all__)
+
+
+class _Package(types.ModuleType):
+    """The module ``bprog``, whose ``learn`` is always the learning function.
+
+    When the subpackage ``bprog.learn`` is first imported, the import system
+    sets the attribute ``learn`` of ``bprog`` to it; that assignment is set
+    aside here, so ``bprog.learn(program, data)`` works whichever of the two
+    was loaded first (``from bprog.learn import ...`` still finds the subpackage
+    in ``sys.modules``). Any other assignment (a test's monkeypatch) holds.
+    """
+
+    @property
+    def learn(self):
+        chosen = self.__dict__.get("_learn")
+        if chosen is not None:
+            return chosen
+        from .api import learn
+
+        return learn
+
+    @learn.setter
+    def learn(self, value) -> None:
+        if isinstance(value, types.ModuleType) and value.__name__ == f"{__name__}.learn":
+            return  # the subpackage, recorded by the import system: bprog.learn stays the function
+        self.__dict__["_learn"] = value
+
+
+sys.modules[__name__].__class__ = _Package

@@ -56,20 +56,42 @@ def file_policy(args: argparse.Namespace) -> FilePolicy:
     return FilePolicy.make(args.allow_path, DEFAULT_LIMITS.changed(args.max))
 
 
-def build_parser(found: dict[str, commands.Command]) -> argparse.ArgumentParser:
+class _Version(argparse.Action):
+    """``--version``: looks the installed version up only when asked (the lookup reads package metadata)."""
+
+    def __init__(self, option_strings, dest, **kwargs) -> None:
+        super().__init__(option_strings, dest, nargs=0, help="show the version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(f"bprog {_version()}")
+        parser.exit()
+
+
+def build_parser(found: dict[str, commands.Command], chosen: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command; with ``chosen`` (the command about to run), only that one's arguments are
+    added (the others keep their name and help), so a command's options cost nothing to the others."""
     parser = argparse.ArgumentParser(prog="bprog", description="Declarative Bayesian programming.")
-    parser.add_argument("--version", action="version", version=f"bprog {_version()}")
+    parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, command in found.items():
         p = sub.add_parser(name, help=command.help, description=command.help)
-        command.configure(p)
-        add_file_options(p)
+        if chosen is None or name == chosen:
+            command.configure(p)
+            add_file_options(p)
         p.set_defaults(_run=command.run)
     return parser
 
 
+def chosen_command(argv: Sequence[str], found: dict[str, commands.Command]) -> str | None:
+    """The command ``argv`` runs (its first word that is not an option), if it names one."""
+    first = next((word for word in argv if not word.startswith("-")), None)
+    return first if first in found else None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser(discover())
+    argv = sys.argv[1:] if argv is None else list(argv)
+    found = discover()
+    parser = build_parser(found, chosen_command(argv, found))
     args = parser.parse_args(argv)
     try:
         args.files = file_policy(args)

@@ -23,12 +23,10 @@ leaves the old file as it was and no temporary behind.
 from __future__ import annotations
 
 import errno
-import gzip
 import hashlib
 import os
 from contextlib import contextmanager
 from collections.abc import Iterator
-import tempfile
 import secrets
 import stat
 import zlib
@@ -151,6 +149,8 @@ class FilePolicy:
     def read_inflated(self, path: str | os.PathLike[str], limit: str, what: str = "file",
                       source: str | None = None, line: int | None = None) -> bytes:
         """A gzip-compressed file, inflated as a stream that stops at the limit ``limit``."""
+        import gzip  # only for compressed files
+
         size_limit = getattr(self.limits, limit)
         with self.open(path, limit, what, source, line) as handle:
             try:
@@ -352,6 +352,8 @@ def atomic_writer(path: str | Path, newline: str | None = "") -> Iterator[TextIO
     file system); on leaving the block it is flushed, fsynced and renamed over
     ``path``. If the block raises, the temporary file is removed.
     """
+    import tempfile  # imports shutil, lzma, bz2: only for writers that stream
+
     target = Path(path)
     handle = tempfile.NamedTemporaryFile("w", dir=target.parent, prefix=f".{target.name}.", suffix=".tmp",
                                          delete=False, newline=newline, encoding="utf-8")

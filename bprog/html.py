@@ -9,7 +9,12 @@ Every name and value is escaped, so a label such as ``<b>`` shows as written.
 from __future__ import annotations
 
 from typing import Any, Iterable, Mapping, Sequence
-from xml.sax.saxutils import escape
+from html import escape as _escape  # the standard library's (xml.sax.saxutils pulls in urllib, http, email)
+
+
+def escape(text: str) -> str:
+    """``&``, ``<`` and ``>`` as entities (quotes are left: cells are element text, not attributes)."""
+    return _escape(text, quote=False)
 
 BAR_PX = 160  # the width of a bar of probability 1
 ROWS_SHOWN = 40  # rows of an answer shown at most (the most probable), as the CLI's default --limit

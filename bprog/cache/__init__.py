@@ -2,8 +2,8 @@
 
 An entry's key covers everything the build depends on: the spec's text, its
 path (the files it names are found from there), the file limits, what the
-assembly may build, the cache format and bprog's version and code (the size
-and time of each of its source files). The files the build read (data files,
+assembly may build, the cache format and bprog's code (the path, size and
+time of each of its source files, which also tells one version from another). The files the build read (data files,
 sub-specs, learned CSVs) are noted with their digests in the entry and read
 again on every cached load, through the same :class:`~bprog.files.FilePolicy`:
 a file changed since, or one the policy now refuses (an ``--allow-path``
@@ -155,14 +155,10 @@ def default_folder(environ: Mapping[str, str]) -> Path:
 
 @functools.cache  # once per process: the code that runs is the code imported, whatever happens to the files later
 def code_stamp() -> str:
-    """bprog's version and the name, size and time of each of its source files: an entry built by other code
-    (another release, or an edited checkout) is never used."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        stamp = [version("bprog")]
-    except PackageNotFoundError:
-        stamp = ["(not installed)"]
+    """The path, size and time of each of bprog's source files: an entry built by other code (another release,
+    whose files differ, or an edited checkout) is never used. This stands for bprog's version, and is cheaper
+    to find than the installed version (importlib.metadata takes longer than a cached load)."""
+    stamp = []
     folders = [str(PACKAGE)]
     while folders:
         with os.scandir(folders.pop()) as found:

@@ -5,14 +5,13 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
-
 from ..engine.budget import parse_memory
 from ..errors import QuestionError
-from ..format import columns, render, render_rows
-from ..api import load_any
 from ..scale.commands import add_batch_arguments, ask_batch
 from . import Command
+
+# The engine, the composition root and numpy are imported when a command runs, not when the parser is built:
+# `bprog ask` on a cached spec then loads no more of bprog than answering needs (docs/loading.md).
 
 METHODS = ("exact", "lbp", "gibbs", "importance")
 
@@ -47,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
     if len(chosen) > 1:
         raise QuestionError(f"give one of {', '.join(chosen)}, not several")
     memory = parse_memory(args.memory) if args.memory is not None else None  # checked before loading
+    from ..api import load_any
+
     program = load_any(args.spec, args.files, memory=memory, cache=args.cache)
     if args.best:
         return _print_best(best_of(program, args.question), args.json)
@@ -56,6 +57,10 @@ def run(args: argparse.Namespace) -> int:
         question, _ = bound_question(program, args.question, "--explain", need_values=False)
         print(f"{question.text}\n{question.explain()}")
         return 0
+    import numpy as np
+
+    from ..format import render
+
     rng = np.random.default_rng(args.seed) if args.method in ("gibbs", "importance") else None
     answer = program.ask(args.question, method=args.method, samples=args.samples, rng=rng)
     if args.json:
@@ -66,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _print_best(best, as_json: bool) -> int:
+    from ..format import render_rows
+
     if as_json:
         print(json.dumps(best.to_json()))
     else:
@@ -76,6 +83,10 @@ def _print_best(best, as_json: bool) -> int:
 
 def _print_draws(program, args: argparse.Namespace) -> int:
     """``--draw N``: exact joint draws (forward filtering, backward sampling), the same for the same seed."""
+    import numpy as np
+
+    from ..format import columns
+
     question, evidence = bound_question(program, args.question, "--draw")
     drawn = question.sample(args.draw, np.random.default_rng(args.seed), **evidence)
     names = [v.name for v in question.search]

@@ -5,12 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..data import read_csv
+from typing import TYPE_CHECKING
+
 from ..files import FilePolicy
-from ..learn import Comparison, Lag, learn, score
-from ..api import load_any
 from . import Command
 from .learn import add_lag_arguments, lag_from_args
+
+if TYPE_CHECKING:
+    from ..learn import Lag
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -26,6 +28,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..api import Comparison, learn, load_any, score  # when the command runs, not when the parser is built
+
     scores = []
     for spec in args.specs:
         for k in args.lag or [None]:
@@ -41,6 +45,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _records(path: str, lag: Lag | None, files: FilePolicy):
+    from ..data import read_csv
+
     data = read_csv(path, files=files)
     return lag.apply(data) if lag is not None else data
 

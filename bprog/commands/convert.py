@@ -8,8 +8,6 @@ from pathlib import Path
 
 from ..errors import BprogError
 from ..files import atomic_write
-from ..api import load_any
-from ..writing import dump_spec
 from . import Command
 
 
@@ -20,6 +18,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..api import load_any  # when the command runs, not when the parser is built
+    from ..writing import dump_spec
+
     program = load_any(args.network, args.files, cache=args.cache)
     from ..interop.networks import invalid_names  # after loading: the interop layer is needed anyway
 

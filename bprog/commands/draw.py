@@ -5,10 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..drawing import program_picture
 from ..errors import BprogError
 from ..files import atomic_write
-from ..api import load_any
 from ..plot import require_matplotlib
 from . import Command
 
@@ -31,6 +29,9 @@ def run(args: argparse.Namespace) -> int:
         raise BprogError(f"{args.out}: no such folder {str(out.parent)!r}")
     if suffix == ".png":
         require_matplotlib("bprog draw FILE.png")
+    from ..api import load_any  # when the command runs, not when the parser is built
+    from ..drawing import program_picture
+
     program = load_any(args.spec)
     picture = program_picture(program, suffix)
     atomic_write(out, picture)

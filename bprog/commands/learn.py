@@ -7,14 +7,15 @@ from functools import partial
 import sys
 from typing import Sequence
 
-from ..data import iter_csv, read_csv
+from typing import TYPE_CHECKING
+
 from ..errors import DataError
 from ..files import FilePolicy, atomic_write
-from ..learn import Lag, Learning, learning
-from ..api import load_any
-from ..scale.commands import add_parallel_arguments, learn_data
-from ..writing import dump_spec
+from ..scale.commands import add_parallel_arguments
 from . import Command
+
+if TYPE_CHECKING:
+    from ..learn import Lag, Learning
 
 
 def add_lag_arguments(parser: argparse.ArgumentParser, many: bool = False) -> None:
@@ -36,6 +37,8 @@ def lag_from_args(args: argparse.Namespace, lag: int | None) -> Lag | None:
         return None
     if not args.state:
         raise DataError("--lag needs --state (the columns observed at t and t+K)")
+    from ..learn import Lag  # when the command runs, not when the parser is built
+
     return Lag(tuple(args.state), tuple(args.action), lag, args.suffix, args.segment, args.include_end)
 
 
@@ -56,6 +59,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..api import learning, load_any  # when the command runs, not when the parser is built
+    from ..scale.commands import learn_data
+    from ..writing import dump_spec
+
     program = load_any(args.spec, args.files, cache=args.cache)
     session = learning(program, args.term)
     lag = lag_from_args(args, args.lag)
@@ -78,6 +85,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _learn_file(session: Learning, path: str, lag: Lag | None, files: FilePolicy,
                 rename: dict[str, str] | None = None) -> Learning:
+    from ..data import iter_csv, read_csv
+
     if lag is not None:
         return session.update(lag.apply(read_csv(path, _series_columns(lag), files=files, rename=rename)))
     if any(term.learner.config.lag is not None for term in session.terms):  # pairs must not be cut at chunks

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from ..api import load_any
-from ..maps import BayesianMap
 from . import Command
 
 
@@ -14,6 +12,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..api import BayesianMap, load_any  # when the command runs, not when the parser is built
+
     m = BayesianMap.of(load_any(args.spec, args.files, cache=args.cache))
     roles = m.roles
     print(f"{args.spec}: map {m.name!r}")

@@ -5,14 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
-
-from ..repl import DEFAULT_LIMIT, DEFAULT_SEED, Options, ReplError, Session, Streams, default_table, start
 from ..engine.budget import parse_memory
 from . import Command
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from ..repl import DEFAULT_LIMIT, DEFAULT_SEED  # the REPL is imported only when its command is built
+
     parser.add_argument("specs", nargs="*", metavar="SPEC", help="spec files to load; the first is current")
     parser.add_argument("--json", action="store_true", help="print each answer as one JSON object (as ask --json)")
     parser.add_argument("--limit", type=int, default=DEFAULT_LIMIT,
@@ -26,6 +25,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..repl import Options, ReplError, Session, Streams, default_table, start
+
     if args.limit < 1:
         raise ReplError(f"--limit must be at least 1, got {args.limit}")
     options = Options(json=args.json, limit=args.limit, echo=args.echo)

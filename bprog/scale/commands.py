@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from ..engine.budget import parse_memory
 from ..errors import BprogError
-from ..learn import Lag, Learning
-from ..api import load_any
-from .batch import answer_file, batch_task
-from .executors import add_executor_arguments, executor_from_args
-from .learn import FileReader, expand_data, learn_files
+from .options import add_executor_arguments
+
+if TYPE_CHECKING:
+    from ..learn import Lag, Learning
+    from .learn import FileReader
 
 
 def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,6 +36,10 @@ def ask_batch(args: argparse.Namespace) -> int | None:
         raise BprogError("--batch answers exactly, one row of probabilities per evidence row: "
                          "it takes no --best, --method or --json")
     memory = parse_memory(args.memory) if args.memory is not None else None
+    from ..api import load_any  # when the command runs, not when the parser is built
+    from .batch import answer_file, batch_task
+    from .executors import executor_from_args
+
     program = load_any(args.spec, memory=memory)
     task = batch_task(program, args.spec, args.question, memory, args.keep_columns)
     with executor_from_args(args) as where:
@@ -51,6 +56,9 @@ def add_parallel_arguments(parser: argparse.ArgumentParser) -> None:
 def learn_data(session: Learning, args: argparse.Namespace, lag: Lag | None, read: FileReader) -> Learning:
     """``session`` after every ``--data`` file (a glob stands for its matches, sorted): serially in this process
     with ``--workers 1`` (or one file and no executor asked for), else on local workers or the cluster."""
+    from .executors import executor_from_args
+    from .learn import expand_data, learn_files
+
     files = expand_data(args.data)
     if args.scheduler is None and (args.workers == 1 or (args.workers is None and len(files) == 1)):
         for path in files:

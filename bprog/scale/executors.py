@@ -28,7 +28,7 @@ from typing import Any, Callable
 
 from ..errors import BprogError
 
-CLUSTER_EXTRA = "bprog[cluster]"
+from .options import CLUSTER_EXTRA, add_executor_arguments  # noqa: F401  (here too, as before)
 
 
 class ClusterError(BprogError):
@@ -155,15 +155,6 @@ def executor(workers: int | None = None, scheduler: str | None = None) -> Execut
     if count < 1:
         raise BprogError(f"--workers must be at least 1, got {count}")
     return SerialExecutor() if count == 1 else LocalExecutor(count)
-
-
-def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--workers N | --scheduler ADDRESS`` (mutually exclusive)."""
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="local worker processes (default: the CPU count; 1 runs serially)")
-    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                       help=f"run on a dask.distributed cluster, e.g. tcp://HOST:8786 (needs {CLUSTER_EXTRA})")
 
 
 def executor_from_args(args: argparse.Namespace) -> Executor:
