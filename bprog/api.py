@@ -10,27 +10,18 @@ names (``bprog.load``, ``bprog.Program``, ...) are these, resolved on first use.
 
 from __future__ import annotations
 
+import importlib
 import os
 from pathlib import Path
 from typing import Any, Iterable
 
-from .data import Data, as_data, iter_csv, read_csv
 from .distribution import ConditionalTable, Distribution
 from .errors import (BprogError, DataError, EvidenceError, FileError, ImpossibleEvidence, LimitError, QuestionError,
                      SpecError)
 from .files import FilePolicy, atomic_write
-from .forms.question import Reference, SubQuestion, SubQuestionCases
 from .forms import Deterministic, Form, FormRegistry, Gaussian, Scope, Table, Uniform, basic_registry
-from .learn import Comparison, Lag, Learning, NotLearnedError, Score, compare, lagged, learn, learning, score
-from .learn.builder import build_learn
-from .learn.config import LearnConfig
-from .learn.forms import LearnedGaussian, LearnedTable, Provenance, Unlearned
 from .limits import DEFAULT_LIMITS, Limits
 from .loading import load_any as _load_any
-from .maps import BayesianMap, abstract, superpose
-from .maps.compose import read_compose
-from .maps.section import read_map_section
-from .maps.subquestion import build_question
 from .program import Program
 from .question import Question
 from .spec import Assembly
@@ -39,15 +30,72 @@ from .spec import read_spec as _read_spec
 from .variables import Variable
 from .yamlsrc import LMap, load_yaml
 
+# Names of the layers above the reading floor, imported on first use (a spec taken from the program cache, as
+# `bprog ask` on a cached spec does, never needs learning, the maps or CSV data): package -> its names here.
+LAZY = {
+    "learn": ("Comparison", "Lag", "Learning", "NotLearnedError", "Score", "compare", "lagged", "learn", "learning",
+              "score"),
+    "maps": ("BayesianMap", "abstract", "superpose"),
+    "data": ("Data", "as_data", "iter_csv", "read_csv"),
+}
+_LAZY_HOME = {name: package for package, names in LAZY.items() for name in names}
+
+
+def __getattr__(name: str) -> Any:
+    package = _LAZY_HOME.get(name)
+    if package is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    # By name: "from . import learn" would find bprog.learn, the function, not the subpackage.
+    value = getattr(importlib.import_module(f"{__package__}.{package}"), name)
+    globals()[name] = value
+    return value
+
+
 NETWORK_SUFFIXES = (".bif", ".bifxml", ".xmlbif", ".net", ".uai", ".dsl", ".xdsl")
 
 
 def default_registry() -> FormRegistry:
     """A fresh registry of every form kind a spec may use."""
     registry = basic_registry()
-    registry.register("learn", build_learn)
-    registry.register("question", build_question)
+    registry.register("learn", _build_learn)
+    registry.register("question", _build_question)
     return registry
+
+
+# The builders of the higher floors, each imported when a spec first needs it.
+def _build_learn(scope: Scope, params: Any, ctx: Any) -> Form:
+    from .learn.builder import build_learn
+
+    return build_learn(scope, params, ctx)
+
+
+def _build_question(scope: Scope, params: Any, ctx: Any) -> Form:
+    from .maps.subquestion import build_question
+
+    return build_question(scope, params, ctx)
+
+
+def _map_section(program: Program, raw: Any, reader: Any, line: int | None) -> Program:
+    from .maps.section import read_map_section
+
+    return read_map_section(program, raw, reader, line)
+
+
+def _compose(reader: Any) -> Program:
+    from .maps.compose import read_compose
+
+    return read_compose(reader)
+
+
+def cacheable() -> tuple[type, ...]:
+    """What a cached program may hold (bprog.cache): the forms a spec's own terms build, and the values in them."""
+    from .forms.question import Reference, SubQuestion, SubQuestionCases
+    from .learn.config import LearnConfig
+    from .learn.forms import LearnedGaussian, LearnedTable, Provenance, Unlearned
+    from .learn.lagged import Lag
+
+    return (Scope, Table, Uniform, Gaussian, Deterministic, LearnedTable, LearnedGaussian, Unlearned, Provenance,
+            LearnConfig, Lag, SubQuestion, SubQuestionCases, Reference)
 
 
 def _network(path: Path, *, files: FilePolicy, referrer: Any = None) -> Program:
@@ -63,12 +111,8 @@ def _compressed(path: Path, *, files: FilePolicy, referrer: Any = None) -> Progr
     return load_compressed(path, files=files, referrer=referrer)
 
 
-# What a cached program may hold (bprog.cache): the forms a spec's own terms build, and the values inside them.
-CACHEABLE = (Scope, Table, Uniform, Gaussian, Deterministic, LearnedTable, LearnedGaussian, Unlearned, Provenance,
-             LearnConfig, Lag, SubQuestion, SubQuestionCases, Reference)
-
-ASSEMBLY = Assembly(default_registry(), {"map": read_map_section}, read_compose,
-                    {**dict.fromkeys(NETWORK_SUFFIXES, _network), ".gz": _compressed}, CACHEABLE)
+ASSEMBLY = Assembly(default_registry(), {"map": _map_section}, _compose,
+                    {**dict.fromkeys(NETWORK_SUFFIXES, _network), ".gz": _compressed}, cacheable)
 
 
 def load(path: str | Path, *, allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None,

@@ -18,7 +18,6 @@ from .errors import QuestionError
 from .files import atomic_write
 from .forms import Form
 from .question import Question, draw_request
-from .writing import dump_spec, program_to_spec
 from .syntax import QuestionText, parse_question
 from .variables import Variable
 
@@ -143,10 +142,14 @@ class Program:
         return program_html(self)
 
     def to_spec(self) -> dict[str, Any]:
+        from .writing import program_to_spec  # the writer imports PyYAML: only for programs that are written
+
         return program_to_spec(self)
 
     def save(self, path: str | Path, header: str = "") -> None:
         """Write the program as a spec, atomically (a failed write leaves the old file as it was)."""
+        from .writing import dump_spec
+
         atomic_write(path, dump_spec(self, header))
 
 

@@ -40,17 +40,17 @@ class Assembly:
     sections: Mapping[str, Callable[..., Program]] = field(default_factory=dict)  # (program, raw, reader, line)
     compose: Callable[["SpecReader"], Program] | None = None
     loaders: Mapping[str, Callable[..., Program]] = field(default_factory=dict)  # suffix -> (path, files=, referrer=)
-    cacheable: tuple[type, ...] = ()  # the frozen dataclasses a cached program may hold (bprog.cache.codec)
+    cacheable: Callable[[], tuple[type, ...]] = tuple  # the frozen dataclasses a cached program may hold (bprog.cache)
 
     def describe(self) -> str:
         """What this assembly builds, as the program cache's key sees it."""
-        classes = sorted(f"{c.__module__}.{c.__qualname__}" for c in self.cacheable)
+        classes = sorted(f"{c.__module__}.{c.__qualname__}" for c in self.cacheable())
         return (f"kinds {' '.join(self.registry.kinds())}; sections {' '.join(sorted(self.sections))}; "
                 f"compose {self.compose is not None}; classes {' '.join(classes)}")
 
     def cache(self, use: bool) -> "ProgramCache | None":
         """The program cache the environment sets (``BPROG_CACHE_DIR``, ``BPROG_CACHE=0``), if ``use``."""
-        return ProgramCache.from_environment(self.cacheable) if use else None
+        return ProgramCache.from_environment(self.cacheable()) if use else None
 
 
 BASIC = Assembly(basic_registry())  # this floor's own: the basic form kinds, no layers

@@ -18,8 +18,6 @@ import math
 import re
 from typing import Any
 
-import yaml
-
 from .errors import LimitError, SpecError, shown
 from .limits import DEFAULT_LIMITS, Limits, over
 
@@ -63,8 +61,6 @@ def line_of(container: Any, key: Any, default: int | None = None) -> int | None:
     return getattr(container, "line", default)
 
 
-# libyaml's parser when PyYAML was built with it (same nodes and marks, several times faster)
-_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 _SPECIAL = {**dict.fromkeys(_NULL), **dict.fromkeys(_TRUE, True), **dict.fromkeys(_FALSE, False)}
@@ -107,8 +103,11 @@ class _Composer:
     """
 
     def __init__(self, text: str, source: str, limits: Limits) -> None:
-        self.source, self.limits = source, limits
-        self.loader = _LOADER(text)
+        import yaml  # here, not at the top: a program taken from the cache reads no YAML (docs/loading.md)
+
+        self.source, self.limits, self.yaml = source, limits, yaml
+        # libyaml's parser when PyYAML was built with it (same nodes and marks, several times faster)
+        self.loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)(text)
         self.anchors: dict[str, tuple[Any, int]] = {}  # anchor -> (value, how many values it holds)
         self.count = 0
 
@@ -116,6 +115,7 @@ class _Composer:
         return SpecError(message, self.source, event.start_mark.line + 1 if event.start_mark else None)
 
     def document(self) -> Any:
+        yaml = self.yaml
         try:
             return self._document()
         except yaml.MarkedYAMLError as exc:
@@ -129,6 +129,7 @@ class _Composer:
             self.loader.dispose()
 
     def _document(self) -> Any:
+        yaml = self.yaml
         get = self.loader.get_event
         get()  # the stream's start
         event = get()
@@ -143,6 +144,7 @@ class _Composer:
 
     def _value(self, first: Any) -> Any:
         """The value whose first event is ``first`` (an explicit stack: no recursion, whatever the depth)."""
+        yaml = self.yaml
         get = self.loader.get_event
         stack: list[list[Any]] = []  # frames: [container, start event, count at start, pending key, key line]
         event = first
@@ -190,6 +192,7 @@ class _Composer:
 
     def _open(self, event: Any, stack: list[list[Any]]) -> list[Any]:
         """The frame of a list or mapping that starts at ``event``."""
+        yaml = self.yaml
         self._check_tag(event)
         if len(stack) >= self.limits.yaml_depth:
             raise self.fail(over("nesting of lists and mappings", len(stack) + 1, "yaml_depth",

@@ -308,7 +308,7 @@ def test_a_full_disk_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch)
 def test_an_internal_error_is_one_line_asking_for_a_bug_report(monkeypatch, capsys):
     import bprog.commands.check as check
 
-    monkeypatch.setattr(check, "load_any", lambda *a: {}["boom"])
+    monkeypatch.setattr(check, "load_any", lambda *a, **k: {}["boom"])
     spec = str(ROOT / "specs" / "examples" / "sprinkler.yaml")
     status, out, err = run_cli(capsys, "check", spec)
     assert (status, out) == (70, "")

@@ -18,7 +18,7 @@ import pytest
 
 import bprog
 from bprog import spec as spec_module
-from bprog.api import CACHEABLE
+from bprog.api import cacheable
 from bprog.cache import SUFFIX, ProgramCache, default_folder, prune
 from bprog.cache.codec import BadEntry, Codec, Uncacheable
 from bprog.cache.entry import Entry, pack, unpack
@@ -232,7 +232,7 @@ def test_an_entry_that_names_another_class_is_not_trusted(folder):
     tree["terms"] = [{"c": "os.system", "f": {"command": "true"}}] + list(tree["terms"][1:])
     file.write_bytes(pack(Entry(key, entry.files, tree, entry.arrays)))
     with pytest.raises(BadEntry, match="not one the codec writes"):
-        Codec(CACHEABLE).decode(tree, entry.arrays)
+        Codec(cacheable()).decode(tree, entry.arrays)
     same(fresh, bprog.load(path))
 
 
@@ -252,7 +252,7 @@ def test_what_the_codec_cannot_write_is_not_cached(folder):
     program = bprog.load(SPECS / "examples" / "sprinkler.yaml", cache=False)
     odd = program.replace_terms({0: Table(program.terms[0].scope, program.terms[0].probs.astype(object))})
     with pytest.raises(Uncacheable, match="object"):
-        Codec(CACHEABLE).encode(odd)
+        Codec(cacheable()).encode(odd)
 
 
 # -- where, when, how much -------------------------------------------------------
@@ -300,3 +300,44 @@ def test_a_hit_refreshes_the_entry_so_it_is_pruned_last(folder):
     os.utime(entry, (0, 0))
     bprog.load(path)
     assert entry.stat().st_mtime > time.time() - 3600
+
+
+# -- what a one-shot command imports ---------------------------------------------
+def run_python(code: str, folder: Path) -> str:
+    import subprocess
+    import sys
+
+    env = {**os.environ, "BPROG_CACHE_DIR": str(folder)}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+ASK_AND_LIST = """
+import sys, bprog.cli
+status = bprog.cli.main(["ask", "specs/examples/sprinkler.yaml", "P(Rain | Wet=wet)"])
+heavy = sorted(m for m in sys.modules if m.split(".")[0] in ("scipy", "networkx", "yaml", "multiprocessing")
+               or m.startswith(("bprog.maps", "bprog.repl", "bprog.scale.executors", "bprog.learn.program")))
+print(status, heavy)
+"""
+
+
+def test_a_plain_ask_on_a_cached_spec_imports_neither_scipy_nor_networkx(folder):
+    """Nor PyYAML, the maps, the REPL, the executors or the learners: the program comes from the cache."""
+    run_python(ASK_AND_LIST, folder)  # builds the entry (the cycle check imports networkx then)
+    out = run_python(ASK_AND_LIST, folder).splitlines()
+    assert out[-1] == "0 []"
+    assert out[0].split() == ["Rain", "P"] and out[1].split()[:2] == ["no", "0.292"]
+
+
+def test_import_bprog_alone_imports_nothing_of_bprog_and_learn_is_the_function(folder):
+    out = run_python(
+        "import sys, bprog\n"
+        "print(sorted(m for m in sys.modules if m.startswith('bprog')))\n"
+        "from bprog.learn import Unlearned  # the subpackage first: bprog.learn must stay the function\n"
+        "import bprog.learn.table\n"
+        "program = bprog.read_spec('variables: {A: [a, b]}\\ndecomposition: [P(A)]\\n'\n"
+        "                          'forms: {P(A): {learn: {form: table, prior: none}}}\\n')\n"
+        "print(callable(bprog.learn), bprog.learn(program, {'A': ['a', 'b', 'b', 'b']}).ask('P(A)').probs.tolist())\n",
+        folder).splitlines()
+    assert out == ["['bprog']", "True [0.25, 0.75]"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..api import load_any
 from . import Command
 
 
@@ -12,8 +13,6 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..api import load_any  # when the command runs, not when the parser is built
-
     program = load_any(args.spec, args.files, cache=args.cache)
     print(f"{args.spec}: program {program.name!r} is valid")
     print(f"  {len(program.variables)} variables: " + _short(", ".join(program.variables)))

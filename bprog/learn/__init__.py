@@ -7,16 +7,48 @@ immutable form); :mod:`.program` learns the terms of a program;
 :mod:`.compare` scores learned programs on held-out data.
 """
 
+# Two modules share their name with a function of theirs: imported now, so bprog.learn.compare and
+# bprog.learn.lagged are the functions whichever module is imported first (as when this file imported all).
 from .compare import Comparison, Score, compare, parameter_count, score
-from .config import LearnConfig
-from .forms import LearnedGaussian, LearnedTable, NotLearnedError, Provenance, Unlearned
-from .gaussian import GaussianLearner, GaussianStats
 from .lagged import Lag, lagged
-from .program import Learning, choose_terms, find_term, learn, learning
-from .table import TableLearner, TableStats
+
+# The other names from their modules, on first use: the program cache reads a learned term's classes
+# (.forms, .config) without loading the learners.
+_HOMES = {
+    "config": ("LearnConfig",),
+    "forms": ("LearnedGaussian", "LearnedTable", "NotLearnedError", "Provenance", "Unlearned"),
+    "gaussian": ("GaussianLearner", "GaussianStats"),
+    "program": ("Learning", "choose_terms", "find_term", "learn", "learning"),
+    "table": ("TableLearner", "TableStats"),
+}
+_HOME = {name: module for module, names in _HOMES.items() for name in names}
+
+
+def __getattr__(name: str):
+    module = _HOME.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    if module == "config":
+        from . import config as found
+    elif module == "forms":
+        from . import forms as found
+    elif module == "gaussian":
+        from . import gaussian as found
+    elif module == "program":
+        from . import program as found
+    else:
+        from . import table as found
+    value = getattr(found, name)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
     "Comparison", "Score", "compare", "parameter_count", "score", "GaussianLearner", "GaussianStats", "Lag", "LearnConfig", "LearnedGaussian", "LearnedTable", "Learning",
     "NotLearnedError", "Provenance", "TableLearner", "TableStats", "Unlearned", "choose_terms", "find_term",
     "lagged", "learn", "learning",
 ]
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
