@@ -341,3 +341,12 @@ def test_import_bprog_alone_imports_nothing_of_bprog_and_learn_is_the_function(f
         "print(callable(bprog.learn), bprog.learn(program, {'A': ['a', 'b', 'b', 'b']}).ask('P(A)').probs.tolist())\n",
         folder).splitlines()
     assert out == ["['bprog']", "True [0.25, 0.75]"]
+
+
+def test_a_fifo_in_place_of_an_entry_is_not_waited_on(folder):
+    path = SPECS / "examples" / "dice.yaml"
+    bprog.load(path)
+    [entry] = entries(folder)
+    entry.unlink()
+    os.mkfifo(entry)
+    same(bprog.load(path, cache=False), bprog.load(path))  # built again, not blocked on the FIFO

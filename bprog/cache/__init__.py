@@ -29,6 +29,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import stat
 import sys
 import time
 from dataclasses import dataclass
@@ -89,10 +90,8 @@ class ProgramCache:
 
     # -- reading -------------------------------------------------------------
     def _read(self, entry_path: Path, key: str, files: FilePolicy, codec: Codec) -> Program | None:
-        try:
-            with open(entry_path, "rb") as handle:
-                data = handle.read(self.max_bytes + 1)
-        except OSError:
+        data = _read_entry(entry_path, self.max_bytes)
+        if data is None:
             return None  # no entry (or none we may read): build
         try:
             entry = unpack(data, key)
@@ -119,6 +118,25 @@ class ProgramCache:
         except (OSError, BprogError):
             return  # a cache that cannot be written is no cache, not an error
         prune(self.folder, self.max_bytes, self.max_age)
+
+
+def _read_entry(path: Path, max_bytes: int) -> bytes | None:
+    """The bytes of an entry's file if it is a regular file (never waiting on a FIFO put in its place)."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError:
+        return None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return None
+        with os.fdopen(fd, "rb") as handle:
+            fd = -1  # closed by the handle
+            return handle.read(max_bytes + 1)
+    except OSError:
+        return None
+    finally:
+        if fd >= 0:
+            os.close(fd)
 
 
 def _unchanged(dep: Dependency, files: FilePolicy) -> bool:
