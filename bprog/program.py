@@ -17,6 +17,8 @@ from .engine.structure import TermShape, shapes_of
 from .errors import QuestionError
 from .files import atomic_write
 from .forms import Form
+from .indexing import Families, template
+from .limits import DEFAULT_LIMITS
 from .question import Question, draw_request
 from .writing import dump_spec, program_to_spec
 from .syntax import QuestionText, parse_question
@@ -31,7 +33,8 @@ class Program:
     distribution as the product of the terms. ``questions`` maps names to
     question texts. ``extras`` keeps sections other layers understand (map roles).
     ``memory`` is the budget of its questions in bytes (None: 2 GiB; see
-    :mod:`bprog.engine.budget`). ``origin`` is set by the reader: the digest
+    :mod:`bprog.engine.budget`). ``constants`` are the named integers question
+    texts may use in indices (``P(X[T-1] | Y[0..T-1])``). ``origin`` is set by the reader: the digest
     of the file's text, so an operator can tell that a program is still
     exactly its file without reading it again through the reader; any new
     program built from this one (learned, replaced terms) has none.
@@ -45,6 +48,8 @@ class Program:
     extras: Mapping[str, Any] = field(default_factory=dict)
     memory: int | None = None
     origin: str | None = None  # the digest of the spec text it was read from, as read (None once changed)
+    constants: Mapping[str, int] = field(default_factory=dict)  # its spec's named integers (``T`` in ``X[T-1]``)
+    notes: tuple[str, ...] = ()  # what its reader did that ``bprog check`` reports (reordered keys, unrolled time)
     _compiled: dict = field(default_factory=dict, repr=False, compare=False)
 
     def variable(self, name: str) -> Variable:
@@ -79,9 +84,16 @@ class Program:
         return self._compiled[key]
 
     def parse(self, text: str) -> QuestionText:
-        """Parse a question text, or a name from ``questions:``."""
+        """Parse a question text, or a name from ``questions:``; indexed names (``X[T-1]``, ``Y[0..4]``) expanded."""
         text = self.questions.get(text.strip(), text)
+        if "[" in text:
+            text = template(text, DEFAULT_LIMITS, allow_values=True).render(self.constants, self._families,
+                                                                            DEFAULT_LIMITS)
         return parse_question(text)
+
+    @cached_property
+    def _families(self) -> Families:
+        return Families(self.variables)
 
     def ask(self, text: str, likelihood: Mapping[str, Any] | None = None, method: str | None = None,
             samples: int | None = None, rng: np.random.Generator | None = None,
@@ -132,7 +144,7 @@ class Program:
                 raise ValueError(f"replacement for {terms[index].scope.text()} has scope {form.scope.text()}")
             terms[index] = form
         fields = dict(name=self.name, variables=self.variables, terms=tuple(terms), questions=self.questions,
-                      source=self.source, extras=self.extras, memory=self.memory)
+                      source=self.source, extras=self.extras, memory=self.memory, constants=self.constants)
         fields.update(changes)
         return Program(**fields)
 

@@ -8,21 +8,24 @@ from __future__ import annotations
 
 import os
 import re
+from contextlib import contextmanager
 from pathlib import Path
 from dataclasses import dataclass, field, replace
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any, Callable, Iterable, Iterator, Mapping
 
 
 from .errors import BprogError, LimitError, QuestionError, SpecError, excerpt, shown, shown_name
 from .files import FilePolicy, text_digest
 from .forms import BuildContext, Form, FormRegistry, Scope, basic_registry
+from .indexing import Families, evaluate, parse_index, read_entry, template
 from .limits import Limits, over
 from .program import Program, unknown_name_message, with_memory
-from .syntax import NAME, expand_term, parse_question, parse_term, repeated
+from .syntax import NAME, parse_question, parse_term, repeated
+from .timeslice import read_time
 from .variables import Variable, _is_number
 from .yamlsrc import LList, LMap, load_yaml
 
-TOP_LEVEL = ("program", "variables", "decomposition", "forms", "questions")
+TOP_LEVEL = ("program", "variables", "decomposition", "forms", "questions", "constants", "time")
 # Sections read by layers built on the engine, as "module:function", imported only when a spec has them:
 # a hook gets (program, raw section, reader, line) and returns the program; ``compose`` reads the whole document.
 VARIABLE_KEYS = ("range", "values", "labels", "like", "circular", "count")
@@ -44,6 +47,27 @@ class Assembly:
 BASIC = Assembly(basic_registry())  # this floor's own: the basic form kinds, no layers
 
 
+@dataclass(frozen=True)
+class Member:
+    """One term of the decomposition, expanded: its scope and line; for a family term its signature and index."""
+
+    scope: Scope
+    line: int
+    signature: tuple | None = None  # what the family's form keys match (None: a plain term)
+    value: int | None = None  # its index in the family
+
+
+@dataclass(frozen=True)
+class FormKey:
+    """What a forms key gives one term: its scope as the key writes it, the index it binds, how specific it is."""
+
+    key: str
+    index: int  # the term's position in the decomposition
+    scope: Scope
+    rank: int  # 2: the term itself, 1: a for-clause, 0: a family key (the more specific wins)
+    binding: Mapping[str, int]
+
+
 class SpecReader:
     """Reads one spec document; ``fail`` raises located errors."""
 
@@ -55,6 +79,7 @@ class SpecReader:
         self.shared = {} if shared is None else shared  # work form builders share within one load
         self.files = (files or FilePolicy()).rooted(directory)  # the files this spec may name
         self.limits: Limits = self.files.limits
+        self.notes: list[str] = []  # what the reader did that ``bprog check`` reports (reordered keys, unrolling)
 
     def context(self, line: int | None) -> BuildContext:
         """What a form builder or an operator needs: where it is, and the files it may read."""
@@ -73,77 +98,122 @@ class SpecReader:
         for key in doc:
             if key not in valid:
                 raise self.fail(f"unknown top-level key {shown_name(key)}; valid: {', '.join(valid)}", doc.line_of(key))
-        for key in ("variables", "decomposition", "forms"):
+        time_raw = doc.get("time")
+        for key in ("forms",) if time_raw is not None else ("variables", "decomposition", "forms"):
             if key not in doc:
                 raise self.fail(f"missing top-level key {key!r}", doc.line)
         name = doc.get("program", Path(self.source).stem)
         if not isinstance(name, str):
             raise self.fail("program: the name must be a string", doc.line_of("program"))
-        variables = self.read_variables(doc["variables"], doc.line_of("variables"))
-        scopes = self.read_decomposition(doc["decomposition"], variables, doc.line_of("decomposition"))
-        terms = self.read_forms(doc["forms"], scopes, variables, doc.line_of("forms"))
-        questions = self.read_questions(doc.get("questions") or {}, variables, doc.line_of("questions"))
-        program = Program(name, variables, terms, questions, self.source)
+        constants = self.read_constants(doc.get("constants", {}), doc.line_of("constants"))
+        variables = self.read_variables(doc.get("variables", {}), doc.line_of("variables"), constants,
+                                        required=time_raw is None)
+        entries = self.decomposition_entries(doc.get("decomposition", []), doc.line_of("decomposition"))
+        time = None if time_raw is None else read_time(self, time_raw, doc.line_of("time"), variables, constants)
+        if time is not None:
+            variables, entries = {**variables, **time.variables}, entries + time.entries
+        members = self.read_decomposition(entries, variables, doc.line_of("decomposition"), constants)
+        if time is not None:
+            self.notes.append(time.note(len(variables), len(members)))
+        terms = self.read_forms(doc["forms"], members, variables, doc.line_of("forms"), constants)
+        questions = self.read_questions(doc.get("questions") or {}, variables, doc.line_of("questions"), constants)
+        program = Program(name, variables, terms, questions, self.source, constants=constants)
         for key, read_section in self.assembly.sections.items():
             if key in doc:
                 program = read_section(program, doc[key], self, doc.line_of(key))
-        return program
+        return replace(program, notes=tuple(self.notes), _compiled={})
+
+    # -- constants -------------------------------------------------------
+    def read_constants(self, raw: Any, line: int) -> dict[str, int]:
+        """``constants: {T: 50, N: T-1}``: named integers, each a whole number or an expression of those above."""
+        if not isinstance(raw, dict):
+            raise self.fail("constants: expected a mapping of names to integers, like {T: 50}", line)
+        out: dict[str, int] = {}
+        for name, value in raw.items():
+            at = raw.line_of(name)
+            if not isinstance(name, str) or not _NAME_RE.match(name):
+                raise self.fail(f"constants: {shown_name(name)} is not a valid name (letters, digits, _)", at)
+            out[name] = self.integer(value, f"constants: {name}", at, out)
+        return out
+
+    def integer(self, value: Any, where: str, at: int, constants: Mapping[str, int]) -> int:
+        """An integer written as a number or as an index expression of the constants (``T-1``)."""
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        if not isinstance(value, str):
+            raise self.fail(f"{where}: {shown(value)} is not an integer; write a whole number, a constant or "
+                            f"an expression like T-1 (constants: {', '.join(constants) or 'none'})", at)
+        with self.located(where, at):
+            return evaluate(parse_index(value, self.limits), constants, value, self.limits)
 
     # -- variables -------------------------------------------------------
-    def read_variables(self, raw: Any, line: int) -> dict[str, Variable]:
-        if not isinstance(raw, dict) or not raw:
-            raise self.fail("variables: expected a mapping of names to domains", line)
-        out: dict[str, Variable] = {}
+    def read_variables(self, raw: Any, line: int, constants: Mapping[str, int] | None = None,
+                       required: bool = True, where: str = "variables", count: int | None = None,
+                       known: Mapping[str, Variable] | None = None) -> dict[str, Variable]:
+        """The variables of ``raw``; ``count``: each one is a family of that many (time variables),
+        and ``known``: the variables already read, which ``like:`` may name."""
+        if not isinstance(raw, dict) or (required and not raw):
+            raise self.fail(f"{where}: expected a mapping of names to domains", line)
+        out: dict[str, Variable] = dict(known or {})
         for name, spec in raw.items():
             at = raw.line_of(name)
             if not isinstance(name, str) or not _NAME_RE.match(name):
-                raise self.fail(f"variables: {shown_name(name)} is not a valid name (letters, digits, _)", at)
-            for var in self.read_variable(name, spec, out, at):
+                raise self.fail(f"{where}: {shown_name(name)} is not a valid name (letters, digits, _)", at)
+            for var in self.read_variable(name, spec, out, at, constants or {}, count, where):
                 if var.name in out:
-                    raise self.fail(f"variables: {var.name} is defined twice", at)
+                    raise self.fail(f"{where}: {var.name} is defined twice", at)
                 out[var.name] = var
-        return out
+        return {name: var for name, var in out.items() if name not in (known or {})}
 
-    def read_variable(self, name: str, spec: Any, known: dict[str, Variable], at: int) -> list[Variable]:
+    def read_variable(self, name: str, spec: Any, known: dict[str, Variable], at: int,
+                      constants: Mapping[str, int], steps: int | None = None,
+                      where: str = "variables") -> list[Variable]:
+        """One entry of ``variables:`` (``steps``: a time variable, one copy a step)."""
         if isinstance(spec, list):
-            return [Variable(name, self.read_values(spec, name, at, labels=None))]
+            values = self.read_values(spec, name, at, labels=None, where=where)
+            return [Variable(name, values)] if steps is None else [Variable(f"{name}{i}", values) for i in range(steps)]
         if not isinstance(spec, dict):
-            raise self.fail(f"variables: {name}: expected a list of values or a mapping with one of "
+            raise self.fail(f"{where}: {name}: expected a list of values or a mapping with one of "
                             "range, values, labels, like", at)
         for key in spec:
             if key not in VARIABLE_KEYS:
-                raise self.fail(f"variables: {name}: unknown key {shown_name(key)}; valid: {', '.join(VARIABLE_KEYS)}",
+                raise self.fail(f"{where}: {name}: unknown key {shown_name(key)}; valid: {', '.join(VARIABLE_KEYS)}",
                                 spec.line_of(key))
         kinds = [k for k in ("range", "values", "labels", "like") if k in spec]
         if len(kinds) != 1:
-            raise self.fail(f"variables: {name}: give exactly one of range, values, labels, like"
+            raise self.fail(f"{where}: {name}: give exactly one of range, values, labels, like"
                             + (f" (got {', '.join(kinds)})" if kinds else ""), at)
         kind = kinds[0]
         line = spec.line_of(kind)
         circular = spec.get("circular", None)
         if circular is not None and not isinstance(circular, bool):
-            raise self.fail(f"variables: {name}: circular must be true or false", spec.line_of("circular"))
+            raise self.fail(f"{where}: {name}: circular must be true or false", spec.line_of("circular"))
         if kind == "range":
-            values = self.read_range(spec["range"], name, line)
+            values = self.read_range(spec["range"], name, line, constants, where)
         elif kind == "like":
             other = spec["like"]
             if other not in known:
-                raise self.fail(f"variables: {name}: like: " + unknown_name_message(str(other), list(known))
+                raise self.fail(f"{where}: {name}: like: " + unknown_name_message(str(other), list(known))
                                 + " (define it above)", line)
             values = known[other].values
             if circular is None:
                 circular = known[other].circular
         else:
-            values = self.read_values(spec[kind], name, line, labels=(kind == "labels"))
+            values = self.read_values(spec[kind], name, line, labels=(kind == "labels"), where=where)
         circular = bool(circular)
         if circular:
-            self.check_circular(name, values, spec.line_of("circular"))
-        count = spec.get("count")
-        if count is None:
+            self.check_circular(name, values, spec.line_of("circular"), where)
+        if steps is not None:
+            if "count" in spec:
+                raise self.fail(f"{where}: {name}: a time variable has one value a step: its count is time: steps",
+                                spec.line_of("count"))
+            return [Variable(f"{name}{i}", values, circular) for i in range(steps)]
+        if "count" not in spec:
             return [Variable(name, values, circular)]
-        if not isinstance(count, int) or isinstance(count, bool) or count < 1:
-            raise self.fail(f"variables: {name}: count must be a positive integer", spec.line_of("count"))
-        self.check_limit("family_count", count, f"variables: {name}: count", spec.line_of("count"))
+        count = self.integer(spec["count"], f"{where}: {name}: count", spec.line_of("count"), constants)
+        if count < 1:
+            raise self.fail(f"{where}: {name}: count must be a positive integer, got {count}", spec.line_of("count"))
+        self.check_limit("family_count", count, f"{where}: {name}: count", spec.line_of("count"))
         return [Variable(f"{name}{i}", values, circular) for i in range(count)]
 
     def check_limit(self, name: str, value: int, what: str, line: int | None) -> None:
@@ -152,20 +222,22 @@ class SpecReader:
         if value > limit:
             raise LimitError(over(what, value, name, limit), self.source, line)
 
-    def read_range(self, raw: Any, name: str, line: int) -> tuple[int, ...]:
-        if (not isinstance(raw, list) or len(raw) != 2
-                or not all(isinstance(x, int) and not isinstance(x, bool) for x in raw)):
-            raise self.fail(f"variables: {name}: range is [low, high] with two integers, got {shown(raw)}", line)
-        lo, hi = raw
+    def read_range(self, raw: Any, name: str, line: int, constants: Mapping[str, int] | None = None,
+                   where: str = "variables") -> tuple[int, ...]:
+        if not isinstance(raw, list) or len(raw) != 2 or not all(isinstance(x, (int, str)) for x in raw) \
+                or any(isinstance(x, bool) for x in raw):
+            raise self.fail(f"{where}: {name}: range is [low, high] with two integers, got {shown(raw)}", line)
+        lo, hi = (self.integer(x, f"{where}: {name}: range", line, constants or {}) for x in raw)
         if hi < lo:
-            raise self.fail(f"variables: {name}: empty range [{lo}, {hi}]", line)
-        self.check_limit("domain_values", hi - lo + 1, f"variables: {name}: values of range [{lo}, {hi}]", line)
+            raise self.fail(f"{where}: {name}: empty range [{lo}, {hi}]", line)
+        self.check_limit("domain_values", hi - lo + 1, f"{where}: {name}: values of range [{lo}, {hi}]", line)
         return tuple(range(lo, hi + 1))
 
-    def read_values(self, raw: Any, name: str, line: int, labels: bool | None) -> tuple[Any, ...]:
+    def read_values(self, raw: Any, name: str, line: int, labels: bool | None,
+                    where: str = "variables") -> tuple[Any, ...]:
         if not isinstance(raw, list) or not raw:
-            raise self.fail(f"variables: {name}: expected a non-empty list of values", line)
-        self.check_limit("domain_values", len(raw), f"variables: {name}: values", line)
+            raise self.fail(f"{where}: {name}: expected a non-empty list of values", line)
+        self.check_limit("domain_values", len(raw), f"{where}: {name}: values", line)
         if labels is None:  # a bare list: all numbers, or all labels
             labels = not all(_is_number(v) for v in raw)
         values: list[Any] = []
@@ -173,59 +245,75 @@ class SpecReader:
             at = raw.line_of(i) if isinstance(raw, LList) else line
             if labels:
                 if not isinstance(v, (str, int)) or isinstance(v, bool):
-                    raise self.fail(f"variables: {name}: label {shown(v)} must be a plain word"
+                    raise self.fail(f"{where}: {name}: label {shown(v)} must be a plain word"
                                     + (" (write it in quotes)" if isinstance(v, bool) or v is None else ""), at)
                 values.append(str(v))
             else:
                 if not _is_number(v):
-                    raise self.fail(f"variables: {name}: {shown(v)} is not a number", at)
+                    raise self.fail(f"{where}: {name}: {shown(v)} is not a number", at)
                 if v != v:
-                    raise self.fail(f"variables: {name}: .nan is not a value a variable can take (it equals nothing, "
+                    raise self.fail(f"{where}: {name}: .nan is not a value a variable can take (it equals nothing, "
                                     "not even itself)", at)
                 values.append(int(v) if float(v).is_integer() else float(v))
         dupes = repeated(values)
         if dupes:
-            raise self.fail(f"variables: {name}: value {excerpt(str(dupes[0]))} appears twice", line)
+            raise self.fail(f"{where}: {name}: value {excerpt(str(dupes[0]))} appears twice", line)
         return tuple(values)
 
-    def check_circular(self, name: str, values: tuple[Any, ...], line: int) -> None:
+    def check_circular(self, name: str, values: tuple[Any, ...], line: int, where: str = "variables") -> None:
         if not all(_is_number(v) for v in values):
             return  # labels wrap in index space
         steps = {round(b - a, 12) for a, b in zip(values, values[1:])}
         if len(steps) > 1 or (steps and min(steps) <= 0):
-            raise self.fail(f"variables: {name}: a circular variable needs evenly spaced increasing values", line)
+            raise self.fail(f"{where}: {name}: a circular variable needs evenly spaced increasing values", line)
 
     # -- decomposition ---------------------------------------------------
-    def read_decomposition(self, raw: Any, variables: dict[str, Variable], line: int) -> list[tuple[Scope, int, str]]:
-        if not isinstance(raw, list) or not raw:
+    def decomposition_entries(self, raw: Any, line: int) -> list[tuple[str, Any, int, tuple[str, int, int] | None]]:
+        """(where, text, line, fixed index) of each entry of ``decomposition:``."""
+        if not isinstance(raw, list):
             raise self.fail("decomposition: expected a list of terms like 'P(A | B)'", line)
-        scopes: list[tuple[Scope, int, str]] = []
+        return [(f"decomposition[{i}]", entry, raw.line_of(i), None) for i, entry in enumerate(raw)]
+
+    def read_decomposition(self, entries, variables: dict[str, Variable], line: int,
+                           constants: Mapping[str, int]) -> list[Member]:
+        if not entries:
+            raise self.fail("decomposition: expected a list of terms like 'P(A | B)'", line)
+        members: list[Member] = []
         owner: dict[str, int] = {}
-        for i, entry in enumerate(raw):
-            at = raw.line_of(i)
+        families = Families(variables)
+        for where, entry, at, fixed in entries:
             if not isinstance(entry, str):
-                raise self.fail(f"decomposition[{i}]: expected a term like 'P(A | B)', got {shown(entry)}", at)
-            try:
-                expanded = expand_term(entry, self.limits)
-            except QuestionError as exc:
-                raise self.fail(f"decomposition[{i}]: {exc}", at) from None
-            except LimitError as exc:
-                raise LimitError(f"decomposition[{i}]: {exc.message}", self.source, at) from None
-            template = _template_key(entry)
-            for left, right in expanded:
-                scope = self.scope_of(left, right, variables, f"decomposition[{i}]", at)
+                raise self.fail(f"{where}: expected a term like 'P(A | B)', got {shown(entry)}", at)
+            with self.located(where, at):
+                read = read_entry(entry, constants, self.limits, fixed)
+                texts = read.members(constants, families, self.limits)
+                signature = read.term.signature(constants, read.index) if read.index is not None else None
+            for text, value in texts:
+                with self.located(where, at):
+                    left, right = parse_term(text)
+                scope = self.scope_of(left, right, variables, where, at)
                 for var in scope.left:
                     if var.name in owner:
-                        raise self.fail(f"decomposition[{i}]: {var.name} is on a left side twice "
+                        raise self.fail(f"{where}: {var.name} is on a left side twice "
                                         f"(first at line {owner[var.name]})", at)
                     owner[var.name] = at
-                scopes.append((scope, at, template))
+                members.append(Member(scope, at, signature, value))
         never = [n for n in variables if n not in owner]
         if never:
             raise self.fail("decomposition: no term has " + ", ".join(never) + " on its left side "
                             "(every variable must stand on a left side exactly once)", line)
-        self.check_acyclic(scopes)
-        return scopes
+        self.check_acyclic(members)
+        return members
+
+    @contextmanager
+    def located(self, where: str, at: int | None) -> Iterator[None]:
+        """Turn the unlocated errors of the text parsers into errors at ``where`` (line ``at``) of this spec."""
+        try:
+            yield
+        except LimitError as exc:
+            raise LimitError(f"{where}: {exc.message}", self.source, at) from None
+        except QuestionError as exc:
+            raise self.fail(f"{where}: {exc.message}", at) from None
 
     def scope_of(self, left, right, variables, where: str, at: int) -> Scope:
         for name in left + right:
@@ -239,16 +327,16 @@ class SpecReader:
             raise self.fail(f"{where}: {twice[0]} appears twice in the term", at)
         return Scope(tuple(variables[n] for n in left), tuple(variables[n] for n in right))
 
-    def check_acyclic(self, scopes: list[tuple[Scope, int, str]]) -> None:
+    def check_acyclic(self, members: list[Member]) -> None:
         import networkx as nx  # imported here: it is slow to import and only needed for this check
 
         graph = nx.DiGraph()
         line_of: dict[str, int] = {}
-        for scope, at, _ in scopes:
-            for child in scope.left:
-                line_of[child.name] = at
+        for member in members:
+            for child in member.scope.left:
+                line_of[child.name] = member.line
                 graph.add_node(child.name)
-                for parent in scope.right:
+                for parent in member.scope.right:
                     graph.add_edge(parent.name, child.name)
         try:
             cycle = nx.find_cycle(graph)
@@ -258,60 +346,83 @@ class SpecReader:
         raise self.fail(f"decomposition: the terms form a cycle: {path}", line_of.get(cycle[0][1]))
 
     # -- forms -----------------------------------------------------------
-    def read_forms(self, raw: Any, scopes, variables, line: int) -> tuple[Form, ...]:
+    def read_forms(self, raw: Any, members: list[Member], variables, line: int,
+                   constants: Mapping[str, int]) -> tuple[Form, ...]:
         if not isinstance(raw, dict):
             raise self.fail("forms: expected a mapping from terms to forms", line)
-        exact: dict[tuple, int] = {}
-        templates: dict[tuple, list[int]] = {}
-        for index, (scope, _, template) in enumerate(scopes):
-            exact[_scope_key(scope)] = index
-            if template:
-                templates.setdefault(template, []).append(index)
-        chosen: dict[int, tuple[Any, Any, Scope]] = {}  # index -> (key, value, scope as written)
+        exact = {_scope_key(m.scope): index for index, m in enumerate(members)}
+        families: dict[tuple, list[int]] = {}
+        for index, member in enumerate(members):
+            if member.signature is not None:
+                families.setdefault(member.signature, []).append(index)
+        chosen: dict[int, FormKey] = {}
         for key in raw:
             at = raw.line_of(key)
-            targets = self.match_form_key(key, exact, templates, scopes, variables, at)
-            for index, written in targets:
-                if index in chosen and _template_key(str(chosen[index][0])) and not _template_key(str(key)):
-                    pass  # an exact key overrides a template key
-                elif index in chosen and not _template_key(str(key)):
-                    raise self.fail(f"forms: {scopes[index][0].text()} has two forms", at)
-                elif index in chosen:
-                    continue
-                chosen[index] = (key, raw[key], written)
-        missing = [scopes[i][0].text() for i in range(len(scopes)) if i not in chosen]
+            for target in self.match_form_key(key, exact, families, members, variables, at, constants):
+                before = chosen.get(target.index)
+                if before is not None and before.rank == target.rank:
+                    raise self.fail(f"forms: {members[target.index].scope.text()} has two forms: "
+                                    f"{shown(before.key)} (line {raw.line_of(before.key)}) and {shown(key)}", at)
+                if before is None or target.rank > before.rank:  # a term named exactly overrides a family key
+                    chosen[target.index] = target
+        missing = [members[i].scope.text() for i in range(len(members)) if i not in chosen]
         if missing:
             raise self.fail("forms: no form for " + ", ".join(missing[:5])
                             + (f" and {len(missing) - 5} more" if len(missing) > 5 else ""), line)
-        terms = []
-        for index in range(len(scopes)):
-            key, value, written = chosen[index]
-            terms.append(self.build_form(value, written, raw, key))
-        return tuple(terms)
+        self.note_reordered(chosen, members, raw)
+        return tuple(self.build_form(raw[c.key], c.scope, raw, c.key, {**constants, **c.binding})
+                     for c in (chosen[i] for i in range(len(members))))
 
-    def match_form_key(self, key, exact, templates, scopes, variables, at) -> list[tuple[int, Scope]]:
+    def match_form_key(self, key, exact, families, members, variables, at, constants) -> list[FormKey]:
+        """The terms a forms key gives the form of, each with its scope as the key writes it."""
         if not isinstance(key, str):
             raise self.fail(f"forms: {shown(key)} is not a term like 'P(A | B)'", at)
-        template = _template_key(key)
-        if template:
-            if template not in templates:
-                raise self.fail(f"forms: {shown(key)} matches no indexed term of the decomposition", at)
-            return [(i, scopes[i][0]) for i in templates[template]]
-        try:
-            left, right = parse_term(key)
-        except QuestionError as exc:
-            raise self.fail(f"forms: {exc}", at) from None
-        written = self.scope_of(left, right, variables, "forms", at)
-        index = exact.get(_scope_key(written))
-        if index is None:
-            terms = ", ".join(s.text() for s, _, _ in scopes[:8])
-            raise self.fail(f"forms: {written.text()} is not a term of the decomposition; terms: {terms}"
-                            + (" ..." if len(scopes) > 8 else ""), at)
-        return [(index, written)]
+        where = f"forms: {excerpt(key)}" if "[" in key else "forms"
+        all_members = Families(variables)
+        with self.located(where, at):
+            read = read_entry(key, constants, self.limits, free_index=True)
+            if read.index is not None and read.hi < read.lo:  # a family key: the family terms it matches
+                signature = read.term.signature(constants, read.index)
+                if signature not in families:
+                    raise QuestionError("matches no family term of the decomposition (same names, same indices)")
+                targets = [(i, members[i].value) for i in families[signature]]
+                texts = [(read.term.render({**constants, read.index: v}, all_members, self.limits), v)
+                         for _, v in targets]
+                rank = 0
+            else:
+                texts = read.members(constants, all_members, self.limits)
+                targets = [(None, v) for _, v in texts]
+                rank = 1 if read.index is not None else 2
+        out = []
+        for (index, value), (text, _) in zip(targets, texts):
+            with self.located(where, at):
+                left, right = parse_term(text)
+            written = self.scope_of(left, right, variables, where, at)
+            if index is None:
+                index = exact.get(_scope_key(written))
+            if index is None:
+                terms = ", ".join(m.scope.text() for m in members[:8])
+                raise self.fail(f"{where}: {written.text()} is not a term of the decomposition; terms: {terms}"
+                                + (" ..." if len(members) > 8 else ""), at)
+            binding = {read.index: value} if read.index is not None and value is not None else {}
+            out.append(FormKey(key, index, written, rank, binding))
+        return out
 
-    def build_form(self, value: Any, scope: Scope, container: LMap, key: Any) -> Form:
+    def note_reordered(self, chosen: dict[int, "FormKey"], members: list[Member], raw: LMap) -> None:
+        """A note for each key that names a term's variables in another order (its parameters follow the key)."""
+        noted: set[str] = set()
+        for index, target in sorted(chosen.items()):
+            term = members[index].scope
+            if target.scope.names != term.names and target.key not in noted:
+                noted.add(target.key)
+                self.notes.append(f"forms: {excerpt(target.key)} (line {raw.line_of(target.key)}) names the "
+                                  f"variables of {excerpt(term.text())} in another order: its parameters are read "
+                                  "by name, in the key's order")
+
+    def build_form(self, value: Any, scope: Scope, container: LMap, key: Any,
+                   constants: Mapping[str, int] | None = None) -> Form:
         at = container.line_of(key)
-        ctx = self.context(at)
+        ctx = self.context(at).with_constants(constants or {})
         if isinstance(value, str):
             kind, params = value, None
         elif isinstance(value, dict) and len(value) == 1:
@@ -324,15 +435,21 @@ class SpecReader:
         return self.registry.build(str(kind), scope, params, ctx)
 
     # -- questions -------------------------------------------------------
-    def read_questions(self, raw: Any, variables: dict[str, Variable], line: int) -> dict[str, str]:
+    def read_questions(self, raw: Any, variables: dict[str, Variable], line: int,
+                       constants: Mapping[str, int] | None = None) -> dict[str, str]:
+        """Named questions, checked, their indexed names (``Y[0..T-1]``) written out."""
         if not isinstance(raw, dict):
             raise self.fail("questions: expected a mapping from names to questions like 'P(A | B=b)'", line)
         out: dict[str, str] = {}
+        families = Families(variables)
         for name, text in raw.items():
             at = raw.line_of(name)
             if not isinstance(text, str):
                 raise self.fail(f"questions: {name}: expected a question like 'P(A | B=b)'", at)
             try:
+                if "[" in text:
+                    text = template(text, self.limits, allow_values=True).render(constants or {}, families,
+                                                                                self.limits)
                 parsed = parse_question(text)
                 for var_name, value in parsed.known + tuple((s, None) for s in parsed.search):
                     if var_name not in variables:
@@ -347,19 +464,6 @@ class SpecReader:
 
 def _scope_key(scope: Scope) -> tuple:
     return (frozenset(v.name for v in scope.left), frozenset(v.name for v in scope.right))
-
-
-def _template_key(text: str) -> tuple | None:
-    """For an indexed term (``P(Px[i] | Dir)`` with or without its for-clause): a matching key."""
-    if "[" not in text:
-        return None
-    body = re.sub(r"\s+for\s+.*$", "", text.strip(), flags=re.S)
-    body = re.sub(rf"\[\s*{NAME}\s*\]", "__INDEX__", body)
-    try:
-        left, right = parse_term(body)
-    except QuestionError:
-        return None
-    return (frozenset(left), frozenset(right))
 
 
 def read_spec(text: str, source: str = "<string>", directory: Path | None = None,

@@ -2,8 +2,8 @@
 
 Commas between names are optional. In a question a Known variable may carry a
 value (``Wet=wet``) or not (``Dir``: the answer is then the whole conditional
-table). Decomposition terms may be indexed:
-``P(Px[i] | Dir Prox) for i in 0..15`` expands to 16 terms.
+table). Indexed names (``Px[i]``, ``Y[0..T-1]``) and for-clauses are read by
+:mod:`bprog.indexing`, which turns them into plain names before these parsers see them.
 """
 
 from __future__ import annotations
@@ -13,14 +13,12 @@ from dataclasses import dataclass
 from typing import Hashable, Iterable, TypeVar
 
 from .errors import QuestionError, excerpt
-from .limits import DEFAULT_LIMITS, Limits
 
 Item = TypeVar("Item", bound=Hashable)
 
 NAME = r"[A-Za-z_][A-Za-z0-9_']*"
 _NAME_RE = re.compile(rf"^{NAME}$")
 _SHAPE = re.compile(r"^\s*P\s*\((?P<body>.*)\)\s*$", re.S)
-_FOR = re.compile(rf"^(?P<term>.*\))\s+for\s+(?P<index>{NAME})\s+in\s+(?P<lo>-?\d+)\s*\.\.\s*(?P<hi>-?\d+)\s*$", re.S)
 _KNOWN = re.compile(rf"({NAME})(?:\s*=\s*([^\s,|()]+))?")
 
 
@@ -47,7 +45,7 @@ def repeated(items: Iterable[Item]) -> list[Item]:
     return list(twice)
 
 
-def _split(text: str) -> tuple[str, str | None]:
+def split_sides(text: str) -> tuple[str, str | None]:
     match = _SHAPE.match(text)
     if not match:
         raise QuestionError(f"expected the form P(Search | Known), got {excerpt(repr(text))}")
@@ -70,7 +68,7 @@ def _names(part: str, text: str) -> tuple[str, ...]:
 
 def parse_term(text: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """``P(A B | C)`` -> (("A", "B"), ("C",))."""
-    left, right = _split(text)
+    left, right = split_sides(text)
     left_names = _names(left, text)
     if not left_names:
         raise QuestionError(f"no variable on the left of {excerpt(repr(text))}")
@@ -80,30 +78,9 @@ def parse_term(text: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return left_names, right_names
 
 
-def expand_term(text: str, limits: Limits = DEFAULT_LIMITS) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
-    """Parse a decomposition entry, expanding ``... for i in a..b`` (at most ``limits.family_count`` terms)."""
-    match = _FOR.match(text.strip())
-    if not match:
-        if "[" in text:
-            raise QuestionError(f"indexed names need a 'for i in a..b' clause: {excerpt(repr(text))}")
-        return [parse_term(text)]
-    index = match.group("index")
-    for bound in ("lo", "hi"):
-        limits.check("int_digits", len(match.group(bound).lstrip("-")), f"digits of the index bound {bound}")
-    lo, hi = int(match.group("lo")), int(match.group("hi"))
-    limits.check("family_count", hi - lo + 1, f"terms of {excerpt(repr(text))}")
-    if hi < lo:
-        raise QuestionError(f"empty index range {lo}..{hi} in {excerpt(repr(text))}")
-    template = match.group("term")
-    pattern = re.compile(rf"\[\s*{re.escape(index)}\s*\]")
-    if not pattern.search(template):
-        raise QuestionError(f"the index {index!r} is not used as [{index}] in {excerpt(repr(text))}")
-    return [parse_term(pattern.sub(str(i), template)) for i in range(lo, hi + 1)]
-
-
 def parse_question(text: str) -> QuestionText:
     """``P(S | K=v L)`` -> QuestionText(("S",), (("K", "v"), ("L", None)))."""
-    left, right = _split(text)
+    left, right = split_sides(text)
     search = _names(left, text)
     if not search:
         raise QuestionError(f"nothing to search on the left of {excerpt(repr(text))}")

@@ -33,6 +33,8 @@ def variable_spec(var: Variable) -> Any:
 
 def program_to_spec(program: "Program") -> dict[str, Any]:
     spec: dict[str, Any] = {"program": program.name}
+    if program.constants:
+        spec["constants"] = dict(program.constants)
     spec["variables"] = {name: variable_spec(var) for name, var in program.variables.items()}
     spec["decomposition"] = [form.scope.text() for form in program.terms]
     spec["forms"] = {form.scope.text(): form.to_spec() for form in program.terms}

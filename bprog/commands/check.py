@@ -19,6 +19,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  {len(program.terms)} terms: " + _short(" ".join(t.scope.text() for t in program.terms)))
     if program.questions:
         print(f"  {len(program.questions)} questions: " + ", ".join(program.questions))
+    for note in program.notes:  # what the reader did: a time template unrolled, form keys read in their own order
+        print(f"  {note}")
     return 0
 
 

@@ -40,13 +40,13 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("composition root", ("bprog.api",)),
     ("network files and other libraries", ("bprog.interop",)),
     ("operators and learning", ("bprog.maps", "bprog.learn")),
-    ("reading and writing specs", ("bprog.reading", "bprog.loading", "bprog.spec")),
+    ("reading and writing specs", ("bprog.reading", "bprog.loading", "bprog.spec", "bprog.timeslice")),
     ("programs and questions", ("bprog.program", "bprog.question", "bprog.approximate", "bprog.graph",
                                 "bprog.drawing")),
     ("the engine", ("bprog.engine",)),
     ("forms", ("bprog.forms",)),
     ("foundations", ("bprog.variables", "bprog.distribution", "bprog.errors", "bprog.logspace", "bprog.yamlsrc",
-                     "bprog.syntax", "bprog.data", "bprog.files", "bprog.limits", "bprog.format", "bprog.writing", "bprog.html",
+                     "bprog.syntax", "bprog.indexing", "bprog.data", "bprog.files", "bprog.limits", "bprog.format", "bprog.writing", "bprog.html",
                      "bprog.plot")),
 )
 
