@@ -254,8 +254,9 @@ class Template:
             raise QuestionError(f"{piece.written}: {piece.name} is not a family (no variable {piece.name}0); "
                                 f"families: {families.listed()}")
         if not 0 <= value < count:
-            raise QuestionError(f"{piece.written} is {piece.name}[{value}]{at}, out of range: {piece.name} has "
-                                f"the indices 0..{count - 1}")
+            is_value = "is" if text == str(value) else f"is {piece.name}[{value}]{at},"
+            raise QuestionError(f"{piece.written} {is_value} out of range: {piece.name} has the indices "
+                                f"0..{count - 1}")
         return value
 
     def signature(self, constants: Mapping[str, int], index: str | None) -> tuple:
