@@ -49,12 +49,11 @@ BASIC = Assembly(basic_registry())  # this floor's own: the basic form kinds, no
 
 @dataclass(frozen=True)
 class Member:
-    """One term of the decomposition, expanded: its scope and line; for a family term its signature and index."""
+    """One term of the decomposition, expanded: its scope and line, and for a member of a family term its index."""
 
     scope: Scope
     line: int
-    signature: tuple | None = None  # what the family's form keys match (None: a plain term)
-    value: int | None = None  # its index in the family
+    value: int | None = None
 
 
 @dataclass(frozen=True)
@@ -80,6 +79,7 @@ class SpecReader:
         self.files = (files or FilePolicy()).rooted(directory)  # the files this spec may name
         self.limits: Limits = self.files.limits
         self.notes: list[str] = []  # what the reader did that ``bprog check`` reports (reordered keys, unrolling)
+        self.families: dict[tuple, list[int]] = {}  # a family term's signature -> its members' positions
 
     def context(self, line: int | None) -> BuildContext:
         """What a form builder or an operator needs: where it is, and the files it may read."""
@@ -288,6 +288,8 @@ class SpecReader:
                 read = read_entry(entry, constants, self.limits, fixed)
                 texts = read.members(constants, families, self.limits)
                 signature = read.term.signature(constants, read.index) if read.index is not None else None
+            if signature is not None:
+                self.families.setdefault(signature, [])  # (a time term of one step has no member, its keys hold)
             for text, value in texts:
                 with self.located(where, at):
                     left, right = parse_term(text)
@@ -297,7 +299,9 @@ class SpecReader:
                         raise self.fail(f"{where}: {var.name} is on a left side twice "
                                         f"(first at line {owner[var.name]})", at)
                     owner[var.name] = at
-                members.append(Member(scope, at, signature, value))
+                members.append(Member(scope, at, value))
+                if signature is not None:
+                    self.families[signature].append(len(members) - 1)
         never = [n for n in variables if n not in owner]
         if never:
             raise self.fail("decomposition: no term has " + ", ".join(never) + " on its left side "
@@ -351,10 +355,7 @@ class SpecReader:
         if not isinstance(raw, dict):
             raise self.fail("forms: expected a mapping from terms to forms", line)
         exact = {_scope_key(m.scope): index for index, m in enumerate(members)}
-        families: dict[tuple, list[int]] = {}
-        for index, member in enumerate(members):
-            if member.signature is not None:
-                families.setdefault(member.signature, []).append(index)
+        families = self.families
         chosen: dict[int, FormKey] = {}
         for key in raw:
             at = raw.line_of(key)

@@ -81,8 +81,6 @@ def read_time(reader: "SpecReader", raw: Any, line: int, known: Mapping[str, Var
         terms = raw.get(key, [])
         if not isinstance(terms, list) or (key == "initial" and not terms):
             raise reader.fail(f"time: {key}: expected a list of terms like 'P(X[t] | X[t-1])'", raw.line_of(key))
-        if hi < lo:
-            continue  # one step: no transition
         entries += [(f"time: {key}[{i}]", entry, terms.line_of(i), (INDEX, lo, hi)) for i, entry in enumerate(terms)]
     names = tuple(str(n) for n in raw["variables"])
     initial, transition = len(raw["initial"]), len(raw.get("transition", []))
