@@ -39,13 +39,13 @@ class Limits:
     yaml_depth: int = 64
     """Nesting of lists and mappings in a YAML document."""
     int_digits: int = 30
-    """Digits of an integer written in a spec."""
+    """Digits of an integer written in a spec, or computed by an index expression or a constant."""
     domain_values: int = 1_000_000
     """Values of one variable (a range is counted before its values are made)."""
     family_count: int = 10_000
     """Variables of one family (``count:``) and terms of one indexed term (``for i in a..b``)."""
     expression_chars: int = 1_000
-    """Characters of one expression of a deterministic form."""
+    """Characters of one expression of a deterministic form, or of one index expression."""
     expression_depth: int = 40
     """Nesting of operations in one expression."""
     expression_string: int = 1_000
