@@ -282,6 +282,8 @@ def template(text: str, limits: Limits, allow_values: bool = False) -> Template:
     pieces: list[Piece] = []
     pos = 0
     for match in _BRACKET.finditer(text):
+        if allow_values and _in_value(text, match.start()):
+            continue  # a label written as a value (``Level=a[1]``) is matched literally, as before
         pieces.append(text[pos:match.start()])
         inside = match["index"]
         written = f"{match['name']}[{inside.strip()}]"
@@ -300,6 +302,13 @@ def template(text: str, limits: Limits, allow_values: bool = False) -> Template:
         pos = match.end()
     pieces.append(text[pos:])
     return Template(text, tuple(p for p in pieces if p != ""))
+
+
+def _in_value(text: str, start: int) -> bool:
+    """Whether the name starting at ``start`` is the value of a Known variable (``K=name``, ``K = name``)."""
+    before = text[:start]
+    token = re.split(r"[\s,|()]", before)[-1]
+    return "=" in token or before.rstrip().endswith("=")
 
 
 @dataclass(frozen=True)

@@ -457,6 +457,8 @@ class SpecReader:
                         raise QuestionError(unknown_name_message(var_name, list(variables)))
                     if value is not None:
                         variables[var_name].parse(value)
+            except LimitError as exc:
+                raise LimitError(f"questions: {name}: {exc.message}", self.source, at) from None
             except BprogError as exc:
                 raise self.fail(f"questions: {name}: {exc}", at) from None
             out[str(name)] = text

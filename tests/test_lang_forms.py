@@ -156,3 +156,19 @@ def test_constants_survive_saving_and_loading_again(tmp_path):
     again = bprog.load(tmp_path / "saved.yaml")
     assert dict(again.constants) == {"T": 4}
     assert np.allclose(again.ask("P(X[T-1] | X[0]=a)").probs, prog.ask("P(X3 | X0=a)").probs, atol=1e-12)
+
+
+def test_a_label_with_brackets_given_as_a_value_is_read_literally():
+    text = """variables:
+  L: {labels: ["a[1]", b]}
+  X: {labels: [u, v], count: 2}
+decomposition: [P(L), 'P(X[i] | L) for i in 0..1']
+forms:
+  P(L): uniform
+  P(X[i] | L): {table: {"a[1]": [0.9, 0.1], b: [0.5, 0.5]}}
+questions:
+  q: P(X[1] | L=a[1])
+"""
+    prog = bprog.read_spec(text, "l.yaml")
+    assert prog.questions["q"] == "P(X1 | L=a[1])"
+    assert prog.ask("P(X[0] | L = a[1])")["u"] == pytest.approx(0.9, abs=1e-12)
