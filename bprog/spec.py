@@ -16,6 +16,7 @@ from typing import Any, Callable, Iterable, Iterator, Mapping
 
 from .errors import BprogError, LimitError, QuestionError, SpecError, excerpt, shown, shown_name
 from .files import FilePolicy, text_digest
+from .formkeys import Member, choose_forms, reordered_notes
 from .forms import BuildContext, Form, FormRegistry, Scope, basic_registry
 from .indexing import Families, evaluate, parse_index, read_entry, template
 from .limits import Limits, over
@@ -45,26 +46,6 @@ class Assembly:
 
 
 BASIC = Assembly(basic_registry())  # this floor's own: the basic form kinds, no layers
-
-
-@dataclass(frozen=True)
-class Member:
-    """One term of the decomposition, expanded: its scope and line, and for a member of a family term its index."""
-
-    scope: Scope
-    line: int
-    value: int | None = None
-
-
-@dataclass(frozen=True)
-class FormKey:
-    """What a forms key gives one term: its scope as the key writes it, the index it binds, how specific it is."""
-
-    key: str
-    index: int  # the term's position in the decomposition
-    scope: Scope
-    rank: int  # 2: the term itself, 1: a for-clause, 0: a family key (the more specific wins)
-    binding: Mapping[str, int]
 
 
 class SpecReader:
@@ -354,71 +335,9 @@ class SpecReader:
                    constants: Mapping[str, int]) -> tuple[Form, ...]:
         if not isinstance(raw, dict):
             raise self.fail("forms: expected a mapping from terms to forms", line)
-        exact = {_scope_key(m.scope): index for index, m in enumerate(members)}
-        families = self.families
-        chosen: dict[int, FormKey] = {}
-        for key in raw:
-            at = raw.line_of(key)
-            for target in self.match_form_key(key, exact, families, members, variables, at, constants):
-                before = chosen.get(target.index)
-                if before is not None and before.rank == target.rank:
-                    raise self.fail(f"forms: {members[target.index].scope.text()} has two forms: "
-                                    f"{shown(before.key)} (line {raw.line_of(before.key)}) and {shown(key)}", at)
-                if before is None or target.rank > before.rank:  # a term named exactly overrides a family key
-                    chosen[target.index] = target
-        missing = [members[i].scope.text() for i in range(len(members)) if i not in chosen]
-        if missing:
-            raise self.fail("forms: no form for " + ", ".join(missing[:5])
-                            + (f" and {len(missing) - 5} more" if len(missing) > 5 else ""), line)
-        self.note_reordered(chosen, members, raw)
-        return tuple(self.build_form(raw[c.key], c.scope, raw, c.key, {**constants, **c.binding})
-                     for c in (chosen[i] for i in range(len(members))))
-
-    def match_form_key(self, key, exact, families, members, variables, at, constants) -> list[FormKey]:
-        """The terms a forms key gives the form of, each with its scope as the key writes it."""
-        if not isinstance(key, str):
-            raise self.fail(f"forms: {shown(key)} is not a term like 'P(A | B)'", at)
-        where = f"forms: {excerpt(key)}" if "[" in key else "forms"
-        all_members = Families(variables)
-        with self.located(where, at):
-            read = read_entry(key, constants, self.limits, free_index=True)
-            if read.index is not None and read.hi < read.lo:  # a family key: the family terms it matches
-                signature = read.term.signature(constants, read.index)
-                if signature not in families:
-                    raise QuestionError("matches no family term of the decomposition (same names, same indices)")
-                targets = [(i, members[i].value) for i in families[signature]]
-                texts = [(read.term.render({**constants, read.index: v}, all_members, self.limits), v)
-                         for _, v in targets]
-                rank = 0
-            else:
-                texts = read.members(constants, all_members, self.limits)
-                targets = [(None, v) for _, v in texts]
-                rank = 1 if read.index is not None else 2
-        out = []
-        for (index, value), (text, _) in zip(targets, texts):
-            with self.located(where, at):
-                left, right = parse_term(text)
-            written = self.scope_of(left, right, variables, where, at)
-            if index is None:
-                index = exact.get(_scope_key(written))
-            if index is None:
-                terms = ", ".join(m.scope.text() for m in members[:8])
-                raise self.fail(f"{where}: {written.text()} is not a term of the decomposition; terms: {terms}"
-                                + (" ..." if len(members) > 8 else ""), at)
-            binding = {read.index: value} if read.index is not None and value is not None else {}
-            out.append(FormKey(key, index, written, rank, binding))
-        return out
-
-    def note_reordered(self, chosen: dict[int, "FormKey"], members: list[Member], raw: LMap) -> None:
-        """A note for each key that names a term's variables in another order (its parameters follow the key)."""
-        noted: set[str] = set()
-        for index, target in sorted(chosen.items()):
-            term = members[index].scope
-            if target.scope.names != term.names and target.key not in noted:
-                noted.add(target.key)
-                self.notes.append(f"forms: {excerpt(target.key)} (line {raw.line_of(target.key)}) names the "
-                                  f"variables of {excerpt(term.text())} in another order: its parameters are read "
-                                  "by name, in the key's order")
+        chosen = choose_forms(self, raw, members, variables, constants, line)
+        self.notes += reordered_notes(chosen, members, raw)
+        return tuple(self.build_form(raw[c.key], c.scope, raw, c.key, {**constants, **c.binding}) for c in chosen)
 
     def build_form(self, value: Any, scope: Scope, container: LMap, key: Any,
                    constants: Mapping[str, int] | None = None) -> Form:
@@ -463,10 +382,6 @@ class SpecReader:
                 raise self.fail(f"questions: {name}: {exc}", at) from None
             out[str(name)] = text
         return out
-
-
-def _scope_key(scope: Scope) -> tuple:
-    return (frozenset(v.name for v in scope.left), frozenset(v.name for v in scope.right))
 
 
 def read_spec(text: str, source: str = "<string>", directory: Path | None = None,
