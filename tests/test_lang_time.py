@@ -111,3 +111,17 @@ def test_check_shows_the_unrolled_size(write_spec, capsys):
                                    "Per2, Per3")
     assert out.splitlines()[-1] == ("  time: 4 steps of Loc, Act, Per, 3 initial and 3 transition terms, unrolled to "
                                     "13 variables and 13 terms")
+
+
+def test_a_learner_learns_each_step_of_the_unrolled_template_from_its_own_columns():
+    # laplace prior: P(Per=v | Loc=l) = (count(l, v) + 1) / (count(l) + 2), for each step's own columns
+    learnable = SLICE.replace(f"P(Per[t] | Loc[t]): {SEE}", "P(Per[t] | Loc[t]): {learn: {form: table}}")
+    prog = bprog.read_spec(learnable, "slice.yaml")
+    data = bprog.read_spec(SLICE, "slice.yaml").sample(400, np.random.default_rng(7))
+    learned = bprog.learn(prog, data)
+    for t in (0, 2, 3):
+        loc, per = data[f"Loc{t}"], data[f"Per{t}"]
+        table = np.exp(learned.term_for(f"Per{t}").log_table)  # axes: Per_t, Loc_t
+        for column, l in enumerate((0, 1, 2)):
+            light = np.sum((loc == l) & (per == "light"))
+            assert table[1, column] == pytest.approx((light + 1) / (np.sum(loc == l) + 2), abs=1e-12)
