@@ -114,7 +114,7 @@ class SpecReader:
         for key, read_section in self.assembly.sections.items():
             if key in doc:
                 program = read_section(program, doc[key], self, doc.line_of(key))
-        return replace(program, notes=tuple(self.notes), _compiled={})
+        return replace(program, notes=tuple(self.notes))  # a new program: its own memo of compiled questions
 
     # -- constants -------------------------------------------------------
     def read_constants(self, raw: Any, line: int) -> dict[str, int]:

@@ -20,7 +20,9 @@ import numpy as np
 from ..program import Program
 from ..variables import Variable
 
-PROGRAM_FIELDS = ("name", "questions", "source", "extras", "memory", "origin")
+# every field a program is built with, but its variables and terms (written apart): a field added to Program
+# is cached with it, never silently dropped
+PROGRAM_FIELDS = tuple(f.name for f in dataclasses.fields(Program) if f.init and f.name not in ("variables", "terms"))
 ARRAY_KINDS = frozenset("biufU")  # booleans, integers, floats, fixed-width text: never objects
 
 
