@@ -60,7 +60,7 @@ CASES = [
      "  P(X Y): {gaussian: {mean: [1, 1], cov: [[1, 2], [2, 1]]}}\n", 7, "cov must be positive definite"),
     ("expression outside the whitelist",
      "variables:\n  X: {range: [0, 3]}\n  Y: {like: X}\ndecomposition:\n  - P(X)\n  - P(Y | X)\nforms:\n"
-     "  P(X): uniform\n  P(Y | X): {deterministic: \"__import__('os')\"}\n", 9, "only min, max, abs and round may be called"),
+     "  P(X): uniform\n  P(Y | X): {deterministic: \"__import__('os')\"}\n", 9, "only min, max, abs, round, exp and log may be called"),
     ("expression outside the domain",
      "variables:\n  X: {range: [0, 3]}\n  Y: {like: X}\ndecomposition:\n  - P(X)\n  - P(Y | X)\nforms:\n"
      "  P(X): uniform\n  P(Y | X): {deterministic: \"X + 1\"}\n", 9, "at X=3: 4 is not a value of Y"),

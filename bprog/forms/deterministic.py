@@ -7,16 +7,15 @@ nested mappings keyed by the Right values with a Left value at each leaf.
 from __future__ import annotations
 
 import itertools
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..errors import EvidenceError, LimitError
-from ..limits import over
+from ..errors import EvidenceError
 from .base import BuildContext, Form, Scope
-from .expr import ExpressionError, parse_expression
+from .expr import ExpressionError
+from .exprparams import check_cells, parse_parameter
 from .params import read_conditional
 
 
@@ -64,30 +63,17 @@ def build_deterministic(scope: Scope, params: Any, ctx: BuildContext) -> Determi
 
 def _from_expression(scope: Scope, text: str, ctx: BuildContext) -> Deterministic:
     left = scope.left[0]
-    try:
-        expression = parse_expression(text, ctx.limits)
-    except ExpressionError as exc:
-        raise ctx.error(f"deterministic {scope.text()}: {exc}") from None
-    right_names = {v.name for v in scope.right}
-    unknown = sorted(expression.names - right_names)
-    if unknown:
-        raise ctx.error(
-            f"deterministic {scope.text()}: {unknown[0]!r} is not a Right variable of this term; "
-            f"valid: {', '.join(sorted(right_names)) or '(none)'}"
-        )
-    shape = tuple(v.card for v in scope.right)
-    cells = math.prod(shape)
-    if cells > ctx.limits.expression_cells:  # each is one evaluation in Python: refuse before the first
-        names = " ".join(v.name for v in scope.right)
-        raise LimitError(over(f"deterministic {scope.text()}: configurations of {names} to evaluate the expression at",
-                              cells, "expression_cells", ctx.limits.expression_cells), ctx.source, ctx.line)
-    index = np.zeros(shape, dtype=np.intp)
+    what = f"deterministic {scope.text()}"
+    expression = parse_parameter(text, scope, ctx, what, None, None)
+    check_cells(scope, ctx, what)  # each cell is one evaluation in Python: refuse before the first
+    constants = {name: ctx.constants[name] for name in expression.names if name in ctx.constants}
+    index = np.zeros(tuple(v.card for v in scope.right), dtype=np.intp)
     for combo in itertools.product(*(range(v.card) for v in scope.right)):
         env = {v.name: v.values[i] for v, i in zip(scope.right, combo)}
         try:
-            result = expression(env)
+            result = expression({**constants, **env})
             index[combo] = left.index(result)
         except (ExpressionError, EvidenceError) as exc:
             shown = " ".join(f"{k}={v}" for k, v in env.items())
-            raise ctx.error(f"deterministic {scope.text()} at {shown}: {exc}") from None
+            raise ctx.error(f"{what} at {shown}: {exc}") from None
     return Deterministic(scope, index, expression=text)

@@ -10,25 +10,31 @@ very negative log-probability, never an underflowed 0.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, Mapping
 
 import numpy as np
 from ..logspace import logsumexp
 
 from .base import BuildContext, Form, Scope
+from .exprparams import cell_suffix, is_expression, plain, read_parameter_grid
 from .params import read_conditional, read_number
 from .table import nested_spec
 
 
 @dataclass(frozen=True, eq=False)
 class Gaussian(Form):
-    """``mean`` has shape (right..., k); ``cov`` (right..., k, k); k = len(left)."""
+    """``mean`` has shape (right..., k); ``cov`` (right..., k, k); k = len(left).
+
+    ``expressions`` holds the parameters (``mean``, ``sd``, ``cov``) that were written as expressions,
+    as written: :meth:`to_spec` writes them back instead of their values.
+    """
 
     kind = "gaussian"
     scope: Scope
     mean: np.ndarray
     cov: np.ndarray
+    expressions: Mapping[str, Any] = field(default_factory=dict, kw_only=True)
 
     def compute_log_table(self) -> np.ndarray:
         left, right = self.scope.left, self.scope.right
@@ -69,7 +75,10 @@ class Gaussian(Form):
             params = {"mean": nested_spec(mean[..., 0], mean_right), "sd": nested_spec(np.sqrt(cov[..., 0, 0]), cov_right)}
         else:
             params = {"mean": nested_spec(mean, mean_right), "cov": nested_spec(cov, cov_right)}
-        return {"gaussian": params}
+        if {"sd", "cov"} & set(self.expressions):
+            params.pop("sd", None)
+            params.pop("cov", None)
+        return {"gaussian": {**params, **self.expressions}}
 
 
 def build_gaussian(scope: Scope, params: Any, ctx: BuildContext) -> Gaussian:
@@ -88,24 +97,39 @@ def build_gaussian(scope: Scope, params: Any, ctx: BuildContext) -> Gaussian:
     if ("sd" in params) == ("cov" in params):
         raise ctx.error("gaussian: give exactly one of 'sd' or 'cov'", params)
     what = f"gaussian of {scope.text()}"
-    mean = read_conditional(params["mean"], scope.right, 0 if k == 1 else 1,
-                            _vector_reader(k, ctx, "mean"), ctx, what + " mean", params, "mean")
-    mean = mean.reshape(mean.shape[: len(scope.right)] + (k,))
+    vector = () if k == 1 else (k,)
+    mean = _read_parameter(params, "mean", vector, _vector_reader(k, ctx, "mean"), scope, ctx)
     if "sd" in params:
-        sd = read_conditional(params["sd"], scope.right, 0 if k == 1 else 1,
-                              _vector_reader(k, ctx, "sd"), ctx, what + " sd", params, "sd")
-        sd = sd.reshape(sd.shape[: len(scope.right)] + (k,))
-        if (sd <= 0).any():
-            raise ctx.error(f"{what}: sd must be positive, got {sd[sd <= 0].flat[0]:g}", params, "sd")
+        sd = _read_parameter(params, "sd", vector, _vector_reader(k, ctx, "sd"), scope, ctx)
+        flat = sd.reshape(-1, k)
+        bad = np.flatnonzero((flat <= 0).any(axis=1))
+        if bad.size:
+            cell = int(bad[0])
+            raise ctx.error(f"{what}: sd must be positive, got {flat[cell][flat[cell] <= 0][0]:g}"
+                            f"{_where(scope, flat, cell)}", params, "sd")
         cov = np.einsum("...k,kl->...kl", sd**2, np.eye(k))
     else:
         if k == 1:
             raise ctx.error(f"{what}: a 1-D gaussian takes 'sd', not 'cov'", params, "cov")
-        cov = read_conditional(params["cov"], scope.right, 2, _matrix_reader(k, ctx), ctx, what + " cov", params, "cov")
-        _check_covariances(cov, ctx, what, params)
+        cov = _read_parameter(params, "cov", (k, k), _matrix_reader(k, ctx), scope, ctx)
+        _check_covariances(cov, ctx, what, params, scope)
     mean.setflags(write=False)
     cov.setflags(write=False)
-    return Gaussian(scope, mean, cov)
+    expressions = {name: plain(params[name]) for name in ("mean", "sd", "cov")
+                   if name in params and is_expression(params[name])}
+    return Gaussian(scope, mean, cov, expressions=expressions)
+
+
+def _read_parameter(params: Any, name: str, leaf: tuple[int, ...], read_leaf, scope: Scope,
+                    ctx: BuildContext) -> np.ndarray:
+    """Parameter ``name`` at every Right configuration: shape (right..., k) for a vector, (right..., k, k) for cov."""
+    value, what = params[name], f"gaussian of {scope.text()} {name}"
+    if is_expression(value):
+        array = read_parameter_grid(value, leaf, scope, ctx, what, params, name)
+    else:
+        array = read_conditional(value, scope.right, len(leaf), read_leaf, ctx, what, params, name)
+    k = len(scope.left)
+    return array.reshape(tuple(v.card for v in scope.right) + ((k,) if len(leaf) < 2 else (k, k)))
 
 
 def _vector_reader(k: int, ctx: BuildContext, name: str):
@@ -130,10 +154,20 @@ def _matrix_reader(k: int, ctx: BuildContext):
     return read
 
 
-def _check_covariances(cov: np.ndarray, ctx: BuildContext, what: str, params: Any) -> None:
+def _where(scope: Scope, flat: np.ndarray, cell: int) -> str:
+    """`` at Pos=3``, naming the Right configuration of a bad parameter when the parameter varies with them."""
+    return cell_suffix(scope, cell) if not (flat == flat[0]).all() else ""
+
+
+def _check_covariances(cov: np.ndarray, ctx: BuildContext, what: str, params: Any, scope: Scope) -> None:
     flat = cov.reshape(-1, cov.shape[-1], cov.shape[-1])
-    if not np.allclose(flat, np.swapaxes(flat, 1, 2), rtol=1e-9, atol=1e-12):
-        raise ctx.error(f"{what}: cov must be symmetric", params, "cov")
+    where = lambda cell: _where(scope, flat, cell)  # noqa: E731
+    symmetric = np.isclose(flat, np.swapaxes(flat, 1, 2), rtol=1e-9, atol=1e-12).all(axis=(1, 2))
+    if not symmetric.all():
+        raise ctx.error(f"{what}: cov must be symmetric{where(int(np.flatnonzero(~symmetric)[0]))}", params, "cov")
     eig = np.linalg.eigvalsh(flat)
-    if (eig <= 0).any():
-        raise ctx.error(f"{what}: cov must be positive definite (smallest eigenvalue {eig.min():.3g})", params, "cov")
+    bad = np.flatnonzero((eig <= 0).any(axis=1))
+    if bad.size:
+        cell = int(bad[0])
+        raise ctx.error(f"{what}: cov must be positive definite (smallest eigenvalue {eig[cell].min():.3g})"
+                        f"{where(cell)}", params, "cov")

@@ -62,7 +62,7 @@ def _read_level(
     var = right[0]
     where = f"{what}" + (f" at {', '.join(path)}" if path else "")
     if isinstance(value, dict):
-        items = _mapping_items(value, var, ctx, where)
+        items = mapping_items(value, var, ctx, where)
     elif isinstance(value, list):
         if len(value) != var.card:
             raise ctx.error(
@@ -90,7 +90,7 @@ def _read_level(
     return np.stack(parts)
 
 
-def _mapping_items(value: dict, var: Variable, ctx: BuildContext, where: str) -> list[tuple[int, Any]]:
+def mapping_items(value: dict, var: Variable, ctx: BuildContext, where: str) -> list[tuple[int, Any]]:
     items: list[tuple[int, Any]] = []
     seen: dict[int, Any] = {}
     for item_key in value:

@@ -1,26 +1,37 @@
-"""The table form: probabilities written out over the Left values."""
+"""The table form: probabilities written out over the Left values, or given by expressions.
+
+``table: {p: EXPR}`` (one Left variable of two values) gives P(Left = its second
+value) at every Right configuration, the first value getting 1 - p;
+``table: {p: {VALUE: EXPR, ...}}`` gives every Left value its probability, which
+must sum to 1 (within 1e-6) at every configuration. Expressions are those of
+:mod:`bprog.forms.exprparams`; the form writes them back as written.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ..variables import Variable
 from .base import BuildContext, Form, Scope
-from .params import read_conditional, read_number
+from .exprparams import cell_suffix, evaluate_parameter, plain
+from .params import mapping_items, read_conditional, read_number
 
 TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
 class Table(Form):
-    """``probs`` has axes right..., left... (the order the spec writes them)."""
+    """``probs`` has axes right..., left... (the order the spec writes them); ``expression`` is the ``p:``
+    it was given by, as written (None for a table of numbers)."""
 
     kind = "table"
     scope: Scope
     probs: np.ndarray
+    expression: Any = field(default=None, kw_only=True)
 
     def compute_log_table(self) -> np.ndarray:
         n_right = len(self.scope.right)
@@ -29,6 +40,8 @@ class Table(Form):
             return np.log(np.transpose(self.probs, order))
 
     def to_spec(self) -> Any:
+        if self.expression is not None:
+            return {"table": {"p": self.expression}}
         return {"table": nested_spec(self.probs, self.scope.right)}
 
 
@@ -41,6 +54,8 @@ def nested_spec(array: np.ndarray, right: tuple[Variable, ...]) -> Any:
 
 
 def build_table(scope: Scope, params: Any, ctx: BuildContext) -> Table:
+    if isinstance(params, dict) and list(map(str, params)) == ["p"]:
+        return _from_expressions(scope, params, ctx)
     left = scope.left
 
     def read_leaf(value: Any, container: Any, key: Any) -> np.ndarray:
@@ -75,3 +90,49 @@ def _read_left_table(value: Any, left: list[Variable], ctx: BuildContext, contai
                 raise ctx.error(f"table: negative probability {p}", value, i)
         return np.asarray(numbers)
     return np.stack([_read_left_table(v, left[1:], ctx, value, i) for i, v in enumerate(value)])
+
+
+def _from_expressions(scope: Scope, params: dict, ctx: BuildContext) -> Table:
+    """``{p: EXPR}`` for a Left of two values, or ``{p: {VALUE: EXPR, ...}}``; checked at every cell."""
+    what, value = f"table of {scope.text()}", params["p"]
+    if len(scope.left) != 1:
+        raise ctx.error(f"{what}: p: needs one Left variable, {scope.text()} has {len(scope.left)}; "
+                        "write the probabilities out instead", params, "p")
+    var = scope.left[0]
+    if isinstance(value, dict):
+        where = f"{what} p"
+        columns = [None] * var.card
+        for index, key in mapping_items(value, var, ctx, where):
+            columns[index] = evaluate_parameter(value[key], scope, ctx, f"{where} of {var.values[index]}", value, key)
+        probs = np.stack(columns, axis=-1)
+    elif var.card == 2:
+        second = evaluate_parameter(value, scope, ctx, f"{what} p", params, "p")
+        _check_range(second[..., None], 1.0, f"{what}: p", scope, ctx, params)
+        probs = np.stack([1 - second, second], axis=-1)
+    else:
+        choices = ", ".join(f"{v}: ..." for v in var.values[:4]) + (", ..." if var.card > 4 else "")
+        raise ctx.error(f"{what}: p: one expression gives P({var.name}={var.values[-1]}) only when {var.name} has "
+                        f"two values; it has {var.card} ({var.describe()}): give one per value, p: {{{choices}}}",
+                        params, "p")
+    _check_range(probs, np.inf, f"{what}: p", scope, ctx, params)
+    flat = probs.reshape(-1, var.card)
+    total = flat.sum(axis=1)
+    bad = np.flatnonzero(np.abs(total - 1.0) > TOLERANCE)
+    if bad.size:
+        raise ctx.error(f"{what}: p sums to {total[bad[0]]:.9g}, not 1 (within {TOLERANCE:g})"
+                        f"{cell_suffix(scope, int(bad[0]))}", params, "p")
+    probs.setflags(write=False)
+    return Table(scope, probs, expression=plain(value))
+
+
+def _check_range(probs: np.ndarray, high: float, what: str, scope: Scope, ctx: BuildContext, params: dict) -> None:
+    """Every probability in [0, high] (high 1 for one p; unbounded before a sum is checked), else name the first
+    cell and Left value out of it."""
+    flat = probs.reshape(math.prod(v.card for v in scope.right), -1)
+    bad = np.argwhere((flat < 0) | (flat > high))
+    if bad.size:
+        cell, column = (int(i) for i in bad[0])
+        of = f" of {scope.left[0].values[column]}" if flat.shape[1] == scope.left[0].card else ""
+        bounds = "in [0, 1]" if high == 1 else ">= 0"
+        raise ctx.error(f"{what}{of} is {flat[cell, column]:g} (must be {bounds}){cell_suffix(scope, cell)}",
+                        params, "p")

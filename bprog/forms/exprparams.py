@@ -1,0 +1,124 @@
+"""Parameters written as expressions of a term's Right variables, evaluated over all parent cells at once.
+
+A parameter such as ``gaussian: {mean: "2*Pos + 5", sd: "1 + Pos/10"}`` is one
+expression of the expression language (:mod:`bprog.forms.expr`) whose names
+are the term's Right variables (their values, as the deterministic form uses
+them) and the named integers of the build context (a spec's constants, a
+family's index). It is evaluated once, vectorised over the grid of the Right
+variables' configurations (the *cells*), and any failure names its cell.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..errors import LimitError, excerpt
+from ..limits import over
+from .base import BuildContext, Scope
+from .expr import CellError, Expression, ExpressionError, parse_expression
+from .params import read_number
+
+
+def is_expression(value: Any) -> bool:
+    """True when a parameter is an expression, or a list (of lists) holding one."""
+    if isinstance(value, str):
+        return True
+    return isinstance(value, list) and any(is_expression(item) for item in value)
+
+
+def plain(value: Any) -> Any:
+    """A parameter as plain lists, strings and numbers (what ``to_spec`` writes back)."""
+    if isinstance(value, list):
+        return [plain(item) for item in value]
+    if isinstance(value, dict):
+        return {key: plain(item) for key, item in value.items()}
+    return value
+
+
+def cell_text(scope: Scope, cell: int) -> str:
+    """``Pos=3`` or ``A=1 B=yes``: the Right configuration at flat index ``cell`` (C order)."""
+    if not scope.right:
+        return ""
+    where = np.unravel_index(cell, tuple(v.card for v in scope.right))
+    return " ".join(f"{v.name}={v.values[int(i)]}" for v, i in zip(scope.right, where))
+
+
+def cell_suffix(scope: Scope, cell: int) -> str:
+    """`` at Pos=3``, the place a message about one cell ends with (nothing for a term without Right variables)."""
+    return f" at {cell_text(scope, cell)}" if scope.right else ""
+
+
+def check_cells(scope: Scope, ctx: BuildContext, what: str) -> int:
+    """The number of Right configurations an expression is evaluated at, refused over ``expression_cells``."""
+    cells = math.prod(v.card for v in scope.right)
+    if cells > ctx.limits.expression_cells:
+        names = " ".join(v.name for v in scope.right)
+        raise LimitError(over(f"{what}: configurations of {names} to evaluate the expression at",
+                              cells, "expression_cells", ctx.limits.expression_cells), ctx.source, ctx.line)
+    return cells
+
+
+def parse_parameter(text: str, scope: Scope, ctx: BuildContext, what: str, container: Any, key: Any) -> Expression:
+    """``text`` parsed, every name it uses a Right variable or a named integer of ``ctx``."""
+    try:
+        expression = parse_expression(text, ctx.limits)
+    except ExpressionError as exc:
+        raise ctx.error(f"{what}: {exc}", container, key) from None
+    right = {v.name for v in scope.right}
+    valid = right | set(ctx.constants)
+    unknown = sorted(expression.names - valid)
+    if unknown:
+        raise ctx.error(f"{what}: unknown name {unknown[0]!r} in {excerpt(repr(expression.text))}; valid names: "
+                        f"{', '.join(sorted(valid)) or '(none)'}", container, key)
+    both = sorted(expression.names & right & set(ctx.constants))
+    if both:
+        raise ctx.error(f"{what}: {both[0]!r} in {excerpt(repr(expression.text))} is both a Right variable of {scope.text()} "
+                        f"and a constant; rename one of them", container, key)
+    return expression
+
+
+def grid_values(scope: Scope, ctx: BuildContext, names: frozenset[str]) -> dict[str, np.ndarray]:
+    """The values of ``names`` at every cell: Right variables as arrays over the cells, constants as numbers."""
+    shape = tuple(v.card for v in scope.right)
+    positions = np.indices(shape).reshape(len(shape), -1)
+    env: dict[str, np.ndarray] = {}
+    for axis, var in enumerate(scope.right):
+        if var.name in names:
+            domain = var.points if var.numeric else np.array([str(x) for x in var.values])
+            env[var.name] = domain[positions[axis]]
+    for name in names - set(env):
+        env[name] = np.asarray(float(ctx.constants[name]))
+    return env
+
+
+def evaluate_parameter(value: Any, scope: Scope, ctx: BuildContext, what: str, container: Any,
+                       key: Any) -> np.ndarray:
+    """A number or an expression at every cell: an array of shape (right cards...)."""
+    shape = tuple(v.card for v in scope.right)
+    if not isinstance(value, str):
+        return np.full(shape, read_number(value, ctx, what, container, key))
+    expression = parse_parameter(value, scope, ctx, what, container, key)
+    cells = check_cells(scope, ctx, what)
+    try:
+        result = expression.over_cells(grid_values(scope, ctx, expression.names), cells)
+    except CellError as exc:
+        raise ctx.error(f"{what} {excerpt(repr(value))}: {exc.problem}{cell_suffix(scope, exc.cell)}", container, key) from None
+    except ExpressionError as exc:
+        raise ctx.error(f"{what} {excerpt(repr(value))}: {exc}{cell_suffix(scope, 0)}", container, key) from None
+    return result.reshape(shape)
+
+
+def read_parameter_grid(value: Any, leaf: tuple[int, ...], scope: Scope, ctx: BuildContext, what: str,
+                        container: Any, key: Any) -> np.ndarray:
+    """A parameter of shape ``leaf`` (a number, a vector, a matrix) whose entries are numbers or expressions,
+    at every cell: an array of shape (right cards...) + leaf."""
+    if not leaf:
+        return evaluate_parameter(value, scope, ctx, what, container, key)
+    if not isinstance(value, list) or len(value) != leaf[0]:
+        got = f"{len(value)} entries" if isinstance(value, list) else repr(value)
+        raise ctx.error(f"{what}: expected a list of {leaf[0]} numbers or expressions, got {got}", container, key)
+    parts = [read_parameter_grid(item, leaf[1:], scope, ctx, what, value, i) for i, item in enumerate(value)]
+    return np.stack(parts, axis=len(scope.right))
