@@ -153,9 +153,9 @@ def _check_node(node: ast.AST, text: str) -> None:
                                   f"in {_quoted(text)}")
         fewest, most = _ARITY[node.func.id]
         if not fewest <= len(node.args) <= most:
-            count = f"{fewest}" if fewest == most else f"{fewest} to {most}" if most < 1_000 else f"at least {fewest}"
-            raise ExpressionError(f"{node.func.id} takes {count} arguments, not {len(node.args)}, "
-                                  f"in {_quoted(text)}")
+            count = f"{fewest}" if fewest == most else f"{fewest} or {most}" if most < 1_000 else f"at least {fewest}"
+            raise ExpressionError(f"{node.func.id} takes {count} argument{'s' if most > 1 else ''}, "
+                                  f"not {len(node.args)}, in {_quoted(text)}")
 
 
 def _binary(op: ast.operator, left: Any, right: Any, max_string: int) -> Any:
@@ -189,7 +189,8 @@ def _power(base: Any, exponent: Any) -> Any:
                                   f"more than {POWER_BITS}")
     result = base ** exponent
     if isinstance(result, complex):
-        raise ExpressionError(f"{base:g} ** {exponent:g} is not a real number")
+        shown = f"({base:g})" if base < 0 else f"{base:g}"
+        raise ExpressionError(f"{shown} ** {exponent:g} is not a real number")
     return result
 
 
@@ -304,25 +305,26 @@ def _assemble(count: int, parts: list[tuple[np.ndarray, np.ndarray]], cells: np.
 
 
 def _branches(node: ast.AST, env: Mapping[str, np.ndarray], cells: np.ndarray) -> np.ndarray:
-    """``a if c else b``, ``and``, ``or``: each branch evaluated only at the cells that take it."""
+    """``a if c else b``, ``and``, ``or``: each operand evaluated only at the cells that reach it."""
     count = cells.size
     if isinstance(node, ast.IfExp):
         test = np.broadcast_to(_truth(_cells(node.test, env, cells)), (count,))
         choices = [(np.flatnonzero(test), node.body), (np.flatnonzero(~test), node.orelse)]
         parts = [(index, _cells(branch, _subset(env, index), cells[index])) for index, branch in choices if index.size]
         return _assemble(count, parts, cells)
-    parts, remaining = [], np.arange(count)
+    parts, remaining = [], np.arange(count)  # and/or give True or False, as on one configuration
     for value_node in node.values:
-        value = np.broadcast_to(_cells(value_node, _subset(env, remaining), cells[remaining]), remaining.shape)
+        truth = np.broadcast_to(_truth(_cells(value_node, _subset(env, remaining), cells[remaining])),
+                                remaining.shape)
         if value_node is node.values[-1]:
-            parts.append((remaining, value))
+            parts.append((remaining, truth))
             break
-        decided = _truth(value) if isinstance(node.op, ast.Or) else ~_truth(value)  # Python's `and`/`or` values
-        parts.append((remaining[decided], value[decided]))
+        decided = truth if isinstance(node.op, ast.Or) else ~truth
+        parts.append((remaining[decided], truth[decided]))
         remaining = remaining[~decided]
         if not remaining.size:
             break
-    return _assemble(count, [p for p in parts if p[0].size], cells)
+    return _assemble(count, [p for p in parts if p[0].size], cells).astype(bool)
 
 
 def _cells(node: ast.AST, env: Mapping[str, np.ndarray], cells: np.ndarray) -> np.ndarray:
