@@ -45,7 +45,7 @@ class Limits:
     family_count: int = 10_000
     """Variables of one family (``count:``) and terms of one indexed term (``for i in a..b``)."""
     expression_chars: int = 1_000
-    """Characters of one expression of a deterministic form."""
+    """Characters of one expression (a deterministic form's, or a parameter's)."""
     expression_depth: int = 40
     """Nesting of operations in one expression."""
     expression_string: int = 1_000
