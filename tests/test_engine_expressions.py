@@ -111,7 +111,8 @@ forms:
 """
 Y_FORM, Z_FORM = '{gaussian: {mean: "Pos", sd: 1}}', '{table: {p: "Pos/4"}}'
 W_FORM, QR_FORM = "{table: {p: {lo: 0.2, mid: 0.3, hi: 0.5}}}", '{gaussian: {mean: ["Pos", 1], sd: [1, 1]}}'
-GY, TZ, TW, GQ = "gaussian of P(Y | Pos L)", "table of P(Z | Pos L)", "table of P(W | Pos L)", "gaussian of P(Q R | Pos)"
+GY, GQ = "gaussian of P(Y | Pos L)", "gaussian of P(Q R | Pos)"
+TZ, TW = "table of P(Z | Pos L)", "table of P(W | Pos L)"
 
 ERRORS = [  # (what is wrong, the form replaced, its replacement, the line, the message)
     ("unknown name", Y_FORM, '{gaussian: {mean: "Pos + Lx", sd: 1}}', 13,
@@ -143,6 +144,9 @@ ERRORS = [  # (what is wrong, the form replaced, its replacement, the line, the 
      "number at others at Pos=0 L=a"),
     ("an sd <= 0", Y_FORM, '{gaussian: {mean: "Pos", sd: "2 - Pos"}}', 13,
      f"{GY}: sd must be positive, got 0 at Pos=2 L=a"),
+    ("an sd too small for floats", Y_FORM, '{gaussian: {mean: "Pos", sd: "1e-170 if Pos == 1 else 1"}}', 13,
+     f"{GY}: sd is too small for floats: ((x - mean) / sd)^2 overflows at 8 from the mean (make sd larger, or bring "
+     "the mean nearer the domain) at Pos=1 L=a"),
     ("a vector of the wrong length", QR_FORM, '{gaussian: {mean: ["Pos"], sd: [1, 1]}}', 16,
      f"{GQ} mean: expected a list of 2 numbers or expressions, got 1 entries"),
     ("a covariance not symmetric", QR_FORM, '{gaussian: {mean: [0, 0], cov: [[1, "Pos/10"], [0, 1]]}}', 16,
@@ -194,3 +198,16 @@ def test_the_cli_reports_a_bad_expression_in_one_line(write_spec, capsys):
     status, out, err = run_cli(capsys, "check", str(spec))
     assert (status, out) == (2, "")
     assert err == f"bprog: {spec}:13: {GY} mean '1/Pos': division by zero at Pos=0 L=a\n"
+
+
+def test_a_term_without_right_variables_takes_expressions_too():
+    program = bprog.read_spec('variables:\n  X: {range: [0, 9]}\n  Z: [no, yes]\ndecomposition: [P(X), P(Z)]\n'
+                              'forms:\n  P(X): {gaussian: {mean: "2**3 - 1", sd: "exp(0)"}}\n'
+                              '  P(Z): {table: {p: "1/4"}}\n', "t.yaml")
+    np.testing.assert_allclose(program.ask("P(Z)").probs, [0.75, 0.25])
+    density = np.exp(-0.5 * (np.arange(10) - 7.0) ** 2)
+    np.testing.assert_allclose(program.ask("P(X)").probs, density / density.sum(), rtol=1e-12)
+    with pytest.raises(bprog.SpecError) as info:
+        bprog.read_spec("variables:\n  Z: [no, yes]\ndecomposition: [P(Z)]\nforms:\n  P(Z): {table: {p: \"log(0)\"}}\n",
+                        "t.yaml")
+    assert str(info.value) == "t.yaml:5: table of P(Z) p 'log(0)': log(0) is not defined (log needs a number > 0)"

@@ -101,13 +101,13 @@ def expressions(draw, depth: int = 0) -> str:
     kind = draw(st.integers(0, 6))
     a, b = draw(expressions(depth + 1)), draw(expressions(depth + 1))
     if kind == 0:
-        return f"({a} {draw(st.sampled_from(['+', '-', '*', '/', '//', '%']))} {b})"
+        return f"({a} {draw(st.sampled_from(['+', '-', '*', '/', '//', '%', '**']))} {b})"
     if kind == 1:
         return f"({a} {draw(st.sampled_from(['==', '!=', '<', '<=', '>', '>=']))} {b})"
     if kind == 2:
         return f"({a} if {b} else {draw(expressions(depth + 1))})"
     if kind == 3:
-        function = draw(st.sampled_from(["min", "max", "abs", "round"]))
+        function = draw(st.sampled_from(["min", "max", "abs", "round", "exp", "log"]))
         return f"{function}({a}" + ("" if draw(st.booleans()) else f", {b}") + ")"
     if kind == 4:
         return draw(st.sampled_from(["-", "not ", "+"])) + a
@@ -140,7 +140,7 @@ def domains(draw) -> str:
 @st.composite
 def forms(draw, term: str, refs: list[str]) -> str:
     """A term's form: valid ones first (uniform, a table, an expression, learned, a sub-question), then hostile."""
-    kind = draw(st.integers(0, 11))
+    kind = draw(st.integers(0, 13))
     ref = draw(st.sampled_from(refs))
     conditional = "|" in term
     if kind == 0:
@@ -162,6 +162,10 @@ def forms(draw, term: str, refs: list[str]) -> str:
         return f"{{question: {{spec: {json.dumps(ref)}, ask: \"{ask}\"}}}}"
     if kind == 8:
         return f"{{gaussian: {{mean: {draw(NUMBERS)}, sd: {draw(NUMBERS)}}}}}"
+    if kind == 9:  # parameters as expressions of the Right variables
+        return f"{{gaussian: {{mean: {json.dumps(draw(expressions()))}, sd: {json.dumps(draw(expressions()))}}}}}"
+    if kind == 10:
+        return "{table: {p: " + json.dumps(draw(expressions())) + "}}"
     return draw(st.sampled_from(["{table: {x: [0.5, 0.5], y: [1, 0]}}", "{learn: {form: table}}", "bogus",
                                  "{uniform: 3}", "[1, 2]", "{table: !!python/tuple [1, 0]}"]))
 

@@ -75,15 +75,15 @@ def parse_parameter(text: str, scope: Scope, ctx: BuildContext, what: str, conta
                         f"{', '.join(sorted(valid)) or '(none)'}", container, key)
     both = sorted(expression.names & right & set(ctx.constants))
     if both:
-        raise ctx.error(f"{what}: {both[0]!r} in {excerpt(repr(expression.text))} is both a Right variable of {scope.text()} "
-                        f"and a constant; rename one of them", container, key)
+        raise ctx.error(f"{what}: {both[0]!r} in {excerpt(repr(expression.text))} is both a Right variable of "
+                        f"{scope.text()} and a constant; rename one of them", container, key)
     return expression
 
 
 def grid_values(scope: Scope, ctx: BuildContext, names: frozenset[str]) -> dict[str, np.ndarray]:
     """The values of ``names`` at every cell: Right variables as arrays over the cells, constants as numbers."""
     shape = tuple(v.card for v in scope.right)
-    positions = np.indices(shape).reshape(len(shape), -1)
+    positions = np.indices(shape).reshape(len(shape), math.prod(shape))
     env: dict[str, np.ndarray] = {}
     for axis, var in enumerate(scope.right):
         if var.name in names:
@@ -101,13 +101,13 @@ def evaluate_parameter(value: Any, scope: Scope, ctx: BuildContext, what: str, c
     if not isinstance(value, str):
         return np.full(shape, read_number(value, ctx, what, container, key))
     expression = parse_parameter(value, scope, ctx, what, container, key)
-    cells = check_cells(scope, ctx, what)
+    cells, shown = check_cells(scope, ctx, what), excerpt(repr(value))
     try:
         result = expression.over_cells(grid_values(scope, ctx, expression.names), cells)
     except CellError as exc:
-        raise ctx.error(f"{what} {excerpt(repr(value))}: {exc.problem}{cell_suffix(scope, exc.cell)}", container, key) from None
+        raise ctx.error(f"{what} {shown}: {exc.problem}{cell_suffix(scope, exc.cell)}", container, key) from None
     except ExpressionError as exc:
-        raise ctx.error(f"{what} {excerpt(repr(value))}: {exc}{cell_suffix(scope, 0)}", container, key) from None
+        raise ctx.error(f"{what} {shown}: {exc}{cell_suffix(scope, 0)}", container, key) from None
     return result.reshape(shape)
 
 

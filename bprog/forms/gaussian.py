@@ -113,6 +113,7 @@ def build_gaussian(scope: Scope, params: Any, ctx: BuildContext) -> Gaussian:
             raise ctx.error(f"{what}: a 1-D gaussian takes 'sd', not 'cov'", params, "cov")
         cov = _read_parameter(params, "cov", (k, k), _matrix_reader(k, ctx), scope, ctx)
         _check_covariances(cov, ctx, what, params, scope)
+    _check_computable(mean, cov, scope, ctx, what, params, "sd" if "sd" in params else "cov")
     mean.setflags(write=False)
     cov.setflags(write=False)
     expressions = {name: plain(params[name]) for name in ("mean", "sd", "cov")
@@ -152,6 +153,27 @@ def _matrix_reader(k: int, ctx: BuildContext):
         return np.stack([row(v, value, i) for i, v in enumerate(value)])
 
     return read
+
+
+def _check_computable(mean: np.ndarray, cov: np.ndarray, scope: Scope, ctx: BuildContext, what: str, params: Any,
+                      key: str) -> None:
+    """Refuse a spread too small for floats: ((x - mean) / sd)^2 must stay finite over the domain, or every
+    point would get -inf (a NaN table, an impossible program) instead of a density."""
+    k = len(scope.left)
+    lows = np.array([v.points.min() for v in scope.left])
+    highs = np.array([v.points.max() for v in scope.left])
+    flat_mean, flat_cov = mean.reshape(-1, k), cov.reshape(-1, k, k)
+    far = np.maximum(np.abs(flat_mean - lows), np.abs(flat_mean - highs)).max(axis=1)
+    smallest = np.linalg.eigvalsh(flat_cov).min(axis=1)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        bound = k * far**2 / smallest
+    bad = np.flatnonzero(~np.isfinite(bound) | (smallest < np.finfo(float).tiny))
+    if bad.size:
+        cell = int(bad[0])
+        raise ctx.error(f"{what}: {key} is too small for floats: ((x - mean) / sd)^2 overflows at {far[cell]:g} from "
+                        f"the mean (make {key} larger, or bring the mean nearer the domain)"
+                        f"{_where(scope, np.concatenate([flat_mean, flat_cov.reshape(len(far), -1)], 1), cell)}",
+                        params, key)
 
 
 def _where(scope: Scope, flat: np.ndarray, cell: int) -> str:

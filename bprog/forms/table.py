@@ -54,7 +54,7 @@ def nested_spec(array: np.ndarray, right: tuple[Variable, ...]) -> Any:
 
 
 def build_table(scope: Scope, params: Any, ctx: BuildContext) -> Table:
-    if isinstance(params, dict) and list(map(str, params)) == ["p"]:
+    if isinstance(params, dict) and list(map(str, params)) == ["p"] and not isinstance(params["p"], list):
         return _from_expressions(scope, params, ctx)
     left = scope.left
 
