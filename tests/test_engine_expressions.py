@@ -68,11 +68,15 @@ def test_a_parameter_may_use_the_named_integers_of_its_context():
     form = basic_registry().build("gaussian", Scope((K,), (POS,)), {"mean": "Pos + 2*k", "sd": "1 + k/10"}, ctx)
     np.testing.assert_array_equal(form.mean[:, 0], np.arange(5) + 6)
     np.testing.assert_allclose(np.sqrt(form.cov[:, 0, 0]), 1.3)
-    assert form.to_spec() == {"gaussian": {"mean": "Pos + 2*k", "sd": "1 + k/10"}}
+    assert form.to_spec() == {"gaussian": {"mean": "Pos + 2 * 3", "sd": "1 + 3 / 10"}}  # reads the same without k
     table = basic_registry().build("table", Scope((Variable("Z", ("no", "yes")),), (POS,)), {"p": "Pos / (k + 1)"}, ctx)
     np.testing.assert_allclose(table.probs[:, 1], np.arange(5) / 4)
     determined = basic_registry().build("deterministic", Scope((K,), (POS,)), "Pos + k", ctx)
     np.testing.assert_array_equal(determined.index, np.arange(5) + 3)
+    assert determined.to_spec() == {"deterministic": "Pos + 3"}
+    assert table.to_spec() == {"table": {"p": "Pos / (3 + 1)"}}
+    again = basic_registry().build("gaussian", form.scope, form.to_spec()["gaussian"], BuildContext())
+    np.testing.assert_array_equal(again.log_table, form.log_table)
 
 
 def test_a_name_that_is_neither_a_right_variable_nor_a_constant_lists_the_valid_names():

@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import EvidenceError
 from .base import BuildContext, Form, Scope
 from .expr import ExpressionError
-from .exprparams import check_cells, parse_parameter
+from .exprparams import check_cells, parse_parameter, standalone_text
 from .params import read_conditional
 
 
@@ -76,4 +76,4 @@ def _from_expression(scope: Scope, text: str, ctx: BuildContext) -> Deterministi
         except (ExpressionError, EvidenceError) as exc:
             shown = " ".join(f"{k}={v}" for k, v in env.items())
             raise ctx.error(f"{what} at {shown}: {exc}") from None
-    return Deterministic(scope, index, expression=text)
+    return Deterministic(scope, index, expression=standalone_text(expression, ctx.constants))

@@ -10,8 +10,10 @@ variables' configurations (the *cells*), and any failure names its cell.
 
 from __future__ import annotations
 
+import ast
+import copy
 import math
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -29,13 +31,33 @@ def is_expression(value: Any) -> bool:
     return isinstance(value, list) and any(is_expression(item) for item in value)
 
 
-def plain(value: Any) -> Any:
-    """A parameter as plain lists, strings and numbers (what ``to_spec`` writes back)."""
+def written(value: Any, ctx: BuildContext) -> Any:
+    """A parameter as ``to_spec`` writes it back: plain lists, mappings, numbers and expressions, each
+    expression with the constants of ``ctx`` it uses written as their values, so that it reads the same
+    outside the context that defined them (a family's member saved on its own)."""
     if isinstance(value, list):
-        return [plain(item) for item in value]
+        return [written(item, ctx) for item in value]
     if isinstance(value, dict):
-        return {key: plain(item) for key, item in value.items()}
+        return {key: written(item, ctx) for key, item in value.items()}
+    if isinstance(value, str):
+        return standalone_text(parse_expression(value, ctx.limits), ctx.constants)
     return value
+
+
+def standalone_text(expression: Expression, constants: Mapping[str, int]) -> str:
+    """The expression's text, the constants it uses replaced by their values (``Pos + 2*k`` -> ``Pos + 2 * 3``)."""
+    used = expression.names & set(constants)
+    if not used:
+        return expression.text
+    tree = copy.deepcopy(expression.tree)
+    for node in ast.walk(tree):
+        for field, child in ast.iter_fields(node):
+            if isinstance(child, ast.Name) and child.id in used:
+                setattr(node, field, ast.Constant(constants[child.id]))
+            elif isinstance(child, list):
+                child[:] = [ast.Constant(constants[c.id]) if isinstance(c, ast.Name) and c.id in used else c
+                            for c in child]
+    return ast.unparse(tree)
 
 
 def cell_text(scope: Scope, cell: int) -> str:

@@ -17,7 +17,7 @@ import numpy as np
 from ..logspace import logsumexp
 
 from .base import BuildContext, Form, Scope
-from .exprparams import cell_suffix, is_expression, plain, read_parameter_grid
+from .exprparams import cell_suffix, is_expression, read_parameter_grid, written
 from .params import read_conditional, read_number
 from .table import nested_spec
 
@@ -116,7 +116,7 @@ def build_gaussian(scope: Scope, params: Any, ctx: BuildContext) -> Gaussian:
     _check_computable(mean, cov, scope, ctx, what, params, "sd" if "sd" in params else "cov")
     mean.setflags(write=False)
     cov.setflags(write=False)
-    expressions = {name: plain(params[name]) for name in ("mean", "sd", "cov")
+    expressions = {name: written(params[name], ctx) for name in ("mean", "sd", "cov")
                    if name in params and is_expression(params[name])}
     return Gaussian(scope, mean, cov, expressions=expressions)
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..variables import Variable
 from .base import BuildContext, Form, Scope
-from .exprparams import cell_suffix, evaluate_parameter, plain
+from .exprparams import cell_suffix, evaluate_parameter, written
 from .params import mapping_items, read_conditional, read_number
 
 TOLERANCE = 1e-6
@@ -122,7 +122,7 @@ def _from_expressions(scope: Scope, params: dict, ctx: BuildContext) -> Table:
         raise ctx.error(f"{what}: p sums to {total[bad[0]]:.9g}, not 1 (within {TOLERANCE:g})"
                         f"{cell_suffix(scope, int(bad[0]))}", params, "p")
     probs.setflags(write=False)
-    return Table(scope, probs, expression=plain(value))
+    return Table(scope, probs, expression=written(value, ctx))
 
 
 def _check_range(probs: np.ndarray, high: float, what: str, scope: Scope, ctx: BuildContext, params: dict) -> None:
