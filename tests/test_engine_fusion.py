@@ -147,3 +147,17 @@ def test_a_saved_expression_table_loads_to_the_same_table(tmp_path):
     assert again.term_for("Z").to_spec() == {"table": {"p": "1 - (1 - 0.2)**X * (1 - (0.9 if B == 'on' else 0))"}}
     for name in ("Y", "Z"):
         np.testing.assert_array_equal(again.term_for(name).log_table, program.term_for(name).log_table)
+
+
+def test_a_vector_of_expressions_gives_the_gaussian_of_its_nested_numbers():
+    head = ("variables:\n  Pos: {range: [0, 3]}\n  X: {range: [0, 9]}\n  Y: {range: [-4, 4]}\n"
+            "decomposition: [P(Pos), P(X Y | Pos)]\nforms:\n  P(Pos): uniform\n")
+    by_expression = bprog.read_spec(head + '  P(X Y | Pos): {gaussian: {mean: ["2*Pos + 1", "1 - Pos"], '
+                                    'cov: [[1, "Pos/4"], ["Pos/4", "1 + Pos"]]}}\n', "expr.yaml")
+    means = {p: [2 * p + 1, 1 - p] for p in range(4)}
+    covs = {p: [[1, p / 4], [p / 4, 1 + p]] for p in range(4)}
+    by_hand = bprog.read_spec(head + f"  P(X Y | Pos): {{gaussian: {{mean: {json.dumps(means)}, "
+                              f"cov: {json.dumps(covs)}}}}}\n", "hand.yaml")
+    np.testing.assert_allclose(by_expression.term_for("X").log_table, by_hand.term_for("X").log_table,
+                               rtol=0, atol=1e-12)
+    assert by_expression.term_for("X").to_spec()["gaussian"]["cov"] == [[1, "Pos/4"], ["Pos/4", "1 + Pos"]]
