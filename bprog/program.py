@@ -18,7 +18,8 @@ from .errors import QuestionError
 from .files import atomic_write
 from .forms import Form
 from .question import Question, draw_request
-from .writing import dump_spec, program_to_spec
+from .roundtrip import SourceLayout, spec_text
+from .writing import program_to_spec
 from .syntax import QuestionText, parse_question
 from .variables import Variable
 
@@ -34,7 +35,9 @@ class Program:
     :mod:`bprog.engine.budget`). ``origin`` is set by the reader: the digest
     of the file's text, so an operator can tell that a program is still
     exactly its file without reading it again through the reader; any new
-    program built from this one (learned, replaced terms) has none.
+    program built from this one (learned, replaced terms) has none. ``layout``
+    is the source text it was read from (:class:`bprog.roundtrip.SourceLayout`),
+    kept through ``replace_terms`` so that :meth:`save` rewrites only what changed.
     """
 
     name: str
@@ -45,6 +48,7 @@ class Program:
     extras: Mapping[str, Any] = field(default_factory=dict)
     memory: int | None = None
     origin: str | None = None  # the digest of the spec text it was read from, as read (None once changed)
+    layout: SourceLayout | None = field(default=None, repr=False)  # the spec it was read from, kept by changes
     _compiled: dict = field(default_factory=dict, repr=False, compare=False)
 
     def variable(self, name: str) -> Variable:
@@ -132,7 +136,7 @@ class Program:
                 raise ValueError(f"replacement for {terms[index].scope.text()} has scope {form.scope.text()}")
             terms[index] = form
         fields = dict(name=self.name, variables=self.variables, terms=tuple(terms), questions=self.questions,
-                      source=self.source, extras=self.extras, memory=self.memory)
+                      source=self.source, extras=self.extras, memory=self.memory, layout=self.layout)
         fields.update(changes)
         return Program(**fields)
 
@@ -146,8 +150,11 @@ class Program:
         return program_to_spec(self)
 
     def save(self, path: str | Path, header: str = "") -> None:
-        """Write the program as a spec, atomically (a failed write leaves the old file as it was)."""
-        atomic_write(path, dump_spec(self, header))
+        """Write the program as a spec, atomically (a failed write leaves the old file as it was).
+
+        A program read from a spec keeps that spec's comments and layout; only what changed is rewritten
+        (:func:`bprog.roundtrip.spec_text`)."""
+        atomic_write(path, spec_text(self, header))
 
 
 def unknown_name_message(name: str, known: list[str]) -> str:

@@ -18,6 +18,7 @@ from .files import FilePolicy, text_digest
 from .forms import BuildContext, Form, FormRegistry, Scope, basic_registry
 from .limits import Limits, over
 from .program import Program, unknown_name_message, with_memory
+from .roundtrip import with_layout
 from .syntax import NAME, expand_term, parse_question, parse_term, repeated
 from .variables import Variable, _is_number
 from .yamlsrc import LList, LMap, load_yaml
@@ -55,6 +56,7 @@ class SpecReader:
         self.shared = {} if shared is None else shared  # work form builders share within one load
         self.files = (files or FilePolicy()).rooted(directory)  # the files this spec may name
         self.limits: Limits = self.files.limits
+        self.form_keys: tuple[str, ...] | None = None  # the forms key of each term, once read (for saving)
 
     def context(self, line: int | None) -> BuildContext:
         """What a form builder or an operator needs: where it is, and the files it may read."""
@@ -287,6 +289,7 @@ class SpecReader:
         for index in range(len(scopes)):
             key, value, written = chosen[index]
             terms.append(self.build_form(value, written, raw, key))
+        self.form_keys = tuple(str(chosen[index][0]) for index in range(len(scopes)))
         return tuple(terms)
 
     def match_form_key(self, key, exact, templates, scopes, variables, at) -> list[tuple[int, Scope]]:
@@ -372,7 +375,7 @@ def read_spec(text: str, source: str = "<string>", directory: Path | None = None
     files = FilePolicy.make(allow_paths, limits)
     doc = load_yaml(text, source, files.limits)
     reader = SpecReader(doc, source, directory or Path.cwd(), assembly, files=files)
-    return reader.read()
+    return with_layout(reader.read(), text, reader.form_keys)
 
 
 def load(path: str | Path, assembly: Assembly = BASIC, *,
@@ -400,5 +403,5 @@ def load_file(path: str | Path, files: FilePolicy, assembly: Assembly = BASIC,
     source, line = referrer if referrer is not None else (None, None)
     text = files.read_text(path, "spec_bytes", "spec", source, line)
     doc = load_yaml(text, str(path), files.limits)
-    program = SpecReader(doc, str(path), path.parent, assembly, shared=shared, files=files).read()
-    return replace(program, origin=text_digest(text))
+    reader = SpecReader(doc, str(path), path.parent, assembly, shared=shared, files=files)
+    return with_layout(replace(reader.read(), origin=text_digest(text)), text, reader.form_keys)

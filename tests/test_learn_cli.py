@@ -56,8 +56,8 @@ def test_learn_writes_a_spec_that_answers_like_the_api(work):
 def test_learn_without_out_prints_the_spec_and_term_chooses(work):
     done = bprog_cli("learn", "walker.yaml", "--data", "log.csv", "--term", "Mode", cwd=work)
     assert done.returncode == 0, done.stderr
-    assert "P(Mode):\n    table: [0.42857142857142855, 0.5714285714285714]" in done.stdout  # (2+1)/7, (3+1)/7
-    assert "P(Rot | Mode):\n    learn: {form: table, prior: none, unseen: uniform}" in done.stdout
+    assert "P(Mode): {table: [0.42857142857142855, 0.5714285714285714]}" in done.stdout  # (2+1)/7, (3+1)/7
+    assert "\n  P(Rot | Mode): {learn: {form: table, prior: none}}\n" in done.stdout  # not learned: kept as written
 
 
 def test_learn_lagged_from_a_series(work):

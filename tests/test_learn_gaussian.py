@@ -314,7 +314,7 @@ forms:
     over_a = bprog.learn(bprog.read_spec(spec.replace("UNSEEN", "{pooled: [A]}").replace("COV", "full")), data)
     np.testing.assert_allclose(over_a.terms[2].mean[:, 1, 0], [14 / 3, 14 / 3])
     text = dump_spec(bprog.read_spec(spec.replace("UNSEEN", "{pooled: [B]}").replace("COV", "full")))
-    assert "unseen:\n        pooled: [B]" in text
+    assert "unseen: {pooled: [B]}" in text
     assert bprog.read_spec(text).terms[2].config.pool == ("B",)
 
 

@@ -13,7 +13,7 @@ from ..files import FilePolicy, atomic_write
 from ..learn import Lag, Learning, learning
 from ..api import load_any
 from ..scale.commands import add_parallel_arguments, learn_data
-from ..writing import dump_spec
+from ..roundtrip import spec_text
 from . import Command
 
 
@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     rename = _renames(args.rename)
     session = learn_data(session, args, lag, partial(_learn_file, files=args.files, rename=rename))
     learned = session.finalize()
-    text = dump_spec(learned, header=f"learned by `bprog learn` from {args.spec} with data {', '.join(args.data)}"
+    text = spec_text(learned, header=f"learned by `bprog learn` from {args.spec} with data {', '.join(args.data)}"
                      + (f" (lag {lag.lag} of {' '.join(lag.state)})" if lag else ""))
     if args.out is None:
         sys.stdout.write(text)

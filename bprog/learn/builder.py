@@ -8,6 +8,7 @@ the term raises :class:`~bprog.learn.forms.NotLearnedError`.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 from ..data import read_csv
@@ -30,7 +31,8 @@ def build_learn(scope: Scope, params: Any, ctx: BuildContext) -> Form:
         lag = config.lag
         columns = list(lag.state + lag.action) + ([lag.segment] if lag.segment else []) if lag \
             else [v.name for v in scope.variables]
-        data = read_csv(path, columns, scope.text(), files=ctx.files)
+        # named as the spec names it (relative to the spec), never by a path the user did not write
+        data = replace(read_csv(path, columns, scope.text(), files=ctx.files), source=config.data)
         return fit(learner, lag.apply(data) if lag else data)
     except DataError as exc:
         raise where.error(f"learn {scope.text()}: {exc}") from None

@@ -46,7 +46,8 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("the engine", ("bprog.engine",)),
     ("forms", ("bprog.forms",)),
     ("foundations", ("bprog.variables", "bprog.distribution", "bprog.errors", "bprog.logspace", "bprog.yamlsrc",
-                     "bprog.syntax", "bprog.data", "bprog.files", "bprog.limits", "bprog.format", "bprog.writing", "bprog.html",
+                     "bprog.syntax", "bprog.data", "bprog.files", "bprog.limits", "bprog.format", "bprog.writing",
+                     "bprog.roundtrip", "bprog.html",
                      "bprog.plot")),
 )
 

@@ -87,7 +87,8 @@ def _sensor_model(config: ExperimentConfig, rng: np.random.Generator, out: Path,
         sensor_data = record_sensor_data(config, rng)
         _write_csv(out / "data" / "sensor_placements.csv", sensor_data)
         maps = {"plain": bprog.load(config.map_spec), "circular": bprog.load(config.circular_map_spec)}
-        return {kind: learn_sensor_model(prog, sensor_data) for kind, prog in maps.items()}
+        named = bprog.Data(sensor_data, "data/sensor_placements.csv")  # the saved maps' comments name the file
+        return {kind: learn_sensor_model(prog, named) for kind, prog in maps.items()}
 
 
 def _exploration(config: ExperimentConfig, sensed: Maps, rng: np.random.Generator, out: Path, bar: Bar
@@ -108,7 +109,7 @@ def _prediction_terms(config: ExperimentConfig, series: dict[str, np.ndarray], s
     counts: dict[str, int] = {}
     with bar("learning prediction terms", len(config.dts_ms)) as b:
         for dt in config.dts_ms:
-            records = records_for(series, config.lag_of(dt))
+            records = records_for(bprog.Data(series, "data/exploration_series.csv"), config.lag_of(dt))
             fig7[str(dt)] = unchanged_fraction(records)
             counts[str(dt)] = records.rows
             for kind in learned:
