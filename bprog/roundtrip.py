@@ -74,11 +74,8 @@ def with_layout(program: "Program", text: str, keys: Sequence[str] | None) -> "P
 def spec_text(program: "Program", header: str = "") -> str:
     """The program as spec text: its source edited where it changed (see the module's notes), else written afresh."""
     layout = getattr(program, "layout", None)
-    body = _edited(program, layout) if layout is not None else None
-    if body is None:
-        return dump_spec(program, header)
-    top = "".join(f"{line}\n" for line in header_lines(header))
-    return top + ("\n" if top else "") + body
+    text = _edited(program, layout, header) if layout is not None else None
+    return dump_spec(program, header) if text is None else text
 
 
 @dataclass(frozen=True)
@@ -166,13 +163,13 @@ def _compose(text: str) -> yaml.MappingNode | None:
     return root
 
 
-def _edited(program: "Program", layout: SourceLayout) -> str | None:
+def _edited(program: "Program", layout: SourceLayout, header: str) -> str | None:
     root = _compose(layout.text)
     if root is None:
         return None
     source = _Source(layout.text, root)
     read, spec = layout.read, program_to_spec(program)
-    edits: list[_Edit] = []
+    edits: list[_Edit] = [_Edit(0, 0, (*header_lines(header), ""))] if header else []  # then a blank line
     if "program" not in source.entries:
         edits.append(_Edit(source.first_key_line, source.first_key_line, (f"program: {scalar_text(program.name)}",)))
     elif program.name != read.name:
@@ -262,9 +259,12 @@ def _names_file(node: yaml.Node | None) -> bool:
 
 
 def _apply(lines: list[str], edits: list[_Edit]) -> str:
+    """The lines with the edits made (from the last up, so that line numbers hold), in the source's line ending."""
     out = list(lines)
+    newline = "\r\n" if out and out[0].endswith("\r\n") else "\n"
     if out and not out[-1].endswith(("\n", "\r")):
-        out[-1] += "\n"
-    for edit in sorted(edits, key=lambda e: (e.start, e.end), reverse=True):
-        out[edit.start:edit.end] = [f"{line}\n" for line in edit.lines]
+        out[-1] += newline
+    order = sorted(range(len(edits)), key=lambda i: (edits[i].start, edits[i].end, i), reverse=True)
+    for edit in (edits[i] for i in order):  # at one line, the edit made first ends on top
+        out[edit.start:edit.end] = [line + newline for line in edit.lines]
     return "".join(out)

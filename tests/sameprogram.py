@@ -1,8 +1,15 @@
-"""``assert_same_program``: two programs are the same model, table for table (shared by the save tests)."""
+"""Shared by the save tests: ``assert_same_program`` (the same model, table for table) and ``spec_comments``."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
+
+
+def spec_comments(text: str) -> list[str]:
+    """Every comment of a spec without '#' in its strings (the specs tested have none): from '#' to the line's end."""
+    return [m.group(1).strip() for m in re.finditer(r"(?:^|\s)(#.*)$", text, re.M)]
 
 
 def assert_same_program(got, want, rtol: float = 0.0) -> None:

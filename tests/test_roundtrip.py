@@ -15,7 +15,7 @@ from bprog.forms import Scope, Table
 from bprog.program import Program
 from bprog.roundtrip import spec_text
 from bprog.variables import Variable
-from sameprogram import assert_same_program
+from sameprogram import assert_same_program, spec_comments
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -45,10 +45,6 @@ questions:
 """
 
 
-def comments(text: str) -> list[str]:
-    """Every comment of a spec without '#' in its strings (these specs have none): from '#' to the line's end."""
-    return [m.group(1).strip() for m in re.finditer(r"(?:^|\s)(#.*)$", text, re.M)]
-
 
 def assert_saved_program(path: Path, program, **load) -> None:
     """The spec at ``path`` loads to ``program``, and to exactly what the same program written afresh loads to."""
@@ -75,7 +71,7 @@ def test_a_learned_spec_keeps_every_comment_and_loads_to_the_same_program(walker
     out.parent.mkdir()
     learned.save(out, header="learned for a test")
     text = out.read_text()
-    for comment in comments(SPEC):
+    for comment in spec_comments(SPEC):
         assert comment in text
     assert text.startswith("# learned for a test\n\n# A walker: which way it turns, and where it heads.\n")
     # what did not change is the source's own text, line for line
@@ -108,7 +104,7 @@ def test_relearning_a_saved_spec_replaces_its_mark(walker, tmp_path):
     text = (tmp_path / "second.yaml").read_text()
     assert text.count("# learned (table") == 1 and "from second.csv: 90 rows" in text
     assert text.count("# learned (gaussian") == 1 and "from first.csv: 200 rows" in text  # P(Dir | Rot): kept
-    for comment in comments(SPEC):
+    for comment in spec_comments(SPEC):
         assert comment in text
     assert_saved_program(tmp_path / "second.yaml", again)
 
@@ -189,6 +185,38 @@ def test_the_example_specs_save_and_load_to_the_same_program(name, tmp_path):
     text = (tmp_path / "saved.yaml").read_text()
     source = (ROOT / name).read_text()
     if program.layout is not None:  # read section by section: every comment kept
-        for comment in comments(source):
+        for comment in spec_comments(source):
             assert comment in text
     assert_saved_program(tmp_path / "saved.yaml", program, allow_paths=[ROOT / "specs"])  # sub-maps: real paths
+
+
+def test_a_flow_forms_section_with_a_changed_form_is_rewritten_whole_in_the_source_line_ending(tmp_path):
+    source = ("variables: {A: [x, y], B: [u, v]}  # two\r\ndecomposition: [P(A), P(B | A)]\r\n"
+              "forms: {P(A): uniform, P(B | A): {learn: {form: table}}}  # one line\r\nquestions: {q: P(B | A=x)}")
+    (tmp_path / "flow.yaml").write_bytes(source.encode())
+    learned = bprog.learn(bprog.load(tmp_path / "flow.yaml"), {"A": ["x", "y", "x"], "B": ["u", "v", "v"]})
+    learned.save(tmp_path / "saved.yaml", header="saved")
+    text = (tmp_path / "saved.yaml").read_bytes().decode()
+    assert text == ("# saved\r\n\r\nprogram: flow\r\nvariables: {A: [x, y], B: [u, v]}  # two\r\n"
+                    "decomposition: [P(A), P(B | A)]\r\nforms:  # one line\r\n  P(A): uniform\r\n"
+                    "  # learned (table, prior laplace, unseen uniform) from <data>: 3 rows\r\n"
+                    "  # samples per cell, over A = x, y: 2 1\r\n"
+                    '  P(B | A): {table: {x: [0.5, 0.5], "y": [0.3333333333333333, 0.6666666666666666]}}\r\n'
+                    "questions: {q: P(B | A=x)}\r\n")  # (1+1)/(2+2) twice; (0+1)/(1+2), (1+1)/(1+2)
+    assert_saved_program(tmp_path / "saved.yaml", learned)
+
+
+def test_a_form_naming_a_file_is_saved_with_its_real_path_and_keeps_its_comment(tmp_path):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "other.yaml").write_text("variables: {A: [x, y]}\ndecomposition: [P(A)]\n"
+                                                 "forms: {P(A): {table: [0.3, 0.7]}}\n")
+    (tmp_path / "main.yaml").write_text("variables:\n  A: [x, y]\ndecomposition:\n  - P(A)\nforms:\n"
+                                        "  P(A):   # from the other map\n"
+                                        "    question: {spec: sub/other.yaml, ask: P(A)}\n")
+    program = bprog.load(tmp_path / "main.yaml")
+    (tmp_path / "out").mkdir()
+    program.save(tmp_path / "out" / "main.yaml")  # elsewhere: sub/other.yaml would not be found from there
+    text = (tmp_path / "out" / "main.yaml").read_text()
+    real = (tmp_path / "sub" / "other.yaml").resolve()
+    assert f"  P(A):  # from the other map\n    question: {{spec: {real}, ask: P(A)}}\n" in text
+    assert_saved_program(tmp_path / "out" / "main.yaml", program, allow_paths=[tmp_path])

@@ -4,7 +4,7 @@ A learned term is an ordinary :class:`~bprog.forms.Table` or
 :class:`~bprog.forms.Gaussian` (it saves as ``table``/``gaussian`` with numbers)
 that also remembers how it was learned: the settings, the data and the number
 of samples in each Right configuration. ``comment`` gives that as text, which
-:func:`bprog.writing.dump_spec` writes above the term in a saved spec.
+:func:`bprog.roundtrip.spec_text` writes above the term in a saved spec.
 """
 
 from __future__ import annotations

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from dataclasses import replace
 
 import numpy as np
@@ -10,14 +9,10 @@ import numpy as np
 import bprog
 from koala.experiment.reproduce import KINDS, _prediction_terms, _save_maps, _sensor_model
 from koala.progress import Progress
-from sameprogram import assert_same_program
+from sameprogram import assert_same_program, spec_comments
 
 NAMES = {"plain": "proximity_map.yaml", "circular": "proximity_map_circular.yaml"}
 
-
-def comments(text: str) -> list[str]:
-    """Every comment of a spec without '#' in its strings (the map specs have none)."""
-    return [m.group(1).strip() for m in re.finditer(r"(?:^|\s)(#.*)$", text, re.M)]
 
 
 def test_the_saved_learned_maps_keep_the_specs_comments(tmp_path, learned_koala):
@@ -33,7 +28,7 @@ def test_the_saved_learned_maps_keep_the_specs_comments(tmp_path, learned_koala)
     for kind, spec in (("plain", config.map_spec), ("circular", config.circular_map_spec)):
         text = (tmp_path / "learned" / NAMES[kind]).read_text()
         source = spec.read_text()
-        for comment in comments(source):
+        for comment in spec_comments(source):
             assert comment in text, comment
         assert source[:source.index("forms:")] in text  # header comments, variables, decomposition: as written
         assert text.count(f") from data/sensor_placements.csv: {placements} rows\n") == 16  # each sensor term
