@@ -43,8 +43,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import yaml
 
-from .writing import comment_lines, dump_spec, entry_lines, form_lines, header_lines, program_to_spec, \
-    scalar_text, section_lines
+from .writing import comment_lines, dump_spec, form_lines, header_lines, program_to_spec, scalar_text, section_lines
 
 if TYPE_CHECKING:
     from .program import Program
