@@ -31,13 +31,16 @@ that text, not by dumping the program afresh:
   file name, which the saved file need not share).
 
 A program with no source (built in Python, by an operator, from a network
-file or a ``compose`` spec) is written afresh by :func:`bprog.writing.dump_spec`.
+file or a ``compose`` spec) is written afresh by :func:`bprog.writing.dump_spec`,
+and so is one whose source the editor cannot place line for line (a flow-style
+document, a line break other than LF and CR LF, such as U+2028).
 Either way, every term is written on one line and the result loads to the
 same program (``tests/test_roundtrip.py`` compares every table).
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Sequence
 
@@ -51,6 +54,8 @@ if TYPE_CHECKING:
 FILE_KEYS = ("spec", "data")  # keys whose values name files relative to the spec's folder
 MARK = "# learned ("  # the first line of a learned form's comment (bprog.learn.forms.provenance_comment)
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+# Line breaks other than LF and CR LF (the edits keep to those): a text holding one is written afresh.
+_ODD_BREAKS = re.compile("\r(?!\n)|[\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]")
 
 
 @dataclass(frozen=True)
@@ -151,6 +156,8 @@ def _indent(line: str) -> int:
 
 
 def _compose(text: str) -> yaml.MappingNode | None:
+    if _ODD_BREAKS.search(text):
+        return None
     try:
         root = yaml.compose(text, Loader=_LOADER)
     except yaml.YAMLError:

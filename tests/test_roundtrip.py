@@ -220,3 +220,12 @@ def test_a_form_naming_a_file_is_saved_with_its_real_path_and_keeps_its_comment(
     real = (tmp_path / "sub" / "other.yaml").resolve()
     assert f"  P(A):  # from the other map\n    question: {{spec: {real}, ask: P(A)}}\n" in text
     assert_saved_program(tmp_path / "out" / "main.yaml", program, allow_paths=[tmp_path])
+
+
+def test_a_source_with_an_unusual_line_break_is_written_afresh(tmp_path):
+    (tmp_path / "odd.yaml").write_text("variables: {C: [h, t]}   # heads\u2028# or tails\n"
+                                       "decomposition: [P(C)]\nforms: {P(C): {table: [0.5, 0.5]}}\n")
+    program = bprog.load(tmp_path / "odd.yaml")
+    program.save(tmp_path / "saved.yaml")
+    assert (tmp_path / "saved.yaml").read_text() == bprog.writing.dump_spec(program)
+    assert_saved_program(tmp_path / "saved.yaml", program)
