@@ -7,7 +7,7 @@ from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
@@ -23,6 +23,9 @@ from .limits import DEFAULT_LIMITS
 from .question import Question, draw_request
 from .syntax import QuestionText, parse_question
 from .variables import Variable
+
+if TYPE_CHECKING:
+    from .layout import SourceLayout
 
 
 COMPILED_QUESTIONS = 256  # the compiled questions a program keeps (the least recently asked go first)
@@ -68,8 +71,10 @@ class Program:
     texts may use in indices (``P(X[T-1] | Y[0..T-1])``). ``origin`` is set by the reader: the digest
     of the file's text, so an operator can tell that a program is still
     exactly its file without reading it again through the reader; any new
-    program built from this one (learned, replaced terms) has none. The
-    program keeps its most recently compiled questions (:class:`CompiledQuestions`),
+    program built from this one (learned, replaced terms) has none. ``layout``
+    is the source text it was read from (:class:`bprog.roundtrip.SourceLayout`),
+    kept through ``replace_terms`` so that :meth:`save` rewrites only what changed.
+    The program keeps its most recently compiled questions (:class:`CompiledQuestions`),
     a bounded memo that never changes an answer.
     """
 
@@ -83,6 +88,7 @@ class Program:
     origin: str | None = None  # the digest of the spec text it was read from, as read (None once changed)
     constants: Mapping[str, int] = field(default_factory=dict)  # its spec's named integers (``T`` in ``X[T-1]``)
     notes: tuple[str, ...] = ()  # what its reader did that ``bprog check`` reports (reordered keys, unrolled time)
+    layout: SourceLayout | None = field(default=None, repr=False)  # the spec it was read from, kept by changes
     _compiled: CompiledQuestions = field(default_factory=CompiledQuestions, init=False, repr=False, compare=False)
 
     def variable(self, name: str) -> Variable:
@@ -175,7 +181,8 @@ class Program:
                 raise ValueError(f"replacement for {terms[index].scope.text()} has scope {form.scope.text()}")
             terms[index] = form
         fields = dict(name=self.name, variables=self.variables, terms=tuple(terms), questions=self.questions,
-                      source=self.source, extras=self.extras, memory=self.memory, constants=self.constants)
+                      source=self.source, extras=self.extras, memory=self.memory, constants=self.constants,
+                      layout=self.layout)
         fields.update(changes)
         return Program(**fields)
 
@@ -191,10 +198,13 @@ class Program:
         return program_to_spec(self)
 
     def save(self, path: str | Path, header: str = "") -> None:
-        """Write the program as a spec, atomically (a failed write leaves the old file as it was)."""
-        from .writing import dump_spec
+        """Write the program as a spec, atomically (a failed write leaves the old file as it was).
 
-        atomic_write(path, dump_spec(self, header))
+        A program read from a spec keeps that spec's comments and layout; only what changed is rewritten
+        (:func:`bprog.roundtrip.spec_text`)."""
+        from .roundtrip import spec_text  # (and yaml) when a program is saved, not when bprog starts
+
+        atomic_write(path, spec_text(self, header))
 
 
 def unknown_name_message(name: str, known: list[str]) -> str:

@@ -22,6 +22,7 @@ from .forms import BuildContext, Form, FormRegistry, Scope, basic_registry
 from .indexing import Families, evaluate, parse_index, read_entry, template
 from .limits import Limits, over
 from .program import Program, unknown_name_message, with_memory
+from .layout import with_layout
 from .syntax import NAME, parse_question, parse_term, repeated
 from .timeslice import read_time
 from .variables import Variable, _is_number
@@ -73,6 +74,7 @@ class SpecReader:
         self.limits: Limits = self.files.limits
         self.notes: list[str] = []  # what the reader did that ``bprog check`` reports (reordered keys, unrolling)
         self.families: dict[tuple, list[int]] = {}  # a family term's signature -> its members' positions
+        self.form_keys: tuple[str, ...] | None = None  # the forms key of each term, once read (for saving)
 
     def context(self, line: int | None) -> BuildContext:
         """What a form builder or an operator needs: where it is, and the files it may read."""
@@ -349,6 +351,7 @@ class SpecReader:
             raise self.fail("forms: expected a mapping from terms to forms", line)
         chosen = choose_forms(self, raw, members, variables, constants, line)
         self.notes += reordered_notes(chosen, members, raw)
+        self.form_keys = tuple(str(c.key) for c in chosen)
         return tuple(self.build_form(raw[c.key], c.scope, raw, c.key, {**constants, **c.binding}) for c in chosen)
 
     def build_form(self, value: Any, scope: Scope, container: LMap, key: Any,
@@ -406,7 +409,7 @@ def read_spec(text: str, source: str = "<string>", directory: Path | None = None
     files = FilePolicy.make(allow_paths, limits)
     doc = load_yaml(text, source, files.limits)
     reader = SpecReader(doc, source, directory or Path.cwd(), assembly, files=files)
-    return reader.read()
+    return with_layout(reader.read(), text, reader.form_keys)
 
 
 def load(path: str | Path, assembly: Assembly = BASIC, *,
@@ -439,8 +442,8 @@ def load_file(path: str | Path, files: FilePolicy, assembly: Assembly = BASIC,
 
     def build(policy: FilePolicy) -> Program:
         doc = load_yaml(text, str(path), policy.limits)
-        program = SpecReader(doc, str(path), path.parent, assembly, shared=shared, files=policy).read()
-        return replace(program, origin=text_digest(text))
+        reader = SpecReader(doc, str(path), path.parent, assembly, shared=shared, files=policy)
+        return with_layout(replace(reader.read(), origin=text_digest(text)), text, reader.form_keys)
 
     if cache is None or referrer is not None or shared is not None:
         return build(files)

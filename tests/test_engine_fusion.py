@@ -127,12 +127,17 @@ def test_an_expression_gaussian_and_table_answer_as_their_hand_written_tables():
 
 
 def test_a_saved_program_writes_its_expressions_and_loads_to_the_same_tables(tmp_path):
+    from bprog.writing import dump_spec
+
     program = bprog.load(FUSION)
-    written = tmp_path / "fusion.yaml"
-    program.save(written)
-    text = written.read_text()
+    kept = tmp_path / "kept.yaml"
+    program.save(kept)
+    assert kept.read_text() == FUSION.read_text()  # unchanged, a program is saved as its source
+    text = dump_spec(program)  # written afresh (a program built in Python, or one whose source cannot be edited)
     assert "min(Pos, 30) + 10" in text and "2 if Pos < 25 else 6" in text
     assert "gaussian: {mean: Pos + 12, sd: 1 + Pos/10}" in text and len(text) < 1500  # not 8 x 50 means and sds
+    written = tmp_path / "fusion.yaml"
+    written.write_text(text)
     again = bprog.load(written)
     for name in SENSORS:
         np.testing.assert_array_equal(again.term_for(name).log_table, program.term_for(name).log_table)

@@ -75,7 +75,7 @@ class ProgramCache:
         key = self.key(path, text, files, context)
         entry_path = self.folder / f"{key}{SUFFIX}"
         codec = Codec(self.classes)
-        found = self._read(entry_path, key, files.rooted(path.parent), codec)
+        found = self._read(entry_path, key, files.rooted(path.parent), codec, text)
         if found is not None:
             return found
         log = ReadLog()
@@ -89,7 +89,7 @@ class ProgramCache:
         return hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
 
     # -- reading -------------------------------------------------------------
-    def _read(self, entry_path: Path, key: str, files: FilePolicy, codec: Codec) -> Program | None:
+    def _read(self, entry_path: Path, key: str, files: FilePolicy, codec: Codec, text: str) -> Program | None:
         data = _read_entry(entry_path, self.max_bytes)
         if data is None:
             return None  # no entry (or none we may read): build
@@ -97,7 +97,7 @@ class ProgramCache:
             entry = unpack(data, key)
             if not all(_unchanged(dep, files) for dep in entry.files):
                 return None
-            program = codec.decode(entry.tree, entry.arrays)
+            program = codec.decode(entry.tree, entry.arrays, text)
         except BadEntry:
             return None  # cut short, changed, or written by another version: build it again
         _touch(entry_path)

@@ -20,9 +20,11 @@ import numpy as np
 from ..program import Program
 from ..variables import Variable
 
-# every field a program is built with, but its variables and terms (written apart): a field added to Program
-# is cached with it, never silently dropped
-PROGRAM_FIELDS = tuple(f.name for f in dataclasses.fields(Program) if f.init and f.name not in ("variables", "terms"))
+# every field a program is built with, but its variables and terms (written apart) and its layout (its source
+# text, which the loader has already: only each term's forms key is written): a field added to Program is cached
+# with it, never silently dropped
+APART = ("variables", "terms", "layout")
+PROGRAM_FIELDS = tuple(f.name for f in dataclasses.fields(Program) if f.init and f.name not in APART)
 ARRAY_KINDS = frozenset("biufU")  # booleans, integers, floats, fixed-width text: never objects
 
 
@@ -48,14 +50,16 @@ class Codec:
         tree = {
             "variables": [writer.value(var, by_name=False) for var in program.variables.values()],
             "terms": [writer.value(form) for form in program.terms],
+            "layout": None if program.layout is None else list(program.layout.keys),
             **{name: writer.value(getattr(program, name)) for name in PROGRAM_FIELDS},
         }
         return tree, arrays
 
     # -- reading ---------------------------------------------------------------
-    def decode(self, tree: Any, arrays: list[np.ndarray]) -> Program:
-        """The program of a tree :meth:`encode` wrote; :class:`BadEntry` for anything else."""
-        if not isinstance(tree, dict) or set(tree) != {"variables", "terms", *PROGRAM_FIELDS}:
+    def decode(self, tree: Any, arrays: list[np.ndarray], text: str | None = None) -> Program:
+        """The program of a tree :meth:`encode` wrote; :class:`BadEntry` for anything else. ``text`` is the
+        spec's text: the program read from it remembers it (its layout), as a fresh load does."""
+        if not isinstance(tree, dict) or set(tree) != {*APART, *PROGRAM_FIELDS}:
             raise BadEntry("not a program's tree")
         reader = _Reader(self.classes, arrays)
         variables: dict[str, Variable] = {}
@@ -69,10 +73,18 @@ class Codec:
         fields = {name: reader.value(tree[name]) for name in PROGRAM_FIELDS}
         if not isinstance(fields["name"], str) or not isinstance(fields["source"], str):
             raise BadEntry("bad program fields")
+        keys = tree["layout"]
+        if keys is not None and (type(keys) is not list or not all(type(k) is str for k in keys)):
+            raise BadEntry("bad layout")
         try:
-            return Program(variables=variables, terms=terms, **fields)
+            program = Program(variables=variables, terms=terms, **fields)
         except (TypeError, ValueError) as exc:
             raise BadEntry(f"cannot rebuild the program: {exc}") from None
+        if keys is None or text is None:
+            return program
+        from ..layout import with_layout  # (PyYAML) only for a program that has a layout to keep
+
+        return with_layout(program, text, keys)
 
 
 class _Writer:

@@ -61,7 +61,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..api import learning, load_any  # when the command runs, not when the parser is built
     from ..scale.commands import learn_data
-    from ..writing import dump_spec
+    from ..roundtrip import spec_text
 
     program = load_any(args.spec, args.files, cache=args.cache)
     session = learning(program, args.term)
@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     rename = _renames(args.rename)
     session = learn_data(session, args, lag, partial(_learn_file, files=args.files, rename=rename))
     learned = session.finalize()
-    text = dump_spec(learned, header=f"learned by `bprog learn` from {args.spec} with data {', '.join(args.data)}"
+    text = spec_text(learned, header=f"learned by `bprog learn` from {args.spec} with data {', '.join(args.data)}"
                      + (f" (lag {lag.lag} of {' '.join(lag.state)})" if lag else ""))
     if args.out is None:
         sys.stdout.write(text)
