@@ -24,7 +24,7 @@ __all__ = [
     "ImpossibleEvidence", "Program", "Question", "QuestionError", "Scope", "SpecError", "Variable",
     "default_registry", "load", "load_any", "read_spec",
     "Comparison", "Data", "Lag", "Learning", "NotLearnedError", "Score", "as_data", "compare", "iter_csv", "lagged",
-    "learn", "learning", "BayesianMap", "abstract", "superpose", "read_csv", "score", "LMap", "load_yaml",
+    "learn", "learning", "BayesFilter", "BayesianMap", "abstract", "superpose", "read_csv", "score", "LMap", "load_yaml",
     *_INTEROP,
 ]
 

@@ -24,7 +24,7 @@ from .learn import Comparison, Lag, Learning, NotLearnedError, Score, compare, l
 from .learn.builder import build_learn
 from .limits import DEFAULT_LIMITS, Limits
 from .loading import load_any as _load_any
-from .maps import BayesianMap, abstract, superpose
+from .maps import BayesFilter, BayesianMap, abstract, superpose
 from .maps.compose import read_compose
 from .maps.section import read_map_section
 from .maps.subquestion import build_question
@@ -83,7 +83,7 @@ def load_any(path: str | Path, files: FilePolicy | None = None, referrer: tuple[
 
 
 __all__ = [
-    "ASSEMBLY", "BayesianMap", "BprogError", "Comparison", "ConditionalTable", "DEFAULT_LIMITS", "Data", "DataError",
+    "ASSEMBLY", "BayesFilter", "BayesianMap", "BprogError", "Comparison", "ConditionalTable", "DEFAULT_LIMITS", "Data", "DataError",
     "Distribution", "EvidenceError", "FileError", "FilePolicy", "Form", "FormRegistry", "ImpossibleEvidence", "LMap",
     "Lag", "Learning", "LimitError", "Limits", "NotLearnedError", "Program", "Question", "QuestionError", "Scope",
     "Score", "SpecError", "Variable", "abstract", "as_data", "atomic_write", "compare", "default_registry", "iter_csv",

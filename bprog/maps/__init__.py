@@ -6,10 +6,12 @@ P(L' | A L) and behaviour P(A | L L') questions (:class:`BayesianMap`). The
 operators are pure functions from maps to maps, whose results are ordinary
 programs built of sub-question terms (terms that are questions to another
 program): :func:`superpose` and :func:`abstract`. Specs declare roles in a
-``map:`` section and operators in a ``compose:`` document. See docs/operators.md.
+``map:`` section and operators in a ``compose:`` document; :class:`BayesFilter` keeps a map's belief over its
+location step by step. See docs/operators.md.
 """
 
 from .abstraction import abstract
+from .filter import BayesFilter, ImpossiblePerception
 from ..engine.structure import d_separated, independent_groups
 from .roles import Behaviour, MapError, Roles, make_roles, roles_of, with_roles
 from .subquestion import SubQuestionError, answers_of, question_form
@@ -17,6 +19,6 @@ from .superposition import superpose
 from .view import BayesianMap
 
 __all__ = [
-    "BayesianMap", "Behaviour", "MapError", "Roles", "SubQuestionError", "abstract", "answers_of", "d_separated",
+    "BayesFilter", "BayesianMap", "Behaviour", "ImpossiblePerception", "MapError", "Roles", "SubQuestionError", "abstract", "answers_of", "d_separated",
     "independent_groups", "make_roles", "question_form", "roles_of", "superpose", "with_roles",
 ]
