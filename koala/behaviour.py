@@ -50,7 +50,8 @@ KEYS = ("behaviour", "description", "map", "localisation", "question", "translat
         "action", "params", "goal", "arena", "sensors")
 READINGS = ("proximity", "ambient")
 DEFAULT_SENSORS = (("Px", "proximity"), ("Amb", "ambient"))
-CHOICES = ("draw", "best")
+CHOICES = ("draw", "best")  # how the action is chosen (``choose``)
+LOCALISE = ("draw", "best", "filter")  # how the location is taken (``localise``): from P(L | P) now, or a filter
 SHIPPED_SPECS = Path(__file__).resolve().parent.parent / "specs" / "koala"  # the maps koala ships, always allowed
 
 
@@ -116,15 +117,18 @@ class Behaviour:
         return bprog.load(self.map_path, allow_paths=self.allow_paths)
 
     def policy(self, program: bprog.Program, rng: np.random.Generator, params: Mapping[str, Any] | None = None,
-               rot_gain: int = DEFAULT_ROT_GAIN) -> "BehaviourPolicy":
-        return BehaviourPolicy(self, program, rng, dict(params or {}), rot_gain)
+               rot_gain: int = DEFAULT_ROT_GAIN, filter_map: bprog.Program | None = None) -> "BehaviourPolicy":
+        """The control-loop policy on ``program``; with ``localise: filter``, the filter predicts with
+        ``filter_map``'s prediction term (learned at the control period; default ``program``'s own)."""
+        return BehaviourPolicy(self, program, rng, dict(params or {}), rot_gain, filter_map)
 
 
 class BehaviourPolicy:
     """The control-loop policy of a behaviour: localise, pick the goal, ask, act."""
 
     def __init__(self, behaviour: Behaviour, program: bprog.Program, rng: np.random.Generator,
-                 params: dict[str, Any], rot_gain: int = DEFAULT_ROT_GAIN) -> None:
+                 params: dict[str, Any], rot_gain: int = DEFAULT_ROT_GAIN,
+                 filter_map: bprog.Program | None = None) -> None:
         self.behaviour = behaviour
         self.rng = rng
         self.params = params
@@ -139,6 +143,9 @@ class BehaviourPolicy:
         self.goal_vars = tuple(n for n in beh.known_names if n not in self.location_vars)
         self._program, self._search = program, beh.search
         self._sources = tuple(_reading_of(name, behaviour) for name in self.perception)
+        self._filter = _filter_for(behaviour, filter_map or program, self.location_vars) \
+            if behaviour.localise == "filter" else None
+        self._done: dict[str, Any] | None = None  # the action of the last step, which the filter predicts with
 
     @property
     def needs_ambient(self) -> bool:
@@ -153,13 +160,24 @@ class BehaviourPolicy:
 
     def decide(self, perception: Mapping[str, Any]) -> dict[str, Any]:
         """One decision from perception values: location, goal and action (a dict of values)."""
-        where = self.localisation(**perception)
-        loc = where.draw(self.rng) if self.behaviour.localise == "draw" else where.best()
-        location = dict(zip(self.location_vars, loc if isinstance(loc, tuple) else (loc,)))
+        location = self._locate(perception)
         goal = self.behaviour.goal(location, self.params)
         answer = self._question_for(tuple(goal))(**location, **goal)
         action = answer.draw(self.rng) if self.behaviour.choose == "draw" else answer.best()
+        self._done = {self.behaviour.action: action}
         return {"location": location, "goal": goal, "action": action}
+
+    def _locate(self, perception: Mapping[str, Any]) -> dict[str, Any]:
+        """The location: drawn from P(L | P) or its best value; or, filtered, the best value of the belief
+        P(L_t | P_0..t, A_0..t-1) after predicting with the last action and updating with the perception."""
+        if self._filter is None:
+            where = self.localisation(**perception)
+            loc = where.draw(self.rng) if self.behaviour.localise == "draw" else where.best()
+        else:
+            if self._done is not None:
+                self._filter.predict(**self._done)
+            loc = self._filter.update(**perception).best()
+        return dict(zip(self.location_vars, loc if isinstance(loc, tuple) else (loc,)))
 
     def __call__(self, readings: Readings, t: float) -> Action:
         perception = {name: int(getattr(readings, kind)[index])
@@ -171,6 +189,21 @@ class BehaviourPolicy:
         info.update({f"goal_{k.lower()}": v for k, v in decision["goal"].items()})
         info.update({"rot": rot, "trans": self.behaviour.translation})
         return Action(left, right, info)
+
+
+def _filter_for(behaviour: Behaviour, program: bprog.Program, location: tuple[str, ...]) -> bprog.BayesFilter:
+    """A filter over ``program``'s map roles, which must have the localisation's location and the action."""
+    try:
+        filtered = bprog.BayesFilter(program)
+    except bprog.BprogError as exc:
+        raise BehaviourError(f"localise: filter needs a map: {exc.message}", behaviour.source) from None
+    names = tuple(v.name for v in filtered.location)
+    actions = tuple(v.name for v in filtered.action)
+    if names != location or actions != (behaviour.action,):
+        raise BehaviourError(f"localise: filter: the map's location is {' '.join(names)} and its action "
+                             f"{' '.join(actions)}; the behaviour localises {' '.join(location)} and acts on "
+                             f"{behaviour.action}", behaviour.source)
+    return filtered
 
 
 def _reading_of(name: str, behaviour: Behaviour) -> tuple[str, int]:
@@ -248,9 +281,9 @@ def _read(doc: Any, source: str, directory: Path, files: bprog.FilePolicy,
     translation = doc.get("translation", 0)
     if isinstance(translation, bool) or not isinstance(translation, int):
         raise fail("translation must be an integer number of speed units", "translation")
-    for key in ("choose", "localise"):
-        if doc.get(key, "draw") not in CHOICES:
-            raise fail(f"{key} must be one of: {', '.join(CHOICES)}", key)
+    for key, valid in (("choose", CHOICES), ("localise", LOCALISE)):
+        if doc.get(key, "draw") not in valid:
+            raise fail(f"{key} must be one of: {', '.join(valid)}", key)
     params = doc.get("params", [])
     if not isinstance(params, list) or not all(isinstance(p, str) for p in params):
         raise fail("params must be a list of names", "params")

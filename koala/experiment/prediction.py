@@ -62,3 +62,23 @@ def behaviour_answer(program: bprog.Program, direction: int, prox: int, goal_dir
     """P(Rot | Dir Prox Dir' Prox'): the paper's Fig. 5 panels."""
     q = program.question(["Rot"], ["Dir", "Prox", "Dir_next", "Prox_next"])
     return q(Dir=direction, Prox=prox, Dir_next=goal_dir, Prox_next=goal_prox).probs
+
+
+def seam_toward_goal(program: bprog.Program) -> float:
+    """The mean P(Rot turns toward the goal | Dir Prox Dir' Prox') at the seam cells (Dir -5 and 6), Prox' = Prox.
+
+    Over every Prox and every goal Dir' off the seam whose shorter turn is not half-way round. Rot = +1 turns the
+    robot right, so the obstacle's Dir falls: toward a goal the shorter way up in Dir is Rot = -1, down is Rot = +1.
+    """
+    q = program.question(["Rot"], ["Dir", "Prox", "Dir_next", "Prox_next"])
+    rot = program.variables["Rot"]
+    shares = []
+    for direction in (-5, 6):
+        for prox in program.variables["Prox"].values:
+            for goal in range(-4, 6):
+                move = ((goal - direction + 6) % 12) - 6
+                if abs(move) == 6:
+                    continue
+                answer = q(Dir=direction, Prox=prox, Dir_next=goal, Prox_next=prox)
+                shares.append(float(answer.probs[rot.index(-1 if move > 0 else 1)]))
+    return float(np.mean(shares))

@@ -8,6 +8,7 @@ with) returning its lines; sections are separated by a blank line.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from typing import Any
 from pathlib import Path
 
 import bprog
@@ -247,6 +248,7 @@ def _turn_to_goal(r: ExperimentResults, config: ExperimentConfig, fig: Figure) -
         "show no change.",
         "",
         *_estimator(r, main),
+        *(_filtered(r, main) if r.turn_to_goal_filtered is not None else []),
     ]
 
 
@@ -275,6 +277,77 @@ def _estimator(r: ExperimentResults, main: str) -> list[str]:
         f"paper, the shorter turn from the start to the goal crosses the −5/6 seam in {seam_failures(lit['plain'])} "
         f"for the literal estimator, and in {seam_failures(tg)} for the specs'.",
     ]
+
+
+def _filtered(r: ExperimentResults, main: str) -> list[str]:
+    """Section 4's turn to goal with filtered localisation, beside the instantaneous one, and what it changed."""
+    tracks = r.turn_to_goal_localisation or {}
+    rows = [("the specs'", "as in the paper", r.turn_to_goal[main], r.turn_to_goal_filtered[main],
+             tracks["specs"]["plain"]),
+            ("the paper's literal", "as in the paper", r.turn_to_goal_literal["plain"],
+             r.turn_to_goal_literal_filtered["plain"], tracks["literal"]["plain"]),
+            ("the paper's literal", "circular", r.turn_to_goal_literal["circular"],
+             r.turn_to_goal_literal_filtered["circular"], tracks["literal"]["circular"])]
+    table = [f"| {who} | {kind} | {_pct(now.success)} | {_pct(later.success)} ({_ci(later)}) | "
+             f"{_pct(t['instantaneous'].accuracy)} → {_pct(t['filtered'].accuracy)} | "
+             f"{_pct(t['instantaneous'].seam_flip_rate)} → {_pct(t['filtered'].seam_flip_rate)} | "
+             f"{t['instantaneous'].stuck_at_seam} → {t['filtered'].stuck_at_seam} |" for who, kind, now, later, t in rows]
+    _, _, lit_now, lit_later, lit_track = rows[1]
+    return [
+        "",
+        "**Filtered localisation.** With `localise: filter` the robot does not localise from the current readings "
+        "alone: a Bayes filter (`bprog.BayesFilter`) keeps P(Dir Prox | every reading so far, every Rot applied), "
+        "predicting each 100 ms step with the same estimator learned at dt = 100 ms and updating with the 16 "
+        f"readings; the location is the belief's best value. The behaviour question is the one at dt = {main} ms "
+        "as above; same trial seed (the goals of the first placement are the same, the later ones differ as the "
+        "draws do). Localisation: (Dir, Prox) both right, over every step of the trials; seam flips: the share of "
+        "steps whose localised Dir crosses the −5/6 seam while the true Dir does not; stuck: goals not held whose "
+        "window ended with the true Dir at −5 or 6, the goal elsewhere.",
+        "",
+        "| estimator | Dir | instantaneous | filtered (95% CI) | localisation | seam flips | stuck at the seam |",
+        "|---|---|---:|---:|---:|---:|---:|",
+        *table,
+        "",
+        f"The filter changes the success rate by {100 * (rows[0][3].success - rows[0][2].success):+.1f} points with "
+        f"the specs' estimator and by {100 * (lit_later.success - lit_now.success):+.1f} with the literal one (Dir "
+        f"as in the paper); with the literal one it {_moves(lit_track, 'accuracy', 'the localisation accuracy')} "
+        f"and {_moves(lit_track, 'seam_flip_rate', 'the seam flip rate')}. {_why_flips(lit_track)} "
+        f"With Dir as in the paper, the paper's roughly 90% is {_versus(0.9, lit_later.success)} the literal "
+        f"estimator's filtered rate. {_why_stuck(lit_later, lit_track, r.turn_to_goal_seam_toward_goal)}",
+    ]
+
+
+def _moves(track: Mapping[str, Any], name: str, noun: str) -> str:
+    """How the filter moved one measure of the localisation track, in words."""
+    before, after = getattr(track["instantaneous"], name), getattr(track["filtered"], name)
+    moved = f"raises {noun}" if after > before else f"lowers {noun}" if after < before else f"leaves {noun} unchanged"
+    return f"{moved} ({_pct(before)} → {_pct(after)})"
+
+
+def _why_flips(track: Mapping[str, Any]) -> str:
+    before, after = track["instantaneous"].seam_flip_rate, track["filtered"].seam_flip_rate
+    if after < before:
+        return ("The belief carries the previous steps' evidence, so one ambiguous reading no longer moves the "
+                "location across the seam.")
+    if after > before:
+        return ("A filter follows the truth a step or more late: when the robot oscillates across the seam, the "
+                "belief crosses it after the true Dir has, and each late crossing counts as a flip.")
+    return "Seam flips were as rare with the filter as without."
+
+
+def _why_stuck(filtered: GoalSummary, track: Mapping[str, Any], toward: Mapping[str, float] | None) -> str:
+    missed = round((1 - filtered.success) * filtered.goals)
+    stuck = track["filtered"].stuck_at_seam
+    head = (f"Of its {missed} goals not held, {stuck} ended with the robot at the seam." if missed
+            else "No goal was missed with the filter.")
+    if toward is None:
+        return head
+    lit, specs = toward["literal"], toward["specs"]
+    verdict = ("so at the seam the behaviour question itself, not the localisation, turns the robot the wrong way "
+               "more often than not, and a better location cannot help there" if lit < 0.5 else
+               "so at the seam the behaviour question turns the robot toward its goal more often than not")
+    return (f"{head} At the seam cells (Dir −5 or 6) the literal estimator's P(Rot | Dir Prox Dir' Prox') gives the "
+            f"turn toward a goal off the seam {_pct(lit)} on average (the specs': {_pct(specs)}), {verdict}.")
 
 
 def _behaviours(r: ExperimentResults, fig: Figure) -> list[str]:

@@ -29,16 +29,18 @@ from koala.recording import CsvRecorder
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.exploration import coverage, learning_series, run_exploration
 from koala.experiment.hierarchy import run_hierarchy
-from koala.experiment.prediction import learn_prediction, paper_literal, records_for, unchanged_fraction
+from koala.experiment.prediction import (learn_prediction, paper_literal, records_for, seam_toward_goal,
+                                         unchanged_fraction)
 from koala.experiment.report import write_report
 from koala.experiment.results import (BehaviourSummary, Coverage, ExperimentResults, GoalSummary, Localisation,
-                                      PredictionSettings)
+                                      LocalisationTrack, PredictionSettings)
 from koala.experiment.sensor import learn_sensor_model, record_sensor_data
-from koala.experiment.trials import BehaviourRun, goal_summary, run_behaviour, turn_to_goal
+from koala.experiment.trials import BehaviourRun, goal_summary, run_behaviour, turn_to_goal_tracked
 
 BEHAVIOURS = ("obstacle_avoidance", "wall_following_right", "wall_following_left", "ball_pushing",
               "ball_avoidance", "ball_orbiting")
 KINDS = ("plain", "circular")  # the map with Dir as in the paper, and with Dir circular
+CONTROL_MS = 100  # the control period: the lag a filter predicts over, one step
 
 Maps = dict[str, bprog.Program]  # by kind
 Bar = Callable[[str, int], Progress]
@@ -57,7 +59,7 @@ def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None)
     learned, fig7, records = _prediction_terms(config, series, sensed, bar)
     main = {kind: learned[kind][config.main_dt_ms] for kind in KINDS}
     _save_maps(main, out / "learned", config)
-    turn, turn_circular, literal = _turn_to_goal(config, learned, sensed, series, rng, bar)
+    turns = _turn_to_goal(config, learned, sensed, series, rng, bar)
     behaviours, behaviours_circular, runs = _behaviours(config, main, rng, out, bar)
     hierarchy, hierarchy_runs = None, None
     if config.hierarchy:  # 5. The hierarchy (Section V-B): light map, superposition, abstraction.
@@ -66,7 +68,7 @@ def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None)
     results = ExperimentResults(
         localisation=localisation, fig7=fig7, records=records,
         prediction_trimmed={kind: _prediction_settings(program) for kind, program in main.items()},
-        turn_to_goal=turn, turn_to_goal_circular=turn_circular, turn_to_goal_literal=literal,
+        **turns,
         behaviours=behaviours, behaviours_circular=behaviours_circular,
         coverage=_coverage(config, series, runs["obstacle_avoidance"]), hierarchy=hierarchy,
         seconds=time.perf_counter() - started)
@@ -118,30 +120,70 @@ def _prediction_terms(config: ExperimentConfig, series: dict[str, np.ndarray], s
 
 
 def _turn_to_goal(config: ExperimentConfig, learned: dict[str, dict[int, bprog.Program]], sensed: Maps,
-                  series: dict[str, np.ndarray], rng: np.random.Generator, bar: Bar
-                  ) -> tuple[dict[str, GoalSummary], dict[str, GoalSummary], dict[str, GoalSummary]]:
+                  series: dict[str, np.ndarray], rng: np.random.Generator, bar: Bar) -> dict[str, Any]:
     """4a. Turn to a goal for every dt, plain and circular Dir (by dt); at the main dt also with the paper's literal
-    estimator (a covariance per cell, no trimming; by kind), to show what the specs' tied covariance and trim change.
+    estimator (a covariance per cell, no trimming; by kind), to show what the specs' tied covariance and trim change;
+    then at the main dt with filtered localisation (:func:`_filtered_turn_to_goal`). The results' turn-to-goal fields.
     """
     turn = load_behaviour(config.behaviours / "turn_to_goal.yaml")
     trial_seed = rng.integers(1 << 62)
-    main_records = records_for(series, config.lag_of(config.main_dt_ms))
-    literal = {kind: learn_prediction(paper_literal(sensed[kind]), main_records) for kind in learned}
+    main, main_seed = config.main_dt_ms, trial_seed + config.main_dt_ms
+    literal = {kind: learn_prediction(paper_literal(sensed[kind]), records_for(series, config.lag_of(main)))
+               for kind in learned}
     by_dt: dict[str, dict[str, GoalSummary]] = {kind: {} for kind in KINDS}
     by_kind: dict[str, GoalSummary] = {}
+    tracks: dict[str, dict[str, dict[str, LocalisationTrack]]] = {"specs": {"plain": {}}, "literal": {}}
     with bar("turn to goal", 2 * len(config.dts_ms) + 2) as b:
         for dt in config.dts_ms:
             for kind in KINDS:
-                outcomes = turn_to_goal(learned[kind][dt], turn, config.goals_per_dt, config.goal_period_steps,
-                                        np.random.default_rng(trial_seed + dt))  # same goals for both maps
+                outcomes, track = turn_to_goal_tracked(learned[kind][dt], turn, config.goals_per_dt,
+                                                       config.goal_period_steps,
+                                                       np.random.default_rng(trial_seed + dt))  # same goals for both maps
                 by_dt[kind][str(dt)] = goal_summary(outcomes)
+                if dt == main and kind == "plain":
+                    tracks["specs"]["plain"]["instantaneous"] = track
                 b.advance()
         for kind, program in literal.items():
-            outcomes = turn_to_goal(program, turn, config.goals_per_dt, config.goal_period_steps,
-                                    np.random.default_rng(trial_seed + config.main_dt_ms))
-            by_kind[kind] = goal_summary(outcomes, dt_ms=config.main_dt_ms)
+            outcomes, track = turn_to_goal_tracked(program, turn, config.goals_per_dt, config.goal_period_steps,
+                                                   np.random.default_rng(main_seed))
+            by_kind[kind] = goal_summary(outcomes, dt_ms=main)
+            tracks["literal"][kind] = {"instantaneous": track}
             b.advance()
-    return by_dt["plain"], by_dt["circular"], by_kind
+    filtered, literal_filtered = _filtered_turn_to_goal(config, learned, literal, sensed, series, main_seed, tracks,
+                                                        bar)
+    return {"turn_to_goal": by_dt["plain"], "turn_to_goal_circular": by_dt["circular"],
+            "turn_to_goal_literal": by_kind, "turn_to_goal_filtered": filtered,
+            "turn_to_goal_literal_filtered": literal_filtered, "turn_to_goal_localisation": tracks,
+            "turn_to_goal_seam_toward_goal": {"specs": seam_toward_goal(learned["plain"][main]),
+                                              "literal": seam_toward_goal(literal["plain"])}}
+
+
+def _filtered_turn_to_goal(config: ExperimentConfig, learned: dict[str, dict[int, bprog.Program]], literal: Maps,
+                           sensed: Maps, series: dict[str, np.ndarray], seed: int,
+                           tracks: dict[str, dict[str, dict[str, LocalisationTrack]]], bar: Bar
+                           ) -> tuple[dict[str, GoalSummary], dict[str, GoalSummary]]:
+    """Turn to goal at the main dt, the location from a Bayes filter (``localise: filter``) that predicts with the
+    same estimator learned at the control period (100 ms) and updates with the 16 readings; same goals and seed as
+    the instantaneous trials. Plain Dir with the specs' estimator (by dt), both kinds with the literal one (by kind).
+    """
+    turn = replace(load_behaviour(config.behaviours / "turn_to_goal.yaml"), localise="filter")
+    lag = config.lag_of(CONTROL_MS)
+    control_records = records_for(series, lag)
+    control = learned["plain"].get(CONTROL_MS) or learn_prediction(sensed["plain"], control_records)
+    runs = {("specs", "plain"): (learned["plain"][config.main_dt_ms], control)}
+    for kind, program in literal.items():
+        runs[("literal", kind)] = (program, learn_prediction(paper_literal(sensed[kind]), control_records))
+    summaries: dict[tuple[str, str], GoalSummary] = {}
+    with bar("turn to goal, filtered", len(runs)) as b:
+        for (estimator, kind), (program, filter_map) in runs.items():
+            outcomes, track = turn_to_goal_tracked(program, turn, config.goals_per_dt, config.goal_period_steps,
+                                                   np.random.default_rng(seed), filter_map=filter_map)
+            summaries[estimator, kind] = goal_summary(outcomes, dt_ms=None if estimator == "specs" else
+                                                      config.main_dt_ms)
+            tracks[estimator][kind]["filtered"] = track
+            b.advance()
+    literal_filtered = {kind: summaries["literal", kind] for kind in literal}
+    return {str(config.main_dt_ms): summaries["specs", "plain"]}, literal_filtered
 
 
 def _behaviours(config: ExperimentConfig, main: Maps, rng: np.random.Generator, out: Path, bar: Bar

@@ -82,6 +82,17 @@ class GoalSummary(Part):
 
 
 @dataclass(frozen=True)
+class LocalisationTrack(Part):
+    """How the robot's localised (Dir, Prox) followed the truth over the steps of turn-to-goal trials."""
+
+    accuracy: float  # Dir and Prox both right
+    dir_accuracy: float
+    seam_flip_rate: float  # share of consecutive steps whose localised Dir crosses -5/6 while the true Dir does not
+    steps: int
+    stuck_at_seam: int = 0  # goals not held whose window ended with the true Dir at -5 or 6, the goal elsewhere
+
+
+@dataclass(frozen=True)
 class BehaviourSummary(Part):
     """One behaviour with translation: collisions, and the share of steps at the location its rule aims at."""
 
@@ -232,6 +243,13 @@ class ExperimentResults:
     hierarchy: Hierarchy | None  # None when the config leaves phase 5 out
     seconds: float  # wall-clock time of the run, figures excluded
     figures: Mapping[str, str] = field(default_factory=dict)  # name -> file, relative to the report
+    # Turn to goal at the main dt with the location from a Bayes filter (localise: filter), beside the above.
+    turn_to_goal_filtered: Mapping[str, GoalSummary] | None = None  # main dt (ms) -> trials, plain Dir
+    turn_to_goal_literal_filtered: Mapping[str, GoalSummary] | None = None  # plain, circular: the paper's estimator
+    # estimator (specs, literal) -> kind (plain, circular) -> localise (instantaneous, filtered) -> its track
+    turn_to_goal_localisation: Mapping[str, Mapping[str, Mapping[str, LocalisationTrack]]] | None = None
+    # specs, literal: the mean P(Rot toward the goal) of the main dt's behaviour question at the seam, plain Dir
+    turn_to_goal_seam_toward_goal: Mapping[str, float] | None = None
 
     def to_json(self, config: Mapping[str, Any]) -> dict[str, Any]:
         """results.json: the config, then every part; the hierarchy's two parts sit at the top level."""
@@ -242,6 +260,10 @@ class ExperimentResults:
             out[name] = _json(getattr(self, name))
         if self.hierarchy is not None:
             out.update(self.hierarchy.to_json())
+        for name in ("turn_to_goal_filtered", "turn_to_goal_literal_filtered", "turn_to_goal_localisation",
+                     "turn_to_goal_seam_toward_goal"):
+            if getattr(self, name) is not None:
+                out[name] = _json(getattr(self, name))
         out["seconds"] = self.seconds
         out["figures"] = dict(self.figures)
         return out

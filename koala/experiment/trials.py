@@ -22,7 +22,7 @@ from koala.firmware import SimulatedKoala
 from koala.recording import MemoryRecorder, Recorder, TeeRecorder
 from koala.robot import KoalaRobot
 from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator, ground_truth_columns
-from koala.experiment.results import BehaviourSummary, GoalSummary
+from koala.experiment.results import BehaviourSummary, GoalSummary, LocalisationTrack
 
 ARENAS: dict[str, Callable[[], Arena]] = {
     "single_wall": Arena.single_wall,
@@ -92,29 +92,80 @@ def judge_window(dirs: np.ndarray, goal: int) -> GoalOutcome:
 
 
 def turn_to_goal(program: bprog.Program, behaviour: Behaviour, goals: int, period: int,
-                 rng: np.random.Generator) -> list[GoalOutcome]:
+                 rng: np.random.Generator, filter_map: bprog.Program | None = None) -> list[GoalOutcome]:
     """Random goals every ``period`` steps for a robot turning in place in front of a wall.
 
     The goals are shared out over three placements, one at each Prox value
     (the robot turns in place, so Prox stays what it was placed at), each
     starting at a random Dir; the outcomes come in placement order.
+    ``filter_map``: the map a ``localise: filter`` behaviour predicts with.
     """
+    return turn_to_goal_tracked(program, behaviour, goals, period, rng, filter_map)[0]
+
+
+def turn_to_goal_tracked(program: bprog.Program, behaviour: Behaviour, goals: int, period: int,
+                         rng: np.random.Generator, filter_map: bprog.Program | None = None
+                         ) -> tuple[list[GoalOutcome], LocalisationTrack]:
+    """:func:`turn_to_goal`, and how well the robot localised itself over the same steps."""
     outcomes: list[GoalOutcome] = []
+    runs: list[dict[str, np.ndarray]] = []
+    stuck = 0
     for prox, count in enumerate(np.diff(np.linspace(0, goals, len(PROX_VALUES) + 1).round().astype(int))):
         if count:
-            outcomes += _goals_at(program, behaviour, int(prox), int(count), period, rng)
-    return outcomes
+            found, columns = _goals_at(program, behaviour, int(prox), int(count), period, rng, filter_map)
+            outcomes += found
+            runs.append(columns)
+            stuck += stuck_at_seam(found, columns["dir"].astype(int), period)
+    return outcomes, replace(localisation_track(runs), stuck_at_seam=stuck)
+
+
+def stuck_at_seam(outcomes: list[GoalOutcome], dirs: np.ndarray, period: int) -> int:
+    """Goals not held whose window ends with the true Dir at -5 or 6 while the goal is elsewhere."""
+    ends = [int(dirs[(k + 1) * period - 1]) for k in range(len(outcomes))]
+    return sum(not o.held and end in (-5, 6) and o.goal not in (-5, 6) for o, end in zip(outcomes, ends))
 
 
 def _goals_at(program: bprog.Program, behaviour: Behaviour, prox: int, goals: int, period: int,
-              rng: np.random.Generator) -> list[GoalOutcome]:
+              rng: np.random.Generator, filter_map: bprog.Program | None
+              ) -> tuple[list[GoalOutcome], dict[str, np.ndarray]]:
     sim = Simulator(Arena.single_wall(), rng=rng.spawn(1)[0])
     sim.place_at_location(int(rng.choice(DIR_VALUES)), prox)
     schedule = [int(g) for g in rng.choice(DIR_VALUES, size=goals)]
-    policy = GoalSchedule(behaviour.policy(program, rng, {"goal": schedule[0]}), schedule, period)
+    policy = GoalSchedule(behaviour.policy(program, rng, {"goal": schedule[0]}, filter_map=filter_map), schedule,
+                          period)
     columns = run_policy(sim, policy, goals * period)
     dirs = columns["dir"].astype(int)
-    return [replace(judge_window(dirs[k * period:(k + 1) * period], schedule[k]), prox=prox) for k in range(goals)]
+    return ([replace(judge_window(dirs[k * period:(k + 1) * period], schedule[k]), prox=prox) for k in range(goals)],
+            columns)
+
+
+def localisation_track(runs: list[dict[str, np.ndarray]]) -> LocalisationTrack:
+    """How the localised (Dir, Prox) followed the truth over runs' records; seam flips counted within each run.
+
+    A seam flip is a step whose localised Dir crosses the -5/6 seam (its shortest way round passes between 6
+    and -5) while the true Dir does not.
+    """
+    est_dir, est_prox, true_dir, true_prox, flips, pairs = [], [], [], [], 0, 0
+    for columns in runs:
+        est, truth = columns["est_dir"].astype(int), columns["dir"].astype(int)
+        flips += int(np.sum(seam_crossings(est) & ~seam_crossings(truth)))
+        pairs += max(len(est) - 1, 0)
+        est_dir.append(est), true_dir.append(truth)
+        est_prox.append(columns["est_prox"].astype(int)), true_prox.append(columns["prox"].astype(int))
+    d_hit = np.concatenate(est_dir) == np.concatenate(true_dir) if runs else np.zeros(0, bool)
+    p_hit = np.concatenate(est_prox) == np.concatenate(true_prox) if runs else np.zeros(0, bool)
+    steps = int(d_hit.size)
+    return LocalisationTrack(accuracy=float(np.mean(d_hit & p_hit)) if steps else 0.0,
+                             dir_accuracy=float(np.mean(d_hit)) if steps else 0.0,
+                             seam_flip_rate=flips / pairs if pairs else 0.0, steps=steps)
+
+
+def seam_crossings(dirs: np.ndarray) -> np.ndarray:
+    """For each pair of consecutive Dir values (-5..6), whether the shortest way between them crosses the seam
+    (a jump of 6 sectors, half-way round, has no shortest way and crosses nothing)."""
+    step = ((np.diff(dirs) + 6) % 12) - 6  # the signed shortest move, -6..5
+    landed = dirs[:-1] + step
+    return (np.abs(step) < 6) & ((landed > 6) | (landed < -5))
 
 
 def goal_summary(outcomes: list[GoalOutcome], dt_ms: int | None = None) -> GoalSummary:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import bprog
@@ -125,3 +126,46 @@ def test_a_free_goal_variable_is_summed_out(tmp_path, learned_koala):
     expected = program.ask(f"P(Rot | Dir={location['Dir']} Prox={location['Prox']} Dir_next=6)")
     got = policy._question_for(("Dir_next",))(**location, Dir_next=6)
     np.testing.assert_allclose(got.probs, expected.probs, atol=1e-12)
+
+
+def test_localise_lists_its_choices(tmp_path):
+    path = tmp_path / "b.yaml"
+    path.write_text("behaviour: b\nmap: ../proximity_map.yaml\nquestion: behaviour\nlocalise: smooth\n"
+                    "goal:\n  - set: {Dir_next: 0}\n")
+    with pytest.raises(BehaviourError, match="localise must be one of: draw, best, filter") as info:
+        load_behaviour(path)
+    assert info.value.line == 4
+
+
+def test_a_filtered_policy_is_the_bayes_filter_fed_the_readings_and_the_actions_taken(learned_koala):
+    """localise: filter: step 0 updates the map's prior with the readings (= P(L | P)); each later step predicts with
+    the Rot taken before it, then updates; the location is the belief's best value."""
+    from dataclasses import replace
+
+    from koala.experiment.trials import turn_to_goal
+
+    turn = replace(load_behaviour(learned_koala["config"].behaviours / "turn_to_goal.yaml"), localise="filter")
+    program = learned_koala["plain"]
+    policy = turn.policy(program, np.random.default_rng(3), {"goal": 2})
+    oracle = bprog.BayesFilter(program)
+    rng = np.random.default_rng(11)
+    perceptions = [{f"Px{i}": int(v) for i, v in enumerate(rng.integers(0, 400, 16))} for _ in range(6)]
+    located = program.question(["Dir", "Prox"], [f"Px{i}" for i in range(16)])
+    for step, perceived in enumerate(perceptions):
+        decision = policy.decide(perceived)
+        belief = oracle.update(**perceived)
+        if step == 0:
+            assert np.allclose(belief.probs, located(**perceived).probs, atol=1e-12)
+        assert (decision["location"]["Dir"], decision["location"]["Prox"]) == belief.best()
+        oracle.predict(Rot=decision["action"])
+    outcomes = turn_to_goal(program, turn, goals=3, period=20, rng=np.random.default_rng(5), filter_map=program)
+    assert len(outcomes) == 3  # the trials run with it, through the control loop
+
+
+def test_a_filter_needs_the_map_roles(learned_koala, tmp_path):
+    from dataclasses import replace
+
+    turn = replace(load_behaviour(learned_koala["config"].behaviours / "turn_to_goal.yaml"), localise="filter")
+    sprinkler = bprog.load("specs/examples/sprinkler.yaml")
+    with pytest.raises(BehaviourError, match="localise: filter needs a map: program 'sprinkler' has no map roles"):
+        turn.policy(learned_koala["plain"], np.random.default_rng(0), {"goal": 0}, filter_map=sprinkler)

@@ -116,7 +116,22 @@ def test_reproduce_end_to_end(tmp_path):
                                                                   default=_plain) + "\n"
     assert list(saved) == ["config", "localisation", "localisation_accuracy", "fig7", "records", "prediction_trimmed",
                            "turn_to_goal", "turn_to_goal_circular", "turn_to_goal_literal", "behaviours",
-                           "behaviours_circular", "coverage", "superposition", "abstraction", "seconds", "figures"]
+                           "behaviours_circular", "coverage", "superposition", "abstraction",
+                           "turn_to_goal_filtered", "turn_to_goal_literal_filtered", "turn_to_goal_localisation",
+                           "turn_to_goal_seam_toward_goal", "seconds", "figures"]
+    # filtered localisation (dts without 100 ms: the filter's 100 ms prediction term is learned for it)
+    assert list(saved["turn_to_goal_filtered"]) == ["900"]
+    assert list(saved["turn_to_goal_filtered"]["900"]) == list(saved["turn_to_goal"]["900"])
+    assert list(saved["turn_to_goal_literal_filtered"]) == ["plain", "circular"]
+    assert list(saved["turn_to_goal_literal_filtered"]["plain"]) == list(saved["turn_to_goal_literal"]["plain"])
+    tracks = saved["turn_to_goal_localisation"]
+    assert {k: set(v) for k, v in tracks.items()} == {"specs": {"plain"}, "literal": {"plain", "circular"}}
+    for by_kind in tracks.values():
+        for pair in by_kind.values():
+            assert set(pair) == {"instantaneous", "filtered"}
+            for t in pair.values():
+                assert t["steps"] == 4 * 100 and 0 <= t["seam_flip_rate"] <= 1 and t["accuracy"] <= t["dir_accuracy"]
+    assert all(0 <= v <= 1 for v in saved["turn_to_goal_seam_toward_goal"].values())
     assert list(saved["turn_to_goal"]["900"]) == ["success", "goals", "ci95", "reached", "median_seconds_to_reach",
                                                   "success_by_prox", "failures"]  # dt_ms only where the key is no dt
     assert list(saved["turn_to_goal_literal"]["plain"])[0] == "dt_ms"
@@ -219,3 +234,35 @@ def test_the_experiments_own_faults_are_koala_errors():
     with pytest.raises(PlacementError, match="no free start pose in the arena after 5 tries") as info:
         random_start(tiny, np.random.default_rng(0), tries=5)
     assert not isinstance(info.value, bprog.BprogError)
+
+
+def test_seam_crossings_and_the_localisation_track():
+    from koala.experiment.trials import localisation_track, seam_crossings
+
+    dirs = np.array([5, 6, -5, -4, -5, 6, 0, 6])
+    # 5->6 no, 6->-5 yes, -5->-4 no, -4->-5 no, -5->6 yes, 6->0 and 0->6 (6 sectors, half-way round:
+    # no shortest way) no
+    assert seam_crossings(dirs).tolist() == [False, True, False, False, True, False, False]
+    assert seam_crossings(np.array([5, -4])).tolist() == [True]  # 5 -> 6 -> -5 -> -4: across the seam
+    est = {"est_dir": np.array([6, -5, 6, 6]), "est_prox": np.array([1, 1, 1, 0]),
+           "dir": np.array([6, 6, -5, 6]), "prox": np.array([1, 1, 1, 1])}
+    other = {"est_dir": np.array([0, 1]), "est_prox": np.array([2, 2]), "dir": np.array([0, 0]),
+             "prox": np.array([2, 2])}
+    track = localisation_track([est, other])
+    # est flips 6->-5, -5->6 (the truth flips at the second: 6->-5), 6->6: one flip of 3 + 1 pairs; the join of the
+    # two runs is no pair
+    assert track.seam_flip_rate == pytest.approx(1 / 4)
+    assert track.steps == 6
+    assert track.dir_accuracy == pytest.approx(3 / 6)  # steps 0, 3 and 4
+    assert track.accuracy == pytest.approx(2 / 6)  # step 3 has the wrong Prox
+
+
+def test_stuck_at_seam_counts_goals_missed_with_the_robot_left_at_the_seam():
+    from koala.experiment.trials import GoalOutcome, stuck_at_seam
+
+    outcomes = [GoalOutcome(goal=-1, start=-4, reached=False, held=False, steps_to_reach=None),  # ends at 6: stuck
+                GoalOutcome(goal=6, start=2, reached=False, held=False, steps_to_reach=None),  # goal at the seam
+                GoalOutcome(goal=3, start=3, reached=True, held=True, steps_to_reach=0),  # held
+                GoalOutcome(goal=2, start=0, reached=False, held=False, steps_to_reach=None)]  # ends at 1
+    dirs = np.array([-4, 6, 2, 5, 3, 3, 0, 1])
+    assert stuck_at_seam(outcomes, dirs, period=2) == 1

@@ -144,3 +144,35 @@ def test_ties_are_named_together(run):
     names = [n.replace("_", " ") for n in reach]
     every = f"{', '.join(names[:-1])} and {names[-1]}"
     assert f"Here {every} reach the lamp most often (50.0%) and {every} collide least (1.00 per minute)." in text
+
+
+def test_filtered_sentences_follow_the_results(run):
+    from koala.experiment.results import LocalisationTrack
+
+    def track(accuracy, flips, stuck=0):
+        return LocalisationTrack(accuracy=accuracy, dir_accuracy=accuracy, seam_flip_rate=flips, steps=100,
+                                 stuck_at_seam=stuck)
+
+    literal = replace(run.turn_to_goal_literal["plain"], success=0.5, goals=4)
+    filtered = replace(literal, success=0.75)
+    tracks = {**run.turn_to_goal_localisation,
+              "literal": {**run.turn_to_goal_localisation["literal"],
+                          "plain": {"instantaneous": track(0.9, 0.02), "filtered": track(0.95, 0.01, stuck=1)}}}
+    changed = replace(run, turn_to_goal_literal={**run.turn_to_goal_literal, "plain": literal},
+                      turn_to_goal_literal_filtered={**run.turn_to_goal_literal_filtered, "plain": filtered},
+                      turn_to_goal_localisation=tracks,
+                      turn_to_goal_seam_toward_goal={"specs": 0.6, "literal": 0.3})
+    text = report(changed)
+    assert "by +25.0 with the literal one (Dir as in the paper); with the literal one it raises the localisation " \
+           "accuracy (90.0% → 95.0%) and lowers the seam flip rate (2.0% → 1.0%). The belief carries" in text
+    assert "the paper's roughly 90% is above the literal estimator's filtered rate. Of its 1 goals not held, 1 " \
+           "ended with the robot at the seam." in text
+    assert "gives the turn toward a goal off the seam 30.0% on average (the specs': 60.0%), so at the seam the " \
+           "behaviour question itself, not the localisation, turns the robot the wrong way" in text
+    worse = {**tracks, "literal": {**tracks["literal"], "plain": {"instantaneous": track(0.9, 0.01),
+                                                                  "filtered": track(0.8, 0.03)}}}
+    text = report(replace(changed, turn_to_goal_localisation=worse,
+                          turn_to_goal_seam_toward_goal={"specs": 0.6, "literal": 0.7}))
+    assert "lowers the localisation accuracy (90.0% → 80.0%) and raises the seam flip rate (1.0% → 3.0%). A filter " \
+           "follows the truth a step or more late" in text
+    assert "so at the seam the behaviour question turns the robot toward its goal more often than not." in text
