@@ -1,11 +1,13 @@
 """The Koala control step: one decision of a behaviour on the learned proximity map, from recorded readings.
 
     .venv/bin/python bench/control.py [--run DIR] [--behaviour obstacle_avoidance] [--steps 2000]
+                                      [--localise draw|best|filter]
 
 ``--run`` is the output folder of ``koala reproduce --quick`` (its learned/proximity_map.yaml and the
 readings recorded in data/BEHAVIOUR.csv); without it, a quick reproduction is run into a temporary folder
 first. Times ``BehaviourPolicy.decide`` (localise from the 16 readings, pick the goal, ask P(Rot | ...),
-draw) per step, and the localisation question alone (pyAgrum cannot be the peer here: its networks
+draw) per step, and the localisation question alone (with ``--localise filter``: the behaviour's location from a
+Bayes filter on the same map, and its predict + update alone) (pyAgrum cannot be the peer here: its networks
 have one variable per table, and the map's location term is P(Dir Prox)).
 """
 
@@ -18,6 +20,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +54,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--run", type=Path, default=None)
     parser.add_argument("--behaviour", default="obstacle_avoidance")
     parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--localise", choices=("draw", "best", "filter"), default=None,
+                        help="override the behaviour's localise (default: the spec's)")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         run = args.run
@@ -59,6 +64,8 @@ def main(argv: list[str] | None = None) -> int:
             subprocess.run([sys.executable, "-m", "koala.cli", "reproduce", "--quick", "--out", str(run)],
                            check=True, capture_output=True)
         behaviour = load_behaviour(ROOT / "specs" / "koala" / "behaviours" / f"{args.behaviour}.yaml")
+        if args.localise:
+            behaviour = replace(behaviour, localise=args.localise)
         program = bprog.load(run / "learned" / "proximity_map.yaml")
         policy = behaviour.policy(program, np.random.default_rng(0))
         rows = readings(run / "data" / f"{args.behaviour}.csv", args.steps)
@@ -68,6 +75,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"decide (one control step): median {statistics.median(step) * 1e6:.1f} us, "
               f"p90 {np.percentile(step, 90) * 1e6:.1f} us")
         print(f"  localisation question alone: median {statistics.median(localise) * 1e6:.1f} us")
+        if behaviour.localise == "filter":
+            belief = bprog.BayesFilter(program)
+            filtered = per_call(lambda r: (belief.predict(Rot=0), belief.update(**r)), rows)
+            print(f"  filter predict + update alone: median {statistics.median(filtered) * 1e6:.1f} us")
     return 0
 
 

@@ -7,7 +7,9 @@ placements, exploration, localised series, then the trials' seed), so each seed'
 `koala reproduce --seed S` (full, or `--quick`): results.json's `turn_to_goal` at the main dt,
 `turn_to_goal_literal`, `turn_to_goal_filtered`, `turn_to_goal_literal_filtered` and
 `turn_to_goal_localisation`. Besides, the literal estimator's behaviour with a filter that predicts with the
-specs' estimator at 100 ms (``literal_specs_filter``), to tell what the literal 100 ms prediction term does.
+specs' estimator at 100 ms (``literal_plain_specs_filter``), to tell what the literal 100 ms prediction term does,
+and with the location drawn from the filter's belief instead of its best value (``literal_plain_filter_draw``), to
+tell what taking the best value does. ``--runs`` picks some of them (default: all).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +27,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import bprog  # noqa: E402
-from koala.behaviour import load_behaviour  # noqa: E402
+from koala.behaviour import Behaviour, BehaviourPolicy, load_behaviour  # noqa: E402
+from koala.motion import DEFAULT_ROT_GAIN  # noqa: E402
 from koala.experiment.config import ExperimentConfig, quick  # noqa: E402
 from koala.experiment.exploration import learning_series, run_exploration  # noqa: E402
 from koala.experiment.prediction import learn_prediction, paper_literal, records_for  # noqa: E402
@@ -38,7 +41,23 @@ def seeds_of(text: str) -> list[int]:
     return list(range(int(lo), int(hi or lo) + 1))
 
 
-def one_seed(config: ExperimentConfig) -> dict:
+class DrawnFilterPolicy(BehaviourPolicy):
+    """The filtered policy, but the location drawn from the belief (a diagnostic: koala takes the best value)."""
+
+    def _locate(self, perception):
+        if self._done is not None:
+            self._filter.predict(**self._done)
+        loc = self._filter.update(**perception).draw(self.rng)
+        return dict(zip(self.location_vars, loc))
+
+
+@dataclass(frozen=True)
+class DrawnFilter(Behaviour):
+    def policy(self, program, rng, params=None, rot_gain=DEFAULT_ROT_GAIN, filter_map=None):
+        return DrawnFilterPolicy(self, program, rng, dict(params or {}), rot_gain, filter_map)
+
+
+def one_seed(config: ExperimentConfig, names: set[str] | None = None) -> dict:
     rng = np.random.default_rng(config.seed)
     sensor_data = record_sensor_data(config, rng)
     sensed = {"plain": learn_sensor_model(bprog.load(config.map_spec), sensor_data),
@@ -60,9 +79,14 @@ def one_seed(config: ExperimentConfig) -> dict:
         "literal_circular_instantaneous": (literal["circular"]["main"], turn, None),
         "literal_circular_filtered": (literal["circular"]["main"], filtered, literal["circular"]["control"]),
         "literal_plain_specs_filter": (literal["plain"]["main"], filtered, specs["control"]),
+        "literal_plain_filter_draw": (literal["plain"]["main"], DrawnFilter(**{f.name: getattr(filtered, f.name)
+                                                                            for f in fields(filtered)}),
+                                      literal["plain"]["control"]),
     }
     out = {}
     for name, (program, behaviour, filter_map) in runs.items():
+        if names and name not in names:
+            continue
         outcomes, track = turn_to_goal_tracked(program, behaviour, config.goals_per_dt, config.goal_period_steps,
                                                np.random.default_rng(seed), filter_map=filter_map)
         out[name] = {"goals": goal_summary(outcomes).to_json(), "localisation": track.to_json()}
@@ -74,12 +98,14 @@ def main() -> None:
     parser.add_argument("--seeds", default="0-4")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--out", type=Path)
+    parser.add_argument("--runs", default="", help="comma-separated run names (default: all)")
     args = parser.parse_args()
     results = {}
     for seed in seeds_of(args.seeds):
         config = ExperimentConfig(seed=seed, figures=False, hierarchy=False)
         started = time.perf_counter()
-        results[str(seed)] = one_seed(quick(config) if args.quick else config)
+        names = set(filter(None, args.runs.split(",")))
+        results[str(seed)] = one_seed(quick(config) if args.quick else config, names)
         row = results[str(seed)]
         print(f"seed {seed}: " + ", ".join(f"{k} {100 * v['goals']['success']:.0f}%" for k, v in row.items())
               + f" ({time.perf_counter() - started:.0f} s)", flush=True)

@@ -16,6 +16,14 @@ translation speed, how the action is chosen (``draw``, as the paper does, or
       - when: {Dir: {range: [1, 6]}}
         set: {Dir_next: 6, Prox_next: 0}
 
+``localise`` says where the location comes from at each step: ``draw`` (the
+default, as the paper does) or ``best`` from the localisation question
+P(L | P) on the current readings, or ``filter``: the best value of a
+``bprog.BayesFilter``'s belief P(L_t | P_0..t, A_0..t-1), which predicts
+with the action applied at the last step (through the prediction term of
+the map given as ``filter_map``, learned at the control period) and updates
+with the readings.
+
 The rules are data: ``when`` tests current location values (a value,
 ``{range: [lo, hi]}`` inclusive, or ``{in: [...]}``; no ``when`` matches
 always); ``set`` gives each goal variable a number, ``{same: Var}`` (the
