@@ -29,11 +29,11 @@ def _flat(x) -> str:
     return str(x).replace("'", "")
 
 
-def map_text(sensor=SENSOR, move=MOVE, prior=PRIOR) -> str:
+def map_text(sensor=SENSOR, move=MOVE, prior=PRIOR, action="uniform") -> str:
     return (f"program: small_map\nvariables:\n  L: {_flat(list(LOCATIONS))}\n  A: {_flat(list(ACTIONS))}\n"
             f"  S1: {_flat(list(SENSES))}\n  S2: {{like: S1}}\n  L_next: {{like: L}}\n"
             "decomposition: [P(L), P(A), P(S1 | L), P(S2 | L), P(L_next | A L)]\n"
-            f"forms:\n  P(L): {{table: {prior}}}\n  P(A): uniform\n"
+            f"forms:\n  P(L): {{table: {prior}}}\n  P(A): {action}\n"
             f"  P(S1 | L): {{table: {_flat(sensor['S1'])}}}\n  P(S2 | L): {{table: {_flat(sensor['S2'])}}}\n"
             f"  P(L_next | A L): {{table: {_flat(move)}}}\n"
             "map: {perception: [S1, S2], location: [L], next: [L_next], action: [A]}\n")
@@ -195,3 +195,22 @@ def test_a_program_without_roles_is_refused():
     program = bprog.load("specs/examples/sprinkler.yaml")
     with pytest.raises(bprog.BprogError, match="has no map roles"):
         BayesFilter(program)
+
+
+def test_an_action_the_map_rules_out_is_refused_and_leaves_the_belief():
+    f = BayesFilter(bprog.read_spec(map_text(action="{table: [1.0, 0.0]}"), "a0_only.yaml"))
+    before = f.update(S1="s0", S2="s1").log_probs
+    with pytest.raises(ImpossibleEvidence, match="A=a1 has probability zero under the map at a location the belief "
+                                                 "holds; the belief is left unchanged"):
+        f.predict(A="a1")
+    assert np.array_equal(f.belief.log_probs, before)
+    expected = sum(np.exp(before[i]) * np.array(MOVE["a0"][l]) for i, l in enumerate(LOCATIONS))
+    assert np.allclose(f.predict(A="a0").probs, expected, atol=1e-15)
+
+
+def test_tables_over_the_limit_are_refused_before_they_are_built(monkeypatch):
+    import bprog.maps.filter as filter_module
+
+    monkeypatch.setattr(filter_module, "MAX_TABLE", 10)  # each sensor table has 3 x 3 entries, the prediction 2 x 3 x 3
+    with pytest.raises(bprog.maps.MapError, match=r"the prediction P\(L_next \| A L\): 18 entries, more than 10"):
+        BayesFilter(bprog.read_spec(map_text(), "small_map.yaml"))
