@@ -6,7 +6,7 @@ Runs only what the turn-to-goal figures at the main dt need, in `koala reproduce
 placements, exploration, localised series, then the trials' seed), so each seed's numbers are those of
 `koala reproduce --seed S` (full, or `--quick`): results.json's `turn_to_goal` at the main dt,
 `turn_to_goal_literal`, `turn_to_goal_filtered`, `turn_to_goal_literal_filtered` and
-`turn_to_goal_localisation`. Besides, the literal estimator's behaviour with a filter that predicts with the
+`turn_to_goal_localisation`, `turn_to_goal_seam_toward_goal`. Besides, the literal estimator's behaviour with a filter that predicts with the
 specs' estimator at 100 ms (``literal_plain_specs_filter``), to tell what the literal 100 ms prediction term does,
 and with the location drawn from the filter's belief instead of its best value (``literal_plain_filter_draw``), to
 tell what taking the best value does. ``--runs`` picks some of them (default: all).
@@ -31,7 +31,7 @@ from koala.behaviour import Behaviour, BehaviourPolicy, load_behaviour  # noqa: 
 from koala.motion import DEFAULT_ROT_GAIN  # noqa: E402
 from koala.experiment.config import ExperimentConfig, quick  # noqa: E402
 from koala.experiment.exploration import learning_series, run_exploration  # noqa: E402
-from koala.experiment.prediction import learn_prediction, paper_literal, records_for  # noqa: E402
+from koala.experiment.prediction import learn_prediction, paper_literal, records_for, seam_toward_goal  # noqa: E402
 from koala.experiment.sensor import learn_sensor_model, record_sensor_data  # noqa: E402
 from koala.experiment.trials import goal_summary, turn_to_goal_tracked  # noqa: E402
 
@@ -83,7 +83,8 @@ def one_seed(config: ExperimentConfig, names: set[str] | None = None) -> dict:
                                                                             for f in fields(filtered)}),
                                       literal["plain"]["control"]),
     }
-    out = {}
+    out: dict = {"seam_toward_goal": {"specs": seam_toward_goal(specs["main"]),
+                                      "literal": seam_toward_goal(literal["plain"]["main"])}}
     for name, (program, behaviour, filter_map) in runs.items():
         if names and name not in names:
             continue
@@ -107,7 +108,8 @@ def main() -> None:
         names = set(filter(None, args.runs.split(",")))
         results[str(seed)] = one_seed(quick(config) if args.quick else config, names)
         row = results[str(seed)]
-        print(f"seed {seed}: " + ", ".join(f"{k} {100 * v['goals']['success']:.0f}%" for k, v in row.items())
+        print(f"seed {seed}: " + ", ".join(f"{k} {100 * v['goals']['success']:.0f}%" for k, v in row.items()
+                                           if k != "seam_toward_goal")
               + f" ({time.perf_counter() - started:.0f} s)", flush=True)
     if args.out:
         bprog.atomic_write(args.out, json.dumps(results, indent=1) + "\n")

@@ -28,6 +28,7 @@ def paper_values(main_dt: int) -> dict[str, float]:
         "fig7.100": 0.70,  # about 70% of the data unchanged at 100 ms (Fig. 7)
         f"turn_to_goal.{main_dt}.success": 0.90,  # "roughly 90%" at 900 ms
         "turn_to_goal_literal.plain.success": 0.90,
+        "turn_to_goal_literal_filtered.plain.success": 0.90,  # the same test; the paper's location is drawn
         "coverage.obstacle_avoidance": 0.188,  # 18.8% in 5 minutes
     }
 
@@ -157,6 +158,9 @@ def headline_rows(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[tupl
         (f"turn to a goal at {main_dt} ms, the paper's literal estimator", "turn_to_goal_literal.plain.success",
          "roughly 90%", True),
         ("the same, literal estimator, Dir circular", "turn_to_goal_literal.circular.success", "—", True),
+        (f"turn to a goal at {main_dt} ms, filtered localisation", f"turn_to_goal_filtered.{main_dt}.success", "—",
+         True),
+        ("the same, literal estimator", "turn_to_goal_literal_filtered.plain.success", "roughly 90%", True),
         ("Fig. 7: data unchanged at dt = 100 ms", "fig7.100", "about 70%", True),
         ("coverage by obstacle avoidance", "coverage.obstacle_avoidance", "18.8% in 5 min", True),
         ("coverage by one random-exploration phase", "coverage.random", "(not given)", True),
@@ -200,6 +204,8 @@ def _comparisons(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[str]:
          f"turn_to_goal_circular.{main_dt}.success"),
         ("the paper's literal estimator minus the specs', Dir as in the paper", f"turn_to_goal.{main_dt}.success",
          "turn_to_goal_literal.plain.success"),
+        ("filtered minus instantaneous localisation, the paper's literal estimator, Dir as in the paper",
+         "turn_to_goal_literal.plain.success", "turn_to_goal_literal_filtered.plain.success"),
         ("left minus right wall following, share of steps at the intended location",
          "behaviours.wall_following_right.at_intended_location", "behaviours.wall_following_left.at_intended_location"),
     ]
