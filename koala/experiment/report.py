@@ -343,11 +343,10 @@ def _why_stuck(filtered: GoalSummary, track: Mapping[str, Any], toward: Mapping[
     if toward is None:
         return head
     lit, specs = toward["literal"], toward["specs"]
-    verdict = ("so at the seam the behaviour question itself, not the localisation, turns the robot the wrong way "
-               "more often than not, and a better location cannot help there" if lit < 0.5 else
-               "so at the seam the behaviour question turns the robot toward its goal more often than not")
     return (f"{head} At the seam cells (Dir −5 or 6) the literal estimator's P(Rot | Dir Prox Dir' Prox') gives the "
-            f"turn toward a goal off the seam {_pct(lit)} on average (the specs': {_pct(specs)}), {verdict}.")
+            f"turn toward a goal off the seam {_pct(lit)} on average (the specs': {_pct(specs)}): the other "
+            f"{_pct(1 - lit)} of its draws there turn the robot away from its goal when it is localised right, so a "
+            "better location cannot remove them.")
 
 
 def _behaviours(r: ExperimentResults, fig: Figure) -> list[str]:

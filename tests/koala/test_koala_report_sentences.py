@@ -167,12 +167,12 @@ def test_filtered_sentences_follow_the_results(run):
            "accuracy (90.0% → 95.0%) and lowers the seam flip rate (2.0% → 1.0%). The belief carries" in text
     assert "the paper's roughly 90% is above the literal estimator's filtered rate. Of its 1 goals not held, 1 " \
            "ended with the robot at the seam." in text
-    assert "gives the turn toward a goal off the seam 30.0% on average (the specs': 60.0%), so at the seam the " \
-           "behaviour question itself, not the localisation, turns the robot the wrong way" in text
+    assert "gives the turn toward a goal off the seam 30.0% on average (the specs': 60.0%): the other 70.0% of its " \
+           "draws there turn the robot away from its goal when it is localised right" in text
     worse = {**tracks, "literal": {**tracks["literal"], "plain": {"instantaneous": track(0.9, 0.01),
                                                                   "filtered": track(0.8, 0.03)}}}
     text = report(replace(changed, turn_to_goal_localisation=worse,
                           turn_to_goal_seam_toward_goal={"specs": 0.6, "literal": 0.7}))
     assert "lowers the localisation accuracy (90.0% → 80.0%) and raises the seam flip rate (1.0% → 3.0%). A filter " \
            "follows the truth a step or more late" in text
-    assert "so at the seam the behaviour question turns the robot toward its goal more often than not." in text
+    assert "toward a goal off the seam 70.0% on average (the specs': 60.0%): the other 30.0% of its draws" in text
