@@ -35,7 +35,7 @@ from .yamlsrc import LMap, load_yaml
 LAZY = {
     "learn": ("Comparison", "Lag", "Learning", "NotLearnedError", "Score", "compare", "lagged", "learn", "learning",
               "score"),
-    "maps": ("BayesianMap", "abstract", "superpose"),
+    "maps": ("BayesFilter", "BayesianMap", "abstract", "superpose"),
     "data": ("Data", "as_data", "iter_csv", "read_csv"),
 }
 _LAZY_HOME = {name: package for package, names in LAZY.items() for name in names}
@@ -136,7 +136,7 @@ def load_any(path: str | Path, files: FilePolicy | None = None, referrer: tuple[
 
 
 __all__ = [
-    "ASSEMBLY", "BayesianMap", "BprogError", "Comparison", "ConditionalTable", "DEFAULT_LIMITS", "Data", "DataError",
+    "ASSEMBLY", "BayesFilter", "BayesianMap", "BprogError", "Comparison", "ConditionalTable", "DEFAULT_LIMITS", "Data", "DataError",
     "Distribution", "EvidenceError", "FileError", "FilePolicy", "Form", "FormRegistry", "ImpossibleEvidence", "LMap",
     "Lag", "Learning", "LimitError", "Limits", "NotLearnedError", "Program", "Question", "QuestionError", "Scope",
     "Score", "SpecError", "Variable", "abstract", "as_data", "atomic_write", "compare", "default_registry", "iter_csv",
