@@ -214,3 +214,30 @@ def test_tables_over_the_limit_are_refused_before_they_are_built(monkeypatch):
     monkeypatch.setattr(filter_module, "MAX_TABLE", 10)  # each sensor table has 3 x 3 entries, the prediction 2 x 3 x 3
     with pytest.raises(bprog.maps.MapError, match=r"the prediction P\(L_next \| A L\): 18 entries, more than 10"):
         BayesFilter(bprog.read_spec(map_text(), "small_map.yaml"))
+
+
+def template_text(steps: int, sensor=SENSOR, move=MOVE, prior=PRIOR) -> str:
+    """The same map over ``steps`` lags as a time template (unrolled on load): L, the sensors U (S1) and V (S2),
+    and the action A at every step; the action of the last step is asked about by nobody and sums out."""
+    labels = {"L": list(LOCATIONS), "A": list(ACTIONS), "U": list(SENSES), "V": list(SENSES)}
+    variables = "".join(f"    {name}: {_flat(values)}\n" for name, values in labels.items())
+    return (f"program: template_{steps}\nconstants: {{T: {steps + 1}}}\ntime:\n  steps: T\n  variables:\n{variables}"
+            "  initial: ['P(L[t])', 'P(A[t])', 'P(U[t] | L[t])', 'P(V[t] | L[t])']\n"
+            "  transition: ['P(A[t])', 'P(L[t] | A[t-1] L[t-1])', 'P(U[t] | L[t])', 'P(V[t] | L[t])']\n"
+            f"forms:\n  P(L[t]): {{table: {prior}}}\n  P(A[t]): uniform\n"
+            f"  P(U[t] | L[t]): {{table: {_flat(sensor['S1'])}}}\n  P(V[t] | L[t]): {{table: {_flat(sensor['S2'])}}}\n"
+            f"  P(L[t] | A[t-1] L[t-1]): {{table: {_flat(move)}}}\n")
+
+
+@pytest.mark.parametrize("steps", range(1, 9))
+def test_filter_equals_the_unrolled_time_template(steps):
+    rng = np.random.default_rng(200 + steps)
+    senses, actions = evidence_for(steps, rng)
+    belief = filtered(BayesFilter(bprog.read_spec(map_text(), "small_map.yaml")), senses, actions)
+    program = bprog.read_spec(template_text(steps), f"template_{steps}.yaml")
+    known = {f"U{t}": seen["S1"] for t, seen in enumerate(senses)}
+    known.update({f"V{t}": seen["S2"] for t, seen in enumerate(senses)})
+    known.update({f"A{t}": a for t, a in enumerate(actions)})
+    asked = program.ask("P(L[T-1] | U[0..T-1] V[0..T-1] A[0..T-2])", **known)
+    assert asked.names == (f"L{steps}",)
+    assert np.allclose(belief.probs, asked.probs, rtol=0, atol=1e-12)
