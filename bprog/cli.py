@@ -24,6 +24,8 @@ from .errors import BprogError, one_line
 from .files import FilePolicy
 from .limits import DEFAULT_LIMITS, NAMES
 
+__all__ = ["add_file_options", "file_policy", "main"]
+
 BUG_STATUS = 70  # EX_SOFTWARE: an internal error, not the user's
 BUG_REPORT = "this is a bug in bprog; please report it with the command that caused it"
 
@@ -36,8 +38,9 @@ def discover() -> dict[str, commands.Command]:
     return {module.COMMAND.name: module.COMMAND for module in sorted(COMMAND_MODULES, key=lambda m: m.COMMAND.name)}
 
 
-def add_file_options(parser: argparse.ArgumentParser) -> None:
-    """``--allow-path``, ``--max`` and ``--debug``: shared by every command and the REPL."""
+def add_file_options(parser: argparse.ArgumentParser, debug: bool = True) -> None:
+    """``--allow-path``, ``--max`` and (unless ``debug=False``) ``--debug``: shared by every command, the REPL
+    and the ``koala`` commands that read a user's files."""
     group = parser.add_argument_group("files and limits (docs/security.md)")
     group.add_argument("--allow-path", action="append", default=[], metavar="DIR",
                        help="let the specs loaded name files in DIR too (repeatable); by default a spec names "
@@ -45,7 +48,8 @@ def add_file_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--max", action="append", default=[], metavar="NAME=VALUE",
                        help="change a limit on what is read, e.g. --max spec_bytes=64M (repeatable); limits: "
                             + ", ".join(NAMES))
-    group.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+    if debug:
+        group.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
 
 
 def file_policy(args: argparse.Namespace) -> FilePolicy:

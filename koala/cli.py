@@ -24,7 +24,9 @@ from collections.abc import Sequence
 from dataclasses import replace
 from typing import NoReturn
 
-from bprog import BprogError
+from bprog import BprogError, FilePolicy
+from bprog.cli import add_file_options, file_policy
+from bprog.progress import Progress
 from bprog.scale import add_executor_arguments, executor_from_args
 
 from koala.calibration import record_placements
@@ -83,6 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--translation", type=int, default=0, help="translation speed units (paper: 0)")
     sim.add_argument("--hold", type=_positive_int, default=10, help="steps each random Rot is held (paper: 10 = 1 s)")
     sim.add_argument("--ambient", action="store_true", help="also record the ambient-light sensors")
+    _add_quiet(sim)
 
     cal = sub.add_parser("calibrate", help="supervised sensor placements: readings per (Dir, Prox)")
     cal.add_argument("--samples", type=_positive_int, default=50)
@@ -108,12 +111,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=_nonneg_int, default=0)
     run.add_argument("--translation", type=int, default=0, help="for the random behaviour")
     run.add_argument("--timeout", type=_positive_float, default=0.5)
+    add_file_options(run, debug=False)
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's experiment in the simulator, with a report")
     rep.add_argument("--out", required=True, help="folder for report.md, results.json, figures, data, learned maps")
     rep.add_argument("--seed", type=_nonneg_int, default=0)
     rep.add_argument("--quick", action="store_true", help="shorter phases (about a minute)")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    _add_quiet(rep)
 
     swp = sub.add_parser("sweep", help="koala reproduce for many seeds, then the statistics across seeds")
     swp.add_argument("--seeds", required=True, help="e.g. 0-19, or 0,3,7")
@@ -122,8 +127,30 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--dt", type=_positive_int, nargs="+", metavar="MS",
                      help="the dt values (ms) to learn and test, e.g. 100 300 900 (the main dt is always included)")
     swp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    _add_quiet(swp)
     add_executor_arguments(swp)
     return parser
+
+
+def _add_quiet(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress on stderr (shown only on a terminal anyway)")
+
+
+def _progress(args: argparse.Namespace) -> bool | None:
+    """The ``enabled`` of a :class:`bprog.progress.Progress`: off with ``--quiet``, else on a terminal only."""
+    return False if args.quiet else None
+
+
+class _Counting:
+    """A recorder that advances a progress bar by one step per record it passes on."""
+
+    def __init__(self, recorder: CsvRecorder, bar: Progress) -> None:
+        self.recorder, self.bar = recorder, bar
+
+    def write(self, record) -> None:
+        self.recorder.write(record)
+        self.bar.advance()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -165,12 +192,14 @@ def _say(command: str, message: str) -> None:
 
 def _sim(args: argparse.Namespace) -> int:
     started = time.perf_counter()
-    with CsvRecorder(args.out) as recorder:
+    total = args.steps * len(args.prox)
+    with CsvRecorder(args.out) as recorder, Progress("koala sim", total, unit="steps",
+                                                     enabled=_progress(args)) as bar:
         rows = explore(
             args.steps,
             rng=args.seed,
             prox_values=args.prox,
-            recorder=recorder,
+            recorder=_Counting(recorder, bar),
             hold_steps=args.hold,
             translation=args.translation,
             ambient=args.ambient,
@@ -212,11 +241,12 @@ def _run(args: argparse.Namespace) -> int:
 
     rng = np.random.default_rng(args.seed)
     params = _params(args.param)
-    behaviour = None if args.behaviour == "random" else _behaviour(args.behaviour)
+    files = file_policy(args)  # --allow-path and --max, checked before any work
+    behaviour = None if args.behaviour == "random" else _behaviour(args.behaviour, args.allow_path)
     if behaviour is None:
         policy = RandomRotPolicy(rng, translation=args.translation)
     else:
-        policy = behaviour.policy(_learned_map(args.map), rng, params)
+        policy = behaviour.policy(_learned_map(args.map, args.allow_path, files), rng, params)
     if args.sim:
         return _run_simulated(args, behaviour, policy, rng)
     robot = KoalaRobot(SerialTransport(args.port), timeout=args.timeout)
@@ -232,7 +262,7 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _behaviour(name: str):
+def _behaviour(name: str, allow: Sequence[str] = ()):
     from pathlib import Path
 
     from koala.behaviour import load_behaviour
@@ -244,10 +274,10 @@ def _behaviour(name: str):
         if not path.exists():
             names = sorted(p.stem for p in (SPECS / "behaviours").glob("*.yaml"))
             raise CommandLineError(f"no behaviour {name!r}; valid: random, {', '.join(names)}, or a spec file")
-    return load_behaviour(path)
+    return load_behaviour(path, tuple(allow))
 
 
-def _learned_map(path: str):
+def _learned_map(path: str, allow: Sequence[str] = (), files: FilePolicy | None = None):
     from pathlib import Path
 
     import bprog
@@ -255,7 +285,7 @@ def _learned_map(path: str):
     if not Path(path).exists():
         raise CommandLineError(f"no learned map at {path}: run `koala reproduce --out report/` (or `make demo`) "
                                "first, or give --map")
-    return bprog.load(path)
+    return bprog.load(path, allow_paths=allow, limits=files.limits if files is not None else None)
 
 
 def _params(items: list[str]) -> dict[str, int]:
@@ -302,7 +332,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     if args.quick:
         config = quick(config)
     out = Path(args.out)
-    results = reproduce(config, out)
+    results = reproduce(config, out, progress=_progress(args))
     main_dt = str(config.main_dt_ms)
     print(f"turn to goal at {main_dt} ms: {results.turn_to_goal[main_dt].success:.0%} "
           f"(circular Dir: {results.turn_to_goal_circular[main_dt].success:.0%}); "
@@ -325,7 +355,7 @@ def _sweep(args: argparse.Namespace) -> int:
         config = replace(config, dts_ms=tuple(sorted(set(args.dt) | {config.main_dt_ms})))
     out = Path(args.out)
     with executor_from_args(args) as where:
-        summary = sweep(config, seeds, out, where)
+        summary = sweep(config, seeds, out, where, progress=_progress(args))
     main_dt = config.main_dt_ms
     rate = summary["measurements"][f"turn_to_goal.{main_dt}.success"]
     interval = "" if rate["ci95"] is None else f" (95% interval {rate['ci95'][0]:.0%}–{rate['ci95'][1]:.0%})"

@@ -108,10 +108,24 @@ def _format(value: object) -> str:
     return str(value)
 
 
-def read_log(source: str | Path | IO[str]) -> dict[str, np.ndarray]:
-    """Read a CSV log back as columns: integer, float or string arrays by content."""
+class TextFiles(Protocol):
+    """What reads a user's file as text: ``bprog.FilePolicy`` (regular files only, within their size limit).
+
+    The robot layer never imports bprog, so the policy is handed in by whoever holds it.
+    """
+
+    def read_text(self, path: str | Path, limit: str, what: str = "file") -> str: ...
+
+
+def read_log(source: str | Path | IO[str], files: TextFiles | None = None) -> dict[str, np.ndarray]:
+    """Read a CSV log back as columns: integer, float or string arrays by content.
+
+    ``files``: the file policy a path is read through (``bprog.FilePolicy.make(allow, limits)``; its
+    ``data_bytes`` limit applies, and only a regular file is read). Without one, a path is read as given.
+    """
     if isinstance(source, (str, Path)):
-        text = Path(source).read_text(encoding="utf-8")
+        text = files.read_text(source, "data_bytes", "log") if files is not None \
+            else Path(source).read_text(encoding="utf-8")
     else:
         text = source.read()
     reader = csv.reader(io.StringIO(text))

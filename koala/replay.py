@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from koala.errors import KoalaError, LogError
-from koala.recording import read_log
+from koala.recording import TextFiles, read_log
 
 
 class ReplayExhausted(KoalaError):
@@ -23,8 +23,8 @@ class ReplayExhausted(KoalaError):
 class ReplayRobot:
     """A :class:`~koala.robot.Robot` whose sensors play back a log's ``px0..px15`` rows."""
 
-    def __init__(self, log: dict[str, np.ndarray] | str | Path) -> None:
-        columns = read_log(log) if isinstance(log, (str, Path)) else log
+    def __init__(self, log: dict[str, np.ndarray] | str | Path, files: TextFiles | None = None) -> None:
+        columns = read_log(log, files) if isinstance(log, (str, Path)) else log
         try:
             self._proximity = np.column_stack([columns[f"px{i}"] for i in range(16)]).astype(np.int64)
         except KeyError as exc:

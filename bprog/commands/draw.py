@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
         raise BprogError(f"{args.out}: no such folder {str(out.parent)!r}")
     if suffix == ".png":
         require_matplotlib("bprog draw FILE.png")
-    program = load_any(args.spec)
+    program = load_any(args.spec, args.files)
     picture = program_picture(program, suffix)
     atomic_write(out, picture)
     print(f"wrote {args.out}: {_count(len(program.variables), 'variable')}, {_count(len(program.terms), 'term')}")

@@ -11,6 +11,7 @@ from ..data import iter_csv, read_csv
 from ..errors import DataError
 from ..files import FilePolicy, atomic_write
 from ..learn import Lag, Learning, learning
+from ..progress import Progress
 from ..api import load_any
 from ..scale.commands import add_parallel_arguments, learn_data
 from ..writing import dump_spec
@@ -51,6 +52,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="learn only this term, e.g. 'P(Rot | Dir)' or a Left variable (repeatable); "
                              "default: the terms declared 'learn' that are not learned yet")
     parser.add_argument("--out", metavar="FILE", help="write the learned spec here (default: standard output)")
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress (rows read) on stderr; it is shown only on a terminal anyway")
     add_lag_arguments(parser)
     add_parallel_arguments(parser)
 
@@ -62,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
     if lag is not None:
         _refuse_double_lag(session)
     rename = _renames(args.rename)
-    session = learn_data(session, args, lag, partial(_learn_file, files=args.files, rename=rename))
+    with Progress("bprog learn", unit="rows read", enabled=False if args.quiet else None) as bar:
+        session = learn_data(session, args, lag, partial(_learn_file, files=args.files, rename=rename), bar)
     learned = session.finalize()
     text = dump_spec(learned, header=f"learned by `bprog learn` from {args.spec} with data {', '.join(args.data)}"
                      + (f" (lag {lag.lag} of {' '.join(lag.state)})" if lag else ""))
@@ -77,13 +81,21 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _learn_file(session: Learning, path: str, lag: Lag | None, files: FilePolicy,
-                rename: dict[str, str] | None = None) -> Learning:
+                rename: dict[str, str] | None = None, progress: Progress | None = None) -> Learning:
     if lag is not None:
-        return session.update(lag.apply(read_csv(path, _series_columns(lag), files=files, rename=rename)))
+        data = read_csv(path, _series_columns(lag), files=files, rename=rename)
+        return _counted(session.update(lag.apply(data)), data.rows, progress)
     if any(term.learner.config.lag is not None for term in session.terms):  # pairs must not be cut at chunks
-        return session.update(read_csv(path, session.raw_columns(), session.purpose(), files=files, rename=rename))
+        data = read_csv(path, session.raw_columns(), session.purpose(), files=files, rename=rename)
+        return _counted(session.update(data), data.rows, progress)
     for chunk in iter_csv(path, session.raw_columns(), purpose=session.purpose(), files=files, rename=rename):
-        session = session.update(chunk)
+        session = _counted(session.update(chunk), chunk.rows, progress)
+    return session
+
+
+def _counted(session: Learning, rows: int, progress: Progress | None) -> Learning:
+    if progress is not None:
+        progress.advance(rows)
     return session
 
 

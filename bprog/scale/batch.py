@@ -28,6 +28,7 @@ from ..data import Data, iter_csv, to_indices
 from ..errors import BprogError, DataError, EvidenceError, ImpossibleEvidence, QuestionError
 from ..api import load_any
 from ..files import atomic_writer
+from ..progress import Progress
 
 CHUNK_VALUES = 1 << 21  # answer values per chunk at most (16 MiB of float64)
 MAX_CHUNK_ROWS = 1 << 16
@@ -73,8 +74,8 @@ def chunk_rows_for(program, task: BatchTask) -> int:
 
 
 def answer_file(program, task: BatchTask, evidence: str | Path, out: str | Path, executor: Executor,
-                window: int = 4, chunk_rows: int | None = None) -> int:
-    """Answer every row of ``evidence`` into ``out``; returns the number of rows."""
+                window: int = 4, chunk_rows: int | None = None, progress: Progress | None = None) -> int:
+    """Answer every row of ``evidence`` into ``out``; returns the number of rows (``progress`` counts them)."""
     out = Path(out)
     if not out.parent.is_dir():
         raise DataError(f"{out}: cannot write the answers: no folder {out.parent}")
@@ -86,6 +87,8 @@ def answer_file(program, task: BatchTask, evidence: str | Path, out: str | Path,
         for text, count in in_order(executor, task, chunks, window):
             handle.write(text)
             rows += count
+            if progress is not None:
+                progress.advance(count)
     return rows
 
 

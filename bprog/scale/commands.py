@@ -7,6 +7,7 @@ import argparse
 from ..engine.budget import parse_memory
 from ..errors import BprogError
 from ..learn import Lag, Learning
+from ..progress import Progress
 from ..api import load_any
 from .batch import answer_file, batch_task
 from .executors import add_executor_arguments, executor_from_args
@@ -20,14 +21,16 @@ def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
                        help="answer every row of this CSV file (one column per Known variable)")
     group.add_argument("--out", metavar="ANSWERS.csv", help="with --batch: where the answers go")
     group.add_argument("--keep-columns", action="store_true", help="with --batch: echo the Known columns first")
+    group.add_argument("--quiet", action="store_true",
+                       help="with --batch: no progress (rows answered) on stderr; it is shown only on a terminal anyway")
     add_executor_arguments(group)
 
 
 def ask_batch(args: argparse.Namespace) -> int | None:
     """Run ``bprog ask ... --batch``; None when the command was not given ``--batch``."""
     if args.batch is None:
-        if args.out or args.keep_columns or args.workers is not None or args.scheduler is not None:
-            raise BprogError("--out, --keep-columns, --workers and --scheduler go with --batch EVIDENCE.csv")
+        if args.out or args.keep_columns or args.quiet or args.workers is not None or args.scheduler is not None:
+            raise BprogError("--out, --keep-columns, --quiet, --workers and --scheduler go with --batch EVIDENCE.csv")
         return None
     if args.out is None:
         raise BprogError("--batch needs --out ANSWERS.csv")
@@ -35,10 +38,11 @@ def ask_batch(args: argparse.Namespace) -> int | None:
         raise BprogError("--batch answers exactly, one row of probabilities per evidence row: "
                          "it takes no --best, --method or --json")
     memory = parse_memory(args.memory) if args.memory is not None else None
-    program = load_any(args.spec, memory=memory)
+    program = load_any(args.spec, args.files, memory=memory)
     task = batch_task(program, args.spec, args.question, memory, args.keep_columns)
-    with executor_from_args(args) as where:
-        rows = answer_file(program, task, args.batch, args.out, where)
+    with executor_from_args(args) as where, \
+            Progress("bprog ask --batch", unit="rows answered", enabled=False if args.quiet else None) as bar:
+        rows = answer_file(program, task, args.batch, args.out, where, progress=bar)
     print(f"answered {rows} rows -> {args.out}")
     return 0
 
@@ -48,13 +52,17 @@ def add_parallel_arguments(parser: argparse.ArgumentParser) -> None:
     add_executor_arguments(parser.add_argument_group("learning from many files in parallel"))
 
 
-def learn_data(session: Learning, args: argparse.Namespace, lag: Lag | None, read: FileReader) -> Learning:
+def learn_data(session: Learning, args: argparse.Namespace, lag: Lag | None, read: FileReader,
+               progress: Progress | None = None) -> Learning:
     """``session`` after every ``--data`` file (a glob stands for its matches, sorted): serially in this process
-    with ``--workers 1`` (or one file and no executor asked for), else on local workers or the cluster."""
+    with ``--workers 1`` (or one file and no executor asked for), else on local workers or the cluster.
+
+    ``progress`` is handed to ``read`` (as ``progress=``) in the serial case, where rows are counted as read;
+    workers report nothing (their progress could not reach this terminal)."""
     files = expand_data(args.data)
     if args.scheduler is None and (args.workers == 1 or (args.workers is None and len(files) == 1)):
         for path in files:
-            session = read(session, path, lag)
+            session = read(session, path, lag, progress=progress)
         return session
     with executor_from_args(args) as where:
         return learn_files(session, args.spec, args.term, files, lag, read, where)

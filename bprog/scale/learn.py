@@ -23,7 +23,8 @@ from ..errors import BprogError, DataError
 from ..learn import Lag, Learning, learning
 from ..api import load_any
 
-FileReader = Callable[[Learning, str, "Lag | None"], Learning]  # (session, path, lag) -> session after the file
+# (session, path, lag) -> session after the file; it also takes ``progress=`` (a Progress, or None) by keyword
+FileReader = Callable[..., Learning]
 Parts = tuple[tuple[tuple[Any, tuple[str, ...]], ...], ...]  # per batch, per term: (statistics, sources)
 
 

@@ -47,7 +47,7 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("forms", ("bprog.forms",)),
     ("foundations", ("bprog.variables", "bprog.distribution", "bprog.errors", "bprog.logspace", "bprog.yamlsrc",
                      "bprog.syntax", "bprog.data", "bprog.files", "bprog.limits", "bprog.format", "bprog.writing", "bprog.html",
-                     "bprog.plot")),
+                     "bprog.plot", "bprog.progress")),
 )
 
 

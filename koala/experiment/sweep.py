@@ -17,16 +17,15 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import sys
 import tempfile
-import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any, TextIO
 
 from bprog import atomic_write
+from bprog.progress import Progress
 from bprog.scale import WorkerLost
 
 from koala.errors import CommandLineError, KoalaError
@@ -80,35 +79,19 @@ def run_seed(config: ExperimentConfig, out: str) -> int:
     return config.seed
 
 
-@dataclass
-class SweepProgress:
-    """``koala sweep: 3/20 seeds done (1 reused), 2 running, ETA 12.5 min``, a line per finished seed."""
-
-    total: int
-    done: int
-    stream: TextIO | None = None
-
-    def __post_init__(self) -> None:
-        self.reused = self.done
-        self.start = time.perf_counter()
-
-    def advance(self, running: int) -> None:
-        self.done += 1
-        elapsed = time.perf_counter() - self.start
-        ran = self.done - self.reused
-        eta = elapsed / ran * (self.total - self.done)
-        print(f"koala sweep: {self.done}/{self.total} seeds done ({self.reused} reused), {running} running, "
-              f"ETA {eta / 60:.1f} min", file=self.stream or sys.stderr, flush=True)
-
-
 def sweep(template: ExperimentConfig, seeds: Sequence[int], out: Path, executor: Executor,
-          run: RunSeed = run_seed, attempts: int = 3, stream: TextIO | None = None) -> dict[str, Any]:
-    """Run every seed not finished yet, then write summary.json, summary.md and the figures; returns the summary."""
+          run: RunSeed = run_seed, attempts: int = 3, stream: TextIO | None = None,
+          progress: bool | None = None) -> dict[str, Any]:
+    """Run every seed not finished yet, then write summary.json, summary.md and the figures; returns the summary.
+
+    ``progress``: a line per finished seed on ``stream`` (stderr); None: only on a terminal, False: never.
+    """
     out.mkdir(parents=True, exist_ok=True)
     _claim(out, template)
     _remove_partials(out)
     todo = [s for s in seeds if not is_finished(out, s)]
-    progress = SweepProgress(len(seeds), len(seeds) - len(todo), stream)
+    reused = len(seeds) - len(todo)
+    bar = Progress("koala sweep", len(seeds), unit="seeds done", done=reused, stream=stream, enabled=progress)
     tries = {s: 0 for s in todo}
     running: dict[Future, int] = {}
     waiting = list(todo)
@@ -125,16 +108,17 @@ def sweep(template: ExperimentConfig, seeds: Sequence[int], out: Path, executor:
                 waiting.append(seed)
                 continue
             future.result()  # a seed that failed for another reason stops the sweep with its error
-            progress.advance(sum(not f.done() for f in running))
+            bar.advance(note=f"({reused} reused), {sum(not f.done() for f in running)} running")
 
-    while waiting or running:
-        while waiting:  # every seed goes to the executor at once; one that ran already (serially) is taken now
-            seed = waiting.pop(0)
-            tries[seed] += 1
-            running[executor.submit(run, replace(template, seed=seed), str(out.resolve()))] = seed
-            collect(timeout=0)
-        if running:
-            collect(timeout=None)
+    with bar:
+        while waiting or running:
+            while waiting:  # every seed goes to the executor at once; one that ran already (serially) is taken now
+                seed = waiting.pop(0)
+                tries[seed] += 1
+                running[executor.submit(run, replace(template, seed=seed), str(out.resolve()))] = seed
+                collect(timeout=0)
+            if running:
+                collect(timeout=None)
     return write_summary(out, seeds, template)
 
 

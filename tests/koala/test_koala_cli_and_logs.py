@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import io
+import os
+import shutil
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
+from bprog import BprogError
 from koala.cli import main
 from koala.calibration import record_placement, record_placements
 from koala.random_behaviour import RandomRotPolicy, explore
@@ -146,3 +149,40 @@ def test_a_wrong_behaviour_spec_is_one_located_line_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err == f"koala run: {path}:4: unknown key 'speed'; valid: " + err.split("valid: ", 1)[1]
     assert err.count("\n") == 1
+
+
+def test_read_log_reads_a_path_through_the_file_policy(tmp_path):
+    from bprog import DEFAULT_LIMITS, FileError, FilePolicy
+
+    path = tmp_path / "log.csv"
+    path.write_text("a,b\n1,2\n3,4\n")
+    assert read_log(path, FilePolicy.make())["b"].tolist() == [2, 4]
+    with pytest.raises(FileError, match="more than the limit data_bytes"):
+        read_log(path, FilePolicy.make(limits=DEFAULT_LIMITS.changed(["data_bytes=8"])))
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)
+    with pytest.raises(BprogError, match="not a regular file|a FIFO"):
+        read_log(fifo, FilePolicy.make())  # refused at once, never blocks waiting for a writer
+
+
+def test_koala_run_takes_allow_path_for_a_behaviour_whose_map_is_elsewhere(tmp_path, capsys):
+    from koala.experiment.config import SPECS
+
+    (tmp_path / "beh").mkdir()
+    (tmp_path / "maps").mkdir()
+    shutil.copy(SPECS / "proximity_map.yaml", tmp_path / "maps" / "proximity_map.yaml")
+    text = (SPECS / "behaviours" / "obstacle_avoidance.yaml").read_text()
+    behaviour = tmp_path / "beh" / "oa.yaml"
+    behaviour.write_text(text.replace("map: ../proximity_map.yaml", "map: ../maps/proximity_map.yaml"))
+    argv = ["run", str(behaviour), "--sim", "--steps", "1", "--map", str(tmp_path / "none.yaml")]
+    assert main(argv) == 2
+    assert "outside" in capsys.readouterr().err  # the behaviour may not name a file beside its folder
+    assert main(argv + ["--allow-path", str(tmp_path / "maps")]) == 2
+    assert "no learned map at" in capsys.readouterr().err  # the behaviour loaded; the --map is what is missing
+
+
+def test_koala_run_takes_max_for_the_learned_map(capsys):
+    argv = ["run", "obstacle_avoidance", "--sim", "--steps", "1", "--map", "specs/examples/sprinkler.yaml"]
+    assert main(argv + ["--max", "spec_bytes=10"]) == 2
+    err = capsys.readouterr().err
+    assert "spec_bytes" in err and err.count("\n") == 1

@@ -111,13 +111,13 @@ def test_a_restart_reuses_finished_seeds_and_reruns_the_rest(serial_sweep, tmp_p
         return config.seed
 
     progress = io.StringIO()
-    sweep(TINY, SEEDS, out, SerialExecutor(), run=copying, stream=progress)
+    sweep(TINY, SEEDS, out, SerialExecutor(), run=copying, stream=progress, progress=True)
     assert ran == [SEEDS[1]]
     assert (out / f"seed-{SEEDS[0]}" / "results.json").stat().st_mtime_ns == finished
     assert not list(out.glob(".seed-*"))
     assert results_of(out, SEEDS[1]) == results_of(serial_sweep, SEEDS[1])
     line = progress.getvalue().strip()
-    assert line.startswith("koala sweep: 2/2 seeds done (1 reused), 0 running, ETA 0.0 min")
+    assert line == "koala sweep: 2/2 seeds done (1 reused), 0 running, ETA 0 s"
     with pytest.raises(SweepError, match="holds a sweep with other settings \\(goals_per_dt\\)"):
         sweep(replace(TINY, goals_per_dt=5), SEEDS, out, SerialExecutor(), stream=io.StringIO())
 
@@ -160,7 +160,7 @@ def test_serial_progress_comes_seed_by_seed(serial_sweep, tmp_path):
         shutil.copytree(serial_sweep / f"seed-{config.seed}", Path(folder) / f"seed-{config.seed}")
         return config.seed
 
-    sweep(TINY, SEEDS, tmp_path / "progress", SerialExecutor(), run=copying, stream=Lines())
+    sweep(TINY, SEEDS, tmp_path / "progress", SerialExecutor(), run=copying, stream=Lines(), progress=True)
     assert seen == [0, 1]  # the first seed's line came before the second seed ran
     assert [line.split(",")[0] for line in lines if "seeds done" in line] == \
         ["koala sweep: 1/2 seeds done (0 reused)", "koala sweep: 2/2 seeds done (0 reused)"]
