@@ -54,7 +54,10 @@ def test_a_session_in_the_doc_is_what_the_repl_prints(shown):
                             cwd=ROOT, timeout=20)
     assert result.stdout == shown.transcript
     session = Session()
-    session.load(str(ROOT / shown.args[-1]))
+    for arg in shown.args:
+        if arg.endswith(".yaml"):
+            session.load(str(ROOT / arg))
+    session.use(next(iter(session.programs)))
     out = io.StringIO()
     banner(session, Streams(out, out))
     assert out.getvalue() == shown.banner + "\n"

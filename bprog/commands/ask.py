@@ -11,6 +11,7 @@ from ..engine.budget import parse_memory
 from ..errors import QuestionError
 from ..format import columns, render, render_rows
 from ..api import load_any
+from ..maps import named_question
 from ..scale.commands import add_batch_arguments, ask_batch
 from . import Command
 
@@ -19,7 +20,8 @@ METHODS = ("exact", "lbp", "gibbs", "importance")
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("spec", help="a spec file (YAML), or a network file pgmpy/pyAgrum read (.bif, .xmlbif, .net, .uai, .xdsl)")
-    parser.add_argument("question", help="e.g. 'P(Rain | Wet=wet)', or a name from the spec's questions")
+    parser.add_argument("question", help="e.g. 'P(Rain | Wet=wet)', a name from the spec's questions, or a map's "
+                                         "named behaviour (P(A | L goal), see bprog map)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--limit", type=int, default=40, help="rows shown at most in the table (default 40; 0: all)")
     parser.add_argument("--best", action="store_true",
@@ -48,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
         raise QuestionError(f"give one of {', '.join(chosen)}, not several")
     memory = parse_memory(args.memory) if args.memory is not None else None  # checked before loading
     program = load_any(args.spec, args.files, memory=memory)
+    args.question = named_question(program, args.question)  # a named question, or a map's named behaviour
     if args.best:
         return _print_best(best_of(program, args.question), args.json)
     if args.draw is not None:

@@ -22,15 +22,22 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="the picture to write: FILE.svg (no extra needed) or FILE.png (extra bprog[figures])")
 
 
+def picture_format(path: str, what: str, png_needs_matplotlib: bool = True) -> str:
+    """The suffix of a picture to write (.svg or .png), checked before any work: format, folder, extra."""
+    out = Path(path)
+    suffix = out.suffix.lower()
+    if suffix not in FORMATS:
+        raise BprogError(f"{path}: unknown picture format {suffix or '(none)'!r}; valid: {', '.join(FORMATS)}")
+    if not out.parent.is_dir():
+        raise BprogError(f"{path}: no such folder {str(out.parent)!r}")
+    if suffix == ".png" and png_needs_matplotlib:
+        require_matplotlib(f"{what} FILE.png")
+    return suffix
+
+
 def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
-    suffix = out.suffix.lower()
-    if suffix not in FORMATS:  # checked before any work
-        raise BprogError(f"{args.out}: unknown picture format {suffix or '(none)'!r}; valid: {', '.join(FORMATS)}")
-    if not out.parent.is_dir():
-        raise BprogError(f"{args.out}: no such folder {str(out.parent)!r}")
-    if suffix == ".png":
-        require_matplotlib("bprog draw FILE.png")
+    suffix = picture_format(args.out, "bprog draw")
     program = load_any(args.spec, args.files)
     picture = program_picture(program, suffix)
     atomic_write(out, picture)

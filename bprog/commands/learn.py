@@ -64,9 +64,9 @@ def run(args: argparse.Namespace) -> int:
     lag = lag_from_args(args, args.lag)
     if lag is not None:
         _refuse_double_lag(session)
-    rename = _renames(args.rename)
+    rename = renames(args.rename)
     with Progress("bprog learn", unit="rows read", enabled=False if args.quiet else None) as bar:
-        session = learn_data(session, args, lag, partial(_learn_file, files=args.files, rename=rename), bar)
+        session = learn_data(session, args, lag, partial(learn_file, files=args.files, rename=rename), bar)
     learned = session.finalize()
     text = dump_spec(learned, header=f"learned by `bprog learn` from {args.spec} with data {', '.join(args.data)}"
                      + (f" (lag {lag.lag} of {' '.join(lag.state)})" if lag else ""))
@@ -80,8 +80,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _learn_file(session: Learning, path: str, lag: Lag | None, files: FilePolicy,
-                rename: dict[str, str] | None = None, progress: Progress | None = None) -> Learning:
+def learn_file(session: Learning, path: str, lag: Lag | None, files: FilePolicy,
+               rename: dict[str, str] | None = None, progress: Progress | None = None) -> Learning:
+    """``session`` after the records of one CSV file (read a chunk at a time unless records pair rows)."""
     if lag is not None:
         data = read_csv(path, _series_columns(lag), files=files, rename=rename)
         return _counted(session.update(lag.apply(data)), data.rows, progress)
@@ -122,13 +123,13 @@ def summary(session: Learning) -> Sequence[str]:
 
 
 
-def _renames(pairs: list[str]) -> dict[str, str]:
+def renames(pairs: list[str], flag: str = "--rename") -> dict[str, str]:
     """``--rename old=new`` (repeatable): a data column's name in the file -> the variable it holds."""
     out: dict[str, str] = {}
     for pair in pairs:
         old, sep, new = pair.partition("=")
         if not sep or not old or not new:
-            raise DataError(f"--rename: expected OLD=NEW (a column of the file, a variable of the spec), got {pair!r:.60}")
+            raise DataError(f"{flag}: expected OLD=NEW (a column of the file, a variable of the spec), got {pair!r:.60}")
         out[old] = new
     return out
 

@@ -11,12 +11,14 @@ program): :func:`superpose` and :func:`abstract`. Specs declare roles in a
 
 from .abstraction import abstract
 from ..engine.structure import d_separated, independent_groups
-from .roles import Behaviour, MapError, Roles, make_roles, roles_of, with_roles
+from .roles import (Behaviour, MapError, Roles, behaviour_questions, goal_question, make_roles, named_question,
+                    roles_of, with_roles)
 from .subquestion import SubQuestionError, answers_of, question_form
 from .superposition import superpose
 from .view import BayesianMap
 
 __all__ = [
-    "BayesianMap", "Behaviour", "MapError", "Roles", "SubQuestionError", "abstract", "answers_of", "d_separated",
-    "independent_groups", "make_roles", "question_form", "roles_of", "superpose", "with_roles",
+    "BayesianMap", "Behaviour", "MapError", "Roles", "SubQuestionError", "abstract", "answers_of",
+    "behaviour_questions", "d_separated", "goal_question", "independent_groups", "make_roles", "named_question",
+    "question_form", "roles_of", "superpose", "with_roles",
 ]

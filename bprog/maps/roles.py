@@ -221,6 +221,52 @@ def with_roles(program: Program, roles: Roles) -> Program:
     return program.replace_terms({}, extras={**program.extras, "map": roles.to_spec()})
 
 
+def behaviour_questions(program: Program) -> dict[str, str]:
+    """The named behaviours of a map that can be asked by name: name -> P(A | L [L' = goal]).
+
+    A behaviour is askable when its goal is on this map's next variables: the
+    location stays unbound (the answer is a table over it, or give it as
+    evidence). A named question of the spec with the same name wins. An
+    abstraction's behaviours run a sub-map (``map:``): they are values of its
+    action, not questions to it, so they are not listed here.
+    """
+    if "map" not in program.extras:
+        return {}
+    roles = roles_of(program)
+    return {b.name: goal_question(roles, b) for b in roles.behaviours
+            if b.map is None and b.goal and b.name not in program.questions}
+
+
+def goal_question(roles: Roles, behaviour: Behaviour) -> str:
+    """The question a named behaviour asks: P(A | L L'=goal), the next variables without a goal summed out."""
+    return question_text(roles.action, roles.location + tuple(f"{n}={v}" for n, v in behaviour.goal))
+
+
+def named_question(program: Program, text: str) -> str:
+    """``text``, or the question it names: a named question of the spec, or a named behaviour of a map.
+
+    A behaviour that runs a sub-map (in an abstraction) is refused with what to ask instead.
+    """
+    name = text.strip()
+    if name in program.questions:
+        return program.questions[name]
+    if "map" not in program.extras or "(" in name:
+        return text
+    asked = behaviour_questions(program)
+    if name in asked:
+        return asked[name]
+    roles = roles_of(program)
+    for b in roles.behaviours:
+        if b.name == name:
+            if b.map is not None:
+                raise MapError(f"behaviour {name!r} of {program.name!r} runs the sub-map {b.map!r}: it is a value of "
+                               f"the action {' '.join(roles.action)}, not a question; ask e.g. "
+                               f"{question_text(roles.next, (f'{roles.action[0]}={name}',) + roles.location)}, "
+                               f"or ask the sub-map {b.map!r} for {name!r}")
+            raise MapError(f"behaviour {name!r} of {program.name!r} has no goal to ask about")
+    return text
+
+
 def roles_of(program: Program) -> Roles:
     """The map roles a program carries (from its ``map:`` section or an operator)."""
     raw = program.extras.get("map")

@@ -29,7 +29,7 @@ from ..forms.uniform import Uniform
 from ..program import Program
 from ..engine.structure import independent_groups
 from .parts import Part, parts_of
-from .roles import MapError, Roles, make_roles, with_roles
+from .roles import Behaviour, MapError, Roles, make_roles, with_roles
 from .subquestion import question_form
 
 DEFAULT_JOINT = {"form": "table", "prior": "laplace"}
@@ -76,11 +76,36 @@ def superposition_of(parts: Sequence[Part], name: str | None = None,
         for part in parts:
             terms += _split_terms(part, part.roles.next, part.roles.action + part.roles.location)
     joined = {key: [n for p in parts for n in p.local_names(p.roles.of(key))] for key in ("perception", "location", "next")}
+    own = make_roles((), (), (), (), behaviours or {}).behaviours
     roles = make_roles(joined["perception"], joined["location"], joined["next"], [v.name for v in a_vars],
-                       behaviours or {})
+                       inherited_behaviours(parts, own) + own)
     name = name or "+".join(p.name for p in parts)
     program = Program(name, variables, tuple(terms), map_questions(roles), source or f"<superposition {name}>")
     return with_roles(program, roles)
+
+
+def inherited_behaviours(parts: Sequence[Part], own: Sequence[Behaviour] = ()) -> tuple[Behaviour, ...]:
+    """The sub-maps' named behaviours, kept by the superposition with their goals in its names.
+
+    A goal on one sub-map's next variables is still a goal of the superposition
+    (the other sub-maps' next variables are summed out, so it asks what that
+    sub-map alone asks). Behaviours that run a sub-map of their own (an
+    abstraction's) are not kept: their goal is in names the superposition does
+    not have. A behaviour the superposition declares wins over an inherited one
+    of the same name; two sub-maps' behaviours of the same name are kept as
+    ``MAP_NAME`` (``obstacle_flee``), or ``NAME_K`` (the K-th map) if the maps have one name.
+    """
+    found = [(i, part, b) for i, part in enumerate(parts) for b in part.roles.behaviours if b.map is None and b.goal]
+    names = [b.name for _, _, b in found]
+    maps = [part.name for part in parts]
+    declared = {b.name for b in own}
+    kept = []
+    for i, part, b in found:
+        name = b.name if names.count(b.name) == 1 else \
+            f"{part.name}_{b.name}" if maps.count(part.name) == 1 else f"{b.name}_{i + 1}"  # two maps of one name
+        if name not in declared:
+            kept.append(Behaviour(name, tuple((part.local(n), v) for n, v in b.goal)))
+    return tuple(kept)
 
 
 def map_questions(roles: Roles) -> dict[str, str]:
@@ -132,6 +157,7 @@ def _check_clashes(parts: Sequence[Part], action: tuple[str, ...]) -> None:
                                f"{part.name!r}; rename it")
             if local in owner:
                 raise MapError(f"superposition: {owner[local]!r} and {part.name!r} both have a variable {local}; "
-                               f"rename one (rename={{{part.name!r}: {{{name!r}: 'NEW_NAME'}}}}, or in a compose "
-                               f"spec: {{spec: FILE, rename: {{{name}: NEW_NAME}}}})")
+                               f"rename one (rename={{{part.name!r}: {{{name!r}: 'NEW_NAME'}}}}; in a compose "
+                               f"spec: {{spec: FILE, rename: {{{name}: NEW_NAME}}}}; in the REPL: superpose "
+                               f"... as C rename {part.name}.{name}=NEW_NAME)")
             owner[local] = part.name

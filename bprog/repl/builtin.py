@@ -33,7 +33,9 @@ from .render import (
     terms_text,
     variables_text,
 )
-from .maps import abstract_maps, superpose_maps
+from .learning import LEARN_USAGE, complete_learn, learn_terms
+from .maps import ABSTRACT_USAGE, SUPERPOSE_USAGE, abstract_maps, superpose_maps
+from .pictures import PLOT_USAGE, complete_picture, complete_plot, draw_graph, plot
 from .table import CommandTable, Reply, ReplCommand, ReplError, prefixed, split_as
 
 if TYPE_CHECKING:
@@ -117,7 +119,7 @@ def show_terms(session: "Session", args: str) -> Reply:
 
 def show_questions(session: "Session", args: str) -> Reply:
     _no_arguments("questions", args)
-    return Reply(questions_text(session.program))
+    return Reply(questions_text(session.program, session.named()))
 
 
 def explain(session: "Session", args: str) -> Reply:
@@ -159,7 +161,7 @@ def help_reply(table: CommandTable, args: str) -> Reply:
         aliases = f" (also: {', '.join(command.aliases)})" if command.aliases else ""
         return Reply(f"{command.usage}{aliases}\n  {command.help}")
     rows = [["P(Search | Known)", "answer a question; standing evidence is added"],
-            ["NAME", "ask a question named in the spec (see: questions)"]]
+            ["NAME", "ask a question named in the spec, or a map's behaviour (see: questions)"]]
     rows += [[", ".join((command.usage, *command.aliases)), command.help] for command in table]
     return Reply(columns(rows))
 
@@ -215,15 +217,23 @@ BUILTINS: tuple[ReplCommand, ...] = (
     ReplCommand("clear", "[NAME ...]", "drop the named evidence, or all of it", clear, complete_evidence),
     ReplCommand("vars", "", "the variables and their values", show_vars),
     ReplCommand("terms", "", "the terms of the decomposition and their forms", show_terms),
-    ReplCommand("questions", "", "the questions named in the spec", show_questions),
+    ReplCommand("questions", "", "the questions named in the spec, and a map's named behaviours", show_questions),
     ReplCommand("explain", "P(Search | Known)", "how the question is computed (its plan)", explain,
                 complete_question),
     ReplCommand("load", "FILE [as NAME]", "load a program and make it current", load, complete_load),
     ReplCommand("use", "[NAME]", "make a loaded program current; alone: list them", use, complete_use),
-    ReplCommand("superpose", "A B ... as C", "superpose loaded maps sharing their action into a new map C",
-                superpose_maps, complete_programs),
-    ReplCommand("abstract", "A B ... as C", "the abstraction over loaded maps (places A, B, ...) as a new map C",
-                abstract_maps, complete_programs),
+    ReplCommand("superpose", SUPERPOSE_USAGE.partition(" ")[2],
+                "superpose loaded maps sharing their action into a new map C", superpose_maps, complete_programs),
+    ReplCommand("abstract", ABSTRACT_USAGE.partition(" ")[2],
+                "the abstraction over loaded maps (places A, B, ...) as a new map C", abstract_maps,
+                complete_programs),
+    ReplCommand("learn", LEARN_USAGE.partition(" ")[2],
+                "learn terms of the current program from a CSV file (default: the unlearned ones)", learn_terms,
+                complete_learn),
+    ReplCommand("draw-graph", "FILE.svg|FILE.png", "write the current program's decomposition as a graph",
+                draw_graph, complete_picture),
+    ReplCommand("plot", PLOT_USAGE.partition(" ")[2], "write an answer as a bar chart or heat map (PNG or SVG)",
+                plot, complete_plot),
     ReplCommand("quit", "", "leave (Ctrl-D does too)", quit_session, aliases=("exit",)),
 )
 

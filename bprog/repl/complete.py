@@ -86,7 +86,7 @@ def _variables(session: "Session") -> dict:
 
 
 def _questions(session: "Session") -> dict:
-    return dict(session.programs[session.current].questions) if session.current else {}
+    return session.named()
 
 
 class ReadlineCompleter:

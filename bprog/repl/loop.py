@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import IO, Iterable, Iterator, Mapping, Sequence
 
 from ..errors import BprogError, one_line
+from ..learn import NotLearnedError
 from ..limits import over
 from .builtin import Quit
 from .complete import DELIMITERS, ReadlineCompleter
@@ -41,18 +42,22 @@ def execute(session: Session, table: CommandTable, line: str) -> Reply | None:
     if not line:
         return None
     if _QUESTION.match(line):
-        return table.get("ask").handler(session, line)
-    head, *rest = line.split(None, 1)
-    command, args = table.find(head), "".join(rest)
-    if command is None and not args and head in _question_names(session):
-        command, args = table.get("ask"), head
-    if command is None:
-        command = table.get(head)  # raises: unknown command, with close names
-    return command.handler(session, args)
+        command, args = table.get("ask"), line
+    else:
+        head, *rest = line.split(None, 1)
+        command, args = table.find(head), "".join(rest)
+        if command is None and not args and head in _question_names(session):
+            command, args = table.get("ask"), head
+        if command is None:
+            command = table.get(head)  # raises: unknown command, with close names
+    try:
+        return command.handler(session, args)
+    except NotLearnedError as exc:  # say how to learn it here, not only from the shell or Python
+        raise ReplError(f"{exc}; in the REPL: learn TERM from FILE.csv") from None
 
 
 def _question_names(session: Session) -> Mapping[str, str]:
-    return session.program.questions if session.current is not None else {}
+    return session.named()
 
 
 @dataclass

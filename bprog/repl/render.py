@@ -63,10 +63,12 @@ def terms_text(program: Program) -> str:
     return columns([[form.scope.text(), form.kind] for form in program.terms])
 
 
-def questions_text(program: Program) -> str:
-    if not program.questions:
+def questions_text(program: Program, named: Mapping[str, str] | None = None) -> str:
+    """The questions askable by name (``named``: the program's own by default)."""
+    named = program.questions if named is None else named
+    if not named:
         return f"{program.name} has no named questions"
-    return columns([[name, text] for name, text in program.questions.items()])
+    return columns([[name, text] for name, text in named.items()])
 
 
 def evidence_text(evidence: Mapping[str, Value], soft: Mapping[str, Mapping[Value, float]] | None = None) -> str:

@@ -18,6 +18,7 @@ from ..distribution import ConditionalTable, Distribution, MostProbable
 from ..errors import ImpossibleEvidence
 from ..files import REPL_RULE, FilePolicy
 from ..api import load_any
+from ..maps import behaviour_questions, named_question
 from ..program import Program, with_memory
 from ..question import Question, soft_weights
 from ..syntax import QuestionText
@@ -67,12 +68,13 @@ class Session:
         self.add(name, program)
         return name
 
-    def typed_path(self, text: str) -> str:
+    def typed_path(self, text: str, what: str = "load") -> str:
         """A file named in a REPL line, if it is in the working folder, the folder of a spec given on the
-        command line or an allowed folder (a script from elsewhere must not read the user's files)."""
+        command line or an allowed folder (a script from elsewhere must not read the user's files, nor
+        write over them)."""
         here = Path(os.path.realpath(Path.cwd()))
         policy = replace(self.files, root=here, allow=self.files.allow + self.folders)
-        return str(policy.reference(text, Path(), None, None, "load", REPL_RULE))
+        return str(policy.reference(text, Path(), None, None, what, REPL_RULE))
 
     def add(self, alias: str, program: Program) -> None:
         """Register (or replace) a program under ``alias`` and make it current; its evidence starts empty."""
@@ -81,11 +83,28 @@ class Session:
         self.soft_by_alias[alias] = {}
         self.current = alias
 
+    def update(self, program: Program) -> None:
+        """Replace the current program (learned, say) under its alias; its evidence stays if still possible."""
+        alias = self.current
+        if alias is None:
+            raise ReplError("no program loaded; use: load FILE [as NAME]")
+        self.programs[alias] = program
+        try:
+            check_possible(program, self.evidence, self.soft)
+        except ImpossibleEvidence:
+            self.evidence_by_alias[alias], self.soft_by_alias[alias] = {}, {}
+
     def use(self, alias: str) -> None:
         if alias not in self.programs:
             loaded = ", ".join(sorted(self.programs)) or "(none)"
             raise ReplError(f"no program called {alias!r}; loaded: {loaded}")
         self.current = alias
+
+    def named(self) -> dict[str, str]:
+        """What can be asked by name here: the current program's named questions and its map's behaviours."""
+        if self.current is None:
+            return {}
+        return {**self.program.questions, **behaviour_questions(self.program)}
 
     @property
     def program(self) -> Program:
@@ -148,7 +167,10 @@ class Session:
         A variable the question names itself (searched, or known with or
         without a value) is not taken from the evidence: the question wins.
         """
-        parsed = self.program.parse(text)
+        parsed = self.program.parse(named_question(self.program, text))
+        if text.strip() in behaviour_questions(self.program):  # a named behaviour's location: the evidence's
+            parsed = replace(parsed, known=tuple((n, v) for n, v in parsed.known
+                                                 if v is not None or n not in self.evidence))
         named = set(parsed.search) | set(parsed.known_names)
         extra = {n: v for n, v in self.evidence.items() if n not in named}
         known = [f"{n}={v}" if v is not None else n for n, v in parsed.known] + list(extra)

@@ -9,6 +9,7 @@ from ..errors import BprogError
 from ..learn import Lag, Learning
 from ..progress import Progress
 from ..api import load_any
+from ..maps import named_question
 from .batch import answer_file, batch_task
 from .executors import add_executor_arguments, executor_from_args
 from .learn import FileReader, expand_data, learn_files
@@ -39,7 +40,7 @@ def ask_batch(args: argparse.Namespace) -> int | None:
                          "it takes no --best, --method or --json")
     memory = parse_memory(args.memory) if args.memory is not None else None
     program = load_any(args.spec, args.files, memory=memory)
-    task = batch_task(program, args.spec, args.question, memory, args.keep_columns)
+    task = batch_task(program, args.spec, named_question(program, args.question), memory, args.keep_columns)
     with executor_from_args(args) as where, \
             Progress("bprog ask --batch", unit="rows answered", enabled=False if args.quiet else None) as bar:
         rows = answer_file(program, task, args.batch, args.out, where, progress=bar)
