@@ -107,7 +107,7 @@ def test_an_operator_command_is_one_entry(session, tmp_path):
     ("draw ", "5", []),
     ("explain ", "ca", ["causes "]),
     ("use ", "spr", ["sprinkler "]),
-    ("help ", "dr", ["draw "]),
+    ("help ", "dr", ["draw ", "draw-graph "]),
     ("nonsense ", "x", []),
 ])
 def test_completion_candidates(session, before, text, expected):
