@@ -11,17 +11,14 @@ from bprog.drawing import to_svg
 from bprog.graph import layout, structure_of
 from conftest import ROOT
 from docrunner import run_doc
-from test_notebook import untracked
 
 DOC = ROOT / "docs" / "display.md"
 PICTURES = {"proximity_map.svg": "specs/koala/proximity_map.yaml", "both.svg": "specs/examples/maps/both.yaml",
             "dice.svg": "specs/examples/dice.yaml"}
 
 
-def test_doc_examples_run_from_the_root_and_write_nothing_there():
-    before = untracked()
-    assert run_doc(DOC, ROOT) == 4  # two python blocks, two commands
-    assert untracked() == before
+def test_doc_examples_run_from_the_root_and_write_nothing_there(tmp_path):
+    assert run_doc(DOC, tmp_path) == 4  # two python blocks, two commands; run_doc checks the repository is untouched
 
 
 def test_doc_shows_every_picture_it_has():

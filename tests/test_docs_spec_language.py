@@ -23,6 +23,6 @@ def test_every_yaml_example_is_a_valid_spec_except_the_broken_one(tmp_path):
     assert len(specs) >= 6
     for block in specs:
         name = block.text.splitlines()[0].split(":", 1)[1].strip()
-        if name == "broken.yaml":
+        if name == "/tmp/broken.yaml":
             continue
         bprog.read_spec(block.text, name)

@@ -24,7 +24,8 @@ with warnings.catch_warnings():  # pyAgrum's SWIG layer warns on import (and cra
     pytest.importorskip("pyagrum", reason=REASON)
     pytest.importorskip("pgmpy", reason=REASON)
 
-DOC = Path(__file__).resolve().parent.parent / "docs" / "interop.md"
+ROOT = Path(__file__).resolve().parent.parent
+DOC = ROOT / "docs" / "interop.md"
 BIN = Path(sys.executable).parent
 
 
@@ -99,18 +100,21 @@ def console_examples(text: str) -> list[list[tuple[str, str]]]:
 
 def test_the_console_examples_print_what_the_doc_shows(tmp_path):
     env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}"}
+    before = repository_state()
     for block in console_examples(DOC.read_text()):
         marker = "@@next-command@@"
         script = "\n".join(f"echo {marker}\n{command} 2>&1" for command, _ in block)
-        done = subprocess.run(["bash", "-c", "set -e\n" + script], cwd=tmp_path, env=env, capture_output=True,
+        script = script.replace("/tmp/", f"{tmp_path}/")  # run from the root as written; /tmp/ is this test's
+        done = subprocess.run(["bash", "-c", "set -e\n" + script], cwd=ROOT, env=env, capture_output=True,
                               text=True)
         assert done.returncode == 0, done.stdout + done.stderr
-        outputs = done.stdout.split(marker + "\n")[1:]
+        outputs = done.stdout.replace(f"{tmp_path}/", "/tmp/").split(marker + "\n")[1:]
         for (command, expected), got in zip(block, outputs):
             if expected.startswith("{"):  # JSON answers: the same to rounding, whatever the engine's last bits
                 assert same_json(json.loads(got), json.loads(expected)), command
             else:
                 assert got.rstrip("\n") == expected, command
+    assert repository_state() == before  # the examples wrote under /tmp/ only
 
 
 def same_json(a, b) -> bool:

@@ -5,12 +5,13 @@ from __future__ import annotations
 import doctest
 import re
 import shlex
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from docrunner import repository_state
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "learning.md"
@@ -19,14 +20,14 @@ CONSOLE = re.compile(r"```console\n(.*?)```", re.S)
 
 @pytest.fixture
 def workdir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """A copy of the example spec and data, laid out as in the repository."""
-    target = tmp_path / "specs" / "examples"
-    (target / "data").mkdir(parents=True)
-    shutil.copy(ROOT / "specs" / "examples" / "robot.yaml", target)
-    for csv in (ROOT / "specs" / "examples" / "data").glob("*.csv"):
-        shutil.copy(csv, target / "data")
-    monkeypatch.chdir(tmp_path)
+    """The repository root, where a reader runs the examples; the page's /tmp/ is this test's own folder."""
+    monkeypatch.chdir(ROOT)
     return tmp_path
+
+
+def on_page(text: str, scratch: Path) -> str:
+    """The page's text with its /tmp/ standing for ``scratch``."""
+    return text.replace("/tmp/", f"{scratch}/")
 
 
 def console_examples(text: str) -> list[tuple[str, str]]:
@@ -40,7 +41,7 @@ def console_examples(text: str) -> list[tuple[str, str]]:
 
 
 def test_python_examples(workdir):
-    text = DOC.read_text()
+    text = on_page(DOC.read_text(), workdir)
     test = doctest.DocTestParser().get_doctest(text, {}, DOC.name, str(DOC), 0)
     assert len(test.examples) > 20
     runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
@@ -51,9 +52,11 @@ def test_python_examples(workdir):
 def test_console_examples(workdir):
     examples = console_examples(DOC.read_text())
     assert len(examples) == 4
+    before = repository_state()
     for command, expected in examples:
-        argv = shlex.split(command)
+        argv = shlex.split(on_page(command, workdir))
         assert argv[0] == "bprog"
-        done = subprocess.run([sys.executable, "-m", "bprog.cli", *argv[1:]], cwd=workdir, text=True,
+        done = subprocess.run([sys.executable, "-m", "bprog.cli", *argv[1:]], cwd=ROOT, text=True,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-        assert done.stdout == expected, f"$ {command}"
+        assert done.stdout.replace(f"{workdir}/", "/tmp/") == expected, f"$ {command}"
+    assert repository_state() == before  # the examples wrote under /tmp/ only

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import numpy as np
-
-import bprog
-from conftest import ROOT, SPECS
+from conftest import ROOT
 from docrunner import blocks, run_doc
 
 DOC = ROOT / "docs" / "operators.md"
@@ -16,11 +13,8 @@ def test_doc_examples_run(tmp_path):
 
 
 def test_the_doc_maps_are_the_example_maps_the_tests_use():
-    shown = {b.text.splitlines()[0].split(":", 1)[1].strip(): b.text for b in blocks(DOC.read_text()) if b.lang == "yaml"}
-    for name in ("obstacle.yaml", "light.yaml", "wall.yaml", "deaf.yaml"):
-        if name == "deaf.yaml":
-            continue  # a broken map: it does not load
-        doc, example = bprog.read_spec(shown[name], name), bprog.load(SPECS / "examples" / "maps" / name)
-        assert list(doc.variables.items()) == list(example.variables.items())
-        assert all(np.array_equal(a.log_table, b.log_table) for a, b in zip(doc.terms, example.terms))
-        assert doc.extras == example.extras
+    """The runner checks each shown file against the repository's; here: the doc shows every example map."""
+    shown = {b.text.splitlines()[0].split(":", 1)[1].strip() for b in blocks(DOC.read_text()) if b.lang == "yaml"
+             and b.text.startswith("# file:")}
+    assert {f"specs/examples/maps/{n}.yaml" for n in ("obstacle", "light", "wall", "deaf", "both", "places",
+                                                      "copy")} <= shown

@@ -96,7 +96,7 @@ def test_check_explains_a_map_that_cannot_answer_its_behaviour_question():
                           cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert done.stdout == ""
-    assert done.stderr.startswith("bprog: specs/examples/maps/deaf.yaml:22: map: the behaviour question "
+    assert done.stderr.startswith("bprog: specs/examples/maps/deaf.yaml:18: map: the behaviour question "
                                   "P(Rot | Obs Obs_next) cannot depend on the goal: Rot is d-separated from Obs_next")
     assert len(done.stderr.splitlines()) == 1
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 import base64
 import re
 import struct
-import subprocess
 import xml.etree.ElementTree as ET
 
 import pytest
@@ -18,6 +17,7 @@ import pytest
 import bprog
 from bprog.engine.oracle import enumerate_answer
 from conftest import ROOT
+from docrunner import repository_state
 from test_display_graph import SVG
 from test_display_html import answer_rows
 
@@ -25,10 +25,7 @@ REASON = "the notebook test needs the extra bprog[notebook] (make test installs 
 NOTEBOOK = ROOT / "docs" / "notebooks" / "tour.ipynb"
 
 
-def untracked() -> str:
-    done = subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"], cwd=ROOT, text=True,
-                          capture_output=True, check=True)
-    return done.stdout
+untracked = repository_state  # every changed or untracked file of the repository
 
 
 @pytest.fixture(scope="module")

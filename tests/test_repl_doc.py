@@ -48,11 +48,13 @@ def test_the_page_shows_sessions():
 
 
 @pytest.mark.parametrize("shown", sessions(), ids=lambda s: " ".join(s.args))
-def test_a_session_in_the_doc_is_what_the_repl_prints(shown):
-    result = subprocess.run([sys.executable, "-m", "bprog.cli", "repl", "--echo", *shown.args],
-                            input=shown.commands, text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            cwd=ROOT, timeout=20)
-    assert result.stdout == shown.transcript
+def test_a_session_in_the_doc_is_what_the_repl_prints(shown, tmp_path):
+    here = f"{tmp_path}/"  # the page's /tmp/ (where its sessions write) is this test's own folder
+    result = subprocess.run([sys.executable, "-m", "bprog.cli", "repl", "--echo",
+                             *(arg.replace("/tmp/", here).replace("/tmp", str(tmp_path)) for arg in shown.args)],
+                            input=shown.commands.replace("/tmp/", here), text=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, cwd=ROOT, timeout=20)
+    assert result.stdout.replace(here, "/tmp/") == shown.transcript
     session = Session()
     for arg in shown.args:
         if arg.endswith(".yaml"):

@@ -5,11 +5,7 @@ variables:
   Rot: [left, right]
   IrL: [low, high]
   Obs_next: {like: Obs}
-decomposition:
-  - P(Obs)
-  - P(Rot)
-  - P(IrL | Obs)
-  - P(Obs_next | Obs)
+decomposition: [P(Obs), P(Rot), P(IrL | Obs), P(Obs_next | Obs)]
 forms:
   P(Obs): uniform
   P(Rot): uniform

@@ -5,11 +5,7 @@ variables:
   Rot: [left, right]
   Lum: [dark, dim, bright]
   Light_next: {like: Light}
-decomposition:
-  - P(Light)
-  - P(Rot)
-  - P(Lum | Light)
-  - P(Light_next | Rot Light)
+decomposition: [P(Light), P(Rot), P(Lum | Light), P(Light_next | Rot Light)]
 forms:
   P(Light): {table: [0.2, 0.3, 0.5]}
   P(Rot): uniform

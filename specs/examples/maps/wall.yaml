@@ -6,12 +6,7 @@ variables:
   IrL: [low, high]
   IrR: [low, high]
   Side_next: {like: Side}
-decomposition:
-  - P(Side)
-  - P(Rot)
-  - P(IrL | Side)
-  - P(IrR | Side)
-  - P(Side_next | Rot Side)
+decomposition: [P(Side), P(Rot), P(IrL | Side), P(IrR | Side), P(Side_next | Rot Side)]
 forms:
   P(Side): {table: [0.5, 0.5]}
   P(Rot): uniform
