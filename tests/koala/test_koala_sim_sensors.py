@@ -161,3 +161,17 @@ def test_pose_facing_wall_puts_the_wall_at_the_requested_bearing():
     x, y, heading = pose_facing_wall(wall, math.radians(90), 0.3, along=0.25)
     assert (x, y) == pytest.approx((-0.3, 0.5))
     assert heading == pytest.approx(math.pi / 2)  # facing north, the wall on the right
+
+
+def test_the_front_readings_docs_koala_md_gives_are_what_the_simulator_reads():
+    import re
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "koala.md").read_text().split())
+    shown = re.search(r"reads about (\d+) at Prox = 2 .*?, (\d+) at Prox = 1 .*? and (\d+) at Prox = 0", text)
+    assert shown, "docs/koala.md no longer gives the front readings"
+    for prox, figure in zip((2, 1, 0), map(int, shown.groups())):
+        sim = Simulator(Arena.single_wall(), rng=0)
+        sim.place_at_location(0, prox)
+        front = np.mean([sim.read_proximity()[[0, 8]] for _ in range(200)])
+        assert front == pytest.approx(figure, rel=0.10), prox
