@@ -7,5 +7,4 @@ from docrunner import run_doc
 
 
 def test_experiment_doc_examples_run(tmp_path):
-    (tmp_path / "specs").symlink_to(ROOT / "specs")
     assert run_doc(ROOT / "docs" / "koala-experiment.md", tmp_path) >= 4

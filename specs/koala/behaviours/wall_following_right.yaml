@@ -5,7 +5,7 @@ localisation: localisation
 question: behaviour
 translation: 20
 choose: draw
-goal:
+goal:                          # the first rule whose `when` holds gives the goal
   - when: {Prox: 0}
     set: {Dir_next: 2, Prox_next: 1}
   - when: {Prox: 1}
