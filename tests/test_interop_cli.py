@@ -17,6 +17,7 @@ import pytest
 import bprog
 from bprog.cli import main
 from bprog.api import load_any
+from docrunner import repository_state
 
 REASON = "needs the optional extra: pip install 'bprog[interop]'"
 with warnings.catch_warnings():  # pyAgrum's SWIG layer warns on import (and crashes if that is an error)
