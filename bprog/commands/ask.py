@@ -18,7 +18,8 @@ METHODS = ("exact", "lbp", "gibbs", "importance")
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("spec", help="a spec file (YAML), or a network file pgmpy/pyAgrum read (.bif, .xmlbif, .net, .uai, .xdsl)")
-    parser.add_argument("question", help="e.g. 'P(Rain | Wet=wet)', or a name from the spec's questions")
+    parser.add_argument("question", help="e.g. 'P(Rain | Wet=wet)', a name from the spec's questions, or a map's "
+                                         "named behaviour (P(A | L goal), see bprog map)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--limit", type=int, default=40, help="rows shown at most in the table (default 40; 0: all)")
     parser.add_argument("--best", action="store_true",
@@ -49,6 +50,10 @@ def run(args: argparse.Namespace) -> int:
     from ..api import load_any
 
     program = load_any(args.spec, args.files, memory=memory, cache=args.cache)
+    if "map" in program.extras:  # a map's named behaviour (the maps are imported only for a map)
+        from ..maps import named_question
+
+        args.question = named_question(program, args.question)
     if args.best:
         return _print_best(best_of(program, args.question), args.json)
     if args.draw is not None:

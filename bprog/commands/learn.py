@@ -16,6 +16,7 @@ from . import Command
 
 if TYPE_CHECKING:
     from ..learn import Lag, Learning
+    from ..progress import Progress
 
 
 def add_lag_arguments(parser: argparse.ArgumentParser, many: bool = False) -> None:
@@ -54,12 +55,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="learn only this term, e.g. 'P(Rot | Dir)' or a Left variable (repeatable); "
                              "default: the terms declared 'learn' that are not learned yet")
     parser.add_argument("--out", metavar="FILE", help="write the learned spec here (default: standard output)")
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress (rows read) on stderr; it is shown only on a terminal anyway")
     add_lag_arguments(parser)
     add_parallel_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..api import learning, load_any  # when the command runs, not when the parser is built
+    from ..progress import Progress
     from ..scale.commands import learn_data
     from ..roundtrip import spec_text
 
@@ -68,8 +72,9 @@ def run(args: argparse.Namespace) -> int:
     lag = lag_from_args(args, args.lag)
     if lag is not None:
         _refuse_double_lag(session)
-    rename = _renames(args.rename)
-    session = learn_data(session, args, lag, partial(_learn_file, files=args.files, rename=rename))
+    rename = renames(args.rename)
+    with Progress("bprog learn", unit="rows read", enabled=False if args.quiet else None) as bar:
+        session = learn_data(session, args, lag, partial(learn_file, files=args.files, rename=rename), bar)
     learned = session.finalize()
     text = spec_text(learned, header=f"learned by `bprog learn` from {args.spec} with data {', '.join(args.data)}"
                      + (f" (lag {lag.lag} of {' '.join(lag.state)})" if lag else ""))
@@ -83,16 +88,25 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _learn_file(session: Learning, path: str, lag: Lag | None, files: FilePolicy,
-                rename: dict[str, str] | None = None) -> Learning:
+def learn_file(session: Learning, path: str, lag: Lag | None, files: FilePolicy,
+               rename: dict[str, str] | None = None, progress: Progress | None = None) -> Learning:
+    """``session`` after the records of one CSV file (read a chunk at a time unless records pair rows)."""
     from ..data import iter_csv, read_csv
 
     if lag is not None:
-        return session.update(lag.apply(read_csv(path, _series_columns(lag), files=files, rename=rename)))
+        data = read_csv(path, _series_columns(lag), files=files, rename=rename)
+        return _counted(session.update(lag.apply(data)), data.rows, progress)
     if any(term.learner.config.lag is not None for term in session.terms):  # pairs must not be cut at chunks
-        return session.update(read_csv(path, session.raw_columns(), session.purpose(), files=files, rename=rename))
+        data = read_csv(path, session.raw_columns(), session.purpose(), files=files, rename=rename)
+        return _counted(session.update(data), data.rows, progress)
     for chunk in iter_csv(path, session.raw_columns(), purpose=session.purpose(), files=files, rename=rename):
-        session = session.update(chunk)
+        session = _counted(session.update(chunk), chunk.rows, progress)
+    return session
+
+
+def _counted(session: Learning, rows: int, progress: Progress | None) -> Learning:
+    if progress is not None:
+        progress.advance(rows)
     return session
 
 
@@ -119,13 +133,13 @@ def summary(session: Learning) -> Sequence[str]:
 
 
 
-def _renames(pairs: list[str]) -> dict[str, str]:
+def renames(pairs: list[str], flag: str = "--rename") -> dict[str, str]:
     """``--rename old=new`` (repeatable): a data column's name in the file -> the variable it holds."""
     out: dict[str, str] = {}
     for pair in pairs:
         old, sep, new = pair.partition("=")
         if not sep or not old or not new:
-            raise DataError(f"--rename: expected OLD=NEW (a column of the file, a variable of the spec), got {pair!r:.60}")
+            raise DataError(f"{flag}: expected OLD=NEW (a column of the file, a variable of the spec), got {pair!r:.60}")
         out[old] = new
     return out
 
