@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 
 from .errors import BprogError, EvidenceError
 from .variables import Value, Variable
+
+
+_set = object.__setattr__  # a Distribution refuses attribute writes; its constructor writes through this
 
 
 class Distribution:
@@ -23,15 +26,56 @@ class Distribution:
     (its last update's largest difference).
     """
 
-    __slots__ = ("variables", "probs", "known", "_log_probs", "method", "stderr", "converged", "change")
+    __slots__ = ("variables", "probs", "_given", "_log", "_quality")
 
     def __init__(self, variables: tuple[Variable, ...], probs: np.ndarray, known: dict[str, Value] | None = None,
                  log_probs: np.ndarray | None = None, method: str = "exact", stderr: np.ndarray | None = None,
-                 converged: bool | None = None, change: float | None = None) -> None:
-        for name, value in (("variables", variables), ("probs", probs), ("known", {} if known is None else known),
-                            ("_log_probs", log_probs), ("method", method), ("stderr", stderr),
-                            ("converged", converged), ("change", change)):
-            object.__setattr__(self, name, value)
+                 converged: bool | None = None, change: float | None = None, *,
+                 evidence: tuple[tuple[Variable, ...], Sequence[int]] | None = None,
+                 log_weights: tuple[np.ndarray, float] | None = None) -> None:
+        """``evidence`` (the Known variables and their domain indices) instead of ``known``: the dict of
+        Known values is then made when first asked for (a control loop never asks). ``log_weights``
+        (unnormalised log-weights and the log of their total) instead of ``log_probs``: the exact
+        log-probabilities are then their difference, taken when first asked for."""
+        if known is not None and evidence is not None:
+            raise BprogError("a Distribution takes known= or evidence=, not both")
+        if log_probs is not None and log_weights is not None:
+            raise BprogError("a Distribution takes log_probs= or log_weights=, not both")
+        _set(self, "variables", variables)
+        _set(self, "probs", probs)
+        _set(self, "_given", known if evidence is None else evidence)  # a dict, or (variables, indices)
+        _set(self, "_log", log_probs if log_weights is None else log_weights)  # an array, or (weights, log total)
+        exact = method == "exact" and stderr is None and converged is None and change is None
+        _set(self, "_quality", None if exact else (method, stderr, converged, change))
+
+    @property
+    def known(self) -> dict[str, Value]:
+        """The Known values the answer is conditioned on, by variable name."""
+        given = self._given
+        if not isinstance(given, dict):
+            given = {} if given is None else {v.name: v.values[i] for v, i in zip(*given)}
+            _set(self, "_given", given)
+        return given
+
+    @property
+    def method(self) -> str:
+        """``exact``, or the approximate method that gave the answer."""
+        return "exact" if self._quality is None else self._quality[0]
+
+    @property
+    def stderr(self) -> np.ndarray | None:
+        """Sampling methods: the standard error of each probability (shaped like ``probs``)."""
+        return None if self._quality is None else self._quality[1]
+
+    @property
+    def converged(self) -> bool | None:
+        """Loopy belief propagation: whether it converged."""
+        return None if self._quality is None else self._quality[2]
+
+    @property
+    def change(self) -> float | None:
+        """Loopy belief propagation: its last update's largest difference."""
+        return None if self._quality is None else self._quality[3]
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"a Distribution is immutable; cannot set {name}")
@@ -42,10 +86,16 @@ class Distribution:
     @property
     def log_probs(self) -> np.ndarray:
         """The log-probabilities (exact where given by a log-space answer)."""
-        if self._log_probs is None:
+        log = self._log
+        if isinstance(log, tuple):
+            weights, log_total = log
+            log = weights - log_total
+            _set(self, "_log", log)
+        elif log is None:
             with np.errstate(divide="ignore"):
-                object.__setattr__(self, "_log_probs", np.log(self.probs))
-        return self._log_probs
+                log = np.log(self.probs)
+            _set(self, "_log", log)
+        return log
 
     def log_prob(self, value: Value | tuple[Value, ...]) -> float:
         """log P(value): finite even when the probability itself underflows to 0."""
@@ -69,11 +119,14 @@ class Distribution:
             yield tuple(v.values[i] for v, i in zip(self.variables, combo)), float(self.probs[combo])
 
     def _unflatten(self, flat: int) -> Value | tuple[Value, ...]:
-        if len(self.variables) == 1:
-            return self.variables[0].values[flat]
-        combo = np.unravel_index(flat, self.probs.shape)
-        values = tuple(v.values[int(i)] for v, i in zip(self.variables, combo))
-        return values[0] if len(values) == 1 else values
+        variables = self.variables
+        if len(variables) == 1:
+            return variables[0].values[flat]
+        values = []
+        for var in reversed(variables):  # row-major: the last variable varies fastest
+            flat, i = divmod(flat, var.card)
+            values.append(var.values[i])
+        return tuple(reversed(values))
 
     def best(self) -> Value | tuple[Value, ...]:
         """The most probable value (a tuple for several searched variables); first on ties."""
@@ -87,10 +140,9 @@ class Distribution:
         """
         if not isinstance(rng, np.random.Generator):
             raise BprogError("draw needs a numpy.random.Generator, e.g. numpy.random.default_rng(0)")
-        flat = self.probs.reshape(-1)
-        cdf = (flat / flat.sum()).cumsum()
+        cdf = self.probs.reshape(-1).cumsum()
         cdf /= cdf[-1]
-        picks = cdf.searchsorted(rng.random(size), side="right")
+        picks = cdf.searchsorted(rng.random(size), "right")
         if size is None:
             return self._unflatten(int(picks))
         return [self._unflatten(int(i)) for i in np.atleast_1d(picks)]

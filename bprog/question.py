@@ -24,6 +24,7 @@ from .engine.bind import Bound, bind
 from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
 from .engine.execute import run, run_one
 from .engine.plan import Mode, Plan, plan
+from .engine.rows import RowProgram, compile_row
 from .engine.semiring import LINEAR, LOG, linear_is_safe
 from .engine.tabulate import MAX_ENTRIES, AnswerTable, configurations, tabulate as tabulate_answers, worth_tabulating
 from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError
@@ -34,6 +35,7 @@ if TYPE_CHECKING:
     from .program import Program
 
 Likelihood = Mapping[str, Any]  # variable -> {label: weight}, a weight vector, or (batch) a (rows, card) array
+_add, _maximum = np.add.reduce, np.maximum.reduce  # without the array methods' Python wrappers (one answer each)
 MAX_DRAWS = 10_000_000  # joint samples drawn in one call
 ADVICE = ("ask for the most probable values instead (best / --best), fewer or smaller search variables, "
           "an approximate method (method= / --method), or a larger memory budget (memory= / --memory)")
@@ -70,6 +72,8 @@ class Question:
         self.program = program
         self.search: tuple[Variable, ...] = tuple(program.variable(n) for n in search)
         self.known: tuple[Variable, ...] = tuple(program.variable(n) for n in known)
+        self._names = tuple(v.name for v in self.known)
+        self._lookups = tuple(v._index.get for v in self.known)  # value -> index, None if it needs converting
         self.memory = parse_memory(program.memory if memory is None else memory)
         self._log_space = log_space
         self._shape = tuple(v.card for v in self.search)
@@ -78,17 +82,22 @@ class Question:
         # Compile the answers now when they fit the budget (so a term that cannot be used fails here);
         # otherwise answering is refused, while best() and sample() may still fit.
         fits = table_bytes(math.prod(self._shape)) <= self.memory and table_bytes(self.plan.largest) <= self.memory
+        self._row: RowProgram | None = None  # the answer plan for one row of indices, when it fits
         if fits:
-            self._compiled("answer")
+            self._row = compile_row(self._compiled("answer").bound, [v.name for v in self.known])
         if tabulate is None:  # the default: tabulate a small answer table
             small = math.prod(v.card for v in self.search + self.known) <= MAX_ENTRIES
             tabulate = small and fits and worth_tabulating(self.plan)
         self._tabulate = bool(tabulate)
         self._answers: AnswerTable | None = None
+        self._tabulated: tuple | None = None  # (strides, possible, probs, log probs), shaped for lookups
         if self._tabulate:
             check(f"{self.text}, tabulated for all {self.plan.configurations:,} Known configurations",
                   self.plan.configurations * self.plan.answer_size, self.memory, "ask with tabulate=False")
             self._answers = tabulate_answers(self.known, self.log_weights)
+            rows = (len(self._answers.probs),) + self._shape  # every answer already shaped: a lookup is one view
+            self._tabulated = (self._answers.strides, self._answers.possible.tolist(),
+                               self._answers.probs.reshape(rows), self._answers.log_probs.reshape(rows))
 
     # -- compiling ---------------------------------------------------------
     @property
@@ -171,35 +180,65 @@ class Question:
     # -- answering -----------------------------------------------------------
     def __call__(self, likelihood: Likelihood | None = None, **evidence: Value) -> Distribution:
         index = self._indices_of(evidence)
-        known = {v.name: v.values[i] for v, i in zip(self.known, index)}
-        answers = self._answers
-        if answers is not None and not likelihood:
-            row = 0
-            for i, stride in zip(index, answers.strides):
-                row += i * stride
-            if not answers.possible[row]:
-                raise ImpossibleEvidence(known)
-            return Distribution(self.search, answers.probs[row].reshape(self._shape), known,
-                                answers.log_probs[row].reshape(self._shape))
-        soft = self._soft(likelihood, 1) if likelihood else None
-        compiled = self._compiled("answer", tuple(sorted(soft)) if soft else ())
-        out, _ = run_one(compiled.bound, {v.name: i for v, i in zip(self.known, index)}, soft)
-        return self._normalised(out[0].reshape(self._shape), compiled.bound.semiring.log, known)
+        if likelihood:
+            soft = self._soft(likelihood, 1)
+            compiled = self._compiled("answer", tuple(sorted(soft)))
+            out, _ = run_one(compiled.bound, {v.name: i for v, i in zip(self.known, index)}, soft)
+            return self._normalised(out[0].reshape(self._shape), compiled.bound.semiring.log, index)
+        return self._at(index)
 
-    def _normalised(self, weights: np.ndarray, log: bool, known: dict[str, Value]) -> Distribution:
+    def index_of(self, **evidence: Value) -> tuple[int, ...]:
+        """The domain indices of the Known values, in the question's Known order (for :meth:`at`)."""
+        return tuple(self._indices_of(evidence))
+
+    def at(self, index: Sequence[int]) -> Distribution:
+        """The answer for evidence given as domain indices, one per Known variable in order (see :meth:`index_of`).
+
+        The fast path for a caller that already holds indices: no label lookup, no dict per call.
+        """
+        known = self.known
+        if len(index) != len(known):
+            raise EvidenceError(f"{self.text}: expected {len(known)} indices ({' '.join(v.name for v in known)}), "
+                                f"got {len(index)}")
+        for var, i in zip(known, index):
+            if not (type(i) is int or isinstance(i, np.integer)) or not 0 <= i < var.card:
+                raise EvidenceError(f"{self.text}: index {i!r} of {var.name} is not in 0..{var.card - 1}")
+        return self._at(tuple(index))
+
+    def _at(self, index: Sequence[int]) -> Distribution:
+        """The answer for checked indices: a lookup when tabulated, else the row program."""
+        tabulated = self._tabulated
+        if tabulated is not None:
+            strides, possible, probs, log_probs = tabulated
+            row = 0
+            for i, stride in zip(index, strides):
+                row += i * stride
+            if not possible[row]:
+                raise ImpossibleEvidence(self._known_values(index))
+            return Distribution(self.search, probs[row], None, log_probs[row], evidence=(self.known, index))
+        row_program = self._row
+        if row_program is None:  # not compiled at construction: over the budget, which this raises
+            row_program = self._row = compile_row(self._compiled("answer").bound, [v.name for v in self.known])
+        return self._normalised(row_program(index), row_program.log, index)
+
+    def _known_values(self, index: Sequence[int]) -> dict[str, Value]:
+        return {v.name: v.values[i] for v, i in zip(self.known, index)}
+
+    def _normalised(self, weights: np.ndarray, log: bool, index: Sequence[int]) -> Distribution:
         """One answer from its unnormalised weights (logs, or probabilities in linear space)."""
         if not log:
-            total = weights.sum()
+            total = _add(weights, axis=None)
             if not total > 0:
-                raise ImpossibleEvidence(known)
-            return Distribution(self.search, weights / total, known)
-        top = weights.max()
+                raise ImpossibleEvidence(self._known_values(index))
+            return Distribution(self.search, weights / total, evidence=(self.known, index))
+        top = _maximum(weights, axis=None)
         if top == -np.inf:
-            raise ImpossibleEvidence(known)
+            raise ImpossibleEvidence(self._known_values(index))
         shifted = weights - top
         probs = np.exp(shifted)
-        total = float(probs.sum())
-        return Distribution(self.search, probs / total, known, shifted - math.log(total))
+        total = float(_add(probs, axis=None))
+        probs /= total
+        return Distribution(self.search, probs, evidence=(self.known, index), log_weights=(shifted, math.log(total)))
 
     def batch(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
         """Answer N evidence rows at once: shape (N, |S1|*...*|Sk|), row-major over the searched domains.
@@ -339,11 +378,11 @@ class Question:
         if len(evidence) != len(self.known):
             self._check_names(evidence)
         try:
-            values = [evidence[v.name] for v in self.known]
+            values = [evidence[name] for name in self._names]
         except KeyError:
             self._check_names(evidence)
             raise
-        index = [v._index.get(x) for v, x in zip(self.known, values)]
+        index = [lookup(x) for lookup, x in zip(self._lookups, values)]
         if None in index or bool in map(type, values):  # a value to convert (or refuse), or True/False (not 1/0)
             return [v.index(x) for v, x in zip(self.known, values)]
         return index

@@ -1,0 +1,189 @@
+"""One evidence row given as domain indices, answered by a fixed, short list of numpy calls.
+
+:func:`compile_row` turns a bound ``answer`` plan into a :class:`RowProgram`,
+once, when the question is compiled. Per call there is no dict and no step
+object: each slice table is read by basic indexing (one int per Known
+variable), a group of slices by one ``take`` on its flattened table and one
+reduction; in linear space the steps left after binding are fused into as few
+``einsum`` calls as keep each call small (:data:`FUSE_WORK`), so a small
+network's whole answer is one ``einsum``. Log-space plans run their bound
+steps (log-sum-exp per eliminated variable) on the gathered slices.
+
+The result is the same as :func:`bprog.engine.execute.run_one`'s (up to the
+order of floating-point sums); ``tests/test_rows.py`` checks it on random
+programs against the oracle and against the step-by-step executor.
+"""
+
+from __future__ import annotations
+
+import math
+import string
+from dataclasses import dataclass, replace
+from typing import Sequence
+
+import numpy as np
+
+from .bind import Bound, Gather
+from .steps import execute_step
+
+FUSE_WORK = 1 << 11  # entries x operands one fused einsum may loop over (its inner loop runs ~1 ns each)
+MAX_OPERANDS = 32  # operands of one einsum call
+_LETTERS = string.ascii_letters
+_add, _multiply = np.add.reduce, np.multiply.reduce
+
+
+@dataclass(frozen=True)
+class RowGather:
+    """A slice table read for one row: ``table[index[p] for p in positions]``, or a group in one take."""
+
+    slot: int
+    table: np.ndarray  # plain: (Known..., free...); grouped: (members * card, free...)
+    positions: tuple[int, ...]  # where its Known variables are in the question's evidence order
+    offsets: np.ndarray | None  # grouped: member * card, added to the members' indices
+    in_order: bool = False  # grouped, over every Known variable in the evidence order: the indices as given
+
+    def read(self, index: Sequence[int], log: bool) -> np.ndarray:
+        if self.offsets is None:
+            return self.table[tuple(index[p] for p in self.positions)]
+        picks = self.offsets + (index if self.in_order else [index[p] for p in self.positions])
+        return (_add if log else _multiply)(self.table.take(picks, 0), 0)
+
+
+@dataclass(frozen=True)
+class Contraction:
+    """One ``einsum`` over slots (no row axis), its result put in slot ``output``."""
+
+    subscripts: str
+    inputs: tuple[int, ...]
+    output: int
+
+
+@dataclass(frozen=True)
+class RowProgram:
+    """A bound answer plan for one row of evidence indices: ``program(index)`` gives its final table.
+
+    The table has one axis per searched variable, in the semiring's numbers (log-weights in log space,
+    weights in linear space), unnormalised.
+    """
+
+    log: bool
+    size: int  # slots
+    constants: tuple[tuple[int, np.ndarray], ...]
+    gathers: tuple[RowGather, ...]
+    contractions: tuple  # linear space: Contraction; log space: the bound steps, on factors with a row axis of 1
+    bound: Bound | None  # log space: the plan's constants and semiring
+    result: int
+
+    def __call__(self, index: Sequence[int]) -> np.ndarray:
+        if self.bound is not None:
+            return self._run_log(index)
+        slots: list = [None] * self.size
+        for slot, array in self.constants:
+            slots[slot] = array
+        for g in self.gathers:
+            slots[g.slot] = g.read(index, False)
+        for c in self.contractions:
+            slots[c.output] = np.einsum(c.subscripts, *[slots[i] for i in c.inputs])
+        return slots[self.result]
+
+    def _run_log(self, index: Sequence[int]) -> np.ndarray:
+        bound = self.bound
+        if self.result == -1:  # one group of slices is the whole answer (a sensor model given its readings)
+            return self.gathers[0].read(index, True)
+        arrays = dict(bound.constants)
+        for g in self.gathers:
+            arrays[g.slot] = g.read(index, True)[None]
+        if self.contractions:  # the steps that compute (a pass-through step only renames its input)
+            semiring = bound.semiring
+            with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
+                for step in self.contractions:
+                    execute_step(step, arrays, {}, semiring)
+        return arrays[self.result][0]
+
+
+def compile_row(bound: Bound, known: Sequence[str]) -> RowProgram:
+    """The row program of a bound ``answer`` plan without soft evidence; ``known`` is the evidence order."""
+    position = {name: i for i, name in enumerate(known)}
+    if bound.semiring.log:  # factors keep their plan ids; pass-through steps become renamings
+        gathers = tuple(_row_gather(g, g.fid, position) for g in bound.gathers)
+        alias: dict[int, int] = {}
+        steps = []
+        for step in bound.steps:
+            inputs = tuple(alias.get(fid, fid) for fid in step.step.inputs)
+            if step.passthrough:
+                alias[step.step.output] = inputs[0]
+            else:
+                steps.append(replace(step, step=replace(step.step, inputs=inputs)))
+        final = alias.get(bound.plan.final, bound.plan.final)
+        alone = not steps and not bound.constants and len(gathers) == 1 and gathers[0].slot == final
+        return RowProgram(True, 0, (), gathers, tuple(steps), bound, -1 if alone else final)
+    slot_of: dict[int, int] = {}
+    gathers = []
+    for g in bound.gathers:
+        slot_of[g.fid] = len(slot_of)
+        gathers.append(_row_gather(g, len(slot_of) - 1, position))
+    constants = []
+    for fid, array in bound.constants.items():
+        slot_of[fid] = len(slot_of)
+        constants.append((slot_of[fid], array[0]))
+    fuser = _Fuser(bound.plan.cards, len(slot_of))
+    factor_vars = bound.plan.factor_vars
+    exprs = {fid: (((slot, factor_vars[fid]),), factor_vars[fid]) for fid, slot in slot_of.items()}
+    for step in bound.steps:
+        s = step.step
+        inputs = [exprs.pop(fid) for fid in s.inputs]
+        leaves = tuple(leaf for expr in inputs for leaf in expr[0])
+        if not fuser.small(leaves):  # each input becomes one table; this step stays lazy over them
+            leaves = tuple(fuser.materialise(*expr) for expr in inputs)
+        exprs[s.output] = (leaves, factor_vars[s.output])
+    leaves, out_vars = exprs[bound.plan.final]
+    if not leaves:  # the empty product: every answer weighs 1
+        slot = fuser.fresh()
+        constants.append((slot, np.ones(tuple(bound.plan.cards[v] for v in out_vars))))
+        leaves = ((slot, out_vars),)
+    result = fuser.materialise(leaves, out_vars)[0]
+    return RowProgram(False, fuser.slots, tuple(constants), tuple(gathers), tuple(fuser.contractions), None, result)
+
+
+def _row_gather(g: Gather, slot: int, position: dict[str, int]) -> RowGather:
+    positions = tuple(position[name] for name in g.known)
+    if not g.grouped:
+        return RowGather(slot, g.table, positions, None)
+    members, card = g.table.shape[:2]
+    flat = g.table.reshape((members * card,) + g.table.shape[2:])
+    in_order = positions == tuple(range(len(position)))
+    return RowGather(slot, flat, positions, np.arange(members, dtype=np.intp) * card, in_order)
+
+
+class _Fuser:
+    """Builds the contractions: expressions (products of leaves) stay lazy while one einsum over them is small."""
+
+    def __init__(self, cards, slots: int) -> None:
+        self.cards = cards
+        self.slots = slots
+        self.contractions: list[Contraction] = []
+
+    def fresh(self) -> int:
+        self.slots += 1
+        return self.slots - 1
+
+    def small(self, leaves) -> bool:
+        names = {v for _, vs in leaves for v in vs}
+        work = math.prod(self.cards[v] for v in names) * max(len(leaves), 1)
+        return work <= FUSE_WORK and len(names) <= len(_LETTERS) and len(leaves) <= MAX_OPERANDS
+
+    def materialise(self, leaves, out_vars: tuple[str, ...]):
+        """One leaf over ``out_vars`` for the product of ``leaves`` (summing their other variables)."""
+        if len(leaves) == 1 and leaves[0][1] == out_vars:
+            return leaves[0]
+        letters: dict[str, str] = {}
+        for _, vs in leaves:
+            for v in vs:
+                letters.setdefault(v, _LETTERS[len(letters)])
+        for v in out_vars:
+            letters.setdefault(v, _LETTERS[len(letters)])
+        inputs = ",".join("".join(letters[v] for v in vs) for _, vs in leaves)
+        slot = self.fresh()
+        self.contractions.append(Contraction(f"{inputs}->{''.join(letters[v] for v in out_vars)}",
+                                             tuple(s for s, _ in leaves), slot))
+        return slot, out_vars
