@@ -14,6 +14,7 @@ from .distribution import ConditionalTable, Distribution
 from .engine.ancestral import ancestral_sample
 from .engine.budget import parse_memory
 from .engine.structure import TermShape, shapes_of
+from .engine.tables import TermTables
 from .errors import QuestionError
 from .files import atomic_write
 from .forms import Form
@@ -59,6 +60,11 @@ class Program:
             if name in (v.name for v in form.scope.left):
                 return form
         raise QuestionError(unknown_name_message(name, list(self.variables)))
+
+    @cached_property
+    def tables(self) -> TermTables:
+        """Its terms' tables as questions bind them (encoded, positivity, smallest entry), each derived once."""
+        return TermTables(lambda i: self.terms[i].log_table)
 
     @cached_property
     def term_shapes(self) -> tuple[TermShape, ...]:

@@ -129,19 +129,19 @@ class Question:
             what = {"answer": self.text, "max": f"{self.text} (most probable values)",
                     "sum": f"{self.text} (sampling)", "evidence": f"P({' '.join(v.name for v in self.known)})"}[mode]
             check(what, planned.largest, self.memory, ADVICE if mode == "answer" else "ask about fewer variables")
-            program = self.program
-            tables = {i: program.terms[i].log_table for i in planned.kept}  # a term pruned away is never read
-            linear = mode == "answer" and not self._log_space and linear_is_safe(list(tables.values()), planned)
-            found = _Compiled(planned, bind(planned, tables, LINEAR if linear else LOG))
+            terms = self.program.tables
+            for i in planned.kept:  # a term pruned away is never read; one that cannot be computed says why here
+                terms.log(i)
+            linear = (mode == "answer" and not self._log_space
+                      and linear_is_safe([terms.smallest(i) for i in planned.kept], planned))
+            semiring = LINEAR if linear else LOG
+            found = _Compiled(planned, bind(planned, {i: terms.encoded(i, semiring) for i in planned.kept}, semiring))
             self._bound[key] = found
         return found
 
     def _positive(self, i: int) -> bool:
-        """Whether term ``i``'s table has no zero (an unusable term counts as not: it is then kept, and says why)."""
-        try:
-            return bool(np.isfinite(self.program.terms[i].log_table).all())
-        except BprogError:
-            return False
+        """Whether term ``i``'s table has no zero (asked once per program, see :mod:`bprog.engine.tables`)."""
+        return self.program.tables.positive(i)
 
     @property
     def answers(self) -> AnswerTable | None:

@@ -56,8 +56,8 @@ class Bound:
     records: Mapping[int, np.ndarray]  # recorded tables of folded steps, by output id
 
 
-def bind(plan: Plan, log_tables: Mapping[int, np.ndarray], semiring: Semiring) -> Bound:
-    """Operands for ``plan`` from the log tables of its kept terms (by term index)."""
+def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring) -> Bound:
+    """Operands for ``plan`` from the tables of its kept terms (by term index), in ``semiring``'s numbers."""
     constants: dict[int, np.ndarray] = {}
     gathers: list[Gather] = []
     soft: list[tuple[int, str]] = []
@@ -65,13 +65,12 @@ def bind(plan: Plan, log_tables: Mapping[int, np.ndarray], semiring: Semiring) -
         if src.soft is not None:
             soft.append((fid, src.soft))
             continue
-        tables = [np.transpose(log_tables[ti], perm) for ti, perm in zip(src.terms, src.perms)]
+        arrays = [np.transpose(tables[ti], perm) for ti, perm in zip(src.terms, src.perms)]
         if not src.known:
-            constants[fid] = semiring.encode(tables[0])[None, ...]
+            constants[fid] = arrays[0][None, ...]
             continue
-        table = np.stack(tables) if src.grouped else tables[0]
-        gathers.append(Gather(fid, np.ascontiguousarray(semiring.encode(table)), src.known, src.grouped,
-                              np.arange(len(src.known))))
+        table = np.stack(arrays) if src.grouped else arrays[0]
+        gathers.append(Gather(fid, np.ascontiguousarray(table), src.known, src.grouped, np.arange(len(src.known))))
     records: dict[int, np.ndarray] = {}
     steps: list[BoundStep] = []
     with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):

@@ -114,13 +114,9 @@ class _Graph:
     def _key(self, v: str, rank: Mapping[str, int]) -> tuple[int, float, int]:
         nb = self.nb[v]
         fill = 0
-        if len(nb) > 1:
-            members = list(nb)
-            for i, a in enumerate(members):
-                na = self.nb[a]
-                for b in members[i + 1:]:
-                    if b not in na:
-                        fill += 1
+        if len(nb) > 1:  # pairs of neighbours not yet linked: per neighbour, the others it lacks (set ops, in C)
+            graph = self.nb
+            fill = (sum(len(nb - graph[a]) for a in nb) - len(nb)) // 2
         log_card = self.log_card
         weight = log_card[v] + sum(log_card[u] for u in nb)
         return fill, round(weight, 9), rank[v]

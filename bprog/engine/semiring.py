@@ -137,20 +137,15 @@ LOG = LogSemiring()
 LINEAR = LinearSemiring()
 
 
-def linear_is_safe(log_tables: Sequence[np.ndarray], plan: Plan) -> bool:
-    """True when no product or sum of products of these tables can underflow in linear space.
+def linear_is_safe(smallest: Sequence[float], plan: Plan) -> bool:
+    """True when no product or sum of products of the plan's tables can underflow in linear space.
 
-    Every entry of every table is 0 or at least ``e**m`` (``m`` the smallest
-    finite log-probability), so a product of ``k`` factors, and any sum of such
-    products, is 0 or at least ``e**(k*m)``; with ``k*m > LOG_FLOOR`` that is far
-    above the smallest double. Soft evidence, and steps over more variables than
-    einsum has letters, stay in log space.
+    ``smallest`` holds, per kept table, its smallest finite log-probability ``m``: every entry
+    is 0 or at least ``e**m``, so a product of ``k`` factors, and any sum of such products,
+    is 0 or at least ``e**(k*min m)``; with ``k*min m > LOG_FLOOR`` that is far above the
+    smallest double. Soft evidence, and steps over more variables than einsum has letters,
+    stay in log space.
     """
     if plan.soft or any(len(s.union) > MAX_LETTERS for s in plan.steps):
         return False
-    smallest = 0.0
-    for table in log_tables:
-        finite = table[np.isfinite(table)]
-        if finite.size:
-            smallest = min(smallest, float(finite.min()))
-    return smallest * max(len(log_tables), 1) >= LOG_FLOOR
+    return min(smallest, default=0.0) * max(len(smallest), 1) >= LOG_FLOOR
