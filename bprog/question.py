@@ -25,7 +25,7 @@ from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, tabl
 from .engine.execute import run, run_one
 from .engine.plan import Mode, Plan, plan
 from .engine.rows import RowProgram, compile_row
-from .engine.semiring import LINEAR, LOG, linear_is_safe
+from .engine.semiring import LINEAR, LOG, Semiring, linear_is_safe
 from .engine.tabulate import MAX_ENTRIES, AnswerTable, configurations, tabulate as tabulate_answers, worth_tabulating
 from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError
 from .logspace import log_normalise
@@ -90,6 +90,7 @@ class Question:
             tabulate = small and fits and worth_tabulating(self.plan)
         self._tabulate = bool(tabulate)
         self._answers: AnswerTable | None = None
+        self._all_possible = False  # tabulated, and no Known configuration is impossible
         self._tabulated: tuple | None = None  # (strides, possible, probs, log probs), shaped for lookups
         if self._tabulate:
             check(f"{self.text}, tabulated for all {self.plan.configurations:,} Known configurations",
@@ -98,6 +99,7 @@ class Question:
             rows = (len(self._answers.probs),) + self._shape  # every answer already shaped: a lookup is one view
             self._tabulated = (self._answers.strides, self._answers.possible.tolist(),
                                self._answers.probs.reshape(rows), self._answers.log_probs.reshape(rows))
+            self._all_possible = bool(self._answers.possible.all())
 
     # -- compiling ---------------------------------------------------------
     @property
@@ -243,10 +245,40 @@ class Question:
     def batch(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
         """Answer N evidence rows at once: shape (N, |S1|*...*|Sk|), row-major over the searched domains.
 
-        ``likelihood`` gives soft evidence: per variable a weight vector for every row, or a (N, card) array.
+        ``columns`` holds each Known variable's values (labels or numbers), converted here one column
+        at a time. ``likelihood`` gives soft evidence: per variable a weight vector for every row, or a
+        (N, card) array.
         """
         self._check_names(columns)
         indices = {v.name: v.indices(columns[v.name]) for v in self.known}
+
+        def evidence_of(row: int) -> dict[str, Value]:
+            return {v.name: _item(np.asarray(columns[v.name]).reshape(-1)[row]) for v in self.known}
+
+        return self._batch(indices, likelihood, evidence_of)
+
+    def batch_at(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
+        """:meth:`batch` for evidence given as domain indices: an integer column per Known variable
+        (no label lookup; each column's range is checked)."""
+        self._check_names(columns)
+        indices = {}
+        for var in self.known:
+            column = np.asarray(columns[var.name])
+            if column.dtype.kind not in "iu" or column.ndim != 1:
+                raise EvidenceError(f"{self.text}: the indices of {var.name} must be a column of integers, "
+                                    f"got {column.dtype} of shape {column.shape}")
+            if column.size and (column.min() < 0 or column.max() >= var.card):
+                bad = int(column[(column < 0) | (column >= var.card)][0])
+                raise EvidenceError(f"{self.text}: index {bad} of {var.name} is not in 0..{var.card - 1}")
+            indices[var.name] = column.astype(np.intp, copy=False)
+
+        def evidence_of(row: int) -> dict[str, Value]:
+            return {v.name: v.values[int(indices[v.name][row])] for v in self.known}
+
+        return self._batch(indices, likelihood, evidence_of)
+
+    def _batch(self, indices: dict[str, np.ndarray], likelihood: Likelihood | None, evidence_of) -> np.ndarray:
+        """The answers for index columns (checked): a table lookup when tabulated, else the plan on all rows."""
         lengths = {len(ix) for ix in indices.values()}
         soft = self._soft(likelihood, None) if likelihood else None  # validated once; row counts checked here
         if soft:
@@ -254,19 +286,29 @@ class Question:
         if len(lengths) > 1:
             raise EvidenceError(f"evidence columns have different lengths: {sorted(lengths)}")
         rows = lengths.pop() if lengths else 1
-        values = {v.name: np.asarray(columns[v.name]).reshape(-1) for v in self.known}
-        evidence_of = lambda row: {n: _item(c[row]) for n, c in values.items()}  # noqa: E731
         answers = self._answers
         if answers is not None and not likelihood:
             flat = answers.rows_of(indices)
-            impossible = np.flatnonzero(~answers.possible[flat])
-            if impossible.size:
-                row = int(impossible[0])
-                raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
+            if not self._all_possible:
+                impossible = np.flatnonzero(~answers.possible[flat])
+                if impossible.size:
+                    row = int(impossible[0])
+                    raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
             return answers.probs[flat]
+        if not soft and self.linear:  # normalised as they are: no round trip through logs
+            return self._linear_batch(indices, rows, evidence_of)
         log_probs = self._answer(indices, rows, evidence_of, soft)
         with np.errstate(under="ignore"):
             return np.exp(log_probs).reshape(rows, -1)
+
+    def _linear_batch(self, indices: dict[str, np.ndarray], rows: int, evidence_of) -> np.ndarray:
+        weights = self._weights(indices, rows)[0].reshape(rows, -1)
+        totals = _add(weights, 1)
+        bad = np.flatnonzero(~(totals > 0))
+        if bad.size:
+            row = int(bad[0])
+            raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
+        return weights / totals[:, None]
 
     def table(self, **bound: Value) -> ConditionalTable:
         """P(search | given, bound) for every configuration of the unbound known variables."""
@@ -337,19 +379,24 @@ class Question:
     def log_weights(self, indices: dict[str, np.ndarray], rows: int,
                     soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
         """Unnormalised log-weights of the searched values for rows of evidence indices."""
+        weights, semiring = self._weights(indices, rows, soft)
+        return semiring.to_log(weights)
+
+    def _weights(self, indices: dict[str, np.ndarray], rows: int,
+                 soft: Mapping[str, np.ndarray] | None = None) -> tuple[np.ndarray, Semiring]:
+        """Unnormalised weights in the answer plan's semiring, in chunks of rows that fit the budget."""
         names = tuple(sorted(soft)) if soft else ()
         compiled = self._compiled("answer", names)
+        semiring = compiled.bound.semiring
         step = rows_per_chunk(compiled.plan.largest, self.memory)
         if rows <= step:
-            out, _ = run(compiled.bound, indices, rows, soft)
-            return compiled.bound.semiring.to_log(out)
+            return run(compiled.bound, indices, rows, soft)[0], semiring
         parts = []
         for start in range(0, rows, step):
             part = {n: ix[start:start + step] for n, ix in indices.items()}
             part_soft = {n: w if len(w) == 1 else w[start:start + step] for n, w in soft.items()} if soft else None
-            out, _ = run(compiled.bound, part, min(step, rows - start), part_soft)
-            parts.append(compiled.bound.semiring.to_log(out))
-        return np.concatenate(parts)
+            parts.append(run(compiled.bound, part, min(step, rows - start), part_soft)[0])
+        return np.concatenate(parts), semiring
 
     def _log_evidence(self, columns: dict[str, int], soft, names) -> float:
         """log P(evidence): every other variable summed out (barren ones pruned away)."""

@@ -112,3 +112,41 @@ def test_a_distribution_takes_known_or_evidence_not_both(asia_question):
     lazy = bprog.Distribution(q.search, np.array([0.5, 0.5]), log_weights=(np.array([-1.0, -1.0]), np.log(2.0) - 1.0))
     np.testing.assert_allclose(lazy.log_probs, np.log([0.5, 0.5]), rtol=1e-15)
     assert lazy.known == {} and lazy.method == "exact" and lazy.stderr is None
+
+
+@pytest.mark.parametrize("tabulate", [False, True], ids=["per-row", "tabulated"])
+@settings(max_examples=60)
+@given(case=program_and_question())
+def test_batch_of_index_columns_equals_the_label_batch_and_each_row(case, tabulate):
+    program, search, evidence = case
+    q = program.question(search, list(evidence), tabulate=tabulate)
+    rng = np.random.default_rng(0)
+    index_columns = {v.name: rng.integers(0, v.card, 7) for v in q.known}
+    label_columns = {v.name: np.asarray(v.values, dtype=object)[index_columns[v.name]] for v in q.known}
+    try:
+        by_label = q.batch(label_columns)
+    except bprog.ImpossibleEvidence as exc:
+        with pytest.raises(bprog.ImpossibleEvidence) as caught:
+            q.batch_at(index_columns)
+        assert str(caught.value) == str(exc)
+        return
+    by_index = q.batch_at(index_columns)
+    np.testing.assert_array_equal(by_index, by_label)
+    for row in range(7 if q.known else 1):  # no Known variable: one answer
+        given = {name: label_columns[name][row] for name in label_columns}
+        np.testing.assert_allclose(by_index[row], np.exp(enumerate_log_answer(program, search, given)).reshape(-1),
+                                   atol=1e-9)
+
+
+def test_batch_at_refuses_columns_that_are_not_indices(asia_question):
+    q = asia_question
+    good = {"smoke": np.array([0, 1]), "xray": np.array([1, 1]), "dysp": np.array([0, 0])}
+    assert q.batch_at(good).shape == (2, 2)
+    with pytest.raises(EvidenceError, match="indices of xray must be a column of integers"):
+        q.batch_at({**good, "xray": np.array(["yes", "no"])})
+    with pytest.raises(EvidenceError, match=r"index 2 of dysp is not in 0\.\.1"):
+        q.batch_at({**good, "dysp": np.array([0, 2])})
+    with pytest.raises(EvidenceError, match="different lengths"):
+        q.batch_at({**good, "dysp": np.array([0, 1, 0])})
+    with pytest.raises(EvidenceError, match="missing evidence for dysp"):
+        q.batch_at({"smoke": good["smoke"], "xray": good["xray"]})
