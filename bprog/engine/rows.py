@@ -30,6 +30,10 @@ FUSE_WORK = 1 << 11  # entries x operands one fused einsum may loop over (its in
 MAX_OPERANDS = 32  # operands of one einsum call
 _LETTERS = string.ascii_letters
 _add, _multiply = np.add.reduce, np.multiply.reduce
+try:  # einsum's C entry point: np.einsum without its Python wrapper (half the cost of a small call)
+    from numpy._core.multiarray import c_einsum as _einsum
+except ImportError:  # another numpy layout: the public function, the same result
+    _einsum = np.einsum
 
 
 @dataclass(frozen=True)
@@ -83,7 +87,7 @@ class RowProgram:
         for g in self.gathers:
             slots[g.slot] = g.read(index, False)
         for c in self.contractions:
-            slots[c.output] = np.einsum(c.subscripts, *[slots[i] for i in c.inputs])
+            slots[c.output] = _einsum(c.subscripts, *[slots[i] for i in c.inputs])
         return slots[self.result]
 
     def _run_log(self, index: Sequence[int]) -> np.ndarray:
