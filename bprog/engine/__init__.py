@@ -4,6 +4,8 @@
 - :mod:`.bind` — the terms' tables become a plan's operands (slices, folded constants);
 - :mod:`.semiring`, :mod:`.steps`, :mod:`.execute` — one executor, sum-product in linear or
   log space and max-product (max-sum in log space);
+- :mod:`.rows` — a bound answer plan compiled for one row of evidence indices (a few numpy calls);
+- :mod:`.tables` — a program's term tables as questions bind them, derived once per program;
 - :mod:`.backward` — the most probable configuration and exact samples from a recorded run;
 - :mod:`.ancestral` — joint draws from a whole program;
 - :mod:`.tabulate` — answers for every Known configuration, when asked for;
