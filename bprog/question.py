@@ -25,7 +25,7 @@ from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, tabl
 from .engine.execute import run, run_one
 from .engine.plan import Mode, Plan, plan
 from .engine.rows import RowProgram, compile_row
-from .engine.semiring import LINEAR, LOG, Semiring, linear_is_safe
+from .engine.semiring import LINEAR, LOG, linear_is_safe
 from .engine.tabulate import MAX_ENTRIES, AnswerTable, configurations, tabulate as tabulate_answers, worth_tabulating
 from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError
 from .logspace import log_normalise
@@ -295,20 +295,9 @@ class Question:
                     row = int(impossible[0])
                     raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
             return answers.probs[flat]
-        if not soft and self.linear:  # normalised as they are: no round trip through logs
-            return self._linear_batch(indices, rows, evidence_of)
         log_probs = self._answer(indices, rows, evidence_of, soft)
         with np.errstate(under="ignore"):
             return np.exp(log_probs).reshape(rows, -1)
-
-    def _linear_batch(self, indices: dict[str, np.ndarray], rows: int, evidence_of) -> np.ndarray:
-        weights = self._weights(indices, rows)[0].reshape(rows, -1)
-        totals = _add(weights, 1)
-        bad = np.flatnonzero(~(totals > 0))
-        if bad.size:
-            row = int(bad[0])
-            raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
-        return weights / totals[:, None]
 
     def table(self, **bound: Value) -> ConditionalTable:
         """P(search | given, bound) for every configuration of the unbound known variables."""
@@ -379,24 +368,19 @@ class Question:
     def log_weights(self, indices: dict[str, np.ndarray], rows: int,
                     soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
         """Unnormalised log-weights of the searched values for rows of evidence indices."""
-        weights, semiring = self._weights(indices, rows, soft)
-        return semiring.to_log(weights)
-
-    def _weights(self, indices: dict[str, np.ndarray], rows: int,
-                 soft: Mapping[str, np.ndarray] | None = None) -> tuple[np.ndarray, Semiring]:
-        """Unnormalised weights in the answer plan's semiring, in chunks of rows that fit the budget."""
         names = tuple(sorted(soft)) if soft else ()
         compiled = self._compiled("answer", names)
-        semiring = compiled.bound.semiring
         step = rows_per_chunk(compiled.plan.largest, self.memory)
         if rows <= step:
-            return run(compiled.bound, indices, rows, soft)[0], semiring
+            out, _ = run(compiled.bound, indices, rows, soft)
+            return compiled.bound.semiring.to_log(out)
         parts = []
         for start in range(0, rows, step):
             part = {n: ix[start:start + step] for n, ix in indices.items()}
             part_soft = {n: w if len(w) == 1 else w[start:start + step] for n, w in soft.items()} if soft else None
-            parts.append(run(compiled.bound, part, min(step, rows - start), part_soft)[0])
-        return np.concatenate(parts), semiring
+            out, _ = run(compiled.bound, part, min(step, rows - start), part_soft)
+            parts.append(compiled.bound.semiring.to_log(out))
+        return np.concatenate(parts)
 
     def _log_evidence(self, columns: dict[str, int], soft, names) -> float:
         """log P(evidence): every other variable summed out (barren ones pruned away)."""
