@@ -24,6 +24,7 @@ from .engine.bind import Bound, bind
 from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
 from .engine.execute import run, run_one
 from .engine.plan import Mode, Plan, plan
+from .engine.rows import RowProgram, compile_row
 from .engine.semiring import LINEAR, LOG, linear_is_safe
 from .engine.tabulate import MAX_ENTRIES, AnswerTable, configurations, tabulate as tabulate_answers, worth_tabulating
 from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError
@@ -34,6 +35,7 @@ if TYPE_CHECKING:
     from .program import Program
 
 Likelihood = Mapping[str, Any]  # variable -> {label: weight}, a weight vector, or (batch) a (rows, card) array
+_add, _maximum = np.add.reduce, np.maximum.reduce  # without the array methods' Python wrappers (one answer each)
 MAX_DRAWS = 10_000_000  # joint samples drawn in one call
 ADVICE = ("ask for the most probable values instead (best / --best), fewer or smaller search variables, "
           "an approximate method (method= / --method), or a larger memory budget (memory= / --memory)")
@@ -70,6 +72,8 @@ class Question:
         self.program = program
         self.search: tuple[Variable, ...] = tuple(program.variable(n) for n in search)
         self.known: tuple[Variable, ...] = tuple(program.variable(n) for n in known)
+        self._names = tuple(v.name for v in self.known)
+        self._lookups = tuple(v._index.get for v in self.known)  # value -> index, None if it needs converting
         self.memory = parse_memory(program.memory if memory is None else memory)
         self._log_space = log_space
         self._shape = tuple(v.card for v in self.search)
@@ -78,17 +82,24 @@ class Question:
         # Compile the answers now when they fit the budget (so a term that cannot be used fails here);
         # otherwise answering is refused, while best() and sample() may still fit.
         fits = table_bytes(math.prod(self._shape)) <= self.memory and table_bytes(self.plan.largest) <= self.memory
+        self._row: RowProgram | None = None  # the answer plan for one row of indices, when it fits
         if fits:
-            self._compiled("answer")
+            self._row = compile_row(self._compiled("answer").bound, [v.name for v in self.known])
         if tabulate is None:  # the default: tabulate a small answer table
             small = math.prod(v.card for v in self.search + self.known) <= MAX_ENTRIES
             tabulate = small and fits and worth_tabulating(self.plan)
         self._tabulate = bool(tabulate)
         self._answers: AnswerTable | None = None
+        self._all_possible = False  # tabulated, and no Known configuration is impossible
+        self._tabulated: tuple | None = None  # (strides, possible, probs, log probs), shaped for lookups
         if self._tabulate:
             check(f"{self.text}, tabulated for all {self.plan.configurations:,} Known configurations",
                   self.plan.configurations * self.plan.answer_size, self.memory, "ask with tabulate=False")
             self._answers = tabulate_answers(self.known, self.log_weights)
+            rows = (len(self._answers.probs),) + self._shape  # every answer already shaped: a lookup is one view
+            self._tabulated = (self._answers.strides, self._answers.possible.tolist(),
+                               self._answers.probs.reshape(rows), self._answers.log_probs.reshape(rows))
+            self._all_possible = bool(self._answers.possible.all())
 
     # -- compiling ---------------------------------------------------------
     @property
@@ -120,19 +131,19 @@ class Question:
             what = {"answer": self.text, "max": f"{self.text} (most probable values)",
                     "sum": f"{self.text} (sampling)", "evidence": f"P({' '.join(v.name for v in self.known)})"}[mode]
             check(what, planned.largest, self.memory, ADVICE if mode == "answer" else "ask about fewer variables")
-            program = self.program
-            tables = {i: program.terms[i].log_table for i in planned.kept}  # a term pruned away is never read
-            linear = mode == "answer" and not self._log_space and linear_is_safe(list(tables.values()), planned)
-            found = _Compiled(planned, bind(planned, tables, LINEAR if linear else LOG))
+            terms = self.program.tables
+            for i in planned.kept:  # a term pruned away is never read; one that cannot be computed says why here
+                terms.log(i)
+            linear = (mode == "answer" and not self._log_space
+                      and linear_is_safe([terms.smallest(i) for i in planned.kept], planned))
+            semiring = LINEAR if linear else LOG
+            found = _Compiled(planned, bind(planned, {i: terms.encoded(i, semiring) for i in planned.kept}, semiring))
             self._bound[key] = found
         return found
 
     def _positive(self, i: int) -> bool:
-        """Whether term ``i``'s table has no zero (an unusable term counts as not: it is then kept, and says why)."""
-        try:
-            return bool(np.isfinite(self.program.terms[i].log_table).all())
-        except BprogError:
-            return False
+        """Whether term ``i``'s table has no zero (asked once per program, see :mod:`bprog.engine.tables`)."""
+        return self.program.tables.positive(i)
 
     @property
     def answers(self) -> AnswerTable | None:
@@ -171,43 +182,103 @@ class Question:
     # -- answering -----------------------------------------------------------
     def __call__(self, likelihood: Likelihood | None = None, **evidence: Value) -> Distribution:
         index = self._indices_of(evidence)
-        known = {v.name: v.values[i] for v, i in zip(self.known, index)}
-        answers = self._answers
-        if answers is not None and not likelihood:
-            row = 0
-            for i, stride in zip(index, answers.strides):
-                row += i * stride
-            if not answers.possible[row]:
-                raise ImpossibleEvidence(known)
-            return Distribution(self.search, answers.probs[row].reshape(self._shape), known,
-                                answers.log_probs[row].reshape(self._shape))
-        soft = self._soft(likelihood, 1) if likelihood else None
-        compiled = self._compiled("answer", tuple(sorted(soft)) if soft else ())
-        out, _ = run_one(compiled.bound, {v.name: i for v, i in zip(self.known, index)}, soft)
-        return self._normalised(out[0].reshape(self._shape), compiled.bound.semiring.log, known)
+        if likelihood:
+            soft = self._soft(likelihood, 1)
+            compiled = self._compiled("answer", tuple(sorted(soft)))
+            out, _ = run_one(compiled.bound, {v.name: i for v, i in zip(self.known, index)}, soft)
+            return self._normalised(out[0].reshape(self._shape), compiled.bound.semiring.log, index)
+        return self._at(index)
 
-    def _normalised(self, weights: np.ndarray, log: bool, known: dict[str, Value]) -> Distribution:
+    def index_of(self, **evidence: Value) -> tuple[int, ...]:
+        """The domain indices of the Known values, in the question's Known order (for :meth:`at`)."""
+        return tuple(self._indices_of(evidence))
+
+    def at(self, index: Sequence[int]) -> Distribution:
+        """The answer for evidence given as domain indices, one per Known variable in order (see :meth:`index_of`).
+
+        The fast path for a caller that already holds indices: no label lookup, no dict per call.
+        """
+        known = self.known
+        if len(index) != len(known):
+            raise EvidenceError(f"{self.text}: expected {len(known)} indices ({' '.join(v.name for v in known)}), "
+                                f"got {len(index)}")
+        for var, i in zip(known, index):
+            if not (type(i) is int or isinstance(i, np.integer)) or not 0 <= i < var.card:
+                raise EvidenceError(f"{self.text}: index {i!r} of {var.name} is not in 0..{var.card - 1}")
+        return self._at(tuple(index))
+
+    def _at(self, index: Sequence[int]) -> Distribution:
+        """The answer for checked indices: a lookup when tabulated, else the row program."""
+        tabulated = self._tabulated
+        if tabulated is not None:
+            strides, possible, probs, log_probs = tabulated
+            row = 0
+            for i, stride in zip(index, strides):
+                row += i * stride
+            if not possible[row]:
+                raise ImpossibleEvidence(self._known_values(index))
+            return Distribution(self.search, probs[row], None, log_probs[row], evidence=(self.known, index))
+        row_program = self._row
+        if row_program is None:  # not compiled at construction: over the budget, which this raises
+            row_program = self._row = compile_row(self._compiled("answer").bound, [v.name for v in self.known])
+        return self._normalised(row_program(index), row_program.log, index)
+
+    def _known_values(self, index: Sequence[int]) -> dict[str, Value]:
+        return {v.name: v.values[i] for v, i in zip(self.known, index)}
+
+    def _normalised(self, weights: np.ndarray, log: bool, index: Sequence[int]) -> Distribution:
         """One answer from its unnormalised weights (logs, or probabilities in linear space)."""
         if not log:
-            total = weights.sum()
+            total = _add(weights, axis=None)
             if not total > 0:
-                raise ImpossibleEvidence(known)
-            return Distribution(self.search, weights / total, known)
-        top = weights.max()
+                raise ImpossibleEvidence(self._known_values(index))
+            return Distribution(self.search, weights / total, evidence=(self.known, index))
+        top = _maximum(weights, axis=None)
         if top == -np.inf:
-            raise ImpossibleEvidence(known)
+            raise ImpossibleEvidence(self._known_values(index))
         shifted = weights - top
         probs = np.exp(shifted)
-        total = float(probs.sum())
-        return Distribution(self.search, probs / total, known, shifted - math.log(total))
+        total = float(_add(probs, axis=None))
+        probs /= total
+        return Distribution(self.search, probs, evidence=(self.known, index), log_weights=(shifted, math.log(total)))
 
     def batch(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
         """Answer N evidence rows at once: shape (N, |S1|*...*|Sk|), row-major over the searched domains.
 
-        ``likelihood`` gives soft evidence: per variable a weight vector for every row, or a (N, card) array.
+        ``columns`` holds each Known variable's values (labels or numbers), converted here one column
+        at a time. ``likelihood`` gives soft evidence: per variable a weight vector for every row, or a
+        (N, card) array.
         """
         self._check_names(columns)
         indices = {v.name: v.indices(columns[v.name]) for v in self.known}
+
+        def evidence_of(row: int) -> dict[str, Value]:
+            return {v.name: _item(np.asarray(columns[v.name]).reshape(-1)[row]) for v in self.known}
+
+        return self._batch(indices, likelihood, evidence_of)
+
+    def batch_at(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
+        """:meth:`batch` for evidence given as domain indices: an integer column per Known variable
+        (no label lookup; each column's range is checked)."""
+        self._check_names(columns)
+        indices = {}
+        for var in self.known:
+            column = np.asarray(columns[var.name])
+            if column.dtype.kind not in "iu" or column.ndim != 1:
+                raise EvidenceError(f"{self.text}: the indices of {var.name} must be a column of integers, "
+                                    f"got {column.dtype} of shape {column.shape}")
+            if column.size and (column.min() < 0 or column.max() >= var.card):
+                bad = int(column[(column < 0) | (column >= var.card)][0])
+                raise EvidenceError(f"{self.text}: index {bad} of {var.name} is not in 0..{var.card - 1}")
+            indices[var.name] = column.astype(np.intp, copy=False)
+
+        def evidence_of(row: int) -> dict[str, Value]:
+            return {v.name: v.values[int(indices[v.name][row])] for v in self.known}
+
+        return self._batch(indices, likelihood, evidence_of)
+
+    def _batch(self, indices: dict[str, np.ndarray], likelihood: Likelihood | None, evidence_of) -> np.ndarray:
+        """The answers for index columns (checked): a table lookup when tabulated, else the plan on all rows."""
         lengths = {len(ix) for ix in indices.values()}
         soft = self._soft(likelihood, None) if likelihood else None  # validated once; row counts checked here
         if soft:
@@ -215,15 +286,14 @@ class Question:
         if len(lengths) > 1:
             raise EvidenceError(f"evidence columns have different lengths: {sorted(lengths)}")
         rows = lengths.pop() if lengths else 1
-        values = {v.name: np.asarray(columns[v.name]).reshape(-1) for v in self.known}
-        evidence_of = lambda row: {n: _item(c[row]) for n, c in values.items()}  # noqa: E731
         answers = self._answers
         if answers is not None and not likelihood:
             flat = answers.rows_of(indices)
-            impossible = np.flatnonzero(~answers.possible[flat])
-            if impossible.size:
-                row = int(impossible[0])
-                raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
+            if not self._all_possible:
+                impossible = np.flatnonzero(~answers.possible[flat])
+                if impossible.size:
+                    row = int(impossible[0])
+                    raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
             return answers.probs[flat]
         log_probs = self._answer(indices, rows, evidence_of, soft)
         with np.errstate(under="ignore"):
@@ -339,11 +409,11 @@ class Question:
         if len(evidence) != len(self.known):
             self._check_names(evidence)
         try:
-            values = [evidence[v.name] for v in self.known]
+            values = [evidence[name] for name in self._names]
         except KeyError:
             self._check_names(evidence)
             raise
-        index = [v._index.get(x) for v, x in zip(self.known, values)]
+        index = [lookup(x) for lookup, x in zip(self._lookups, values)]
         if None in index or bool in map(type, values):  # a value to convert (or refuse), or True/False (not 1/0)
             return [v.index(x) for v, x in zip(self.known, values)]
         return index
