@@ -8,7 +8,7 @@ import numpy as np
 
 import bprog
 from koala.experiment.reproduce import KINDS, _prediction_terms, _save_maps, _sensor_model
-from koala.progress import Progress
+from bprog.progress import Progress
 from sameprogram import assert_same_program, spec_comments
 
 NAMES = {"plain": "proximity_map.yaml", "circular": "proximity_map_circular.yaml"}
