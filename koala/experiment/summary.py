@@ -29,6 +29,18 @@ SHARES = re.compile(r"(^|\.)(success|reached|accuracy|dir_accuracy|prox_accuracy
                     r"\.success_by_prox\.")
 
 
+# Measurements that cannot be negative (counts, rates of events, durations, distances): the interval of their
+# mean is cut at 0.
+NON_NEGATIVE = re.compile(r"(^|\.)(collisions|collisions_per_min|goals|records|trimmed|trials|samples|transitions|"
+                          r"minutes|median_seconds_to_reach|mean_seconds_to_lamp|median_seconds_to_lamp|"
+                          r"seconds_to_lamp\[\d+\]|ball_pushed_m|mean_lamp_distance_m|median_abstract_steps)$")
+
+
+def is_non_negative(key: str) -> bool:
+    """Whether the measurement ``key`` cannot be negative (its interval is cut at 0)."""
+    return bool(NON_NEGATIVE.search(key))
+
+
 def is_share(key: str) -> bool:
     """Whether the measurement ``key`` is a share in [0, 1] (its interval is cut at 0% and 100%)."""
     return bool(SHARES.search(key))
@@ -50,6 +62,7 @@ class Measurement:
     values: tuple[float | None, ...]  # one per seed, in the sweep's seed order
     paper: float | None = None
     share: bool = False  # a share in [0, 1]: the interval is cut at 0 and 1
+    non_negative: bool = False  # a count, rate or duration: the interval is cut at 0
 
     @property
     def present(self) -> list[float]:
@@ -63,9 +76,9 @@ class Measurement:
     @property
     def ci95(self) -> tuple[float, float] | None:
         found = mean_interval(self.present)
-        if found is None or not self.share:
+        if found is None or not (self.share or self.non_negative):
             return found
-        return max(0.0, found[0]), min(1.0, found[1])
+        return max(0.0, found[0]), (min(1.0, found[1]) if self.share else found[1])
 
     def to_json(self) -> dict[str, Any]:
         xs = self.present
@@ -107,7 +120,8 @@ def summarize(seeds: Sequence[int], results: Sequence[Mapping[str, Any]], main_d
     per_seed = [measurements(r) for r in results]
     keys = list(dict.fromkeys(key for m in per_seed for key in m))  # first-seen order: results.json's order
     paper = paper_values(main_dt)
-    table = {key: Measurement(tuple(m.get(key) for m in per_seed), paper.get(key), is_share(key)) for key in keys}
+    table = {key: Measurement(tuple(m.get(key) for m in per_seed), paper.get(key), is_share(key),
+                              is_non_negative(key)) for key in keys}
     return {"seeds": list(seeds), "measurements": {key: m.to_json() for key, m in table.items()}}
 
 
@@ -198,7 +212,7 @@ def summary_lines(summary: Mapping[str, Any], main_dt: int, figures: Mapping[str
         "",
         f"`koala sweep` ran `koala reproduce` for {len(seeds)} seeds ({_seed_list(seeds)}); each seed's report is in "
         "`seed-S/`. Each row: the mean over the seeds, the 95% confidence interval of that mean (Student's t), the "
-        "lowest and highest seed, and the paper's value (intervals of shares are cut at 0% and 100%). Every number of "
+        "lowest and highest seed, and the paper's value (intervals of shares are cut at 0% and 100%, of counts and rates at 0). Every number of "
         "results.json is in summary.json.",
         "",
         "| measurement | paper | mean | 95% interval | min | max | the paper against the interval |",

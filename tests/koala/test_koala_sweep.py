@@ -88,13 +88,28 @@ def test_the_interval_of_a_share_is_cut_at_0_and_1_and_no_other():
     half = 12.706204736174698 * math.sqrt(0.005) / math.sqrt(2)  # t(0.975, 1) * sd / sqrt(n)
     assert m["turn_to_goal.900.success"]["ci95"] == pytest.approx([0.95 - half, 1.0])
     assert m["coverage.obstacle_avoidance"]["ci95"] == [0.0, 1.0]  # 0.2 -/+ 1.27, cut at both ends
-    goals_half = 12.706204736174698 * math.sqrt(200) / math.sqrt(2)
-    assert m["turn_to_goal.900.goals"]["ci95"] == pytest.approx([30 - goals_half, 30 + goals_half])  # a count
+    goals_half = 12.706204736174698 * math.sqrt(200) / math.sqrt(2)  # 127: a count's interval is cut at 0 only
+    assert m["turn_to_goal.900.goals"]["ci95"] == pytest.approx([0.0, 30 + goals_half])
     assert [is_share(k) for k in ("fig7.100", "behaviours.wall_following_left.at_intended_location",
                                   "turn_to_goal.900.success_by_prox.2", "coverage.minutes",
                                   "behaviours.obstacle_avoidance.collisions_per_min",
                                   "turn_to_goal.900.median_seconds_to_reach")] == [True, True, True, False, False,
                                                                                   False]
+
+
+def test_only_a_measurement_that_cannot_be_negative_is_cut_at_0():
+    from koala.experiment.summary import is_non_negative
+
+    results = [{"behaviours": {"wall_following_left": {"collisions_per_min": 0.0}}, "gain": -0.4},
+               {"behaviours": {"wall_following_left": {"collisions_per_min": 0.2}}, "gain": 0.2}]
+    m = summarize([0, 1], results, 900)["measurements"]
+    half = 12.706204736174698 * math.sqrt(0.02) / math.sqrt(2)  # t(0.975, 1) * sd / sqrt(n) = 1.27
+    assert m["behaviours.wall_following_left.collisions_per_min"]["ci95"] == pytest.approx([0.0, 0.1 + half])
+    gain_half = 12.706204736174698 * math.sqrt(0.18) / math.sqrt(2)
+    assert m["gain"]["ci95"] == pytest.approx([-0.1 - gain_half, -0.1 + gain_half])  # no bound known: as it is
+    assert [is_non_negative(k) for k in ("superposition.reach_lamp.phototaxis.seconds_to_lamp[3]",
+                                         "prediction_trimmed.plain.trimmed", "turn_to_goal.900.success",
+                                         "abstraction.lamp_m")] == [True, True, False, False]
 
 
 def test_a_seed_missing_a_value_counts_as_none():
