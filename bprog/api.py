@@ -62,6 +62,16 @@ def default_registry() -> FormRegistry:
     return registry
 
 
+def asked_text(program: Program, text: str) -> str:
+    """What ``text`` asks of ``program``: a map's named behaviour becomes its question (the maps are imported
+    only for a program with map roles); any other text is left for the program to read."""
+    if "map" not in program.extras:
+        return text
+    from .maps import named_question
+
+    return named_question(program, text)
+
+
 # The builders of the higher floors, each imported when a spec first needs it.
 def _build_learn(scope: Scope, params: Any, ctx: Any) -> Form:
     from .learn.builder import build_learn

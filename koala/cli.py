@@ -252,13 +252,12 @@ def _run(args: argparse.Namespace) -> int:
     if args.sim:
         return _run_simulated(args, behaviour, policy, rng)
     robot = KoalaRobot(SerialTransport(args.port), timeout=args.timeout)
-    ambient = bool(getattr(policy, "needs_ambient", False))  # a light behaviour reads `O` every step
-    try:
+    try:  # the loop reads the ambient sensors too when the behaviour perceives light
         if args.out:
             with CsvRecorder(args.out) as recorder:
-                result = run_loop(robot, policy, RealClock(), steps=args.steps, ambient=ambient, recorder=recorder)
+                result = run_loop(robot, policy, RealClock(), steps=args.steps, recorder=recorder)
         else:
-            result = run_loop(robot, policy, RealClock(), steps=args.steps, ambient=ambient)
+            result = run_loop(robot, policy, RealClock(), steps=args.steps)
     finally:
         robot.close()
     print(f"{result.steps} steps, {result.overruns} overruns")

@@ -106,12 +106,15 @@ def run_loop(
     *,
     steps: int,
     period: float = CONTROL_PERIOD,
-    ambient: bool = False,
+    ambient: bool | None = None,
     recorder: Recorder | None = None,
     observe: Observer | None = None,
     stop_at_end: bool = True,
 ) -> LoopResult:
     """Run ``steps`` control periods; see the module docstring.
+
+    ``ambient`` says whether to read the 16 ambient-light sensors each step (None: when the policy
+    perceives light, :func:`needs_ambient`).
 
     ``observe`` adds columns to each record (in simulation: the ground truth),
     taken at the time of the readings. A step that starts late (real time
@@ -119,6 +122,8 @@ def run_loop(
     """
     if steps < 0:
         raise ValueError(f"steps must be non-negative, got {steps}")
+    if ambient is None:
+        ambient = needs_ambient(policy)
     if period <= 0:
         raise ValueError(f"period must be positive, got {period}")
     start = clock.now()
@@ -148,6 +153,13 @@ def run_loop(
         stop_motors(robot, exc)
         raise
     return LoopResult(steps, overruns, action)
+
+
+def needs_ambient(policy: object) -> bool:
+    """Whether ``policy`` perceives ambient light, so that the loop must read ``O`` every step; a wrapper (a
+    goal schedule, as ``.policy``) answers for what it wraps."""
+    inner = getattr(policy, "policy", policy)
+    return bool(getattr(inner, "needs_ambient", False))
 
 
 def stop_motors(robot: Robot, cause: BaseException | None = None, attempts: int = 3) -> bool:

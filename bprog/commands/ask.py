@@ -47,13 +47,10 @@ def run(args: argparse.Namespace) -> int:
     if len(chosen) > 1:
         raise QuestionError(f"give one of {', '.join(chosen)}, not several")
     memory = parse_memory(args.memory) if args.memory is not None else None  # checked before loading
-    from ..api import load_any
+    from ..api import asked_text, load_any
 
     program = load_any(args.spec, args.files, memory=memory, cache=args.cache)
-    if "map" in program.extras:  # a map's named behaviour (the maps are imported only for a map)
-        from ..maps import named_question
-
-        args.question = named_question(program, args.question)
+    args.question = asked_text(program, args.question)  # a named question, or a map's named behaviour
     if args.best:
         return _print_best(best_of(program, args.question), args.json)
     if args.draw is not None:

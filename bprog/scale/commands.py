@@ -39,18 +39,13 @@ def ask_batch(args: argparse.Namespace) -> int | None:
         raise BprogError("--batch answers exactly, one row of probabilities per evidence row: "
                          "it takes no --best, --method or --json")
     memory = parse_memory(args.memory) if args.memory is not None else None
-    from ..api import load_any  # when the command runs, not when the parser is built
+    from ..api import asked_text, load_any  # when the command runs, not when the parser is built
     from ..progress import Progress
     from .batch import answer_file, batch_task
     from .executors import executor_from_args
 
     program = load_any(args.spec, args.files, memory=memory, cache=args.cache)
-    question = args.question
-    if "map" in program.extras:  # a map's named behaviour (the maps are imported only for a map)
-        from ..maps import named_question
-
-        question = named_question(program, question)
-    task = batch_task(program, args.spec, question, memory, args.keep_columns)
+    task = batch_task(program, args.spec, asked_text(program, args.question), memory, args.keep_columns)
     with executor_from_args(args) as where, \
             Progress("bprog ask --batch", unit="rows answered", enabled=False if args.quiet else None) as bar:
         rows = answer_file(program, task, args.batch, args.out, where, progress=bar)

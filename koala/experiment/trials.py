@@ -48,10 +48,8 @@ def run_policy(sim: Simulator, policy: Callable[[Readings, float], Action], step
     """
     memory = MemoryRecorder()
     sink = TeeRecorder(memory, recorder)
-    inner = getattr(policy, "policy", policy)  # a GoalSchedule wraps the behaviour policy
-    ambient = bool(getattr(inner, "needs_ambient", False))
     run_loop(KoalaRobot(SimulatedKoala(sim)), policy, SimulatedClock(sim), steps=steps, recorder=sink,
-             ambient=ambient, observe=lambda: {**ground_truth_columns(sim), **(observe(sim) if observe else {})})
+             observe=lambda: {**ground_truth_columns(sim), **(observe(sim) if observe else {})})
     return memory.columns()
 
 
