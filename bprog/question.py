@@ -26,7 +26,8 @@ from .engine.execute import run, run_one
 from .engine.plan import Mode, Plan, plan
 from .engine.rows import RowProgram, compile_row
 from .engine.semiring import LINEAR, LOG, linear_is_safe
-from .engine.tabulate import MAX_ENTRIES, AnswerTable, configurations, tabulate as tabulate_answers, worth_tabulating
+from .engine.tabulate import (JOINT_FROM, MAX_ENTRIES, MAX_WORK, AnswerTable, configurations,
+                             tabulate as tabulate_answers)
 from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError
 from .logspace import log_normalise
 from .variables import Value, Variable
@@ -87,7 +88,7 @@ class Question:
             self._row = compile_row(self._compiled("answer").bound, [v.name for v in self.known])
         if tabulate is None:  # the default: tabulate a small answer table
             small = math.prod(v.card for v in self.search + self.known) <= MAX_ENTRIES
-            tabulate = small and fits and worth_tabulating(self.plan)
+            tabulate = small and fits and self._tabulation_work() <= MAX_WORK
         self._tabulate = bool(tabulate)
         self._answers: AnswerTable | None = None
         self._all_possible = False  # tabulated, and no Known configuration is impossible
@@ -95,7 +96,7 @@ class Question:
         if self._tabulate:
             check(f"{self.text}, tabulated for all {self.plan.configurations:,} Known configurations",
                   self.plan.configurations * self.plan.answer_size, self.memory, "ask with tabulate=False")
-            self._answers = tabulate_answers(self.known, self.log_weights)
+            self._answers = tabulate_answers(self.known, self._every_log_weight())
             rows = (len(self._answers.probs),) + self._shape  # every answer already shaped: a lookup is one view
             self._tabulated = (self._answers.strides, self._answers.possible.tolist(),
                                self._answers.probs.reshape(rows), self._answers.log_probs.reshape(rows))
@@ -131,15 +132,54 @@ class Question:
             what = {"answer": self.text, "max": f"{self.text} (most probable values)",
                     "sum": f"{self.text} (sampling)", "evidence": f"P({' '.join(v.name for v in self.known)})"}[mode]
             check(what, planned.largest, self.memory, ADVICE if mode == "answer" else "ask about fewer variables")
-            terms = self.program.tables
-            for i in planned.kept:  # a term pruned away is never read; one that cannot be computed says why here
-                terms.log(i)
-            linear = (mode == "answer" and not self._log_space
-                      and linear_is_safe([terms.smallest(i) for i in planned.kept], planned))
-            semiring = LINEAR if linear else LOG
-            found = _Compiled(planned, bind(planned, {i: terms.encoded(i, semiring) for i in planned.kept}, semiring))
+            found = _Compiled(planned, self._bind(planned, mode == "answer"))
             self._bound[key] = found
         return found
+
+    def _bind(self, planned: Plan, may_be_linear: bool) -> Bound:
+        """``planned`` bound to the program's tables, in linear space when allowed and nothing can underflow."""
+        terms = self.program.tables
+        for i in planned.kept:  # a term pruned away is never read; one that cannot be computed says why here
+            terms.log(i)
+        linear = (may_be_linear and not self._log_space
+                  and linear_is_safe([terms.smallest(i) for i in planned.kept], planned))
+        semiring = LINEAR if linear else LOG
+        return bind(planned, {i: terms.encoded(i, semiring) for i in planned.kept}, semiring)
+
+    # -- tabulating ----------------------------------------------------------
+    def _joint_plan(self) -> Plan | None:
+        """The plan of P(Known Search) with no evidence, when building the answer table from it is cheaper
+        than running the answer plan on every Known configuration (None otherwise).
+
+        The row-by-row work is the configurations times the answer plan's cost; the joint's plan keeps the
+        Known variables as axes instead, so what they share is computed once (munin's P(L_ADM_SF_DENSITY |
+        5 variables): 14.4M additions row by row, 55k for the joint).
+        """
+        if "joint" not in self._plans:
+            found = None
+            if self.known and self.plan.configurations * max(self.plan.cost, 1) > JOINT_FROM:
+                cards = {n: v.card for n, v in self.program.variables.items()}
+                joint = plan(self.program.term_shapes, cards, self._names + tuple(v.name for v in self.search),
+                             positive=self._positive)
+                if joint.cost < self.plan.configurations * max(self.plan.cost, 1):
+                    found = joint
+            self._plans["joint"] = found  # type: ignore[assignment]
+        return self._plans["joint"]  # type: ignore[return-value]
+
+    def _tabulation_work(self) -> int:
+        """Additions spent building the answer table (see :meth:`_joint_plan`)."""
+        joint = self._joint_plan()
+        return joint.cost if joint is not None else self.plan.configurations * max(self.plan.cost, 1)
+
+    def _every_log_weight(self) -> np.ndarray:
+        """Unnormalised log-weights (configurations, searched size) of every Known configuration, row-major."""
+        joint = self._joint_plan()
+        if joint is None or table_bytes(joint.largest) > self.memory:
+            count, columns = configurations(self.known)
+            return self.log_weights(columns, count).reshape(count, -1)
+        bound = self._bind(joint, True)
+        out, _ = run(bound, {}, 1)
+        return bound.semiring.to_log(out).reshape(self.plan.configurations, -1)
 
     def _positive(self, i: int) -> bool:
         """Whether term ``i``'s table has no zero (asked once per program, see :mod:`bprog.engine.tables`)."""

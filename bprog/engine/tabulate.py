@@ -3,26 +3,29 @@
 Tabulation is an explicit choice of a question (``tabulate=`` in
 :meth:`bprog.Program.question`): when the Known variables have few joint
 configurations (a controller asking P(Rot | Dir Prox Dir_next Prox_next), a
-network queried on a handful of evidence variables), the compiled plan is run
-once on every configuration when the question is compiled, and the normalised
+network queried on a handful of evidence variables), the weights of every
+configuration are computed when the question is compiled, and the normalised
 answers are kept. It is the plan/execute split taken to its end: everything
 that does not depend on the evidence *values* is done before they arrive.
+
+The weights come from whichever costs fewer additions (``Question``): the
+answer plan run on every configuration as rows, or one plan of the joint
+P(Known Search) with no evidence, which keeps the Known variables as axes, so
+the work they share is done once.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
-
 import numpy as np
 
 from ..logspace import log_normalise
 from ..variables import Variable
-from .plan import Plan
 
 MAX_ENTRIES = 1 << 18  # answers kept by default: configurations x searched size
-MAX_WORK = 1 << 23  # plan cost x configurations spent tabulating by default
+MAX_WORK = 1 << 23  # additions spent tabulating by default
+JOINT_FROM = 1 << 16  # row-by-row tabulating work above which the joint P(Known Search) is planned instead
 
 
 @dataclass(frozen=True)
@@ -42,12 +45,6 @@ class AnswerTable:
         return flat
 
 
-def worth_tabulating(plan: Plan) -> bool:
-    """The default: tabulate when the table is small and cheap to build."""
-    configs = plan.configurations
-    return configs * plan.answer_size <= MAX_ENTRIES and configs * max(plan.cost, 1) <= MAX_WORK
-
-
 def configurations(variables: tuple[Variable, ...]) -> tuple[int, dict[str, np.ndarray]]:
     """Every joint configuration of ``variables``, row-major: (count, index column per variable)."""
     cards = [v.card for v in variables]
@@ -56,10 +53,9 @@ def configurations(variables: tuple[Variable, ...]) -> tuple[int, dict[str, np.n
     return count, {v.name: grids[i].astype(np.intp) for i, v in enumerate(variables)}
 
 
-def tabulate(known: tuple[Variable, ...], log_weights: Callable[[dict[str, np.ndarray], int], np.ndarray]) -> AnswerTable:
-    """Run ``log_weights(evidence, rows)`` on every Known configuration and keep the normalised answers."""
-    configs, evidence = configurations(known)
-    log_w = log_weights(evidence, configs).reshape(configs, -1)
+def tabulate(known: tuple[Variable, ...], log_w: np.ndarray) -> AnswerTable:
+    """The answer table from the unnormalised log-weights (configurations, searched size) of every Known
+    configuration, rows in row-major order of the Known domains."""
     log_probs, possible = log_normalise(log_w)
     with np.errstate(under="ignore"):
         probs = np.exp(log_probs)
