@@ -75,6 +75,8 @@ class Question:
         self.known: tuple[Variable, ...] = tuple(program.variable(n) for n in known)
         self._names = tuple(v.name for v in self.known)
         self._lookups = tuple(v._index.get for v in self.known)  # value -> index, None if it needs converting
+        for v in self.known:
+            v.prepare_indices()
         self.memory = parse_memory(program.memory if memory is None else memory)
         self._log_space = log_space
         self._shape = tuple(v.card for v in self.search)
@@ -334,7 +336,7 @@ class Question:
                 if impossible.size:
                     row = int(impossible[0])
                     raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
-            return answers.probs[flat]
+            return answers.probs.take(flat, 0)  # take: a seventh of the time of fancy indexing rows
         log_probs = self._answer(indices, rows, evidence_of, soft)
         with np.errstate(under="ignore"):
             return np.exp(log_probs).reshape(rows, -1)

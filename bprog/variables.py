@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Iterable, Sequence
@@ -11,6 +12,20 @@ import numpy as np
 from .errors import EvidenceError, shown
 
 Value = Any  # a label (str) or a number (int/float)
+_ADDRESSES = sys.implementation.name == "cpython"  # id() is the object's address, which a column holds
+_INTP = np.dtype(np.intp).str
+
+
+class _Addresses:
+    """The pointers an object column holds, as integers: ``np.asarray(_Addresses(column))`` is a read-only
+    view (no copy) that keeps the column alive; nothing is dereferenced."""
+
+    __slots__ = ("column", "__array_interface__")
+
+    def __init__(self, column: np.ndarray) -> None:
+        self.column = column
+        self.__array_interface__ = {"shape": column.shape, "typestr": _INTP, "version": 3,
+                                    "data": (column.__array_interface__["data"][0], True)}
 
 
 def _is_number(value: object) -> bool:
@@ -34,7 +49,11 @@ class Variable:
     def __post_init__(self) -> None:
         if len(self.values) == 0:
             raise ValueError(f"variable {self.name} has an empty domain")
-        object.__setattr__(self, "_index", {v: i for i, v in enumerate(self.values)})
+        # labels interned: a label written as a literal in Python code is then the domain's own object,
+        # which a column of labels is matched by first (see _label_indices)
+        values = tuple(sys.intern(v) if type(v) is str else v for v in self.values)
+        object.__setattr__(self, "values", values)
+        object.__setattr__(self, "_index", {v: i for i, v in enumerate(values)})
 
     def __eq__(self, other: object) -> bool:
         return (
@@ -106,6 +125,12 @@ class Variable:
         except (KeyError, TypeError):
             raise EvidenceError(self._not_in_domain(value)) from None
 
+    def prepare_indices(self) -> None:
+        """Build now what :meth:`indices` builds on its first column (the label lookups), so a first
+        batch costs what the next ones do."""
+        if not self.numeric:
+            self._label_ids
+
     def indices(self, values: Iterable[Value] | np.ndarray) -> np.ndarray:
         """Vectorised :meth:`index` for a column of values."""
         arr = np.asarray(values)
@@ -125,13 +150,45 @@ class Variable:
         order = np.argsort(labels, kind="stable")
         return labels[order], order.astype(np.intp)
 
+    @cached_property
+    def _label_ids(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The addresses of the domain's own label objects, sorted; the same with one more entry, for an
+        address above them all (the first one again, which cannot match it); the labels' indices in that order."""
+        ids = np.array([id(v) for v in self.values], dtype=np.intp)
+        order = np.argsort(ids, kind="stable").astype(np.intp)
+        order = np.append(order, order[0])
+        return ids[order[:-1]], ids[order], order
+
     def _label_indices(self, arr: np.ndarray) -> np.ndarray:
-        """Labels to indices by binary search over the sorted labels (C speed, no Python loop)."""
+        """Labels to indices without a Python loop: an object column by identity first, then by value."""
         if arr.dtype.kind == "O":
-            try:  # the common case: every value is a label, one dict lookup each
-                return np.fromiter(map(self._index.__getitem__, arr.tolist()), np.intp, len(arr))
-            except (KeyError, TypeError):
-                arr = arr.astype(str)  # as :meth:`index` does, a non-string value is matched by its text
+            return self._object_indices(arr)
+        return self._text_indices(arr)
+
+    def _object_indices(self, arr: np.ndarray) -> np.ndarray:
+        """An object column: entries that are the domain's own label objects (``values``, or a literal,
+        since labels are interned) are found by their address, a few ns a row, by binary search over the
+        domain's addresses (identity implies equality, so this cannot mistake a label); the others,
+        such as strings read from a file, by value (a dict lookup each)."""
+        if _ADDRESSES and len(arr):
+            addresses = np.asarray(_Addresses(np.ascontiguousarray(arr)))
+            ids, padded, order = self._label_ids
+            pos = np.searchsorted(ids, addresses)
+            rest = padded.take(pos) != addresses
+            index = order.take(pos)
+            if not np.count_nonzero(rest):
+                return index
+        else:
+            index, rest = np.empty(len(arr), dtype=np.intp), np.ones(len(arr), dtype=bool)
+        others = arr[rest]
+        try:  # every other value is a label: one dict lookup each
+            index[rest] = np.fromiter(map(self._index.__getitem__, others.tolist()), np.intp, len(others))
+        except (KeyError, TypeError):  # as :meth:`index` does, a non-string value is matched by its text
+            index[rest] = self._text_indices(others.astype(str))
+        return index
+
+    def _text_indices(self, arr: np.ndarray) -> np.ndarray:
+        """A column of text: binary search over the sorted labels."""
         labels, order = self._sorted_labels
         pos = np.minimum(np.searchsorted(labels, arr), len(labels) - 1)
         ok = labels[pos] == arr

@@ -141,11 +141,11 @@ def linear_is_safe(smallest: Sequence[float], plan: Plan) -> bool:
     """True when no product or sum of products of the plan's tables can underflow in linear space.
 
     ``smallest`` holds, per kept table, its smallest finite log-probability ``m``: every entry
-    is 0 or at least ``e**m``, so a product of ``k`` factors, and any sum of such products,
-    is 0 or at least ``e**(k*min m)``; with ``k*min m > LOG_FLOOR`` that is far above the
-    smallest double. Soft evidence, and steps over more variables than einsum has letters,
-    stay in log space.
+    is 0 or at least ``e**m``. Every number a plan computes is a sum of products of entries, at most
+    one from each table, so it is 0 or at least ``e**(sum of min(m, 0))``; with that sum at least
+    ``LOG_FLOOR`` it is far above the smallest double. Soft evidence, and steps over more variables
+    than einsum has letters, stay in log space.
     """
     if plan.soft or any(len(s.union) > MAX_LETTERS for s in plan.steps):
         return False
-    return min(smallest, default=0.0) * max(len(smallest), 1) >= LOG_FLOOR
+    return sum(min(m, 0.0) for m in smallest) >= LOG_FLOOR

@@ -41,7 +41,7 @@ class AnswerTable:
     def rows_of(self, indices: dict[str, np.ndarray]) -> np.ndarray:
         flat = np.zeros(len(next(iter(indices.values()))) if indices else 1, dtype=np.intp)
         for var, stride in zip(self.known, self.strides):
-            flat += stride * indices[var.name]
+            flat += indices[var.name] if stride == 1 else indices[var.name] * stride
         return flat
 
 
