@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import math
 import string
-from dataclasses import dataclass, replace
-from typing import Sequence
+from dataclasses import dataclass, field, replace
+from operator import itemgetter
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -46,11 +47,22 @@ class RowGather:
     offsets: np.ndarray | None  # grouped: member * card, added to the members' indices
     in_order: bool = False  # grouped, over every Known variable in the evidence order: the indices as given
 
+    key: Callable[[Sequence[int]], Any] = field(init=False, repr=False, compare=False)  # index -> its positions
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "key", _picker(self.positions))
+
     def read(self, index: Sequence[int], log: bool) -> np.ndarray:
         if self.offsets is None:
-            return self.table[tuple(index[p] for p in self.positions)]
-        picks = self.offsets + (index if self.in_order else [index[p] for p in self.positions])
+            return self.table[self.key(index)]
+        picks = self.offsets + (index if self.in_order else self.key(index))
         return (_add if log else _multiply)(self.table.take(picks, 0), 0)
+
+
+def _picker(positions: tuple[int, ...]) -> Callable[[Sequence[int]], Any]:
+    """``items[p] for p in positions`` in one C call: a tuple, or the item itself for one position
+    (``table[i]`` and ``table[(i,)]`` read the same slice)."""
+    return itemgetter(*positions) if positions else (lambda items: ())
 
 
 @dataclass(frozen=True)
@@ -78,16 +90,33 @@ class RowProgram:
     bound: Bound | None  # log space: the plan's constants and semiring
     result: int
 
-    def __call__(self, index: Sequence[int]) -> np.ndarray:
-        if self.bound is not None:
-            return self._run_log(index)
+    _slots: tuple = field(init=False, repr=False, compare=False)  # linear space: the constants in place
+    _plain: tuple = field(init=False, repr=False, compare=False)  # (slot, table, key) per plain gather
+    _grouped: tuple = field(init=False, repr=False, compare=False)  # the grouped gathers
+    _calls: tuple = field(init=False, repr=False, compare=False)  # (subscripts, inputs' picker, output) per einsum
+
+    def __post_init__(self) -> None:
         slots: list = [None] * self.size
         for slot, array in self.constants:
             slots[slot] = array
-        for g in self.gathers:
+        _set = object.__setattr__
+        _set(self, "_slots", tuple(slots))
+        _set(self, "_plain", tuple((g.slot, g.table, g.key) for g in self.gathers if g.offsets is None))
+        _set(self, "_grouped", tuple(g for g in self.gathers if g.offsets is not None))
+        _set(self, "_calls", tuple((c.subscripts, _picker(c.inputs) if len(c.inputs) > 1
+                                    else (lambda items, i=c.inputs[0]: (items[i],)), c.output)
+                                   for c in self.contractions if isinstance(c, Contraction)))
+
+    def __call__(self, index: Sequence[int]) -> np.ndarray:
+        if self.bound is not None:
+            return self._run_log(index)
+        slots = list(self._slots)
+        for slot, table, key in self._plain:
+            slots[slot] = table[key(index)]
+        for g in self._grouped:
             slots[g.slot] = g.read(index, False)
-        for c in self.contractions:
-            slots[c.output] = _einsum(c.subscripts, *[slots[i] for i in c.inputs])
+        for subscripts, inputs, output in self._calls:
+            slots[output] = _einsum(subscripts, *inputs(slots))
         return slots[self.result]
 
     def _run_log(self, index: Sequence[int]) -> np.ndarray:
