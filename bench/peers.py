@@ -93,12 +93,21 @@ class Bprog:
             **query.evidence).probs
 
     def batch(self, target: str, rows: dict[str, np.ndarray], limit: float) -> tuple[float, int, np.ndarray]:
-        """The first call on a freshly compiled question; its construction (which may build its answer
-        table) is kept in ``self.construction``, the next call, as a controller loop makes it, in ``self.steady``."""
-        self.construction, question = timed(lambda: Question(self.program, [target], list(rows), tabulate=self.tabulate))
-        seconds, out = timed(lambda: question.batch(rows))
+        """The first call on a freshly compiled question (the median over FRESH compilations, as one
+        call is at the mercy of the scheduler); its construction (which may build its answer table) is
+        kept in ``self.construction``, the next call, as a controller loop makes it, in ``self.steady``."""
+        constructions, firsts = [], []
+        for _ in range(FRESH):  # each a first call, on a question compiled just before
+            construction, question = timed(lambda: Question(self.program, [target], list(rows), tabulate=self.tabulate))
+            seconds, out = timed(lambda: question.batch(rows))
+            constructions.append(construction)
+            firsts.append(seconds)
+        self.construction = statistics.median(constructions)
         self.steady = min(timed(lambda: question.batch(rows))[0] for _ in range(3))
-        return seconds, len(out), out
+        return statistics.median(firsts), len(out), out
+
+
+FRESH = 5  # compilations whose first batch call is timed
 
 
 class PyAgrum:
@@ -392,7 +401,8 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
                  [[r.network, *(fmt(r.load[k], MS) for k in ("bprog (.bif)", "bprog (spec)", "pgmpy", "pyAgrum"))]
                   for r in results]), "",
            f"## Batch: one question, {args.rows} evidence rows on the same 5 variables, ms", "",
-           "bprog answers all rows in one `q.batch` call: its first call on a freshly compiled question, and its "
+           "bprog answers all rows in one `q.batch` call: its first call on a freshly compiled question (the median "
+           f"over {FRESH} compilations), and its "
            "next call, as a controller loop asking the same question again makes it (best of 3); compiling is "
            "timed apart (\"compile\"): by default it builds the question's answer table when that pays, so "
            "the first call is then a lookup too; the peers loop over the rows "
@@ -420,6 +430,7 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
                    f"{statistics.median(r.largest):,.0f}", fmt(r.per_question[bp], US),
                    f"{r.per_question[bp] * 1e9 / max(statistics.median(r.costs), 1):,.0f}", f"{r.peak_rss_mb:,.0f}"]
                   for r in results]), "",
+           "## Targets of issue 14", "", *targets_14(results), "",
            "## Targets of issue 6", "", *targets(results), ""]
     notes = [f"- {r.network}: {n}" for r in results for n in r.notes]
     if notes:
@@ -434,6 +445,25 @@ def _batch_cell(r: Result, name: str) -> str:
         return "-"
     cell = fmt(r.batch[name], MS, 2)
     return cell if r.batch_done[name] >= r.batch_rows else f"~{cell} ({r.batch_done[name]})"
+
+
+def targets_14(results: list[Result]) -> list[str]:
+    """Issue 14's acceptance on this run: untabulated >= 10x pyAgrum, the first question faster than a fresh
+    pyAgrum engine, a batch of labels >= 200x pyAgrum's loop on the first call (compile excluded) and the next."""
+    lines = []
+    for r in results:
+        if "pyAgrum" not in r.per_question:
+            continue
+        for label, value, goal in (
+                ("untabulated question (tabulate=False), pyAgrum / bprog",
+                 r.per_question["pyAgrum"] / r.per_question["bprog (tabulate=False)"], 10),
+                ("first question, pyAgrum / bprog", r.first["pyAgrum"] / r.first["bprog"], 1),
+                (f"batch of {r.batch_rows} labels, first call, pyAgrum / bprog", r.batch["pyAgrum"] / r.batch["bprog"], 200),
+                (f"batch of {r.batch_rows} labels, next call, pyAgrum / bprog",
+                 r.batch["pyAgrum"] / r.batch_steady["bprog"], 200)):
+            ok = value > goal if goal == 1 else value >= goal
+            lines.append(f"- [{'x' if ok else ' '}] {r.network}: {label}: {value:,.1f} (goal {'>' if goal == 1 else '≥'} {goal})")
+    return lines
 
 
 def targets(results: list[Result]) -> list[str]:
@@ -454,7 +484,7 @@ def targets(results: list[Result]) -> list[str]:
                 r = by[n]
                 check(f"{bname}: per question, pyAgrum / bprog on {n}", r.per_question["pyAgrum"] / r.per_question[bname], 5)
         for r in results:
-            if r.per_question.get("pgmpy") == r.per_question.get("pgmpy"):
+            if "pgmpy" in r.per_question and r.per_question["pgmpy"] == r.per_question["pgmpy"]:
                 check(f"{bname}: per question, pgmpy / bprog on {r.network}", r.per_question["pgmpy"] / r.per_question[bname], 20)
         for r in results:
             # the compile counts: since engine v2 it is where the default strategy builds its answer table

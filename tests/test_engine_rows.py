@@ -69,6 +69,31 @@ def test_fused_and_unfused_row_programs_agree(case):
     np.testing.assert_allclose(fused(index), unfused(index), rtol=1e-12, atol=1e-300)
 
 
+@settings(max_examples=80)
+@given(case=program_and_question())
+def test_pairwise_and_folded_contractions_give_the_step_by_step_answer(case):
+    """Every einsum of three operands or more done two at a time (PAIRWISE_FROM = 0), and contractions
+    of constants folded at compile time: the answer is the step-by-step executor's and the oracle's."""
+    program, search, evidence = case
+    q = program.question(search, list(evidence), tabulate=False)
+    bound = q._compiled("answer").bound
+    if bound.semiring.log:
+        return
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(rows, "PAIRWISE_FROM", 0)
+        pairwise = rows.compile_row(bound, [v.name for v in q.known])
+    assert all(c.subscripts.count(",") <= 1 for c in pairwise.contractions)
+    constants = {slot for slot, _ in pairwise.constants}
+    assert not any(all(i in constants for i in c.inputs) for c in pairwise.contractions)
+    try:
+        expected = np.exp(enumerate_log_answer(program, search, evidence))
+    except bprog.ImpossibleEvidence:
+        return
+    weights = pairwise(q.index_of(**evidence))
+    np.testing.assert_allclose(weights / weights.sum(), _step_by_step(q, evidence), rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(weights / weights.sum(), expected, atol=1e-9)
+
+
 def test_a_small_network_is_one_einsum(asia_question):
     q = asia_question
     assert q.linear and len(q._row.contractions) == 1  # gathers, one einsum, then one normalisation

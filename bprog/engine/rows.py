@@ -29,6 +29,7 @@ from .steps import execute_step
 
 FUSE_WORK = 1 << 11  # entries x operands one fused einsum may loop over (its inner loop runs ~1 ns each)
 MAX_OPERANDS = 32  # operands of one einsum call
+PAIRWISE_FROM = 256  # entries of an einsum over three operands or more above which it is done in pairs
 _LETTERS = string.ascii_letters
 _add, _multiply = np.add.reduce, np.multiply.reduce
 try:  # einsum's C entry point: np.einsum without its Python wrapper (half the cost of a small call)
@@ -175,7 +176,21 @@ def compile_row(bound: Bound, known: Sequence[str]) -> RowProgram:
         constants.append((slot, np.ones(tuple(bound.plan.cards[v] for v in out_vars))))
         leaves = ((slot, out_vars),)
     result = fuser.materialise(leaves, out_vars)[0]
-    return RowProgram(False, fuser.slots, tuple(constants), tuple(gathers), tuple(fuser.contractions), None, result)
+    constants, contractions = _folded(constants, fuser.contractions, result)
+    return RowProgram(False, fuser.slots, tuple(constants), tuple(gathers), tuple(contractions), None, result)
+
+
+def _folded(constants: list, contractions: list[Contraction], result: int) -> tuple[list, list[Contraction]]:
+    """Contractions of constants only done now, once; the constants left are those still read."""
+    values = dict(constants)
+    left = []
+    for c in contractions:
+        if all(i in values for i in c.inputs):
+            values[c.output] = _einsum(c.subscripts, *[values[i] for i in c.inputs])
+        else:
+            left.append(c)
+    read = {i for c in left for i in c.inputs} | {result}
+    return [(slot, array) for slot, array in values.items() if slot in read], left
 
 
 def _row_gather(g: Gather, slot: int, position: dict[str, int]) -> RowGather:
@@ -206,7 +221,40 @@ class _Fuser:
         return work <= FUSE_WORK and len(names) <= len(_LETTERS) and len(leaves) <= MAX_OPERANDS
 
     def materialise(self, leaves, out_vars: tuple[str, ...]):
-        """One leaf over ``out_vars`` for the product of ``leaves`` (summing their other variables)."""
+        """One leaf over ``out_vars`` for the product of ``leaves`` (summing their other variables).
+
+        Over :data:`PAIRWISE_FROM` entries, three or more leaves are contracted two at a time (the pair
+        with the smallest result first): einsum's loop over three operands or more is a generic one, a
+        few times slower per entry than its two-operand loops.
+        """
+        if len(leaves) == 1 and leaves[0][1] == out_vars:
+            return leaves[0]
+        leaves = list(leaves)
+        if len(leaves) > 2 and self._entries(leaves) > PAIRWISE_FROM:
+            while len(leaves) > 2:
+                i, j, kept = self._best_pair(leaves, out_vars)
+                pair = self._contract([leaves[i], leaves[j]], kept)
+                leaves = [leaf for k, leaf in enumerate(leaves) if k != i and k != j] + [pair]
+        return self._contract(leaves, out_vars)
+
+    def _entries(self, leaves) -> int:
+        return math.prod(self.cards[v] for v in {v for _, vs in leaves for v in vs})
+
+    def _best_pair(self, leaves, out_vars: tuple[str, ...]) -> tuple[int, int, tuple[str, ...]]:
+        """The two leaves whose product, summed over what no other leaf and not the output has, is smallest."""
+        best = None
+        for i in range(len(leaves)):
+            for j in range(i + 1, len(leaves)):
+                needed = set(out_vars).union(*(vs for k, (_, vs) in enumerate(leaves) if k != i and k != j))
+                kept = tuple(dict.fromkeys(v for v in leaves[i][1] + leaves[j][1] if v in needed))
+                key = (math.prod(self.cards[v] for v in kept), self._entries([leaves[i], leaves[j]]), i, j)
+                if best is None or key < best[0]:
+                    best = (key, kept)
+        (_, _, i, j), kept = best  # type: ignore[misc]
+        return i, j, kept
+
+    def _contract(self, leaves, out_vars: tuple[str, ...]):
+        """One einsum of ``leaves`` to a new slot over ``out_vars``."""
         if len(leaves) == 1 and leaves[0][1] == out_vars:
             return leaves[0]
         letters: dict[str, str] = {}
