@@ -25,7 +25,8 @@ from ..variables import Variable
 
 MAX_ENTRIES = 1 << 18  # answers kept by default: configurations x searched size
 MAX_WORK = 1 << 23  # additions spent tabulating by default
-JOINT_FROM = 1 << 16  # row-by-row tabulating work above which the joint P(Known Search) is planned instead
+JOINT_FROM = 1 << 21  # row-by-row tabulating work (additions) above which the joint P(Known Search) is planned too:
+# planning it costs about what planning the question did, so it must be worth more than that
 
 
 @dataclass(frozen=True)
