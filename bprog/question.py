@@ -23,6 +23,7 @@ from .engine.backward import backward_sample, most_probable
 from .engine.bind import Bound, bind
 from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
 from .engine.execute import run, run_one
+from .engine.labels import LabelRows
 from .engine.plan import Mode, Plan, plan
 from .engine.rows import RowProgram, compile_row
 from .engine.semiring import LINEAR, LOG, linear_is_safe
@@ -95,6 +96,7 @@ class Question:
         self._answers: AnswerTable | None = None
         self._all_possible = False  # tabulated, and no Known configuration is impossible
         self._tabulated: tuple | None = None  # (strides, possible, probs, log probs), shaped for lookups
+        self._label_rows: LabelRows | None = None  # tabulated, labelled Known variables: labels -> table rows
         if self._tabulate:
             check(f"{self.text}, tabulated for all {self.plan.configurations:,} Known configurations",
                   self.plan.configurations * self.plan.answer_size, self.memory, "ask with tabulate=False")
@@ -103,6 +105,7 @@ class Question:
             self._tabulated = (self._answers.strides, self._answers.possible.tolist(),
                                self._answers.probs.reshape(rows), self._answers.log_probs.reshape(rows))
             self._all_possible = bool(self._answers.possible.all())
+            self._label_rows = LabelRows.of(self.known, self._answers.strides)
 
     # -- compiling ---------------------------------------------------------
     @property
@@ -292,11 +295,15 @@ class Question:
         (N, card) array.
         """
         self._check_names(columns)
-        indices = {v.name: v.indices(columns[v.name]) for v in self.known}
 
         def evidence_of(row: int) -> dict[str, Value]:
             return {v.name: _item(np.asarray(columns[v.name]).reshape(-1)[row]) for v in self.known}
 
+        if self._label_rows is not None and not likelihood:  # tabulated: labels straight to table rows
+            flat = self._label_rows.rows([columns[name] for name in self._names])
+            if flat is not None:
+                return self._looked_up(flat, evidence_of)
+        indices = {v.name: v.indices(columns[v.name]) for v in self.known}
         return self._batch(indices, likelihood, evidence_of)
 
     def batch_at(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
@@ -328,18 +335,21 @@ class Question:
         if len(lengths) > 1:
             raise EvidenceError(f"evidence columns have different lengths: {sorted(lengths)}")
         rows = lengths.pop() if lengths else 1
-        answers = self._answers
-        if answers is not None and not likelihood:
-            flat = answers.rows_of(indices)
-            if not self._all_possible:
-                impossible = np.flatnonzero(~answers.possible[flat])
-                if impossible.size:
-                    row = int(impossible[0])
-                    raise ImpossibleEvidence(evidence_of(row), row if rows > 1 else None)
-            return answers.probs.take(flat, 0)  # take: a seventh of the time of fancy indexing rows
+        if self._answers is not None and not likelihood:
+            return self._looked_up(self._answers.rows_of(indices), evidence_of)
         log_probs = self._answer(indices, rows, evidence_of, soft)
         with np.errstate(under="ignore"):
             return np.exp(log_probs).reshape(rows, -1)
+
+    def _looked_up(self, flat: np.ndarray, evidence_of) -> np.ndarray:
+        """The tabulated answers of table rows ``flat``; raises on the first impossible one."""
+        answers = self._answers
+        if not self._all_possible:
+            impossible = np.flatnonzero(~answers.possible[flat])
+            if impossible.size:
+                row = int(impossible[0])
+                raise ImpossibleEvidence(evidence_of(row), row if len(flat) > 1 else None)
+        return answers.probs.take(flat, 0)  # take: a seventh of the time of fancy indexing rows
 
     def table(self, **bound: Value) -> ConditionalTable:
         """P(search | given, bound) for every configuration of the unbound known variables."""

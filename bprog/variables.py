@@ -28,6 +28,21 @@ class _Addresses:
                                     "data": (column.__array_interface__["data"][0], True)}
 
 
+def addresses(columns: Sequence[Any]) -> np.ndarray | None:
+    """The addresses of the objects in equal-length 1-D object columns, shape (columns, rows); None when
+    a column is something else (or on an interpreter whose ``id`` is not an address)."""
+    if not _ADDRESSES:
+        return None
+    views = []
+    for column in columns:
+        if type(column) is not np.ndarray or column.dtype.kind != "O" or column.ndim != 1:
+            return None
+        views.append(np.asarray(_Addresses(column if column.flags.c_contiguous else np.ascontiguousarray(column))))
+    if len({len(v) for v in views}) > 1:
+        return None
+    return np.concatenate(views).reshape(len(views), -1) if views else np.zeros((0, 1), dtype=np.intp)
+
+
 def _is_number(value: object) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
@@ -170,11 +185,12 @@ class Variable:
         since labels are interned) are found by their address, a few ns a row, by binary search over the
         domain's addresses (identity implies equality, so this cannot mistake a label); the others,
         such as strings read from a file, by value (a dict lookup each)."""
-        if _ADDRESSES and len(arr):
-            addresses = np.asarray(_Addresses(np.ascontiguousarray(arr)))
+        found = addresses([arr]) if len(arr) else None
+        if found is not None:
+            found = found[0]
             ids, padded, order = self._label_ids
-            pos = np.searchsorted(ids, addresses)
-            rest = padded.take(pos) != addresses
+            pos = np.searchsorted(ids, found)
+            rest = padded.take(pos) != found
             index = order.take(pos)
             if not np.count_nonzero(rest):
                 return index
