@@ -119,14 +119,7 @@ class Distribution:
             yield tuple(v.values[i] for v, i in zip(self.variables, combo)), float(self.probs[combo])
 
     def _unflatten(self, flat: int) -> Value | tuple[Value, ...]:
-        variables = self.variables
-        if len(variables) == 1:
-            return variables[0].values[flat]
-        values = []
-        for var in reversed(variables):  # row-major: the last variable varies fastest
-            flat, i = divmod(flat, var.card)
-            values.append(var.values[i])
-        return tuple(reversed(values))
+        return value_at(self.variables, flat)
 
     def best(self) -> Value | tuple[Value, ...]:
         """The most probable value (a tuple for several searched variables); first on ties."""
@@ -140,9 +133,7 @@ class Distribution:
         """
         if not isinstance(rng, np.random.Generator):
             raise BprogError("draw needs a numpy.random.Generator, e.g. numpy.random.default_rng(0)")
-        cdf = self.probs.reshape(-1).cumsum()
-        cdf /= cdf[-1]
-        picks = cdf.searchsorted(rng.random(size), "right")
+        picks = cumulative(self.probs).searchsorted(rng.random(size), "right")
         if size is None:
             return self._unflatten(int(picks))
         return [self._unflatten(int(i)) for i in np.atleast_1d(picks)]
@@ -287,6 +278,34 @@ class MostProbable:
     def to_json(self) -> dict[str, Any]:
         return {"search": [v.name for v in self.variables], "known": {k: _plain(v) for k, v in self.known.items()},
                 "best": {k: _plain(v) for k, v in self.values.items()}, "p": self.p}
+
+
+def value_at(variables: Sequence[Variable], flat: int) -> Value | tuple[Value, ...]:
+    """The value (a tuple for several variables) at a flat row-major index of their joint domain."""
+    if len(variables) == 1:
+        return variables[0].values[flat]
+    values = []
+    for var in reversed(variables):  # row-major: the last variable varies fastest
+        flat, i = divmod(flat, var.card)
+        values.append(var.values[i])
+    return tuple(reversed(values))
+
+
+def cumulative(probs: np.ndarray) -> np.ndarray:
+    """The cumulative distribution :meth:`Distribution.draw` inverts: flat, row-major, its last entry exactly 1.
+
+    For a stack of answers (rows, ...), :func:`cumulative_rows` gives each row's, bit for bit the same.
+    """
+    cdf = probs.reshape(-1).cumsum()
+    cdf /= cdf[-1]
+    return cdf
+
+
+def cumulative_rows(probs: np.ndarray) -> np.ndarray:
+    """:func:`cumulative` of each ``probs[r]`` at once, shape (rows, size): the same sums in the same order."""
+    cdf = probs.reshape(len(probs), -1).cumsum(axis=1)
+    cdf /= cdf[:, -1:]
+    return cdf
 
 
 def _resultant(var: Variable, marginal: np.ndarray) -> tuple[float, float]:

@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING, Any, Literal, Mapping, Sequence
 
 import numpy as np
 
-from .distribution import ConditionalTable, Distribution, MostProbable
+from .distribution import ConditionalTable, Distribution, MostProbable, cumulative, cumulative_rows, value_at
 from .engine.backward import backward_sample, most_probable
 from .engine.bind import Bound, bind
 from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
@@ -35,8 +36,10 @@ if TYPE_CHECKING:
     from .program import Program
 
 Likelihood = Mapping[str, Any]  # variable -> {label: weight}, a weight vector, or (batch) a (rows, card) array
-_add, _maximum = np.add.reduce, np.maximum.reduce  # without the array methods' Python wrappers (one answer each)
+_add, _maximum, _all = np.add.reduce, np.maximum.reduce, np.logical_and.reduce  # without the array methods' Python wrappers (one answer each)
 MAX_DRAWS = 10_000_000  # joint samples drawn in one call
+MAX_LISTED = 1 << 12  # answers up to this size list their values once (draw_at, best_at)
+_INTP, _UINTP = np.dtype(np.intp), np.dtype(np.uintp)
 ADVICE = ("ask for the most probable values instead (best / --best), fewer or smaller search variables, "
           "an approximate method (method= / --method), or a larger memory budget (memory= / --memory)")
 
@@ -198,41 +201,70 @@ class Question:
 
         The fast path for a caller that already holds indices: no label lookup, no dict per call.
         """
+        return self._at(tuple(self._checked(index)))
+
+    def _at(self, index: Sequence[int]) -> Distribution:
+        """The answer for checked indices: a lookup when tabulated, else the row program."""
+        tabulated = self._tabulated
+        if tabulated is not None:
+            row = self._table_row(index)
+            return Distribution(self.search, tabulated[2][row], None, tabulated[3][row], evidence=(self.known, index))
+        row_program = self._row_program()
+        return self._normalised(row_program(index), row_program.log, index)
+
+    def _row_program(self) -> RowProgram:
+        row_program = self._row
+        if row_program is None:  # not compiled at construction: over the budget, which this raises
+            row_program = self._row = compile_row(self._compiled("answer").bound, [v.name for v in self.known])
+        return row_program
+
+    def _table_row(self, index: Sequence[int]) -> int:
+        """The row of the tabulated answers for checked indices; raises if that evidence is impossible."""
+        strides, possible, _, _ = self._tabulated
+        row = 0
+        for i, stride in zip(index, strides):
+            row += i * stride
+        if not possible[row]:
+            raise ImpossibleEvidence(self._known_values(index))
+        return row
+
+    def _checked(self, index: Sequence[int]) -> Sequence[int]:
+        """``index`` if it holds one domain index per Known variable, else the EvidenceError that says which not.
+
+        An ``intp`` array is checked in one comparison: viewed as unsigned, a negative index is too large."""
         known = self.known
+        if type(index) is np.ndarray and index.dtype == _INTP and index.shape == (len(known),) \
+                and _all(index.view(_UINTP) < self._cards):
+            return index
         if len(index) != len(known):
             raise EvidenceError(f"{self.text}: expected {len(known)} indices ({' '.join(v.name for v in known)}), "
                                 f"got {len(index)}")
         for var, i in zip(known, index):
             if not (type(i) is int or isinstance(i, np.integer)) or not 0 <= i < var.card:
                 raise EvidenceError(f"{self.text}: index {i!r} of {var.name} is not in 0..{var.card - 1}")
-        return self._at(tuple(index))
+        return index
 
-    def _at(self, index: Sequence[int]) -> Distribution:
-        """The answer for checked indices: a lookup when tabulated, else the row program."""
-        tabulated = self._tabulated
-        if tabulated is not None:
-            strides, possible, probs, log_probs = tabulated
-            row = 0
-            for i, stride in zip(index, strides):
-                row += i * stride
-            if not possible[row]:
-                raise ImpossibleEvidence(self._known_values(index))
-            return Distribution(self.search, probs[row], None, log_probs[row], evidence=(self.known, index))
-        row_program = self._row
-        if row_program is None:  # not compiled at construction: over the budget, which this raises
-            row_program = self._row = compile_row(self._compiled("answer").bound, [v.name for v in self.known])
-        return self._normalised(row_program(index), row_program.log, index)
+    @cached_property
+    def _cards(self) -> np.ndarray:
+        return np.array([v.card for v in self.known], dtype=np.uintp)
 
     def _known_values(self, index: Sequence[int]) -> dict[str, Value]:
         return {v.name: v.values[i] for v, i in zip(self.known, index)}
 
     def _normalised(self, weights: np.ndarray, log: bool, index: Sequence[int]) -> Distribution:
         """One answer from its unnormalised weights (logs, or probabilities in linear space)."""
+        probs, log_weights = self._probabilities(weights, log, index)
+        return Distribution(self.search, probs, evidence=(self.known, index), log_weights=log_weights)
+
+    def _probabilities(self, weights: np.ndarray, log: bool,
+                       index: Sequence[int]) -> tuple[np.ndarray, tuple[np.ndarray, float] | None]:
+        """The probabilities of one answer from its unnormalised weights, and in log space (shifted log-weights,
+        log of their total); raises if they are all zero."""
         if not log:
             total = _add(weights, axis=None)
             if not total > 0:
                 raise ImpossibleEvidence(self._known_values(index))
-            return Distribution(self.search, weights / total, evidence=(self.known, index))
+            return weights / total, None
         top = _maximum(weights, axis=None)
         if top == -np.inf:
             raise ImpossibleEvidence(self._known_values(index))
@@ -240,7 +272,52 @@ class Question:
         probs = np.exp(shifted)
         total = float(_add(probs, axis=None))
         probs /= total
-        return Distribution(self.search, probs, evidence=(self.known, index), log_weights=(shifted, math.log(total)))
+        return probs, (shifted, math.log(total))
+
+    # -- one value of one answer (a control loop's step): no Distribution is built --------------
+    def draw_at(self, index: Sequence[int], rng: np.random.Generator) -> Value | tuple[Value, ...]:
+        """One value (a tuple for several searched variables) drawn from the answer for evidence indices
+        (see :meth:`at`): the same value, from the same one uniform of ``rng``, as ``q.at(index).draw(rng)``.
+
+        A tabulated question draws from each answer's cumulative distribution, computed once for all of them.
+        """
+        if not isinstance(rng, np.random.Generator):
+            raise BprogError("draw needs a numpy.random.Generator, e.g. numpy.random.default_rng(0)")
+        index = self._checked(index)
+        if self._tabulated is not None:
+            cdf = self._cumulative[self._table_row(index)]
+        else:
+            row_program = self._row_program()
+            cdf = cumulative(self._probabilities(row_program(index), row_program.log, index)[0])
+        return self._value_at(int(cdf.searchsorted(rng.random(), "right")))
+
+    def best_at(self, index: Sequence[int]) -> Value | tuple[Value, ...]:
+        """The most probable value of the answer for evidence indices, first on ties: ``q.at(index).best()``.
+
+        Not :meth:`best`, which maximises by max-product elimination and also gives the probability."""
+        index = self._checked(index)
+        if self._tabulated is not None:
+            probs = self._tabulated[2][self._table_row(index)]
+        else:
+            row_program = self._row_program()
+            probs = self._probabilities(row_program(index), row_program.log, index)[0]
+        return self._value_at(int(np.argmax(probs)))
+
+    def _value_at(self, flat: int) -> Value | tuple[Value, ...]:
+        """The searched value at a flat index of the answer (listed once for an answer of up to MAX_LISTED)."""
+        listed = self._listed
+        return listed[flat] if listed is not None else value_at(self.search, flat)
+
+    @cached_property
+    def _listed(self) -> tuple | None:
+        size = math.prod(self._shape)
+        return tuple(value_at(self.search, flat) for flat in range(size)) if size <= MAX_LISTED else None
+
+    @cached_property
+    def _cumulative(self) -> np.ndarray:
+        """Tabulated: each answer's cumulative distribution (rows, answer size), as :meth:`Distribution.draw` has it."""
+        with np.errstate(invalid="ignore", divide="ignore"):  # an impossible row (all 0) is never drawn from
+            return cumulative_rows(self._tabulated[2])
 
     def batch(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
         """Answer N evidence rows at once: shape (N, |S1|*...*|Sk|), row-major over the searched domains.
