@@ -61,6 +61,7 @@ DEFAULT_SENSORS = (("Px", "proximity"), ("Amb", "ambient"))
 CHOICES = ("draw", "best")  # how the action is chosen (``choose``)
 LOCALISE = ("draw", "best", "filter")  # how the location is taken (``localise``): from P(L | P) now, or a filter
 SHIPPED_SPECS = Path(__file__).resolve().parent.parent / "specs" / "koala"  # the maps koala ships, always allowed
+MAX_REMEMBERED = 4096  # (location, parameters) whose goal and action evidence a policy keeps
 
 
 @dataclass(frozen=True)
@@ -154,6 +155,8 @@ class BehaviourPolicy:
         self._filter = _filter_for(behaviour, filter_map or program, self.location_vars) \
             if behaviour.localise == "filter" else None
         self._done: dict[str, Any] | None = None  # the action of the last step, which the filter predicts with
+        self._evidence = _PerceptionIndices(self.localisation)
+        self._steps: dict[tuple, tuple[dict[str, Any], bprog.Question, tuple[int, ...]]] = {}
 
     @property
     def needs_ambient(self) -> bool:
@@ -169,18 +172,35 @@ class BehaviourPolicy:
     def decide(self, perception: Mapping[str, Any]) -> dict[str, Any]:
         """One decision from perception values: location, goal and action (a dict of values)."""
         location = self._locate(perception)
-        goal = self.behaviour.goal(location, self.params)
-        answer = self._question_for(tuple(goal))(**location, **goal)
-        action = answer.draw(self.rng) if self.behaviour.choose == "draw" else answer.best()
+        goal, question, index = self._step_from(location)
+        action = question.draw_at(index, self.rng) if self.behaviour.choose == "draw" else question.best_at(index)
         self._done = {self.behaviour.action: action}
-        return {"location": location, "goal": goal, "action": action}
+        return {"location": location, "goal": dict(goal), "action": action}
+
+    def _step_from(self, location: dict[str, Any]) -> tuple[dict[str, Any], bprog.Question, tuple[int, ...]]:
+        """The goal for ``location``, the behaviour question for it and its evidence indices (the location and
+        the goal). They depend only on the location and the parameters, so each pair is worked out once."""
+        key = (*location.values(), *[self.params.get(p) for p in self.behaviour.params])
+        found = self._steps.get(key)
+        if found is None:
+            goal = self.behaviour.goal(location, self.params)  # raises when no rule matches or a parameter is missing
+            question = self._question_for(tuple(goal))
+            found = goal, question, question.index_of(**location, **goal)
+            if len(self._steps) < MAX_REMEMBERED:
+                self._steps[key] = found
+        return found
 
     def _locate(self, perception: Mapping[str, Any]) -> dict[str, Any]:
         """The location: drawn from P(L | P) or its best value; or, filtered, the best value of the belief
         P(L_t | P_0..t, A_0..t-1) after predicting with the last action and updating with the perception."""
         if self._filter is None:
-            where = self.localisation(**perception)
-            loc = where.draw(self.rng) if self.behaviour.localise == "draw" else where.best()
+            where = self.localisation
+            index = self._evidence.indices(perception)
+            try:
+                loc = where.draw_at(index, self.rng) if self.behaviour.localise == "draw" else where.best_at(index)
+            except bprog.EvidenceError:  # an index outside its domain: said again in terms of the values given
+                where.index_of(**perception)
+                raise
         else:
             if self._done is not None:
                 self._filter.predict(**self._done)
@@ -197,6 +217,41 @@ class BehaviourPolicy:
         info.update({f"goal_{k.lower()}": v for k, v in decision["goal"].items()})
         info.update({"rot": rot, "trans": self.behaviour.translation})
         return Action(left, right, info)
+
+
+class _PerceptionIndices:
+    """Perception values to a question's evidence indices: when every Known variable is a range of integers (the
+    Koala's readings: 0..1023) and every value a Python int, one array of value - lowest value, which the
+    question's ``draw_at`` / ``best_at`` check; otherwise :meth:`bprog.Question.index_of`, which checks and says
+    what is wrong."""
+
+    def __init__(self, question: bprog.Question) -> None:
+        self.question = question
+        self.names = tuple(v.name for v in question.known)
+        ranges = [_integer_range(v) for v in question.known]
+        self.integers = None not in ranges
+        low = np.array([r[0] if r else 0 for r in ranges], dtype=np.intp)
+        self.low = low if low.any() else None  # None: every range starts at 0, the values are the indices
+
+    def indices(self, perception: Mapping[str, Any]) -> np.ndarray | tuple[int, ...]:
+        names = self.names
+        if self.integers and len(perception) == len(names):
+            values = list(map(perception.get, names))
+            if set(map(type, values)) == {int}:  # not a float, a label, True (not 1 here, as in bprog) or missing
+                try:
+                    index = np.fromiter(values, np.intp, len(values))
+                except OverflowError:  # an integer too large for an index is in no domain
+                    return self.question.index_of(**perception)
+                return index if self.low is None else index - self.low
+        return self.question.index_of(**perception)
+
+
+def _integer_range(var: bprog.Variable) -> tuple[int, int] | None:
+    """(lowest value, number of values) when ``var``'s values are consecutive integers, else None."""
+    values = var.values
+    if all(type(v) is int for v in values) and values == tuple(range(values[0], values[0] + len(values))):
+        return values[0], len(values)
+    return None
 
 
 def _filter_for(behaviour: Behaviour, program: bprog.Program, location: tuple[str, ...]) -> bprog.BayesFilter:
