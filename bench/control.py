@@ -6,9 +6,12 @@
 ``--run`` is the output folder of ``koala reproduce --quick`` (its learned/proximity_map.yaml and the
 readings recorded in data/BEHAVIOUR.csv); without it, a quick reproduction is run into a temporary folder
 first. Times ``BehaviourPolicy.decide`` (localise from the 16 readings, pick the goal, ask P(Rot | ...),
-draw) per step, and the localisation question alone (with ``--localise filter``: the behaviour's location from a
-Bayes filter on the same map, and its predict + update alone) (pyAgrum cannot be the peer here: its networks
-have one variable per table, and the map's location term is P(Dir Prox)).
+draw) per step; the whole loop step ``policy(readings, t)`` (the readings as the loop hands them over, to the
+wheel speeds and the record's fields); the localisation question alone, as a ``Distribution``
+(``q(**perception)``) and as the step draws from it (``q.draw_at(index, rng)``, the indices given); with
+``--localise filter``: the behaviour's location from a Bayes filter on the same map, and its predict + update
+alone (pyAgrum cannot be the peer here: its networks have one variable per table, and the map's location term
+is P(Dir Prox)).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ sys.path.insert(0, str(ROOT))
 
 import bprog  # noqa: E402
 from koala.behaviour import load_behaviour  # noqa: E402
+from koala.control import Readings  # noqa: E402
 
 
 def readings(path: Path, limit: int) -> list[dict[str, int]]:
@@ -70,11 +74,18 @@ def main(argv: list[str] | None = None) -> int:
         policy = behaviour.policy(program, np.random.default_rng(0))
         rows = readings(run / "data" / f"{args.behaviour}.csv", args.steps)
         step = per_call(policy.decide, rows)
+        loop = per_call(lambda r: policy(r, r.t), [Readings(0.0, np.array(list(r.values()))) for r in rows])
         localise = per_call(lambda r: policy.localisation(**r), rows)
         print(f"{args.behaviour} on {run}: {len(rows)} recorded steps")
         print(f"decide (one control step): median {statistics.median(step) * 1e6:.1f} us, "
               f"p90 {np.percentile(step, 90) * 1e6:.1f} us")
+        print(f"  the loop's call, readings to wheel speeds: median {statistics.median(loop) * 1e6:.1f} us")
         print(f"  localisation question alone: median {statistics.median(localise) * 1e6:.1f} us")
+        if hasattr(policy.localisation, "draw_at"):  # the fast path (not in a checkout from before it)
+            draws = [(np.array(policy.localisation.index_of(**r), dtype=np.intp), np.random.default_rng(0))
+                     for r in rows]
+            drawn = per_call(lambda a: policy.localisation.draw_at(*a), draws)
+            print(f"  its draw_at, from an index array: median {statistics.median(drawn) * 1e6:.1f} us")
         if behaviour.localise == "filter":
             belief = bprog.BayesFilter(program)
             filtered = per_call(lambda r: (belief.predict(Rot=0), belief.update(**r)), rows)

@@ -13,6 +13,7 @@ from .variables import Value, Variable
 
 
 _set = object.__setattr__  # a Distribution refuses attribute writes; its constructor writes through this
+_accumulate = np.add.accumulate
 
 
 class Distribution:
@@ -296,14 +297,14 @@ def cumulative(probs: np.ndarray) -> np.ndarray:
 
     For a stack of answers (rows, ...), :func:`cumulative_rows` gives each row's, bit for bit the same.
     """
-    cdf = probs.reshape(-1).cumsum()
+    cdf = _accumulate(probs.reshape(-1))  # ndarray.cumsum without its Python wrapper
     cdf /= cdf[-1]
     return cdf
 
 
 def cumulative_rows(probs: np.ndarray) -> np.ndarray:
     """:func:`cumulative` of each ``probs[r]`` at once, shape (rows, size): the same sums in the same order."""
-    cdf = probs.reshape(len(probs), -1).cumsum(axis=1)
+    cdf = _accumulate(probs.reshape(len(probs), -1), 1)
     cdf /= cdf[:, -1:]
     return cdf
 

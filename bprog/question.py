@@ -233,9 +233,10 @@ class Question:
 
         An ``intp`` array is checked in one comparison: viewed as unsigned, a negative index is too large."""
         known = self.known
-        if type(index) is np.ndarray and index.dtype == _INTP and index.shape == (len(known),) \
-                and _all(index.view(_UINTP) < self._cards):
-            return index
+        if type(index) is np.ndarray and index.dtype == _INTP and index.shape == (len(known),):
+            cards, unsigned = self._cards, index.view(_UINTP)
+            if (_maximum(unsigned) < cards) if type(cards) is int else _all(unsigned < cards):
+                return index
         if len(index) != len(known):
             raise EvidenceError(f"{self.text}: expected {len(known)} indices ({' '.join(v.name for v in known)}), "
                                 f"got {len(index)}")
@@ -245,8 +246,10 @@ class Question:
         return index
 
     @cached_property
-    def _cards(self) -> np.ndarray:
-        return np.array([v.card for v in self.known], dtype=np.uintp)
+    def _cards(self) -> int | np.ndarray:
+        """The Known variables' sizes: one number when they are all the same size, else an array."""
+        cards = {v.card for v in self.known}
+        return cards.pop() if len(cards) == 1 else np.array([v.card for v in self.known], dtype=np.uintp)
 
     def _known_values(self, index: Sequence[int]) -> dict[str, Value]:
         return {v.name: v.values[i] for v, i in zip(self.known, index)}

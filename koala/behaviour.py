@@ -152,6 +152,9 @@ class BehaviourPolicy:
         self.goal_vars = tuple(n for n in beh.known_names if n not in self.location_vars)
         self._program, self._search = program, beh.search
         self._sources = tuple(_reading_of(name, behaviour) for name in self.perception)
+        self._groups = _reading_groups(self.perception, self._sources)
+        self._log_keys = {**{n: f"est_{n.lower()}" for n in self.location_vars},  # the record's columns
+                          **{n: f"goal_{n.lower()}" for n in self.goal_vars}}
         self._filter = _filter_for(behaviour, filter_map or program, self.location_vars) \
             if behaviour.localise == "filter" else None
         self._done: dict[str, Any] | None = None  # the action of the last step, which the filter predicts with
@@ -207,14 +210,23 @@ class BehaviourPolicy:
             loc = self._filter.update(**perception).best()
         return dict(zip(self.location_vars, loc if isinstance(loc, tuple) else (loc,)))
 
+    def _perceive(self, readings: Readings) -> dict[str, int]:
+        """The perception values (Python ints) from the readings: one gather per kind of reading."""
+        perception: dict[str, int] = {}
+        for kind, positions, names in self._groups:
+            chosen = np.asarray(getattr(readings, kind))[positions]
+            perception.update(zip(names, chosen.tolist() if chosen.dtype.kind in "iu" else map(int, chosen)))
+        if len(self._groups) > 1:  # in the order of the localisation's Known variables
+            perception = {name: perception[name] for name in self.perception}
+        return perception
+
     def __call__(self, readings: Readings, t: float) -> Action:
-        perception = {name: int(getattr(readings, kind)[index])
-                      for name, (kind, index) in zip(self.perception, self._sources)}
-        decision = self.decide(perception)
+        decision = self.decide(self._perceive(readings))
         rot = int(decision["action"])
         left, right = wheel_speeds(rot, self.behaviour.translation, self.rot_gain)
-        info = {f"est_{k.lower()}": v for k, v in decision["location"].items()}
-        info.update({f"goal_{k.lower()}": v for k, v in decision["goal"].items()})
+        keys = self._log_keys
+        info = {keys[k]: v for k, v in decision["location"].items()}
+        info.update({keys[k]: v for k, v in decision["goal"].items()})
         info.update({"rot": rot, "trans": self.behaviour.translation})
         return Action(left, right, info)
 
@@ -267,6 +279,14 @@ def _filter_for(behaviour: Behaviour, program: bprog.Program, location: tuple[st
                              f"{' '.join(actions)}; the behaviour localises {' '.join(location)} and acts on "
                              f"{behaviour.action}", behaviour.source)
     return filtered
+
+
+def _reading_groups(names: tuple[str, ...], sources: tuple[tuple[str, int], ...]
+                    ) -> tuple[tuple[str, np.ndarray, tuple[str, ...]], ...]:
+    """(kind of reading, its sensor indices, the perception names they feed) for each kind, in first-use order."""
+    kinds = tuple(dict.fromkeys(kind for kind, _ in sources))
+    return tuple((kind, np.array([i for k, i in sources if k == kind], dtype=np.intp),
+                  tuple(n for n, (k, _) in zip(names, sources) if k == kind)) for kind in kinds)
 
 
 def _reading_of(name: str, behaviour: Behaviour) -> tuple[str, int]:

@@ -140,3 +140,23 @@ def test_missing_or_extra_perception_is_refused_as_the_question_refuses_it(perce
     with pytest.raises(bprog.EvidenceError) as fast:
         behaviour.policy(program, np.random.default_rng(0)).decide(perception)
     assert str(fast.value) == str(plain.value)
+
+
+@pytest.mark.parametrize("dtype", [np.int64, np.uint16, np.float64])
+def test_the_loop_step_reads_the_readings_as_before(dtype, learned_koala):
+    """``policy(readings, t)``: the perception is each reading as an int, as it was built one by one before."""
+    from koala.control import Readings
+    from koala.motion import wheel_speeds
+
+    behaviour = load_behaviour(BEHAVIOURS / "obstacle_avoidance.yaml")
+    program, perceptions = learned_koala["plain"], recorded(learned_koala, 60)
+    policy = behaviour.policy(program, np.random.default_rng(9))
+    plain = reference_decisions(behaviour, program, perceptions, np.random.default_rng(9))
+    for perception, decision in zip(perceptions, plain):
+        readings = Readings(0.0, np.array([perception[f"Px{i}"] for i in range(16)]).astype(dtype))
+        action = policy(readings, 0.0)
+        rot = decision["action"]
+        assert (action.left, action.right) == wheel_speeds(rot, behaviour.translation)
+        assert action.info == {"est_dir": decision["location"]["Dir"], "est_prox": decision["location"]["Prox"],
+                               "goal_dir_next": decision["goal"]["Dir_next"],
+                               "goal_prox_next": decision["goal"]["Prox_next"], "rot": rot, "trans": 20}
