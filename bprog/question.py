@@ -36,7 +36,8 @@ if TYPE_CHECKING:
     from .program import Program
 
 Likelihood = Mapping[str, Any]  # variable -> {label: weight}, a weight vector, or (batch) a (rows, card) array
-_add, _maximum, _all = np.add.reduce, np.maximum.reduce, np.logical_and.reduce  # without the array methods' Python wrappers (one answer each)
+# without the array methods' Python wrappers (one answer each)
+_add, _maximum, _all = np.add.reduce, np.maximum.reduce, np.logical_and.reduce
 MAX_DRAWS = 10_000_000  # joint samples drawn in one call
 MAX_LISTED = 1 << 12  # answers up to this size list their values once (draw_at, best_at)
 _INTP, _UINTP = np.dtype(np.intp), np.dtype(np.uintp)
