@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 from typing import Any, Iterable
 
+from .cache.codec import Classes
 from .distribution import ConditionalTable, Distribution
 from .errors import (BprogError, DataError, EvidenceError, FileError, ImpossibleEvidence, LimitError, QuestionError,
                      SpecError)
@@ -97,15 +98,27 @@ def _compose(reader: Any) -> Program:
     return read_compose(reader)
 
 
-def cacheable() -> tuple[type, ...]:
-    """What a cached program may hold (bprog.cache): the forms a spec's own terms build, and the values in them."""
+# The classes of learned terms and sub-questions a cached program may hold, by name: imported only when an entry
+# names one (a cached program of plain tables, as `bprog ask` reads, never imports learning).
+LATER_CLASSES = tuple(f"bprog.{name}" for name in (
+    "forms.question.Reference", "forms.question.SubQuestion", "forms.question.SubQuestionCases",
+    "learn.config.LearnConfig", "learn.forms.LearnedGaussian", "learn.forms.LearnedTable", "learn.forms.Provenance",
+    "learn.forms.Unlearned", "learn.lagged.Lag"))
+
+
+def _later_classes() -> tuple[type, ...]:
     from .forms.question import Reference, SubQuestion, SubQuestionCases
     from .learn.config import LearnConfig
     from .learn.forms import LearnedGaussian, LearnedTable, Provenance, Unlearned
     from .learn.lagged import Lag
 
-    return (Scope, Table, Uniform, Gaussian, Deterministic, LearnedTable, LearnedGaussian, Unlearned, Provenance,
-            LearnConfig, Lag, SubQuestion, SubQuestionCases, Reference)
+    return (Reference, SubQuestion, SubQuestionCases, LearnConfig, LearnedGaussian, LearnedTable, Provenance,
+            Unlearned, Lag)
+
+
+def cacheable() -> Classes:
+    """What a cached program may hold (bprog.cache): the forms a spec's own terms build, and the values in them."""
+    return Classes((Scope, Table, Uniform, Gaussian, Deterministic), LATER_CLASSES, _later_classes)
 
 
 def _network(path: Path, *, files: FilePolicy, referrer: Any = None) -> Program:

@@ -14,12 +14,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-import traceback
 from typing import Sequence
 
 from . import commands
-from .commands import ask, check, compare, convert, draw, learn, repl
-from .commands import map as map_
 from .errors import BprogError, one_line
 from .files import FilePolicy
 from .limits import DEFAULT_LIMITS, NAMES
@@ -30,12 +27,36 @@ BUG_STATUS = 70  # EX_SOFTWARE: an internal error, not the user's
 BUG_REPORT = "this is a bug in bprog; please report it with the command that caused it"
 
 
-COMMAND_MODULES = (ask, check, compare, convert, draw, learn, map_, repl)  # adding a command is adding it here
+COMMAND_NAMES = ("ask", "check", "compare", "convert", "draw", "learn", "map", "repl")  # and a branch in command()
 
 
-def discover() -> dict[str, commands.Command]:
-    """Every command, by name (the modules of :mod:`bprog.commands`, listed in COMMAND_MODULES)."""
-    return {module.COMMAND.name: module.COMMAND for module in sorted(COMMAND_MODULES, key=lambda m: m.COMMAND.name)}
+def command(name: str) -> commands.Command:
+    """The command ``name``, its module imported now: a command imports no other command's module (``check``'s
+    imports the composition root, ``draw``'s the plotting, ``repl``'s the REPL)."""
+    if name == "ask":
+        from .commands import ask as module
+    elif name == "check":
+        from .commands import check as module
+    elif name == "compare":
+        from .commands import compare as module
+    elif name == "convert":
+        from .commands import convert as module
+    elif name == "draw":
+        from .commands import draw as module
+    elif name == "learn":
+        from .commands import learn as module
+    elif name == "map":
+        from .commands import map as module
+    elif name == "repl":
+        from .commands import repl as module
+    else:
+        raise KeyError(name)
+    return module.COMMAND
+
+
+def discover(names: Sequence[str] = COMMAND_NAMES) -> dict[str, commands.Command]:
+    """The commands ``names`` (default: every one), by name, in alphabetical order."""
+    return {name: command(name) for name in sorted(names)}
 
 
 def add_file_options(parser: argparse.ArgumentParser, debug: bool = True) -> None:
@@ -72,8 +93,8 @@ class _Version(argparse.Action):
 
 
 def build_parser(found: dict[str, commands.Command], chosen: str | None = None) -> argparse.ArgumentParser:
-    """The parser of every command; with ``chosen`` (the command about to run), only that one's arguments are
-    added (the others keep their name and help), so a command's options cost nothing to the others."""
+    """The parser of the commands ``found``; with ``chosen`` (the command about to run), only that one's
+    arguments are added (any other keeps its name and help), so a command's options cost nothing to the others."""
     parser = argparse.ArgumentParser(prog="bprog", description="Declarative Bayesian programming.")
     parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -86,16 +107,18 @@ def build_parser(found: dict[str, commands.Command], chosen: str | None = None) 
     return parser
 
 
-def chosen_command(argv: Sequence[str], found: dict[str, commands.Command]) -> str | None:
+def chosen_command(argv: Sequence[str]) -> str | None:
     """The command ``argv`` runs (its first word that is not an option), if it names one."""
     first = next((word for word in argv if not word.startswith("-")), None)
-    return first if first in found else None
+    return first if first in COMMAND_NAMES else None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    found = discover()
-    parser = build_parser(found, chosen_command(argv, found))
+    chosen = chosen_command(argv)
+    # A command given: only its module is imported, and the parser knows only it (``bprog --help``, a wrong or
+    # missing command: every command, for the list of choices).
+    parser = build_parser(discover() if chosen is None else discover([chosen]), chosen)
     args = parser.parse_args(argv)
     try:
         args.files = file_policy(args)
@@ -115,6 +138,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 def report_bug(exc: BaseException, debug: bool) -> int:
     """One line for an internal error (the traceback first under ``--debug``); the exit status."""
     if debug:
+        import traceback
+
         traceback.print_exception(exc, file=sys.stderr)
     detail = one_line(f"{type(exc).__name__}: {exc}", 200)
     hint = "" if debug else " (--debug shows the traceback)"

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Iterable, Iterator, Mapping
 
 
-from .cache import ProgramCache
+from .cache import Classes, ProgramCache
 from .errors import BprogError, LimitError, QuestionError, SpecError, excerpt, shown, shown_name
 from .files import FilePolicy, text_digest
 from .formkeys import Member, choose_forms, reordered_notes
@@ -45,13 +45,12 @@ class Assembly:
     sections: Mapping[str, Callable[..., Program]] = field(default_factory=dict)  # (program, raw, reader, line)
     compose: Callable[["SpecReader"], Program] | None = None
     loaders: Mapping[str, Callable[..., Program]] = field(default_factory=dict)  # suffix -> (path, files=, referrer=)
-    cacheable: Callable[[], tuple[type, ...]] = tuple  # the frozen dataclasses a cached program may hold (bprog.cache)
+    cacheable: Callable[[], Classes] = Classes  # the frozen dataclasses a cached program may hold (bprog.cache)
 
     def describe(self) -> str:
         """What this assembly builds, as the program cache's key sees it."""
-        classes = sorted(f"{c.__module__}.{c.__qualname__}" for c in self.cacheable())
         return (f"kinds {' '.join(self.registry.kinds())}; sections {' '.join(sorted(self.sections))}; "
-                f"compose {self.compose is not None}; classes {' '.join(classes)}")
+                f"compose {self.compose is not None}; classes {' '.join(self.cacheable().names())}")
 
     def cache(self, use: bool) -> "ProgramCache | None":
         """The program cache the environment sets (``BPROG_CACHE_DIR``, ``BPROG_CACHE=0``), if ``use``."""

@@ -32,14 +32,14 @@ import os
 import stat
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable, Mapping
+from typing import Callable, Mapping
 
 from ..errors import BprogError
 from ..files import FilePolicy, ReadLog, atomic_write, bytes_digest
 from ..program import Program
-from .codec import BadEntry, Codec, Uncacheable
+from .codec import BadEntry, Classes, Codec, Uncacheable
 from .entry import FORMAT, Dependency, Entry, pack, unpack
 
 MAX_BYTES = 256 * 1024**2
@@ -54,18 +54,18 @@ class ProgramCache:
     """The cache in ``folder``, for programs whose terms are frozen dataclasses of ``classes``."""
 
     folder: Path
-    classes: tuple[type, ...] = ()
+    classes: Classes = field(default_factory=Classes)
     max_bytes: int = MAX_BYTES
     max_age: float = MAX_AGE_DAYS * 86400.0
 
     @classmethod
-    def from_environment(cls, classes: Iterable[type] = (),
+    def from_environment(cls, classes: Classes | None = None,
                          environ: Mapping[str, str] | None = None) -> "ProgramCache | None":
         """The cache the environment asks for, or None if ``BPROG_CACHE`` turns it off."""
         env = os.environ if environ is None else environ
         if env.get("BPROG_CACHE", "").strip().lower() in OFF:
             return None
-        return cls(default_folder(env), tuple(classes))
+        return cls(default_folder(env), Classes() if classes is None else classes)
 
     def load(self, path: Path, text: str, files: FilePolicy, context: str,
              build: Callable[[FilePolicy], Program]) -> Program:

@@ -13,7 +13,7 @@ else (a compiled question, a callable, an object array) cannot be encoded:
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 
@@ -36,11 +36,35 @@ class BadEntry(Exception):
     """What was read is not a program this codec wrote (the cache then builds the program again)."""
 
 
+class Classes:
+    """The frozen dataclasses a cached program may hold, by name (``module.qualname``): the ``eager`` classes,
+    and the ``later`` names, whose classes ``load`` imports and returns when an entry first names one of them
+    (so a cached program of plain tables imports neither learning nor sub-questions)."""
+
+    def __init__(self, eager: Iterable[type] = (), later: Iterable[str] = (),
+                 load: Callable[[], Iterable[type]] = tuple) -> None:
+        self._known = {_class_name(cls): cls for cls in (Variable, *eager)}
+        self._later = frozenset(later) - set(self._known)
+        self._load = load
+
+    def names(self) -> list[str]:
+        """Every name, without importing anything (the cache's key holds them)."""
+        return sorted({*self._known, *self._later})
+
+    def get(self, name: str) -> type | None:
+        """The class of that name, if it is one of these (a later one is imported now)."""
+        if name in self._later:
+            loaded = {_class_name(cls): cls for cls in self._load()}
+            self._known.update((later, loaded[later]) for later in self._later if later in loaded)
+            self._later = frozenset()
+        return self._known.get(name)
+
+
 class Codec:
     """Encodes and decodes programs whose terms are frozen dataclasses of ``classes``."""
 
-    def __init__(self, classes: Iterable[type]) -> None:
-        self.classes = {_class_name(cls): cls for cls in (Variable, *classes)}
+    def __init__(self, classes: Classes) -> None:
+        self.classes = classes
 
     # -- writing ---------------------------------------------------------------
     def encode(self, program: Program) -> tuple[dict[str, Any], list[np.ndarray]]:
@@ -88,7 +112,7 @@ class Codec:
 
 
 class _Writer:
-    def __init__(self, classes: Mapping[str, type], variables: Mapping[str, Variable], arrays: list[np.ndarray]):
+    def __init__(self, classes: Classes, variables: Mapping[str, Variable], arrays: list[np.ndarray]):
         self.classes, self.variables, self.arrays = classes, variables, arrays
 
     def value(self, value: Any, by_name: bool = True) -> Any:
@@ -120,7 +144,7 @@ class _Writer:
 
 
 class _Reader:
-    def __init__(self, classes: Mapping[str, type], arrays: list[np.ndarray]) -> None:
+    def __init__(self, classes: Classes, arrays: list[np.ndarray]) -> None:
         self.classes, self.arrays = classes, arrays
         self.variables: dict[str, Variable] = {}
 

@@ -1,6 +1,7 @@
 """CLI commands: one module each, exposing ``COMMAND`` (a :class:`Command`).
 
-Each module exposes ``COMMAND``; :data:`bprog.cli.COMMAND_MODULES` lists them (adding a command is adding it there).
+:data:`bprog.cli.COMMAND_NAMES` lists them and :func:`bprog.cli.command` imports the one that runs (adding a
+command is adding it to both).
 """
 
 from __future__ import annotations
