@@ -5,13 +5,19 @@ EXTRAS ?= test,hardware,figures,interop,cluster,notebook
 # Every install is pinned: constraints.txt holds the exact version of each package
 # (runtime, test tools, extras). `make constraints` regenerates it.
 PIN := -c constraints.txt
+# The editable install as a path entry (a .pth naming this folder), not setuptools' import hook: the hook's
+# finder is imported by every Python start in the venv (~10 ms) and asked for every import; a path entry costs
+# one folder listing. New modules are found without reinstalling either way. (setuptools calls compat
+# mode transitional; should it go, the second install below is the default editable mode.)
+EDITABLE := --config-settings editable_mode=compat
 
 .PHONY: demo test bench clean constraints
 
-$(BIN)/.installed-$(EXTRAS): pyproject.toml constraints.txt
+$(BIN)/.installed-$(EXTRAS): pyproject.toml constraints.txt Makefile
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q $(PIN) --upgrade pip
-	$(BIN)/python -m pip install -q $(PIN) -e '.[$(EXTRAS)]'
+	$(BIN)/python -m pip install -q $(PIN) -e '.[$(EXTRAS)]' $(EDITABLE) \
+	  || $(BIN)/python -m pip install -q $(PIN) -e '.[$(EXTRAS)]'  # a setuptools without compat mode
 	touch $@
 
 demo: $(BIN)/.installed-$(EXTRAS)

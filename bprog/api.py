@@ -25,9 +25,7 @@ from .limits import DEFAULT_LIMITS, Limits
 from .loading import load_any as _load_any
 from .program import Program
 from .question import Question
-from .spec import Assembly
-from .spec import load as _load
-from .spec import read_spec as _read_spec
+from .assembly import Assembly
 from .variables import Variable
 from .yamlsrc import LMap, load_yaml
 
@@ -142,13 +140,17 @@ def load(path: str | Path, *, allow_paths: Iterable[str | os.PathLike[str]] = ()
          memory: int | str | None = None, cache: bool = True) -> Program:
     """Load a spec file into a :class:`Program` (see :func:`bprog.spec.load` for the options; ``cache`` False
     builds it even if the program cache holds it, see :mod:`bprog.cache`)."""
-    return _load(path, ASSEMBLY, allow_paths=allow_paths, limits=limits, memory=memory, cache=cache)
+    from .spec import load as load_spec  # the reader, when the first spec is loaded (not for a cached bprog ask)
+
+    return load_spec(path, ASSEMBLY, allow_paths=allow_paths, limits=limits, memory=memory, cache=cache)
 
 
 def read_spec(text: str, source: str = "<string>", directory: Path | None = None, *,
               allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> Program:
     """Build a program from spec text (see :func:`bprog.spec.read_spec`)."""
-    return _read_spec(text, source, directory, ASSEMBLY, allow_paths=allow_paths, limits=limits)
+    from .spec import read_spec as read_spec_text
+
+    return read_spec_text(text, source, directory, ASSEMBLY, allow_paths=allow_paths, limits=limits)
 
 
 def load_any(path: str | Path, files: FilePolicy | None = None, referrer: tuple[str, int | None] | None = None,

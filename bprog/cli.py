@@ -13,8 +13,10 @@ limits of :mod:`bprog.limits` (see docs/security.md).
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
-from typing import Sequence
+from contextlib import contextmanager
+from typing import Iterator, Sequence
 
 from . import commands
 from .errors import BprogError, one_line
@@ -23,6 +25,7 @@ from .limits import DEFAULT_LIMITS, NAMES
 
 __all__ = ["add_file_options", "file_policy", "main"]
 
+START_THRESHOLD = 100_000  # objects allocated (net) between two young collections while a command runs
 BUG_STATUS = 70  # EX_SOFTWARE: an internal error, not the user's
 BUG_REPORT = "this is a bug in bprog; please report it with the command that caused it"
 
@@ -114,7 +117,25 @@ def chosen_command(argv: Sequence[str]) -> str | None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    with fewer_collections():
+        return _main(sys.argv[1:] if argv is None else list(argv))
+
+
+@contextmanager
+def fewer_collections(threshold: int = START_THRESHOLD) -> Iterator[None]:
+    """The cyclic garbage collector's first threshold raised while a command runs (restored after): a command's
+    imports and start allocate many objects and few cycles, and the default (700) runs the collector dozens of
+    times for nothing (about 5 ms of a cached ``bprog ask``). A cycle is still collected, only later."""
+    before = gc.get_threshold()
+    if before[0]:  # 0: the collector is off, and stays so
+        gc.set_threshold(max(threshold, before[0]), *before[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*before)
+
+
+def _main(argv: list[str]) -> int:
     chosen = chosen_command(argv)
     # A command given: only its module is imported, and the parser knows only it (``bprog --help``, a wrong or
     # missing command: every command, for the list of choices).

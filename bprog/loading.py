@@ -14,7 +14,7 @@ from pathlib import Path
 from .errors import SpecError
 from .files import FilePolicy
 from .program import Program, with_memory
-from .spec import BASIC, Assembly, load_file
+from .assembly import BASIC, Assembly
 
 def load_any(path: str | Path, files: FilePolicy | None = None,
              referrer: tuple[str, int | None] | None = None, memory: int | str | None = None,
@@ -31,8 +31,7 @@ def _load_by_suffix(path: Path, files: FilePolicy, referrer: tuple[str, int | No
                     assembly: Assembly, cache: bool) -> Program:
     suffix = path.suffix.lower()
     if suffix in ("", ".yaml", ".yml"):
-        return load_file(path, files, assembly, referrer=referrer,
-                         cache=assembly.cache(cache) if referrer is None else None)
+        return _load_spec(path, files, referrer, assembly, cache)
     loader = assembly.loaders.get(suffix)
     if loader is None:
         valid = ", ".join([".yaml", ".yml"] + sorted(assembly.loaders))
@@ -40,3 +39,22 @@ def _load_by_suffix(path: Path, files: FilePolicy, referrer: tuple[str, int | No
             raise SpecError(f"{path}: unknown file type {suffix!r}; valid: {valid}", *referrer)
         raise SpecError(f"unknown file type {suffix!r}; valid: {valid}", str(path))
     return loader(path, files=files, referrer=referrer)
+
+
+def _load_spec(path: Path, files: FilePolicy, referrer: tuple[str, int | None] | None, assembly: Assembly,
+               cache: bool) -> Program:
+    """A spec file; one the user named (no ``referrer``) through the program cache, whose hit imports neither
+    the reader (:mod:`bprog.spec`) nor the YAML parser."""
+    store = assembly.cache(cache) if referrer is None else None
+    if store is None:
+        from .spec import load_file
+
+        return load_file(path, files, assembly, referrer=referrer)
+    text = files.read_text(path, "spec_bytes", "spec")
+    return store.load(path, text, files, assembly.describe(), lambda policy: _build(path, text, policy, assembly))
+
+
+def _build(path: Path, text: str, files: FilePolicy, assembly: Assembly) -> Program:
+    from .spec import build_program
+
+    return build_program(path, text, files, assembly)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -12,20 +11,19 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 import numpy as np
 
 from .distribution import ConditionalTable, Distribution
-from .engine.ancestral import ancestral_sample
 from .engine.budget import parse_memory
 from .engine.structure import TermShape, shapes_of
 from .engine.tables import TermTables
 from .errors import QuestionError
 from .files import atomic_write
 from .forms import Form
-from .indexing import Families, template
 from .limits import DEFAULT_LIMITS
 from .question import Question, draw_request
 from .syntax import QuestionText, parse_question
 from .variables import Variable
 
 if TYPE_CHECKING:
+    from .indexing import Families
     from .layout import SourceLayout
 
 
@@ -130,12 +128,16 @@ class Program:
         """Parse a question text, or a name from ``questions:``; indexed names (``X[T-1]``, ``Y[0..4]``) expanded."""
         text = self.questions.get(text.strip(), text)
         if "[" in text:
+            from .indexing import template  # (and below) only for indexed names: a plain ask never imports it
+
             text = template(text, DEFAULT_LIMITS, allow_values=True).render(self.constants, self._families,
                                                                             DEFAULT_LIMITS)
         return parse_question(text)
 
     @cached_property
     def _families(self) -> Families:
+        from .indexing import Families
+
         return Families(self.variables)
 
     def ask(self, text: str, likelihood: Mapping[str, Any] | None = None, method: str | None = None,
@@ -175,6 +177,8 @@ class Program:
 
     def sample(self, n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """``n`` joint draws of every variable from the program (ancestral sampling): name -> array."""
+        from .engine.ancestral import ancestral_sample  # sampling: imported when a program first samples
+
         drawn = ancestral_sample(self.term_shapes, [t.log_table for t in self.terms], draw_request(n, rng), rng)
         return {name: np.asarray(var.values, dtype=None if var.numeric else object)[drawn[name]]
                 for name, var in self.variables.items()}
@@ -214,6 +218,8 @@ class Program:
 
 
 def unknown_name_message(name: str, known: list[str]) -> str:
+    import difflib  # an error message's suggestions: not on the way of a right name
+
     close = difflib.get_close_matches(name, known, n=3)
     hint = f" (did you mean {', '.join(close)}?)" if close else ""
     shown = ", ".join(known) if len(known) <= 30 else ", ".join(known[:30]) + f", ... ({len(known)} in all)"

@@ -10,15 +10,16 @@ import os
 import re
 from contextlib import contextmanager
 from pathlib import Path
-from dataclasses import dataclass, field, replace
-from typing import Any, Callable, Iterable, Iterator, Mapping
+from dataclasses import replace
+from typing import Any, Iterable, Iterator, Mapping
 
 
-from .cache import Classes, ProgramCache
+from .assembly import BASIC, Assembly
+from .cache import ProgramCache
 from .errors import BprogError, LimitError, QuestionError, SpecError, excerpt, shown, shown_name
 from .files import FilePolicy, text_digest
 from .formkeys import Member, choose_forms, reordered_notes
-from .forms import BuildContext, Form, FormRegistry, Scope, basic_registry
+from .forms import BuildContext, Form, Scope
 from .indexing import Families, evaluate, parse_index, read_entry, template
 from .limits import Limits, over
 from .program import Program, unknown_name_message, with_memory
@@ -35,29 +36,6 @@ VARIABLE_KEYS = ("range", "values", "labels", "like", "circular", "count")
 _NAME_RE = re.compile(rf"^{NAME}$")
 
 
-@dataclass(frozen=True)
-class Assembly:
-    """What a spec may use: its form kinds, the sections layers above add (``map:``), the ``compose``
-    reader, and the loaders of other file kinds. Assembled once by the composition root (:mod:`bprog.api`);
-    this floor sees only what it is handed."""
-
-    registry: FormRegistry
-    sections: Mapping[str, Callable[..., Program]] = field(default_factory=dict)  # (program, raw, reader, line)
-    compose: Callable[["SpecReader"], Program] | None = None
-    loaders: Mapping[str, Callable[..., Program]] = field(default_factory=dict)  # suffix -> (path, files=, referrer=)
-    cacheable: Callable[[], Classes] = Classes  # the frozen dataclasses a cached program may hold (bprog.cache)
-
-    def describe(self) -> str:
-        """What this assembly builds, as the program cache's key sees it."""
-        return (f"kinds {' '.join(self.registry.kinds())}; sections {' '.join(sorted(self.sections))}; "
-                f"compose {self.compose is not None}; classes {' '.join(self.cacheable().names())}")
-
-    def cache(self, use: bool) -> "ProgramCache | None":
-        """The program cache the environment sets (``BPROG_CACHE_DIR``, ``BPROG_CACHE=0``), if ``use``."""
-        return ProgramCache.from_environment(self.cacheable()) if use else None
-
-
-BASIC = Assembly(basic_registry())  # this floor's own: the basic form kinds, no layers
 
 
 class SpecReader:
@@ -438,12 +416,15 @@ def load_file(path: str | Path, files: FilePolicy, assembly: Assembly = BASIC,
     path = Path(path)
     source, line = referrer if referrer is not None else (None, None)
     text = files.read_text(path, "spec_bytes", "spec", source, line)
-
-    def build(policy: FilePolicy) -> Program:
-        doc = load_yaml(text, str(path), policy.limits)
-        reader = SpecReader(doc, str(path), path.parent, assembly, shared=shared, files=policy)
-        return with_layout(replace(reader.read(), origin=text_digest(text)), text, reader.form_keys)
-
     if cache is None or referrer is not None or shared is not None:
-        return build(files)
-    return cache.load(path, text, files, assembly.describe(), build)
+        return build_program(path, text, files, assembly, shared)
+    return cache.load(path, text, files, assembly.describe(),
+                      lambda policy: build_program(path, text, policy, assembly))
+
+
+def build_program(path: Path, text: str, files: FilePolicy, assembly: Assembly = BASIC,
+                  shared: dict[str, Any] | None = None) -> Program:
+    """The program of the spec at ``path`` whose text is ``text``: parsed, validated and built (never cached)."""
+    doc = load_yaml(text, str(path), files.limits)
+    reader = SpecReader(doc, str(path), path.parent, assembly, shared=shared, files=files)
+    return with_layout(replace(reader.read(), origin=text_digest(text)), text, reader.form_keys)

@@ -40,7 +40,7 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("composition root", ("bprog.api",)),
     ("network files and other libraries", ("bprog.interop",)),
     ("operators and learning", ("bprog.maps", "bprog.learn")),
-    ("reading and writing specs", ("bprog.reading", "bprog.loading", "bprog.spec", "bprog.timeslice",
+    ("reading and writing specs", ("bprog.reading", "bprog.loading", "bprog.assembly", "bprog.spec", "bprog.timeslice",
                                    "bprog.formkeys", "bprog.cache")),
     ("programs and questions", ("bprog.program", "bprog.question", "bprog.approximate", "bprog.graph",
                                 "bprog.drawing")),
