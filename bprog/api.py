@@ -20,7 +20,7 @@ from .distribution import ConditionalTable, Distribution
 from .errors import (BprogError, DataError, EvidenceError, FileError, ImpossibleEvidence, LimitError, QuestionError,
                      SpecError)
 from .files import FilePolicy, atomic_write
-from .forms import Deterministic, Form, FormRegistry, Gaussian, Scope, Table, Uniform, basic_registry
+from .forms import Form, FormRegistry, Scope, Table, basic_registry
 from .limits import DEFAULT_LIMITS, Limits
 from .loading import load_any as _load_any
 from .program import Program
@@ -96,27 +96,32 @@ def _compose(reader: Any) -> Program:
     return read_compose(reader)
 
 
-# The classes of learned terms and sub-questions a cached program may hold, by name: imported only when an entry
-# names one (a cached program of plain tables, as `bprog ask` reads, never imports learning).
+# The classes of the other form families, learned terms and sub-questions a cached program may hold, by name:
+# imported only when an entry names one (a cached program of tables, as `bprog ask` on a network reads, imports
+# neither learning nor the other families).
 LATER_CLASSES = tuple(f"bprog.{name}" for name in (
+    "forms.deterministic.Deterministic", "forms.gaussian.Gaussian", "forms.uniform.Uniform",
     "forms.question.Reference", "forms.question.SubQuestion", "forms.question.SubQuestionCases",
     "learn.config.LearnConfig", "learn.forms.LearnedGaussian", "learn.forms.LearnedTable", "learn.forms.Provenance",
     "learn.forms.Unlearned", "learn.lagged.Lag"))
 
 
 def _later_classes() -> tuple[type, ...]:
+    from .forms.deterministic import Deterministic
+    from .forms.gaussian import Gaussian
     from .forms.question import Reference, SubQuestion, SubQuestionCases
+    from .forms.uniform import Uniform
     from .learn.config import LearnConfig
     from .learn.forms import LearnedGaussian, LearnedTable, Provenance, Unlearned
     from .learn.lagged import Lag
 
-    return (Reference, SubQuestion, SubQuestionCases, LearnConfig, LearnedGaussian, LearnedTable, Provenance,
-            Unlearned, Lag)
+    return (Deterministic, Gaussian, Uniform, Reference, SubQuestion, SubQuestionCases, LearnConfig, LearnedGaussian,
+            LearnedTable, Provenance, Unlearned, Lag)
 
 
 def cacheable() -> Classes:
     """What a cached program may hold (bprog.cache): the forms a spec's own terms build, and the values in them."""
-    return Classes((Scope, Table, Uniform, Gaussian, Deterministic), LATER_CLASSES, _later_classes)
+    return Classes((Scope, Table), LATER_CLASSES, _later_classes)
 
 
 def _network(path: Path, *, files: FilePolicy, referrer: Any = None) -> Program:

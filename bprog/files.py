@@ -23,11 +23,9 @@ leaves the old file as it was and no temporary behind.
 from __future__ import annotations
 
 import errno
-import hashlib
 import os
 from contextlib import contextmanager
 from collections.abc import Iterator
-import secrets
 import stat
 import zlib
 from dataclasses import dataclass, field, replace
@@ -37,6 +35,18 @@ from typing import BinaryIO, Iterable
 
 from .errors import FileError
 from .limits import DEFAULT_LIMITS, Limits, over
+
+try:  # CPython's own SHA-256: importing it costs nothing, where hashlib starts OpenSSL (a few ms at every start)
+    from _sha2 import sha256 as _builtin_sha256  # CPython 3.12 and later
+except ImportError:
+    try:
+        from _sha256 import sha256 as _builtin_sha256  # CPython 3.11
+    except ImportError:
+        _builtin_sha256 = None
+
+# Up to this many bytes the builtin hashes faster than hashlib starts; above, OpenSSL's (several times faster
+# per byte) wins. The digests are the same either way.
+SMALL_DIGEST = 256 * 1024
 
 PSEUDO_FILESYSTEMS = ("/proc", "/sys")  # their files claim to be regular but are the kernel's state
 BOM = b"\xef\xbb\xbf"
@@ -210,7 +220,7 @@ class FileRead:
 
     def __init__(self, path: str, limit: str, size: int) -> None:
         self.path, self.limit, self.size = path, limit, size
-        self._hash = hashlib.sha256()
+        self._hash = sha256()
         self.read = 0
         self.complete = False
         self.digest: str | None = None
@@ -313,7 +323,7 @@ def atomic_write(path: str | os.PathLike[str], content: str | bytes) -> None:
 
 def _create_temporary(target: Path) -> tuple[Path, int]:
     for _ in range(100):
-        temp = target.parent / f".{target.name}.{secrets.token_hex(4)}.tmp"
+        temp = target.parent / f".{target.name}.{os.urandom(4).hex()}.tmp"  # as secrets.token_hex(4)
         try:
             return temp, os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
         except FileExistsError:
@@ -375,11 +385,21 @@ def _umask() -> int:
     return mask
 
 
-def bytes_digest(data: bytes) -> str:
+def sha256(data: bytes | memoryview = b"", streamed: bool = True):
+    """A SHA-256 hash object of ``data``: hashlib's, or for a small input not to be ``streamed`` further
+    (``update``), the interpreter's own (which a one-shot command can use without starting OpenSSL)."""
+    if not streamed and len(data) <= SMALL_DIGEST and _builtin_sha256 is not None:
+        return _builtin_sha256(data)
+    import hashlib
+
+    return hashlib.sha256(data)
+
+
+def bytes_digest(data: bytes | memoryview) -> str:
     """The SHA-256 digest of ``data``, in hex (how the program cache names the files a spec read)."""
-    return hashlib.sha256(data).hexdigest()
+    return sha256(data, streamed=False).hexdigest()
 
 
 def text_digest(text: str) -> str:
     """A digest of a spec's text (as read: decoded, without a byte-order mark)."""
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+    return bytes_digest(text.encode("utf-8"))

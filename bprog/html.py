@@ -9,12 +9,15 @@ Every name and value is escaped, so a label such as ``<b>`` shows as written.
 from __future__ import annotations
 
 from typing import Any, Iterable, Mapping, Sequence
-from html import escape as _escape  # the standard library's (xml.sax.saxutils pulls in urllib, http, email)
 
 
 def escape(text: str) -> str:
     """``&``, ``<`` and ``>`` as entities (quotes are left: cells are element text, not attributes)."""
-    return _escape(text, quote=False)
+    # the standard library's (xml.sax.saxutils pulls in urllib, http, email), imported when a page is drawn:
+    # the html package loads its entity table (bprog ask prints text and needs only kept_rows from here)
+    from html import escape as standard_escape
+
+    return standard_escape(text, quote=False)
 
 BAR_PX = 160  # the width of a bar of probability 1
 ROWS_SHOWN = 40  # rows of an answer shown at most (the most probable), as the CLI's default --limit

@@ -22,6 +22,7 @@ from bprog.api import cacheable
 from bprog.cache import SUFFIX, ProgramCache, default_folder, prune
 from bprog.cache.codec import BadEntry, Codec, Uncacheable
 from bprog.cache.entry import Entry, pack, unpack
+from bprog.files import SMALL_DIGEST, bytes_digest, text_digest
 from bprog.forms import Table
 from bprog.variables import Variable
 
@@ -313,21 +314,59 @@ def run_python(code: str, folder: Path) -> str:
     return done.stdout
 
 
-ASK_AND_LIST = """
+# What a cached `bprog ask` on a program of tables never imports: libraries it does not use, bprog's layers above
+# reading (maps, REPL, executors, learning), the spec reader and what only reading needs, the other commands, the
+# form families it does not hold, sampling; and from the standard library, hashlib (OpenSSL's start), secrets,
+# difflib, traceback (only under --debug), html (its entity table) and the editable install's import hook.
+NOT_ON_THE_CACHED_ASK = (
+    "scipy", "networkx", "yaml", "multiprocessing", "hashlib", "_hashlib", "secrets", "difflib", "traceback", "html",
+    "bprog.maps", "bprog.repl", "bprog.scale.executors", "bprog.learn", "bprog.data",
+    "bprog.spec", "bprog.formkeys", "bprog.timeslice", "bprog.indexing",
+    "bprog.commands.check", "bprog.commands.compare", "bprog.commands.convert", "bprog.commands.draw",
+    "bprog.commands.learn", "bprog.commands.map", "bprog.commands.repl", "bprog.plot", "bprog.interop",
+    "bprog.forms.uniform", "bprog.forms.gaussian", "bprog.forms.deterministic", "bprog.forms.question",
+    "bprog.engine.ancestral",
+)
+
+ASK_AND_LIST = f"""
 import sys, bprog.cli
 status = bprog.cli.main(["ask", "specs/examples/sprinkler.yaml", "P(Rain | Wet=wet)"])
-heavy = sorted(m for m in sys.modules if m.split(".")[0] in ("scipy", "networkx", "yaml", "multiprocessing")
-               or m.startswith(("bprog.maps", "bprog.repl", "bprog.scale.executors", "bprog.learn.program")))
+heavy = sorted(m for m in sys.modules if m.startswith("__editable__") or any(
+    m == name or m.startswith(name + ".") for name in {NOT_ON_THE_CACHED_ASK!r}))
 print(status, heavy)
 """
 
 
 def test_a_plain_ask_on_a_cached_spec_imports_neither_scipy_nor_networkx(folder):
-    """Nor PyYAML, the maps, the REPL, the executors or the learners: the program comes from the cache."""
+    """Nor PyYAML, the maps, the REPL, the executors, the learners, the reader, the other commands...: the program
+    comes from the cache, and the answer is the program's."""
     run_python(ASK_AND_LIST, folder)  # builds the entry (the cycle check imports networkx then)
     out = run_python(ASK_AND_LIST, folder).splitlines()
     assert out[-1] == "0 []"
     assert out[0].split() == ["Rain", "P"] and out[1].split()[:2] == ["no", "0.292"]
+
+
+def test_the_classes_a_cache_entry_may_name_later_are_the_ones_it_imports():
+    """api.LATER_CLASSES (names in the cache key, imported when an entry names one) are exactly the classes
+    api._later_classes imports, and each is found under its name."""
+    from bprog import api
+
+    later = api._later_classes()
+    assert sorted(f"{c.__module__}.{c.__qualname__}" for c in later) == sorted(api.LATER_CLASSES)
+    classes = cacheable()
+    assert set(api.LATER_CLASSES) <= set(classes.names())
+    assert all(classes.get(f"{c.__module__}.{c.__qualname__}") is c for c in later)
+    assert classes.get("os.system") is None
+
+
+@pytest.mark.parametrize("size", [0, 3, SMALL_DIGEST, SMALL_DIGEST + 1])
+def test_a_digest_is_the_sha256_of_the_bytes_whichever_implementation(size):
+    import hashlib
+
+    data = bytes(range(256)) * (size // 256) + bytes(size % 256)
+    assert bytes_digest(data) == hashlib.sha256(data).hexdigest()
+    assert bytes_digest(memoryview(data)) == hashlib.sha256(data).hexdigest()
+    assert text_digest("é" * size) == hashlib.sha256(("é" * size).encode("utf-8")).hexdigest()
 
 
 def test_import_bprog_alone_imports_nothing_of_bprog_and_learn_is_the_function(folder):

@@ -27,7 +27,6 @@ holds at most :data:`MAX_BYTES` (a hit refreshes its entry's time).
 from __future__ import annotations
 
 import functools
-import hashlib
 import os
 import stat
 import sys
@@ -86,7 +85,7 @@ class ProgramCache:
     def key(self, path: Path, text: str, files: FilePolicy, context: str) -> str:
         parts = (f"format {FORMAT}", code_stamp(), context, repr(files.limits), str(path),
                  os.path.realpath(path), bytes_digest(text.encode("utf-8")))
-        return hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
+        return bytes_digest("\n".join(parts).encode("utf-8"))
 
     # -- reading -------------------------------------------------------------
     def _read(self, entry_path: Path, key: str, files: FilePolicy, codec: Codec, text: str) -> Program | None:
@@ -186,7 +185,7 @@ def code_stamp() -> str:
                 elif item.name.endswith(".py"):
                     info = item.stat()
                     stamp.append(f"{item.path} {info.st_size} {info.st_mtime_ns}")
-    return hashlib.sha256("\n".join(sorted(stamp)).encode("utf-8")).hexdigest()
+    return bytes_digest("\n".join(sorted(stamp)).encode("utf-8"))
 
 
 def prune(folder: Path, max_bytes: int, max_age: float, now: float | None = None) -> list[Path]:

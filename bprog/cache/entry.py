@@ -9,7 +9,6 @@ Reading checks all of it; anything amiss is :class:`~bprog.cache.codec.BadEntry`
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -17,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..files import bytes_digest
 from .codec import ARRAY_KINDS, BadEntry
 
 MAGIC = b"bprog-cache 1\n"
@@ -55,7 +55,7 @@ def pack(entry: Entry) -> bytes:
     body = json.dumps({"format": FORMAT, "key": entry.key, "files": [list(_fields(f)) for f in entry.files],
                        "arrays": layout, "program": entry.tree}, separators=(",", ":")).encode("utf-8")
     rest = len(body).to_bytes(_LENGTH, "little") + body + b"".join(chunks)
-    return MAGIC + hashlib.sha256(rest).hexdigest().encode("ascii") + rest
+    return MAGIC + bytes_digest(rest).encode("ascii") + rest
 
 
 def unpack(data: bytes, key: str) -> Entry:
@@ -64,7 +64,7 @@ def unpack(data: bytes, key: str) -> Entry:
     if not data.startswith(MAGIC) or len(data) < start + _LENGTH:
         raise BadEntry("not a cache entry, or cut short")
     view = memoryview(data)
-    if hashlib.sha256(view[start:]).hexdigest().encode("ascii") != data[len(MAGIC):start]:
+    if bytes_digest(view[start:]).encode("ascii") != data[len(MAGIC):start]:
         raise BadEntry("its digest does not match its content (cut short or changed)")
     length = int.from_bytes(data[start:start + _LENGTH], "little")
     body_end = start + _LENGTH + length
