@@ -13,10 +13,12 @@ limits of :mod:`bprog.limits` (see docs/security.md).
 from __future__ import annotations
 
 import argparse
+import functools
 import gc
+import os
 import sys
 from contextlib import contextmanager
-from typing import Iterator, Sequence
+from typing import Callable, Iterator, Mapping, Sequence
 
 from . import commands
 from .errors import BprogError, one_line
@@ -98,16 +100,49 @@ class _Version(argparse.Action):
 def build_parser(found: dict[str, commands.Command], chosen: str | None = None) -> argparse.ArgumentParser:
     """The parser of the commands ``found``; with ``chosen`` (the command about to run), only that one's
     arguments are added (any other keeps its name and help), so a command's options cost nothing to the others."""
-    parser = argparse.ArgumentParser(prog="bprog", description="Declarative Bayesian programming.")
+    formatter = help_formatter()
+    parser = argparse.ArgumentParser(prog="bprog", description="Declarative Bayesian programming.",
+                                     formatter_class=formatter)
     parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, command in found.items():
-        p = sub.add_parser(name, help=command.help, description=command.help)
+        p = sub.add_parser(name, help=command.help, description=command.help, formatter_class=formatter)
         if chosen is None or name == chosen:
-            command.configure(p)
-            add_file_options(p)
+            _add_arguments(p, command)
         p.set_defaults(_run=command.run)
     return parser
+
+
+def command_parser(command: commands.Command) -> argparse.ArgumentParser:
+    """The parser of one command's arguments, ``bprog NAME`` as its prog: what :func:`build_parser` gives that
+    command, without building the parser of every command above it."""
+    parser = argparse.ArgumentParser(prog=f"bprog {command.name}", description=command.help,
+                                     formatter_class=help_formatter())
+    _add_arguments(parser, command)
+    parser.set_defaults(_run=command.run, command=command.name)
+    return parser
+
+
+def _add_arguments(parser: argparse.ArgumentParser, command: commands.Command) -> None:
+    command.configure(parser)
+    add_file_options(parser)
+
+
+def help_formatter(environ: Mapping[str, str] | None = None) -> Callable[..., argparse.HelpFormatter]:
+    """argparse's help formatter with the width of the terminal found once: by itself argparse imports shutil
+    (and bz2, lzma with it) and asks it for the terminal's size at each argument added. The width is
+    shutil.get_terminal_size's: ``$COLUMNS``, else standard output's terminal, else 80; less 2, as argparse."""
+    env = os.environ if environ is None else environ
+    try:
+        columns = int(env.get("COLUMNS", ""))
+    except ValueError:
+        columns = 0
+    if columns <= 0:
+        try:
+            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns
+        except (AttributeError, ValueError, OSError):
+            columns = 0
+    return functools.partial(argparse.HelpFormatter, width=(columns or 80) - 2)
 
 
 def chosen_command(argv: Sequence[str]) -> str | None:
@@ -138,9 +173,11 @@ def fewer_collections(threshold: int = START_THRESHOLD) -> Iterator[None]:
 def _main(argv: list[str]) -> int:
     chosen = chosen_command(argv)
     # A command given: only its module is imported, and the parser knows only it (``bprog --help``, a wrong or
-    # missing command: every command, for the list of choices).
-    parser = build_parser(discover() if chosen is None else discover([chosen]), chosen)
-    args = parser.parse_args(argv)
+    # missing command: every command, for the list of choices); given first, its own parser alone.
+    if chosen is not None and argv[0] == chosen:
+        args = command_parser(command(chosen)).parse_args(argv[1:])
+    else:
+        args = build_parser(discover() if chosen is None else discover([chosen]), chosen).parse_args(argv)
     try:
         args.files = file_policy(args)
         return int(args._run(args) or 0)

@@ -37,6 +37,8 @@ class Dependency:
 
 @dataclass(frozen=True)
 class Entry:
+    """One entry: its key, the files its build read, the program's tree and its arrays."""
+
     key: str
     files: tuple[Dependency, ...]
     tree: Any

@@ -13,6 +13,8 @@ from typing import Callable
 
 @dataclass(frozen=True)
 class Command:
+    """A command: its name and help, how it adds its arguments to a parser, and what runs it."""
+
     name: str
     help: str
     configure: Callable[[argparse.ArgumentParser], None]

@@ -68,6 +68,8 @@ class ExpressionError(ValueError):
 
 @dataclass(frozen=True)
 class Expression:
+    """A checked expression: its text, its parsed tree and the names it reads; called on an environment."""
+
     text: str
     tree: ast.Expression
     names: frozenset[str]

@@ -1,0 +1,58 @@
+"""How `bprog` starts a command (issue 14): the command given first gets its own parser, the same as the full
+one gives it; argparse's formatter is told the width once; the collector runs less while a command runs."""
+
+from __future__ import annotations
+
+import gc
+
+import pytest
+
+from bprog.cli import COMMAND_NAMES, build_parser, command, command_parser, discover, fewer_collections, help_formatter
+
+
+def help_text(parser, argv: list[str], capsys) -> str:
+    with pytest.raises(SystemExit) as exit_:
+        parser.parse_args(argv)
+    assert exit_.value.code == 0
+    return capsys.readouterr().out
+
+
+@pytest.mark.parametrize("name", COMMAND_NAMES)
+def test_a_command_given_first_has_the_help_the_full_parser_gives_it(name, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "100")
+    alone = help_text(command_parser(command(name)), ["--help"], capsys)
+    full = help_text(build_parser(discover(), name), [name, "--help"], capsys)
+    assert alone == full and alone.startswith(f"usage: bprog {name} ")
+
+
+def test_the_command_parser_parses_as_the_full_one(capsys):
+    argv = ["specs/examples/sprinkler.yaml", "P(Rain | Wet=wet)", "--limit", "3", "--max", "spec_bytes=1M"]
+    alone = vars(command_parser(command("ask")).parse_args(argv))
+    full = vars(build_parser(discover(["ask"]), "ask").parse_args(["ask", *argv]))
+    assert full.pop("version") is None  # the top-level --version's, which no command reads
+    assert alone == full and alone["limit"] == 3 and alone["command"] == "ask"
+    with pytest.raises(SystemExit):
+        command_parser(command("ask")).parse_args(["x.yaml"])
+    assert "bprog ask: error: the following arguments are required: question" in capsys.readouterr().err
+
+
+def test_the_help_width_is_columns_less_two():
+    assert help_formatter({"COLUMNS": "60"})(prog="bprog")._width == 58
+    assert help_formatter({"COLUMNS": "200"})(prog="bprog")._width == 198
+
+
+def test_fewer_collections_raises_the_first_threshold_and_restores_it():
+    before = gc.get_threshold()
+    try:
+        gc.set_threshold(700, 10, 10)
+        with fewer_collections(50_000):
+            assert gc.get_threshold() == (50_000, 10, 10)
+        assert gc.get_threshold() == (700, 10, 10)
+        gc.set_threshold(0, 10, 10)  # the collector off: it stays off
+        with fewer_collections(50_000):
+            assert gc.get_threshold()[0] == 0
+        with pytest.raises(KeyError), fewer_collections(50_000):
+            raise KeyError("restored on the way out too")
+        assert gc.get_threshold() == (0, 10, 10)
+    finally:
+        gc.set_threshold(*before)
