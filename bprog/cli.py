@@ -109,7 +109,7 @@ def build_parser(found: dict[str, commands.Command], chosen: str | None = None) 
         p = sub.add_parser(name, help=command.help, description=command.help, formatter_class=formatter)
         if chosen is None or name == chosen:
             _add_arguments(p, command)
-        p.set_defaults(_run=command.run)
+        p.set_defaults(_run=command.run, _done_at_return=command.done_at_return)
     return parser
 
 
@@ -119,7 +119,7 @@ def command_parser(command: commands.Command) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=f"bprog {command.name}", description=command.help,
                                      formatter_class=help_formatter())
     _add_arguments(parser, command)
-    parser.set_defaults(_run=command.run, command=command.name)
+    parser.set_defaults(_run=command.run, _done_at_return=command.done_at_return, command=command.name)
     return parser
 
 
@@ -152,6 +152,28 @@ def chosen_command(argv: Sequence[str]) -> str | None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``bprog ARGV`` (default: the process's arguments); the exit status."""
+    return _run(argv)[0]
+
+
+def script() -> None:
+    """The ``bprog`` console script: :func:`main`, then the exit. A command that ran to its end and leaves
+    nothing to finish (its ``Command.done_at_return`` says so: a plain ``bprog ask``, no workers, no files
+    being written) exits at once with standard output and error flushed, without the interpreter's teardown,
+    which frees every module and object one by one (about 15 ms of a cached ask) and does nothing it needs."""
+    status, done = _run(None)
+    if done:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except (OSError, ValueError):
+            sys.exit(status)  # an output that cannot be flushed: the usual exit reports it
+        os._exit(status)
+    sys.exit(status)
+
+
+def _run(argv: Sequence[str] | None) -> tuple[int, bool]:
+    """The exit status, and whether the command is done at return (see :func:`script`)."""
     with fewer_collections():
         return _main(sys.argv[1:] if argv is None else list(argv))
 
@@ -170,7 +192,7 @@ def fewer_collections(threshold: int = START_THRESHOLD) -> Iterator[None]:
         gc.set_threshold(*before)
 
 
-def _main(argv: list[str]) -> int:
+def _main(argv: list[str]) -> tuple[int, bool]:
     chosen = chosen_command(argv)
     # A command given: only its module is imported, and the parser knows only it (``bprog --help``, a wrong or
     # missing command: every command, for the list of choices); given first, its own parser alone.
@@ -180,17 +202,18 @@ def _main(argv: list[str]) -> int:
         args = build_parser(discover() if chosen is None else discover([chosen]), chosen).parse_args(argv)
     try:
         args.files = file_policy(args)
-        return int(args._run(args) or 0)
+        status = int(args._run(args) or 0)
+        return status, args._done_at_return(args)
     except BprogError as exc:
         print(f"bprog: {exc}", file=sys.stderr)
-        return 2
+        return 2, False
     except KeyboardInterrupt:
         print("bprog: interrupted", file=sys.stderr)
-        return 130
+        return 130, False
     except BrokenPipeError:
-        return 0
+        return 0, False
     except Exception as exc:  # noqa: BLE001 - the last resort: a bug, said in one line
-        return report_bug(exc, args.debug)
+        return report_bug(exc, args.debug), False
 
 
 def report_bug(exc: BaseException, debug: bool) -> int:
@@ -215,4 +238,4 @@ def _version() -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    script()

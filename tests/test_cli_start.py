@@ -56,3 +56,37 @@ def test_fewer_collections_raises_the_first_threshold_and_restores_it():
         assert gc.get_threshold() == (0, 10, 10)
     finally:
         gc.set_threshold(*before)
+
+
+def test_only_a_plain_ask_is_done_at_return():
+    ask = command("ask")
+    assert ask.done_at_return(command_parser(ask).parse_args(["s.yaml", "P(A)"])) is True
+    batch = command_parser(ask).parse_args(["s.yaml", "P(A)", "--batch", "e.csv", "--out", "a.csv"])
+    assert ask.done_at_return(batch) is False
+    assert not any(command(name).done_at_return(None) for name in COMMAND_NAMES if name != "ask")  # the default
+
+
+def test_the_console_script_prints_the_whole_answer_and_its_status(tmp_path):
+    """The console script leaves a plain ask without the interpreter's teardown: what it printed is all there
+    (to a file too, whose buffer is flushed first), and an error still exits with status 2."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from conftest import ROOT
+
+    script = Path(sys.executable).with_name("bprog")
+    env = {**os.environ, "BPROG_CACHE_DIR": str(tmp_path / "cache")}
+    argv = [str(script), "ask", "specs/examples/sprinkler.yaml", "P(Rain | Wet=wet)", "--limit", "0"]
+    for _ in range(2):  # built, then from the cache
+        out = tmp_path / "out.txt"
+        with out.open("w") as handle:
+            done = subprocess.run(argv, stdout=handle, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT,
+                                  timeout=120)
+        assert done.returncode == 0, done.stderr
+        lines = out.read_text().splitlines()
+        assert lines[0].split() == ["Rain", "P"] and [line.split()[:2] for line in lines[1:]] == [
+            ["no", "0.292"], ["yes", "0.708"]]
+    bad = subprocess.run(argv[:3] + ["P(Nope)"], capture_output=True, text=True, env=env, cwd=ROOT, timeout=120)
+    assert bad.returncode == 2 and bad.stdout == "" and "unknown variable 'Nope'" in bad.stderr

@@ -120,4 +120,9 @@ def best_of(program, text: str):
     return question.best(**evidence)
 
 
-COMMAND = Command("ask", "answer a question P(Search | Known)", configure, run)
+def done_at_return(args: argparse.Namespace) -> bool:
+    """A plain ask (no --batch: no workers, no answers file) has printed its answer and holds nothing open."""
+    return args.batch is None
+
+
+COMMAND = Command("ask", "answer a question P(Search | Known)", configure, run, done_at_return)
