@@ -27,15 +27,16 @@ from .program import Program
 from .question import Question
 from .assembly import Assembly
 from .variables import Variable
-from .yamlsrc import LMap, load_yaml
 
-# Names of the layers above the reading floor, imported on first use (a spec taken from the program cache, as
-# `bprog ask` on a cached spec does, never needs learning, the maps or CSV data): package -> its names here.
+# Names of the layers above the reading floor and of the YAML reader, imported on first use (a spec taken from
+# the program cache, as `bprog ask` on a cached spec does, never needs learning, the maps, CSV data or YAML):
+# package -> its names here.
 LAZY = {
     "learn": ("Comparison", "Lag", "Learning", "NotLearnedError", "Score", "compare", "lagged", "learn", "learning",
               "score"),
     "maps": ("BayesFilter", "BayesianMap", "abstract", "superpose"),
     "data": ("Data", "as_data", "iter_csv", "read_csv"),
+    "yamlsrc": ("LMap", "load_yaml"),
 }
 _LAZY_HOME = {name: package for package, names in LAZY.items() for name in names}
 

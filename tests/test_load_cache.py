@@ -315,15 +315,16 @@ def run_python(code: str, folder: Path) -> str:
 
 
 # What a cached `bprog ask` on a program of tables never imports: libraries it does not use, bprog's layers above
-# reading (maps, REPL, executors, learning), the spec reader and what only reading needs, the other commands, the
-# form families it does not hold, sampling; and from the standard library, hashlib (OpenSSL's start), secrets,
-# difflib, traceback (only under --debug), html (its entity table), shutil (argparse's terminal size, with bz2 and
-# lzma) and the editable install's import hook.
+# reading (maps, REPL, executors, learning), the spec reader and what only reading needs (the YAML nodes, a form's
+# parameter readers, the expression language), the other commands, the form families it does not hold, sampling;
+# and from the standard library, hashlib (OpenSSL's start), secrets, difflib, traceback (only under --debug), html
+# (its entity table), shutil (argparse's terminal size, with bz2 and lzma) and the editable install's import hook.
 NOT_ON_THE_CACHED_ASK = (
     "scipy", "networkx", "yaml", "multiprocessing", "hashlib", "_hashlib", "secrets", "difflib", "traceback", "html",
     "shutil", "bz2", "lzma",
     "bprog.maps", "bprog.repl", "bprog.scale.executors", "bprog.learn", "bprog.data",
-    "bprog.spec", "bprog.formkeys", "bprog.timeslice", "bprog.indexing",
+    "bprog.spec", "bprog.formkeys", "bprog.timeslice", "bprog.indexing", "bprog.yamlsrc", "bprog.forms.params",
+    "bprog.forms.exprparams", "bprog.forms.expr",
     "bprog.commands.check", "bprog.commands.compare", "bprog.commands.convert", "bprog.commands.draw",
     "bprog.commands.learn", "bprog.commands.map", "bprog.commands.repl", "bprog.plot", "bprog.interop",
     "bprog.forms.uniform", "bprog.forms.gaussian", "bprog.forms.deterministic", "bprog.forms.question",

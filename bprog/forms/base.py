@@ -15,7 +15,6 @@ from ..errors import LimitError, SpecError
 from ..files import FilePolicy
 from ..limits import TABLE_ENTRIES, Limits
 from ..variables import Variable
-from ..yamlsrc import line_of
 
 
 @dataclass(frozen=True)
@@ -114,6 +113,8 @@ class BuildContext:
     def error(self, message: str, container: Any = None, key: Any = None) -> SpecError:
         line = self.line
         if container is not None:
+            from ..yamlsrc import line_of  # the YAML nodes' lines: an error while reading (never on a cached load)
+
             found = line_of(container, key) if key is not None else getattr(container, "line", None)
             line = found if found is not None else line
         return SpecError(message, self.source, line)

@@ -17,8 +17,9 @@ import numpy as np
 
 from ..variables import Variable
 from .base import BuildContext, Form, Scope
-from .exprparams import cell_suffix, evaluate_parameter, written
-from .params import mapping_items, read_conditional, read_number
+
+# The readers of a table's parameters (.params, and .exprparams with the expression language) are imported by
+# the functions that read a spec: a table taken from the program cache needs neither.
 
 TOLERANCE = 1e-6
 
@@ -54,6 +55,8 @@ def nested_spec(array: np.ndarray, right: tuple[Variable, ...]) -> Any:
 
 
 def build_table(scope: Scope, params: Any, ctx: BuildContext) -> Table:
+    from .params import read_conditional
+
     if isinstance(params, dict) and list(map(str, params)) == ["p"] and not isinstance(params["p"], list):
         return _from_expressions(scope, params, ctx)
     left = scope.left
@@ -84,6 +87,8 @@ def _read_left_table(value: Any, left: list[Variable], ctx: BuildContext, contai
             key,
         )
     if len(left) == 1:
+        from .params import read_number
+
         numbers = [read_number(v, ctx, "table", value, i) for i, v in enumerate(value)]
         for i, p in enumerate(numbers):
             if p < 0:
@@ -94,6 +99,9 @@ def _read_left_table(value: Any, left: list[Variable], ctx: BuildContext, contai
 
 def _from_expressions(scope: Scope, params: dict, ctx: BuildContext) -> Table:
     """``{p: EXPR}`` for a Left of two values, or ``{p: {VALUE: EXPR, ...}}``; checked at every cell."""
+    from .exprparams import cell_suffix, evaluate_parameter, written
+    from .params import mapping_items
+
     what, value = f"table of {scope.text()}", params["p"]
     if len(scope.left) != 1:
         raise ctx.error(f"{what}: p: needs one Left variable, {scope.text()} has {len(scope.left)}; "
@@ -128,6 +136,8 @@ def _from_expressions(scope: Scope, params: dict, ctx: BuildContext) -> Table:
 def _check_range(probs: np.ndarray, high: float, what: str, scope: Scope, ctx: BuildContext, params: dict) -> None:
     """Every probability in [0, high] (high 1 for one p; unbounded before a sum is checked), else name the first
     cell and Left value out of it."""
+    from .exprparams import cell_suffix
+
     flat = probs.reshape(math.prod(v.card for v in scope.right), -1)
     bad = np.argwhere((flat < 0) | (flat > high))
     if bad.size:
