@@ -25,7 +25,7 @@ from .errors import BprogError, one_line
 from .files import FilePolicy
 from .limits import DEFAULT_LIMITS, NAMES
 
-__all__ = ["add_file_options", "file_policy", "main"]
+__all__ = ["add_file_options", "file_policy", "main", "script"]
 
 START_THRESHOLD = 100_000  # objects allocated (net) between two young collections while a command runs
 BUG_STATUS = 70  # EX_SOFTWARE: an internal error, not the user's
