@@ -14,20 +14,16 @@ from __future__ import annotations
 
 import argparse
 import functools
-import gc
 import os
 import sys
-from contextlib import contextmanager
-from typing import Callable, Iterator, Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 from . import commands
 from .errors import BprogError, one_line
 from .files import FilePolicy
 from .limits import DEFAULT_LIMITS, NAMES
 
-__all__ = ["add_file_options", "file_policy", "main", "script"]
-
-START_THRESHOLD = 100_000  # objects allocated (net) between two young collections while a command runs
+__all__ = ["add_file_options", "file_policy", "main", "run_command"]
 BUG_STATUS = 70  # EX_SOFTWARE: an internal error, not the user's
 BUG_REPORT = "this is a bug in bprog; please report it with the command that caused it"
 
@@ -153,46 +149,12 @@ def chosen_command(argv: Sequence[str]) -> str | None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``bprog ARGV`` (default: the process's arguments); the exit status."""
-    return _run(argv)[0]
+    return run_command(sys.argv[1:] if argv is None else list(argv))[0]
 
 
-def script() -> None:
-    """The ``bprog`` console script: :func:`main`, then the exit. A command that ran to its end and leaves
-    nothing to finish (its ``Command.done_at_return`` says so: a plain ``bprog ask``, no workers, no files
-    being written) exits at once with standard output and error flushed, without the interpreter's teardown,
-    which frees every module and object one by one (about 15 ms of a cached ask) and does nothing it needs."""
-    status, done = _run(None)
-    if done:
-        try:
-            sys.stdout.flush()
-            sys.stderr.flush()
-        except (OSError, ValueError):
-            sys.exit(status)  # an output that cannot be flushed: the usual exit reports it
-        os._exit(status)
-    sys.exit(status)
-
-
-def _run(argv: Sequence[str] | None) -> tuple[int, bool]:
-    """The exit status, and whether the command is done at return (see :func:`script`)."""
-    with fewer_collections():
-        return _main(sys.argv[1:] if argv is None else list(argv))
-
-
-@contextmanager
-def fewer_collections(threshold: int = START_THRESHOLD) -> Iterator[None]:
-    """The cyclic garbage collector's first threshold raised while a command runs (restored after): a command's
-    imports and start allocate many objects and few cycles, and the default (700) runs the collector dozens of
-    times for nothing (about 5 ms of a cached ``bprog ask``). A cycle is still collected, only later."""
-    before = gc.get_threshold()
-    if before[0]:  # 0: the collector is off, and stays so
-        gc.set_threshold(max(threshold, before[0]), *before[1:])
-    try:
-        yield
-    finally:
-        gc.set_threshold(*before)
-
-
-def _main(argv: list[str]) -> tuple[int, bool]:
+def run_command(argv: list[str]) -> tuple[int, bool]:
+    """Run ``bprog ARGV``: the exit status, and whether the command is done at return (it leaves nothing to
+    finish: the console script, :func:`bprog.console.script`, may then exit without the interpreter's teardown)."""
     chosen = chosen_command(argv)
     # A command given: only its module is imported, and the parser knows only it (``bprog --help``, a wrong or
     # missing command: every command, for the list of choices); given first, its own parser alone.
@@ -238,4 +200,4 @@ def _version() -> str:
 
 
 if __name__ == "__main__":
-    script()
+    sys.exit(main())

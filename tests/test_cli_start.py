@@ -1,5 +1,6 @@
 """How `bprog` starts a command (issue 14): the command given first gets its own parser, the same as the full
-one gives it; argparse's formatter is told the width once; the collector runs less while a command runs."""
+one gives it; argparse's formatter is told the width once; the console script runs the collector less and
+leaves a plain ask without the teardown."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import gc
 
 import pytest
 
-from bprog.cli import COMMAND_NAMES, build_parser, command, command_parser, discover, fewer_collections, help_formatter
+from bprog.cli import COMMAND_NAMES, build_parser, command, command_parser, discover, help_formatter
+from bprog.console import raise_collection_threshold
 
 
 def help_text(parser, argv: list[str], capsys) -> str:
@@ -41,18 +43,16 @@ def test_the_help_width_is_columns_less_two():
     assert help_formatter({"COLUMNS": "200"})(prog="bprog")._width == 198
 
 
-def test_fewer_collections_raises_the_first_threshold_and_restores_it():
+def test_the_collection_threshold_is_raised_never_lowered_and_an_off_collector_stays_off():
     before = gc.get_threshold()
     try:
         gc.set_threshold(700, 10, 10)
-        with fewer_collections(50_000):
-            assert gc.get_threshold() == (50_000, 10, 10)
-        assert gc.get_threshold() == (700, 10, 10)
+        raise_collection_threshold(50_000)
+        assert gc.get_threshold() == (50_000, 10, 10)
+        raise_collection_threshold(1_000)
+        assert gc.get_threshold() == (50_000, 10, 10)
         gc.set_threshold(0, 10, 10)  # the collector off: it stays off
-        with fewer_collections(50_000):
-            assert gc.get_threshold()[0] == 0
-        with pytest.raises(KeyError), fewer_collections(50_000):
-            raise KeyError("restored on the way out too")
+        raise_collection_threshold(50_000)
         assert gc.get_threshold() == (0, 10, 10)
     finally:
         gc.set_threshold(*before)

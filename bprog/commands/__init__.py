@@ -17,7 +17,7 @@ class Command:
 
     ``done_at_return`` says, for the arguments it ran with, whether the command leaves nothing to finish when
     ``run`` returns (no worker processes, clusters, temporary folders or files still open): the console
-    script then exits without the interpreter's teardown (:func:`bprog.cli.script`). By default, never.
+    script then exits without the interpreter's teardown (:func:`bprog.console.script`). By default, never.
     """
 
     name: str

@@ -35,8 +35,8 @@ LIBRARY_LOADER = "bprog.interop.libraries"
 # Top first. A module belongs to the first floor with a prefix it starts with (a package name covers its modules).
 FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("package", ("bprog",)),  # the public names, resolved lazily from the composition root
-    ("front ends: command line, REPL, scale-out, tools", ("bprog.cli", "bprog.commands", "bprog.repl", "bprog.scale",
-                                                           "bprog.tools")),
+    ("front ends: command line, REPL, scale-out, tools", ("bprog.console", "bprog.cli", "bprog.commands", "bprog.repl",
+                                                           "bprog.scale", "bprog.tools")),
     ("composition root", ("bprog.api",)),
     ("network files and other libraries", ("bprog.interop",)),
     ("operators and learning", ("bprog.maps", "bprog.learn")),
