@@ -115,9 +115,13 @@ def measure_cli(folder: Path, runs: int) -> tuple[list[list[str]], str]:
         pairs.append((took[id(bprog_argv)], took[id(agrum_argv)]))
     ours = statistics.median(p[0] for p in pairs)
     theirs = statistics.median(p[1] for p in pairs)
-    ratio = statistics.median(p[0] / p[1] for p in pairs)
-    print(f"cli: bprog ask {ours:.3f} s, pyAgrum script {theirs:.3f} s, ratio {ratio:.2f}", file=sys.stderr)
-    rows = [[cell(f"`bprog ask {name}.yaml \"{question}\"` (cache warm)"), f"{ours:.3f}", f"{theirs:.3f}", f"{ratio:.2f}x"]]
+    ratios = [p[0] / p[1] for p in pairs]
+    ratio = statistics.median(ratios)
+    low, _, high = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else (ratio, ratio, ratio)
+    print(f"cli: bprog ask {ours:.3f} s, pyAgrum script {theirs:.3f} s, ratio {ratio:.2f} (quartiles {low:.2f}-"
+          f"{high:.2f})", file=sys.stderr)
+    rows = [[cell(f"`bprog ask {name}.yaml \"{question}\"` (cache warm)"), f"{ours:.3f}", f"{theirs:.3f}", f"{ratio:.2f}x",
+             f"{low:.2f}-{high:.2f}"]]
     return rows, question
 
 
@@ -162,9 +166,10 @@ def main(argv: list[str] | None = None) -> int:
             new["cli"] = "\n".join([
                 header(command.strip()), "",
                 f"Wall time of a fresh process, {args.runs} pairs run alternately (which goes first alternates), "
-                "bytecode caching on; seconds, medians, and the median of the pairs' ratios. The pyAgrum "
+                "bytecode caching on; seconds, medians, and the median of the pairs' ratios with their quartiles "
+                "(how much the machine's load moves them). The pyAgrum "
                 "script loads the .bif, builds a LazyPropagation, sets the evidence and prints the posterior.", "",
-                table(["command", "bprog, s", "pyAgrum script, s", "bprog / pyAgrum"], rows), ""])
+                table(["command", "bprog, s", "pyAgrum script, s", "bprog / pyAgrum", "ratio quartiles"], rows), ""])
     text = merge(RESULTS.read_text() if RESULTS.exists() else "", TITLE, new, ["load", "cli"])
     if args.no_write:
         print(text)
