@@ -15,28 +15,28 @@ import os
 from pathlib import Path
 from typing import Any, Iterable
 
+from .cache.codec import Classes
 from .distribution import ConditionalTable, Distribution
 from .errors import (BprogError, DataError, EvidenceError, FileError, ImpossibleEvidence, LimitError, QuestionError,
                      SpecError)
 from .files import FilePolicy, atomic_write
-from .forms import Deterministic, Form, FormRegistry, Gaussian, Scope, Table, Uniform, basic_registry
+from .forms import Form, FormRegistry, Scope, Table, basic_registry
 from .limits import DEFAULT_LIMITS, Limits
 from .loading import load_any as _load_any
 from .program import Program
 from .question import Question
-from .spec import Assembly
-from .spec import load as _load
-from .spec import read_spec as _read_spec
+from .assembly import Assembly
 from .variables import Variable
-from .yamlsrc import LMap, load_yaml
 
-# Names of the layers above the reading floor, imported on first use (a spec taken from the program cache, as
-# `bprog ask` on a cached spec does, never needs learning, the maps or CSV data): package -> its names here.
+# Names of the layers above the reading floor and of the YAML reader, imported on first use (a spec taken from
+# the program cache, as `bprog ask` on a cached spec does, never needs learning, the maps, CSV data or YAML):
+# package -> its names here.
 LAZY = {
     "learn": ("Comparison", "Lag", "Learning", "NotLearnedError", "Score", "compare", "lagged", "learn", "learning",
               "score"),
     "maps": ("BayesFilter", "BayesianMap", "abstract", "superpose"),
     "data": ("Data", "as_data", "iter_csv", "read_csv"),
+    "yamlsrc": ("LMap", "load_yaml"),
 }
 _LAZY_HOME = {name: package for package, names in LAZY.items() for name in names}
 
@@ -97,15 +97,32 @@ def _compose(reader: Any) -> Program:
     return read_compose(reader)
 
 
-def cacheable() -> tuple[type, ...]:
-    """What a cached program may hold (bprog.cache): the forms a spec's own terms build, and the values in them."""
+# The classes of the other form families, learned terms and sub-questions a cached program may hold, by name:
+# imported only when an entry names one (a cached program of tables, as `bprog ask` on a network reads, imports
+# neither learning nor the other families).
+LATER_CLASSES = tuple(f"bprog.{name}" for name in (
+    "forms.deterministic.Deterministic", "forms.gaussian.Gaussian", "forms.uniform.Uniform",
+    "forms.question.Reference", "forms.question.SubQuestion", "forms.question.SubQuestionCases",
+    "learn.config.LearnConfig", "learn.forms.LearnedGaussian", "learn.forms.LearnedTable", "learn.forms.Provenance",
+    "learn.forms.Unlearned", "learn.lagged.Lag"))
+
+
+def _later_classes() -> tuple[type, ...]:
+    from .forms.deterministic import Deterministic
+    from .forms.gaussian import Gaussian
     from .forms.question import Reference, SubQuestion, SubQuestionCases
+    from .forms.uniform import Uniform
     from .learn.config import LearnConfig
     from .learn.forms import LearnedGaussian, LearnedTable, Provenance, Unlearned
     from .learn.lagged import Lag
 
-    return (Scope, Table, Uniform, Gaussian, Deterministic, LearnedTable, LearnedGaussian, Unlearned, Provenance,
-            LearnConfig, Lag, SubQuestion, SubQuestionCases, Reference)
+    return (Deterministic, Gaussian, Uniform, Reference, SubQuestion, SubQuestionCases, LearnConfig, LearnedGaussian,
+            LearnedTable, Provenance, Unlearned, Lag)
+
+
+def cacheable() -> Classes:
+    """What a cached program may hold (bprog.cache): the forms a spec's own terms build, and the values in them."""
+    return Classes((Scope, Table), LATER_CLASSES, _later_classes)
 
 
 def _network(path: Path, *, files: FilePolicy, referrer: Any = None) -> Program:
@@ -129,13 +146,17 @@ def load(path: str | Path, *, allow_paths: Iterable[str | os.PathLike[str]] = ()
          memory: int | str | None = None, cache: bool = True) -> Program:
     """Load a spec file into a :class:`Program` (see :func:`bprog.spec.load` for the options; ``cache`` False
     builds it even if the program cache holds it, see :mod:`bprog.cache`)."""
-    return _load(path, ASSEMBLY, allow_paths=allow_paths, limits=limits, memory=memory, cache=cache)
+    from .spec import load as load_spec  # the reader, when the first spec is loaded (not for a cached bprog ask)
+
+    return load_spec(path, ASSEMBLY, allow_paths=allow_paths, limits=limits, memory=memory, cache=cache)
 
 
 def read_spec(text: str, source: str = "<string>", directory: Path | None = None, *,
               allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> Program:
     """Build a program from spec text (see :func:`bprog.spec.read_spec`)."""
-    return _read_spec(text, source, directory, ASSEMBLY, allow_paths=allow_paths, limits=limits)
+    from .spec import read_spec as read_spec_text
+
+    return read_spec_text(text, source, directory, ASSEMBLY, allow_paths=allow_paths, limits=limits)
 
 
 def load_any(path: str | Path, files: FilePolicy | None = None, referrer: tuple[str, int | None] | None = None,

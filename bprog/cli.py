@@ -13,29 +13,51 @@ limits of :mod:`bprog.limits` (see docs/security.md).
 from __future__ import annotations
 
 import argparse
+import functools
+import os
 import sys
-import traceback
-from typing import Sequence
+from typing import Callable, Mapping, Sequence
 
 from . import commands
-from .commands import ask, check, compare, convert, draw, learn, repl
-from .commands import map as map_
 from .errors import BprogError, one_line
 from .files import FilePolicy
 from .limits import DEFAULT_LIMITS, NAMES
 
-__all__ = ["add_file_options", "file_policy", "main"]
-
+__all__ = ["add_file_options", "file_policy", "main", "run_command"]
 BUG_STATUS = 70  # EX_SOFTWARE: an internal error, not the user's
 BUG_REPORT = "this is a bug in bprog; please report it with the command that caused it"
 
 
-COMMAND_MODULES = (ask, check, compare, convert, draw, learn, map_, repl)  # adding a command is adding it here
+COMMAND_NAMES = ("ask", "check", "compare", "convert", "draw", "learn", "map", "repl")  # and a branch in command()
 
 
-def discover() -> dict[str, commands.Command]:
-    """Every command, by name (the modules of :mod:`bprog.commands`, listed in COMMAND_MODULES)."""
-    return {module.COMMAND.name: module.COMMAND for module in sorted(COMMAND_MODULES, key=lambda m: m.COMMAND.name)}
+def command(name: str) -> commands.Command:
+    """The command ``name``, its module imported now: a command imports no other command's module (``check``'s
+    imports the composition root, ``draw``'s the plotting, ``repl``'s the REPL)."""
+    if name == "ask":
+        from .commands import ask as module
+    elif name == "check":
+        from .commands import check as module
+    elif name == "compare":
+        from .commands import compare as module
+    elif name == "convert":
+        from .commands import convert as module
+    elif name == "draw":
+        from .commands import draw as module
+    elif name == "learn":
+        from .commands import learn as module
+    elif name == "map":
+        from .commands import map as module
+    elif name == "repl":
+        from .commands import repl as module
+    else:
+        raise KeyError(name)
+    return module.COMMAND
+
+
+def discover(names: Sequence[str] = COMMAND_NAMES) -> dict[str, commands.Command]:
+    """The commands ``names`` (default: every one), by name, in alphabetical order."""
+    return {name: command(name) for name in sorted(names)}
 
 
 def add_file_options(parser: argparse.ArgumentParser, debug: bool = True) -> None:
@@ -72,49 +94,95 @@ class _Version(argparse.Action):
 
 
 def build_parser(found: dict[str, commands.Command], chosen: str | None = None) -> argparse.ArgumentParser:
-    """The parser of every command; with ``chosen`` (the command about to run), only that one's arguments are
-    added (the others keep their name and help), so a command's options cost nothing to the others."""
-    parser = argparse.ArgumentParser(prog="bprog", description="Declarative Bayesian programming.")
+    """The parser of the commands ``found``; with ``chosen`` (the command about to run), only that one's
+    arguments are added (any other keeps its name and help), so a command's options cost nothing to the others."""
+    formatter = help_formatter()
+    parser = argparse.ArgumentParser(prog="bprog", description="Declarative Bayesian programming.",
+                                     formatter_class=formatter)
     parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, command in found.items():
-        p = sub.add_parser(name, help=command.help, description=command.help)
+        p = sub.add_parser(name, help=command.help, description=command.help, formatter_class=formatter)
         if chosen is None or name == chosen:
-            command.configure(p)
-            add_file_options(p)
-        p.set_defaults(_run=command.run)
+            _add_arguments(p, command)
+        p.set_defaults(_run=command.run, _done_at_return=command.done_at_return)
     return parser
 
 
-def chosen_command(argv: Sequence[str], found: dict[str, commands.Command]) -> str | None:
+def command_parser(command: commands.Command) -> argparse.ArgumentParser:
+    """The parser of one command's arguments, ``bprog NAME`` as its prog: what :func:`build_parser` gives that
+    command, without building the parser of every command above it."""
+    parser = argparse.ArgumentParser(prog=f"bprog {command.name}", description=command.help,
+                                     formatter_class=help_formatter())
+    _add_arguments(parser, command)
+    parser.set_defaults(_run=command.run, _done_at_return=command.done_at_return, command=command.name)
+    return parser
+
+
+def _add_arguments(parser: argparse.ArgumentParser, command: commands.Command) -> None:
+    command.configure(parser)
+    add_file_options(parser)
+
+
+def help_formatter(environ: Mapping[str, str] | None = None) -> Callable[..., argparse.HelpFormatter]:
+    """argparse's help formatter with the width of the terminal found once: by itself argparse imports shutil
+    (and bz2, lzma with it) and asks it for the terminal's size at each argument added. The width is
+    shutil.get_terminal_size's: ``$COLUMNS``, else standard output's terminal, else 80; less 2, as argparse."""
+    env = os.environ if environ is None else environ
+    try:
+        columns = int(env.get("COLUMNS", ""))
+    except ValueError:
+        columns = 0
+    if columns <= 0:
+        try:
+            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns
+        except (AttributeError, ValueError, OSError):
+            columns = 0
+    return functools.partial(argparse.HelpFormatter, width=(columns or 80) - 2)
+
+
+def chosen_command(argv: Sequence[str]) -> str | None:
     """The command ``argv`` runs (its first word that is not an option), if it names one."""
     first = next((word for word in argv if not word.startswith("-")), None)
-    return first if first in found else None
+    return first if first in COMMAND_NAMES else None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
-    found = discover()
-    parser = build_parser(found, chosen_command(argv, found))
-    args = parser.parse_args(argv)
+    """Run ``bprog ARGV`` (default: the process's arguments); the exit status."""
+    return run_command(sys.argv[1:] if argv is None else list(argv))[0]
+
+
+def run_command(argv: list[str]) -> tuple[int, bool]:
+    """Run ``bprog ARGV``: the exit status, and whether the command is done at return (it leaves nothing to
+    finish: the console script, :func:`bprog.console.script`, may then exit without the interpreter's teardown)."""
+    chosen = chosen_command(argv)
+    # A command given: only its module is imported, and the parser knows only it (``bprog --help``, a wrong or
+    # missing command: every command, for the list of choices); given first, its own parser alone.
+    if chosen is not None and argv[0] == chosen:
+        args = command_parser(command(chosen)).parse_args(argv[1:])
+    else:
+        args = build_parser(discover() if chosen is None else discover([chosen]), chosen).parse_args(argv)
     try:
         args.files = file_policy(args)
-        return int(args._run(args) or 0)
+        status = int(args._run(args) or 0)
+        return status, args._done_at_return(args)
     except BprogError as exc:
         print(f"bprog: {exc}", file=sys.stderr)
-        return 2
+        return 2, False
     except KeyboardInterrupt:
         print("bprog: interrupted", file=sys.stderr)
-        return 130
+        return 130, False
     except BrokenPipeError:
-        return 0
+        return 0, False
     except Exception as exc:  # noqa: BLE001 - the last resort: a bug, said in one line
-        return report_bug(exc, args.debug)
+        return report_bug(exc, args.debug), False
 
 
 def report_bug(exc: BaseException, debug: bool) -> int:
     """One line for an internal error (the traceback first under ``--debug``); the exit status."""
     if debug:
+        import traceback
+
         traceback.print_exception(exc, file=sys.stderr)
     detail = one_line(f"{type(exc).__name__}: {exc}", 200)
     hint = "" if debug else " (--debug shows the traceback)"
