@@ -47,7 +47,7 @@ ADVICE = ("ask for the most probable values instead (best / --best), fewer or sm
           "an approximate method (method= / --method), or a larger memory budget (memory= / --memory)")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity (and no __eq__ to build at import)
 class _Compiled:
     """One plan of a question, bound to the program's tables (built when first needed)."""
 

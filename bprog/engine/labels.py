@@ -28,7 +28,7 @@ TAG_SHIFT = 56  # a column's tag sits above every address (user-space addresses 
 MAX_COLUMNS = 1 << (63 - TAG_SHIFT)  # tags that fit a signed 64-bit key
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity (and no __eq__ to build at import)
 class LabelRows:
     multiplier: np.uint64  # the hash: slot = (key * multiplier mod 2**64) >> shift, no two keys in one slot
     shift: np.uint64

@@ -38,7 +38,7 @@ except ImportError:  # another numpy layout: the public function, the same resul
     _einsum = np.einsum
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity (and no __eq__ to build at import)
 class RowGather:
     """A slice table read for one row: ``table[index[p] for p in positions]``, or a group in one take."""
 
@@ -66,7 +66,7 @@ def _picker(positions: tuple[int, ...]) -> Callable[[Sequence[int]], Any]:
     return itemgetter(*positions) if positions else (lambda items: ())
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # never compared: no __eq__ to build at import
 class Contraction:
     """One ``einsum`` over slots (no row axis), its result put in slot ``output``."""
 
@@ -75,7 +75,7 @@ class Contraction:
     output: int
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity (and no __eq__ to build at import)
 class RowProgram:
     """A bound answer plan for one row of evidence indices: ``program(index)`` gives its final table.
 

@@ -29,7 +29,7 @@ JOINT_FROM = 1 << 21  # row-by-row tabulating work (additions) above which the j
 # planning it costs about what planning the question did, so it must be worth more than that
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity (and no __eq__ to build at import)
 class AnswerTable:
     """Normalised answers for every Known configuration, rows in row-major order of the Known domains."""
 
