@@ -79,6 +79,7 @@ class Question:
         self.search: tuple[Variable, ...] = tuple(program.variable(n) for n in search)
         self.known: tuple[Variable, ...] = tuple(program.variable(n) for n in known)
         self._names = tuple(v.name for v in self.known)
+        self._name_set = frozenset(self._names)
         self._lookups = tuple(v._index.get for v in self.known)  # value -> index, None if it needs converting
         for v in self.known:
             v.prepare_indices()
@@ -572,6 +573,8 @@ class Question:
         return out
 
     def _check_names(self, given: Mapping[str, Any]) -> None:
+        if given.keys() == self._name_set:  # the common case, in one comparison
+            return
         expected = {v.name for v in self.known}
         missing = sorted(expected - set(given))
         extra = sorted(set(given) - expected)

@@ -33,14 +33,13 @@ def addresses(columns: Sequence[Any]) -> np.ndarray | None:
     a column is something else (or on an interpreter whose ``id`` is not an address)."""
     if not _ADDRESSES:
         return None
-    views = []
-    for column in columns:
-        if type(column) is not np.ndarray or column.dtype.kind != "O" or column.ndim != 1:
+    rows = len(columns[0]) if columns else 1
+    out = np.empty((len(columns), rows), dtype=np.intp)
+    for j, column in enumerate(columns):
+        if type(column) is not np.ndarray or column.dtype.kind != "O" or column.shape != (rows,):
             return None
-        views.append(np.asarray(_Addresses(column if column.flags.c_contiguous else np.ascontiguousarray(column))))
-    if len({len(v) for v in views}) > 1:
-        return None
-    return np.concatenate(views).reshape(len(views), -1) if views else np.zeros((0, 1), dtype=np.intp)
+        out[j] = np.asarray(_Addresses(column if column.flags.c_contiguous else np.ascontiguousarray(column)))
+    return out
 
 
 def _is_number(value: object) -> bool:

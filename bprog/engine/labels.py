@@ -24,6 +24,7 @@ import numpy as np
 
 from ..variables import Variable, addresses
 
+_add = np.add.reduce
 TAG_SHIFT = 56  # a column's tag sits above every address (user-space addresses are below 2**56)
 MAX_COLUMNS = 1 << (63 - TAG_SHIFT)  # tags that fit a signed 64-bit key
 
@@ -68,13 +69,13 @@ class LabelRows:
             return None
         if found.shape[0] != len(self.tags):
             raise ValueError(f"{found.shape[0]} columns for {len(self.tags)} Known variables")
-        if found.size and int(found.max()) >> TAG_SHIFT:  # no room for the tag: never seen on a 64-bit system
-            return None
+        # A tag cannot meet an address's bits: user-space addresses are below 2**56 on every 64-bit system
+        # (47 bits on x86-64, 56 with five-level paging, 52 on arm64); the labels' own are checked in of().
         tagged = (found + self.tags).view(np.uint64)
         slot = ((tagged * self.multiplier) >> self.shift).view(np.int64)
         if np.count_nonzero(self.keys.take(slot) != tagged):
             return None
-        return self.terms.take(slot).sum(0)
+        return _add(self.terms.take(slot), 0)
 
 
 EMPTY = np.uint64(2**64 - 1)  # an empty slot's key: no tagged address is this (they are below 2**63)
