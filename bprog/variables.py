@@ -168,10 +168,10 @@ class Variable:
     def _label_ids(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The addresses of the domain's own label objects, sorted; the same with one more entry, for an
         address above them all (the first one again, which cannot match it); the labels' indices in that order."""
-        ids = np.array([id(v) for v in self.values], dtype=np.intp)
-        order = np.argsort(ids, kind="stable").astype(np.intp)
-        order = np.append(order, order[0])
-        return ids[order[:-1]], ids[order], order
+        pairs = sorted((id(v), i) for i, v in enumerate(self.values))  # in Python: a few labels, no numpy calls
+        pairs.append(pairs[0])
+        return (np.array([a for a, _ in pairs[:-1]], dtype=np.intp), np.array([a for a, _ in pairs], dtype=np.intp),
+                np.array([i for _, i in pairs], dtype=np.intp))
 
     def _label_indices(self, arr: np.ndarray) -> np.ndarray:
         """Labels to indices without a Python loop: an object column by identity first, then by value."""
