@@ -14,7 +14,7 @@ import numpy as np
 from .distribution import ConditionalTable, Distribution
 from .engine.ancestral import ancestral_sample
 from .engine.budget import parse_memory
-from .engine.structure import TermShape, shapes_of
+from .engine.structure import Decomposition, TermShape, shapes_of
 from .engine.tables import TermTables
 from .errors import QuestionError
 from .files import atomic_write
@@ -114,6 +114,11 @@ class Program:
     def term_shapes(self) -> tuple[TermShape, ...]:
         """The decomposition's structure, as planning sees it (names only)."""
         return shapes_of(self.terms)
+
+    @cached_property
+    def structure(self) -> Decomposition:
+        """The decomposition's structure indexed once for planning its questions (names only)."""
+        return Decomposition(self.term_shapes)
 
     def question(self, search: Sequence[str], known: Sequence[str] = (), tabulate: bool | None = None,
                  log_space: bool = False, memory: int | str | None = None) -> Question:

@@ -118,7 +118,8 @@ class Question:
             cards = {n: v.card for n, v in self.program.variables.items()}
             search = [] if mode == "evidence" else [v.name for v in self.search]
             found = plan(self.program.term_shapes, cards, search, [v.name for v in self.known], soft,
-                         "sum" if mode == "evidence" else mode, positive=self._positive)
+                         "sum" if mode == "evidence" else mode, positive=self._positive,
+                         structure=self.program.structure)
             self._plans[key] = found
         return found
 

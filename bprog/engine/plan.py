@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Literal, Mapping, Sequence
 
-from .structure import TermShape, detached, prune_barren
+from .structure import Decomposition, TermShape, detached, prune_barren
 
 Mode = Literal["answer", "max", "sum"]
 MODES: tuple[str, ...] = ("answer", "max", "sum")
@@ -102,51 +102,118 @@ class Plan:
 
 
 class _Graph:
-    """The interaction graph of the live factors, with greedy min-fill elimination."""
+    """The interaction graph of the live factors, with greedy min-fill elimination.
+
+    Variables get integer ids and their neighbours a bit mask. Each vertex keeps its degree, the
+    number of edges among its neighbours and the size of its clique (the product of the
+    cardinalities), updated edge by edge as vertices are eliminated: its fill-in is then
+    ``degree * (degree - 1) / 2 - edges`` without looking at its neighbours again, and only the
+    vertices whose numbers changed are put back in the heap. The order is that of recomputing
+    every key after every elimination (``tests/test_engine_ordering.py`` checks it against that).
+    """
 
     def __init__(self, scopes: Sequence[Sequence[str]], card: Mapping[str, int]) -> None:
-        self.nb: dict[str, set[str]] = {}
+        ids: dict[str, int] = {}
         for scope in scopes:
             for v in scope:
-                self.nb.setdefault(v, set()).update(u for u in scope if u != v)
-        self.log_card = {v: math.log(card[v]) for v in self.nb}
+                ids.setdefault(v, len(ids))
+        self.ids = ids
+        self.names = list(ids)
+        self.card = [card[v] for v in self.names]
+        mask = [0] * len(ids)
+        for scope in scopes:
+            bits = 0
+            for v in scope:
+                bits |= 1 << ids[v]
+            for v in scope:
+                mask[ids[v]] |= bits
+        for i in range(len(mask)):
+            mask[i] &= ~(1 << i)
+        self.mask = mask
+        self.degree = [m.bit_count() for m in mask]
+        self.edges = [sum((m & mask[a]).bit_count() for a in _bits(m)) // 2 for m in mask]  # among the neighbours
+        self.clique = [math.prod([self.card[a] for a in _bits(m)], start=self.card[i]) for i, m in enumerate(mask)]
 
-    def _key(self, v: str, rank: Mapping[str, int]) -> tuple[int, float, int]:
-        nb = self.nb[v]
-        fill = 0
-        if len(nb) > 1:  # pairs of neighbours not yet linked: per neighbour, the others it lacks (set ops, in C)
-            graph = self.nb
-            fill = (sum(len(nb - graph[a]) for a in nb) - len(nb)) // 2
-        log_card = self.log_card
-        weight = log_card[v] + sum(log_card[u] for u in nb)
-        return fill, round(weight, 9), rank[v]
+    def _key(self, v: int, rank: int, version: int) -> tuple[int, int, int, int, int]:
+        d = self.degree[v]
+        return d * (d - 1) // 2 - self.edges[v], self.clique[v], rank, version, v
+
+    def _remove(self, v: int) -> list[int]:
+        """Take ``v`` out of the graph; its neighbours."""
+        mask, edges, degree, clique, card = self.mask, self.edges, self.degree, self.clique, self.card
+        near_mask, keep = mask[v], ~(1 << v)
+        near = _bits(near_mask)
+        for u in near:
+            mask[u] &= keep
+            edges[u] -= (mask[u] & near_mask).bit_count()  # the edges from v to u's other neighbours
+            degree[u] -= 1
+            clique[u] //= card[v]
+        mask[v] = 0
+        return near
+
+    def _link(self, a: int, b: int) -> int:
+        """Add the edge a-b; the vertices (besides a and b) whose neighbours it links."""
+        mask, edges = self.mask, self.edges
+        common = mask[a] & mask[b]
+        shared = common.bit_count()
+        edges[a] += shared
+        edges[b] += shared
+        for w in _bits(common):
+            edges[w] += 1
+        mask[a] |= 1 << b
+        mask[b] |= 1 << a
+        self.degree[a] += 1
+        self.degree[b] += 1
+        self.clique[a] *= self.card[b]
+        self.clique[b] *= self.card[a]
+        return common
 
     def order(self, eliminate: Sequence[str]) -> list[str]:
-        """Eliminate ``eliminate`` greedily (fewest fill-in edges, then smallest clique); the graph is updated."""
-        todo = [v for v in eliminate if v in self.nb]
-        rank = {v: i for i, v in enumerate(sorted(todo))}
+        """Eliminate ``eliminate`` greedily (fewest fill-in edges, then smallest clique, then name); the graph
+        is updated."""
+        ids, mask = self.ids, self.mask
+        todo = sorted({ids[v] for v in eliminate if v in ids}, key=self.names.__getitem__)
+        rank = {v: i for i, v in enumerate(todo)}
         stamp = dict.fromkeys(todo, 0)
-        heap = [(self._key(v, rank), 0, v) for v in todo]
+        pending = 0  # not yet eliminated
+        for v in todo:
+            pending |= 1 << v
+        heap = [self._key(v, rank[v], 0) for v in todo]
         heapq.heapify(heap)
-        order: list[str] = []
+        order: list[int] = []
         while heap:
-            key, version, v = heapq.heappop(heap)
-            if v not in stamp or version != stamp[v]:
+            *_, version, v = heapq.heappop(heap)
+            if stamp.get(v) != version:
                 continue
             order.append(v)
             del stamp[v]
-            nb = self.nb.pop(v)
-            for u in nb:
-                self.nb[u].discard(v)
-                self.nb[u].update(nb - {u})
-            touched = set(nb)
-            for u in nb:
-                touched.update(self.nb[u])
-            for u in touched:
-                if u in stamp:
-                    stamp[u] += 1
-                    heapq.heappush(heap, (self._key(u, rank), stamp[u], u))
-        return order
+            pending &= ~(1 << v)
+            near = self._remove(v)
+            changed = 0
+            for i, a in enumerate(near):  # v's neighbours become a clique
+                changed |= 1 << a
+                for b in near[i + 1:]:
+                    if not mask[a] >> b & 1:
+                        changed |= self._link(a, b)
+            changed &= pending
+            while changed:
+                low = changed & -changed
+                changed ^= low
+                u = low.bit_length() - 1
+                stamp[u] += 1
+                heapq.heappush(heap, self._key(u, rank[u], stamp[u]))
+        names = self.names
+        return [names[v] for v in order]
+
+
+def _bits(mask: int) -> list[int]:
+    """The positions of the set bits of ``mask``, lowest first."""
+    out = []
+    while mask:
+        low = mask & -mask
+        out.append(low.bit_length() - 1)
+        mask ^= low
+    return out
 
 
 def _sources(terms: Sequence[TermShape], kept: Sequence[int], known: set[str],
@@ -189,18 +256,24 @@ def _step(inputs: tuple[int, ...], union: tuple[str, ...], eliminate: str | None
 
 
 def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[str], known: Sequence[str] = (),
-         soft: Sequence[str] = (), mode: Mode = "answer", positive: Callable[[int], bool] | None = None) -> Plan:
+         soft: Sequence[str] = (), mode: Mode = "answer", positive: Callable[[int], bool] | None = None,
+         structure: Decomposition | None = None) -> Plan:
     """Plan P(search | known [, soft evidence on ``soft``]) from the terms' structure and the cardinalities.
 
     ``positive(i)`` says whether term ``i``'s table has no zero: the one question the planner asks of the
     numbers. In ``answer`` mode a part of the program that the evidence cuts off from the searched
     variables only scales the answer, so it is dropped when all its terms are positive (it can then never
-    make the evidence impossible, which keeping it would report).
+    make the evidence impossible, which keeping it would report). ``structure`` is ``terms`` indexed
+    (:class:`Decomposition`, kept by the program for all its questions): pruning then walks only the kept terms.
     """
     search, known, soft = tuple(search), tuple(known), tuple(soft)
     search_set, known_set = set(search), set(known)
     free = tuple(n for n in cards if n not in search_set and n not in known_set)
-    kept, pruned = prune_barren(terms, set(free) - set(soft))
+    free_set = set(free) - set(soft)
+    if structure is not None:
+        kept, pruned = structure.prune(free_set, search + known + soft)
+    else:
+        kept, pruned = prune_barren(terms, free_set)
     if mode == "answer" and positive is not None:
         drop = {ti for part in detached(terms, kept, known_set, search_set, set(soft))
                 if all(positive(ti) for ti in part) for ti in part}

@@ -15,7 +15,7 @@ P(X | Y Z) = P(X | Z).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,56 @@ def prune_barren(terms: Sequence[TermShape], free: set[str]) -> tuple[list[int],
                 pending.append(owner[name])
     kept = sorted(alive)
     return kept, sorted(set(range(len(terms))) - alive)
+
+
+class Decomposition:
+    """A decomposition's structure indexed once, for the many questions asked of one program.
+
+    Each Left variable's term and each term's parents (the terms of its Right variables) make barren
+    pruning a walk up from the question's variables, over the terms it keeps only, instead of a pass
+    over the whole decomposition. A decomposition that is not a DAG of terms with one term per Left
+    variable (which the spec reader guarantees, a program built by hand may not) is pruned by
+    :func:`prune_barren`, the same answer either way.
+    """
+
+    def __init__(self, terms: Sequence[TermShape]) -> None:
+        self.terms = tuple(terms)
+        owner: dict[str, int] = {}
+        simple = True
+        for i, term in enumerate(self.terms):
+            for name in term.left:
+                simple = simple and name not in owner
+                owner[name] = i
+        self._owner = owner
+        self._parents = {i: {owner[n] for n in term.right if n in owner} for i, term in enumerate(self.terms)}
+        self._simple = simple and _acyclic(self._parents)
+
+    def prune(self, free: set[str], asked: Iterable[str]) -> tuple[list[int], list[int]]:
+        """:func:`prune_barren` of the terms for ``free``; ``asked`` are the other variables (searched, known,
+        soft evidence): the kept terms are theirs and those above them."""
+        if not self._simple:
+            return prune_barren(self.terms, free)
+        owner = self._owner
+        kept = _reach(self._parents, [owner[n] for n in asked if n in owner and n not in free])
+        return sorted(kept), [i for i in range(len(self.terms)) if i not in kept]
+
+
+def _acyclic(parents: Mapping[int, set[int]]) -> bool:
+    """Whether the terms' parent links (term ``i``: ``parents[i]``, i in 0..n-1) have no cycle (Kahn's algorithm)."""
+    children: list[list[int]] = [[] for _ in parents]
+    waiting = [len(parents[i]) for i in range(len(parents))]
+    for i, ps in parents.items():
+        for p in ps:
+            children[p].append(i)
+    ready = [i for i, w in enumerate(waiting) if w == 0]
+    seen = 0
+    while ready:
+        seen += 1
+        for c in children[ready.pop()]:
+            waiting[c] -= 1
+            if waiting[c] == 0:
+                ready.append(c)
+    return seen == len(parents)
 
 
 def detached(terms: Sequence[TermShape], kept: Sequence[int], known: set[str], search: set[str],
@@ -121,8 +171,9 @@ def _neighbours(terms: Sequence[TermShape], keep: set[str], removed: set[str]) -
     return links
 
 
-def _reach(links: dict[str, set[str]], start: Iterable[str]) -> set[str]:
-    seen = set(start) & set(links)
+def _reach(links: Mapping[Any, set[Any]], start: Iterable[Any]) -> set[Any]:
+    """``start`` (those among ``links``' keys) and everything ``links`` leads to from there."""
+    seen = {s for s in start if s in links}
     todo = list(seen)
     while todo:
         for other in links[todo.pop()]:
