@@ -83,3 +83,36 @@ def test_batch_of_far_goals_is_proper():
     np.testing.assert_allclose(out.sum(axis=1), 1.0)
     assert np.isfinite(out).all()
     assert list(out.argmax(axis=1)[:5]) == [2] * 5 and list(out.argmax(axis=1)[-5:]) == [0] * 5
+
+
+def _chain(first: np.ndarray, links: int, rare: float) -> "bprog.Program":
+    """A0 -> A1 -> ... -> A{links}: P(A0) = ``first``, each link keeps its value with 1 - ``rare``."""
+    from bprog.forms import Scope, Table
+    from bprog.program import Program
+    from bprog.variables import Variable
+
+    variables = {f"A{i}": Variable(f"A{i}", (0, 1)) for i in range(links + 1)}
+    terms = [Table(Scope((variables["A0"],)), first)]
+    for i in range(1, links + 1):
+        terms.append(Table(Scope((variables[f"A{i}"],), (variables[f"A{i - 1}"],)),
+                           np.array([[1 - rare, rare], [rare, 1 - rare]])))
+    return Program("chain", variables, tuple(terms))
+
+
+def test_linear_space_is_chosen_by_the_sum_of_the_smallest_entries():
+    from bprog.engine.oracle import enumerate_log_answer
+
+    # smallest logs: log(1e-60) = -138.2 once, log(0.2) = -1.61 six times: sum -147.8, above the floor of -600
+    # (7 tables times the smallest, -967, is not: the bound before counted the rarest entry in every table)
+    program = _chain(np.array([1 - 1e-60, 1e-60]), 6, 0.2)
+    q = program.question(["A0"], ["A6"], tabulate=False)
+    assert q.linear
+    got = q(A6=1)
+    expected = np.exp(enumerate_log_answer(program, ["A0"], {"A6": 1}))
+    np.testing.assert_allclose(got.probs, expected, rtol=1e-12)
+    assert got.probs[1] > 0  # about 1e-60 * 0.32 / 0.37: far from underflow in linear space
+    # five tables whose rarest entry is e**-130: a product of them (e**-650) could come near the floor
+    rare = _chain(np.array([0.5, 0.5]), 5, float(np.exp(-130)))
+    assert not rare.question(["A0"], ["A5"], tabulate=False).linear
+    np.testing.assert_allclose(rare.question(["A0"], ["A5"], tabulate=False)(A5=1).log_probs,
+                               enumerate_log_answer(rare, ["A0"], {"A5": 1}), rtol=1e-12)

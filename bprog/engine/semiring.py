@@ -140,12 +140,13 @@ LINEAR = LinearSemiring()
 def linear_is_safe(smallest: Sequence[float], plan: Plan) -> bool:
     """True when no product or sum of products of the plan's tables can underflow in linear space.
 
-    ``smallest`` holds, per kept table, its smallest finite log-probability ``m``: every entry
-    is 0 or at least ``e**m``, so a product of ``k`` factors, and any sum of such products,
-    is 0 or at least ``e**(k*min m)``; with ``k*min m > LOG_FLOOR`` that is far above the
-    smallest double. Soft evidence, and steps over more variables than einsum has letters,
-    stay in log space.
+    ``smallest`` holds, per kept table, its smallest finite log-probability ``m_i`` (at most 0):
+    every entry is 0 or at least ``e**m_i``. A plan multiplies each kept table in once (a
+    group's members, a constant folded into a slice, each step's inputs: every table is in one
+    factor only), so an entry of any product it builds, and any sum of such entries, is 0 or at
+    least ``e**(sum m_i)``; with ``sum m_i >= LOG_FLOOR`` that is far above the smallest double.
+    Soft evidence, and steps over more variables than einsum has letters, stay in log space.
     """
     if plan.soft or any(len(s.union) > MAX_LETTERS for s in plan.steps):
         return False
-    return min(smallest, default=0.0) * max(len(smallest), 1) >= LOG_FLOOR
+    return sum(smallest) >= LOG_FLOOR
