@@ -107,13 +107,13 @@ def decompositions(draw):
 @given(decompositions())
 def test_pruning_walk_equals_the_worklist(case):
     terms, free, asked = case
-    assert Decomposition(terms).prune(free, asked) == tuple(map(list, prune_barren(terms, free)))
+    assert Decomposition(terms).prune(asked) == tuple(map(list, prune_barren(terms, free)))
 
 
 def test_pruning_keeps_the_ancestors_of_the_question_only():
     # A -> B -> C, A -> D: asking P(B) keeps P(A) and P(B | A); P(C | B) and P(D | A) are barren
     terms = [TermShape(("A",)), TermShape(("B",), ("A",)), TermShape(("C",), ("B",)), TermShape(("D",), ("A",))]
-    assert Decomposition(terms).prune({"A", "C", "D"}, ["B"]) == ([0, 1], [2, 3])
+    assert Decomposition(terms).prune(["B"]) == ([0, 1], [2, 3])
 
 
 @st.composite

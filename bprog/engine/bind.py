@@ -13,9 +13,14 @@ from typing import Mapping
 
 import numpy as np
 
-from .plan import Plan
+from .plan import Plan, Step
 from .semiring import Semiring
-from .steps import BoundStep, bind_step, execute_step
+from .steps import MAX_LETTERS, BoundStep, bind_step, execute_step
+
+try:  # einsum's C entry point: np.einsum without its Python wrapper, as bprog.engine.rows uses it
+    from numpy._core.multiarray import c_einsum as _einsum
+except ImportError:  # another numpy layout: the public function, the same result
+    _einsum = np.einsum
 
 
 @dataclass(frozen=True)
@@ -73,15 +78,34 @@ def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring) -> Bo
         gathers.append(Gather(fid, np.ascontiguousarray(table), src.known, src.grouped, np.arange(len(src.known))))
     records: dict[int, np.ndarray] = {}
     steps: list[BoundStep] = []
+    factor_vars = plan.factor_vars
     with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
         for step in plan.steps:
-            bound = bind_step(step, plan.factor_vars)
-            if all(fid in constants for fid in step.inputs):
-                execute_step(bound, constants, records, semiring)
+            if not all(fid in constants for fid in step.inputs):
+                steps.append(bind_step(step, factor_vars))
+            elif _einsum_folds(step, semiring):
+                constants[step.output] = _einsum(*_operands(step, factor_vars, constants))
             else:
-                steps.append(bound)
+                execute_step(bind_step(step, factor_vars), constants, records, semiring)
         steps = _absorb_constants(steps, gathers, constants, plan, semiring)
     return Bound(plan, semiring, tuple(gathers), tuple(soft), constants, tuple(steps), records)
+
+
+def _einsum_folds(step: Step, semiring: Semiring) -> bool:
+    """Whether a constant step is one einsum: linear space, summed or kept, nothing recorded."""
+    return (not semiring.log and bool(step.inputs) and not step.record and step.reduce != "max"
+            and len(step.union) <= MAX_LETTERS)
+
+
+def _operands(step: Step, factor_vars: Mapping[int, tuple[str, ...]], constants: dict[int, np.ndarray]) -> list:
+    """The step's inputs (taken out of ``constants``) as einsum operands with axis numbers, then its output's:
+    the step's contraction (:meth:`LinearSemiring.contract`) without building its subscripts."""
+    axis = {v: i for i, v in enumerate(step.union)}
+    operands: list = []
+    for fid in step.inputs:
+        operands += [constants.pop(fid), [Ellipsis] + [axis[v] for v in factor_vars[fid]]]
+    operands.append([Ellipsis] + [axis[v] for v in factor_vars[step.output]])
+    return operands
 
 
 def _absorb_constants(steps: list[BoundStep], gathers: list[Gather], constants: dict[int, np.ndarray],

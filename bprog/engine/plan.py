@@ -131,8 +131,12 @@ class _Graph:
             mask[i] &= ~(1 << i)
         self.mask = mask
         self.degree = [m.bit_count() for m in mask]
-        self.edges = [sum((m & mask[a]).bit_count() for a in _bits(m)) // 2 for m in mask]  # among the neighbours
-        self.clique = [math.prod([self.card[a] for a in _bits(m)], start=self.card[i]) for i, m in enumerate(mask)]
+        self.edges = []  # among each vertex's neighbours
+        self.clique = []
+        for i, m in enumerate(mask):
+            near = _bits(m)
+            self.edges.append(sum([(m & mask[a]).bit_count() for a in near]) // 2)
+            self.clique.append(math.prod([self.card[a] for a in near], start=self.card[i]))
 
     def _key(self, v: int, rank: int, version: int) -> tuple[int, int, int, int, int]:
         d = self.degree[v]
@@ -189,11 +193,14 @@ class _Graph:
             del stamp[v]
             pending &= ~(1 << v)
             near = self._remove(v)
-            changed = 0
-            for i, a in enumerate(near):  # v's neighbours become a clique
-                changed |= 1 << a
-                for b in near[i + 1:]:
-                    if not mask[a] >> b & 1:
+            near_mask = 0
+            for a in near:
+                near_mask |= 1 << a
+            changed = near_mask
+            for a in near:  # v's neighbours become a clique: each missing pair a < b linked once
+                missing = near_mask & ~mask[a] & -(2 << a)
+                if missing:
+                    for b in _bits(missing):
                         changed |= self._link(a, b)
             changed &= pending
             while changed:
@@ -246,13 +253,15 @@ def _step(inputs: tuple[int, ...], union: tuple[str, ...], eliminate: str | None
           factor_vars: Mapping[int, tuple[str, ...]], cards: Mapping[str, int], record: bool) -> Step:
     perms, shapes = [], []
     position = {v: i for i, v in enumerate(union)}
+    sizes = [cards[v] for v in union]
     for fid in inputs:
-        vars_ = factor_vars[fid]
-        perms.append(tuple(sorted(range(len(vars_)), key=lambda i: position[vars_[i]])))
-        present = set(vars_)
-        shapes.append(tuple(cards[v] if v in present else 1 for v in union))
-    size = math.prod(cards[v] for v in union)
-    return Step(inputs, union, tuple(perms), tuple(shapes), eliminate, reduce, output, size, record)
+        places = [position[v] for v in factor_vars[fid]]
+        perms.append(tuple(sorted(range(len(places)), key=places.__getitem__)))
+        shape = [1] * len(union)
+        for p in places:
+            shape[p] = sizes[p]
+        shapes.append(tuple(shape))
+    return Step(inputs, union, tuple(perms), tuple(shapes), eliminate, reduce, output, math.prod(sizes), record)
 
 
 def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[str], known: Sequence[str] = (),
@@ -269,11 +278,10 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
     search, known, soft = tuple(search), tuple(known), tuple(soft)
     search_set, known_set = set(search), set(known)
     free = tuple(n for n in cards if n not in search_set and n not in known_set)
-    free_set = set(free) - set(soft)
     if structure is not None:
-        kept, pruned = structure.prune(free_set, search + known + soft)
+        kept, pruned = structure.prune(search + known + soft)
     else:
-        kept, pruned = prune_barren(terms, free_set)
+        kept, pruned = prune_barren(terms, set(free) - set(soft))
     if mode == "answer" and positive is not None:
         drop = {ti for part in detached(terms, kept, known_set, search_set, set(soft))
                 if all(positive(ti) for ti in part) for ti in part}

@@ -86,13 +86,14 @@ class Decomposition:
         self._parents = {i: {owner[n] for n in term.right if n in owner} for i, term in enumerate(self.terms)}
         self._simple = simple and _acyclic(self._parents)
 
-    def prune(self, free: set[str], asked: Iterable[str]) -> tuple[list[int], list[int]]:
-        """:func:`prune_barren` of the terms for ``free``; ``asked`` are the other variables (searched, known,
-        soft evidence): the kept terms are theirs and those above them."""
+    def prune(self, asked: Iterable[str]) -> tuple[list[int], list[int]]:
+        """Kept and pruned terms for a question on ``asked`` (searched, known, soft evidence; every other
+        variable free): the terms of ``asked`` and those above them, as :func:`prune_barren` keeps."""
+        asked = set(asked)
         if not self._simple:
-            return prune_barren(self.terms, free)
+            return prune_barren(self.terms, {n for t in self.terms for n in t.names} - asked)
         owner = self._owner
-        kept = _reach(self._parents, [owner[n] for n in asked if n in owner and n not in free])
+        kept = _reach(self._parents, [owner[n] for n in asked if n in owner])
         return sorted(kept), [i for i in range(len(self.terms)) if i not in kept]
 
 
