@@ -138,7 +138,10 @@ class Question:
             linear = (mode == "answer" and not self._log_space
                       and linear_is_safe([terms.smallest(i) for i in planned.kept], planned))
             semiring = LINEAR if linear else LOG
-            found = _Compiled(planned, bind(planned, {i: terms.encoded(i, semiring) for i in planned.kept}, semiring))
+            folds = None if linear or self._log_space else {i: (terms.encoded(i, LINEAR), terms.smallest(i))
+                                                            for i in planned.kept}
+            found = _Compiled(planned, bind(planned, {i: terms.encoded(i, semiring) for i in planned.kept}, semiring,
+                                            folds))
             self._bound[key] = found
         return found
 

@@ -14,7 +14,7 @@ from typing import Mapping
 import numpy as np
 
 from .plan import Plan, Step
-from .semiring import Semiring
+from .semiring import LOG_FLOOR, Semiring
 from .steps import MAX_LETTERS, BoundStep, bind_step, execute_step
 
 try:  # einsum's C entry point: np.einsum without its Python wrapper, as bprog.engine.rows uses it
@@ -61,14 +61,26 @@ class Bound:
     records: Mapping[int, np.ndarray]  # recorded tables of folded steps, by output id
 
 
-def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring) -> Bound:
-    """Operands for ``plan`` from the tables of its kept terms (by term index), in ``semiring``'s numbers."""
+def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring,
+         linear_tables: Mapping[int, tuple[np.ndarray, float]] | None = None) -> Bound:
+    """Operands for ``plan`` from the tables of its kept terms (by term index), in ``semiring``'s numbers.
+
+    ``linear_tables`` (log space): per kept term, its table in probabilities and its smallest finite log.
+    A constant step whose entries cannot underflow (the sum of its tables' smallest logs is above
+    :data:`LOG_FLOOR`, the bound of :func:`~bprog.engine.semiring.linear_is_safe` for that step alone) is
+    then one einsum in linear space; its result is taken to logs when a log step needs it.
+    """
     constants: dict[int, np.ndarray] = {}
+    lowest: dict[int, float] = {}  # constants held in probabilities: their entries are 0 or >= e**lowest
     gathers: list[Gather] = []
     soft: list[tuple[int, str]] = []
     for fid, src in plan.sources.items():
         if src.soft is not None:
             soft.append((fid, src.soft))
+            continue
+        if not src.known and linear_tables is not None:
+            table, lowest[fid] = linear_tables[src.terms[0]]
+            constants[fid] = np.transpose(table, src.perms[0])[None, ...]
             continue
         arrays = [np.transpose(tables[ti], perm) for ti, perm in zip(src.terms, src.perms)]
         if not src.known:
@@ -79,22 +91,39 @@ def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring) -> Bo
     records: dict[int, np.ndarray] = {}
     steps: list[BoundStep] = []
     factor_vars = plan.factor_vars
+    linear = not semiring.log
     with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
         for step in plan.steps:
             if not all(fid in constants for fid in step.inputs):
-                steps.append(bind_step(step, factor_vars))
-            elif _einsum_folds(step, semiring):
+                steps.append(bind_step(step, factor_vars, linear))
+            elif _foldable(step) and (linear or _safe(step.inputs, lowest)):
+                low = sum(lowest.pop(fid) for fid in step.inputs) if not linear else 0.0
                 constants[step.output] = _einsum(*_operands(step, factor_vars, constants))
+                if not linear:
+                    lowest[step.output] = low
             else:
-                execute_step(bind_step(step, factor_vars), constants, records, semiring)
+                _to_logs([fid for fid in step.inputs if fid in lowest], constants, lowest)
+                execute_step(bind_step(step, factor_vars, linear), constants, records, semiring)
+        _to_logs(list(lowest), constants, lowest)
         steps = _absorb_constants(steps, gathers, constants, plan, semiring)
     return Bound(plan, semiring, tuple(gathers), tuple(soft), constants, tuple(steps), records)
 
 
-def _einsum_folds(step: Step, semiring: Semiring) -> bool:
-    """Whether a constant step is one einsum: linear space, summed or kept, nothing recorded."""
-    return (not semiring.log and bool(step.inputs) and not step.record and step.reduce != "max"
-            and len(step.union) <= MAX_LETTERS)
+def _foldable(step: Step) -> bool:
+    """Whether a constant step is one einsum: summed or kept, nothing recorded."""
+    return bool(step.inputs) and not step.record and step.reduce != "max" and len(step.union) <= MAX_LETTERS
+
+
+def _safe(inputs: tuple[int, ...], lowest: Mapping[int, float]) -> bool:
+    """Whether the product of these constants (all in probabilities) stays far above the smallest double."""
+    return all(fid in lowest for fid in inputs) and sum(lowest[fid] for fid in inputs) >= LOG_FLOOR
+
+
+def _to_logs(fids: list[int], constants: dict[int, np.ndarray], lowest: dict[int, float]) -> None:
+    """Constants held in probabilities put in logs (errors ignored by the caller: log 0 is -inf)."""
+    for fid in fids:
+        constants[fid] = np.log(constants[fid])
+        del lowest[fid]
 
 
 def _operands(step: Step, factor_vars: Mapping[int, tuple[str, ...]], constants: dict[int, np.ndarray]) -> list:
@@ -134,7 +163,7 @@ def _absorb_constants(steps: list[BoundStep], gathers: list[Gather], constants: 
             keep = [i for i, fid in enumerate(step.inputs) if fid not in absorbed]
             step = replace(step, inputs=tuple(step.inputs[i] for i in keep), perms=tuple(step.perms[i] for i in keep),
                            shapes=tuple(step.shapes[i] for i in keep))
-            bound = bind_step(step, plan.factor_vars)
+            bound = bind_step(step, plan.factor_vars, not semiring.log)
         out.append(bound)
     return out
 

@@ -229,6 +229,9 @@ def _sources(terms: Sequence[TermShape], kept: Sequence[int], known: set[str],
     single: list[Source] = []
     for ti in kept:
         names = terms[ti].names
+        if known.isdisjoint(names):  # most terms of a question on a large program: taken as they are
+            single.append(Source((ti,), (tuple(range(len(names))),), (), names))
+            continue
         k_axes = [i for i, n in enumerate(names) if n in known]
         f_axes = [i for i, n in enumerate(names) if n not in known]
         single.append(Source((ti,), (tuple(k_axes + f_axes),), tuple(names[i] for i in k_axes),
@@ -282,7 +285,7 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
         kept, pruned = structure.prune(search + known + soft)
     else:
         kept, pruned = prune_barren(terms, set(free) - set(soft))
-    if mode == "answer" and positive is not None:
+    if mode == "answer" and positive is not None and known:  # without evidence every kept term reaches the search
         drop = {ti for part in detached(terms, kept, known_set, search_set, set(soft))
                 if all(positive(ti) for ti in part) for ti in part}
         if drop:

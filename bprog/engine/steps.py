@@ -28,12 +28,14 @@ class BoundStep:
     passthrough: bool = False  # one input already in union order, nothing eliminated or recorded
 
 
-def bind_step(step: Step, factor_vars: Mapping[int, tuple[str, ...]]) -> BoundStep:
+def bind_step(step: Step, factor_vars: Mapping[int, tuple[str, ...]], subscripts: bool = True) -> BoundStep:
+    """The step bound; ``subscripts`` False leaves out the einsum subscripts (log space never reads them)."""
     axis = step.union.index(step.eliminate) if step.eliminate is not None else -1
     if (len(step.inputs) == 1 and step.eliminate is None and not step.record
             and factor_vars[step.inputs[0]] == step.union):
         return BoundStep(step, axis, "", "", passthrough=True)
-    letters = {v: _LETTERS[i] for i, v in enumerate(step.union)} if len(step.union) <= MAX_LETTERS else None
+    letters = ({v: _LETTERS[i] for i, v in enumerate(step.union)}
+               if subscripts and len(step.union) <= MAX_LETTERS else None)
     if letters is None:
         return BoundStep(step, axis, "", "")
     operands = ",".join("..." + "".join(letters[v] for v in factor_vars[fid]) for fid in step.inputs)
