@@ -142,8 +142,8 @@ class _Graph:
         d = self.degree[v]
         return d * (d - 1) // 2 - self.edges[v], self.clique[v], rank, version, v
 
-    def _remove(self, v: int) -> list[int]:
-        """Take ``v`` out of the graph; its neighbours."""
+    def _remove(self, v: int) -> tuple[list[int], int]:
+        """Take ``v`` out of the graph; its neighbours, as a list and as a mask."""
         mask, edges, degree, clique, card = self.mask, self.edges, self.degree, self.clique, self.card
         near_mask, keep = mask[v], ~(1 << v)
         near = _bits(near_mask)
@@ -153,7 +153,7 @@ class _Graph:
             degree[u] -= 1
             clique[u] //= card[v]
         mask[v] = 0
-        return near
+        return near, near_mask
 
     def _link(self, a: int, b: int) -> int:
         """Add the edge a-b; the vertices (besides a and b) whose neighbours it links."""
@@ -184,18 +184,17 @@ class _Graph:
             pending |= 1 << v
         heap = [self._key(v, rank[v], 0) for v in todo]
         heapq.heapify(heap)
+        pop, push, key = heapq.heappop, heapq.heappush, self._key
         order: list[int] = []
         while heap:
-            *_, version, v = heapq.heappop(heap)
-            if stamp.get(v) != version:
+            entry = pop(heap)
+            v = entry[4]
+            if stamp.get(v) != entry[3]:
                 continue
             order.append(v)
             del stamp[v]
             pending &= ~(1 << v)
-            near = self._remove(v)
-            near_mask = 0
-            for a in near:
-                near_mask |= 1 << a
+            near, near_mask = self._remove(v)
             changed = near_mask
             for a in near:  # v's neighbours become a clique: each missing pair a < b linked once
                 missing = near_mask & ~mask[a] & -(2 << a)
@@ -207,8 +206,8 @@ class _Graph:
                 low = changed & -changed
                 changed ^= low
                 u = low.bit_length() - 1
-                stamp[u] += 1
-                heapq.heappush(heap, self._key(u, rank[u], stamp[u]))
+                stamp[u] = version = stamp[u] + 1
+                push(heap, key(u, rank[u], version))
         names = self.names
         return [names[v] for v in order]
 
@@ -299,20 +298,19 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
         fid = len(sources)
         sources[fid], factor_vars[fid] = Source((), (), (), (name,), soft=name), (name,)
 
-    live = {fid: set(vs) for fid, vs in factor_vars.items()}
-    graph = _Graph(list(live.values()), cards)
-    in_use = {v for vs in live.values() for v in vs}
-    order = graph.order([v for v in free if v in in_use])
+    graph = _Graph(list(factor_vars.values()), cards)
+    order = graph.order(free)  # (the variables no factor has are left out)
     phases = [(v, "sum") for v in order]
     if mode != "answer":
-        searched = graph.order([v for v in search if v in in_use])
+        searched = graph.order(search)
         order += searched
         phases += [(v, mode) for v in searched]
 
     steps: list[Step] = []
     next_id = len(sources)
+    live = dict.fromkeys(factor_vars)  # the factors not yet combined, in creation order
     holding: dict[str, dict[int, None]] = {}  # variable -> live factors over it, in creation order
-    for fid, vs in live.items():
+    for fid, vs in factor_vars.items():
         for v in vs:
             holding.setdefault(v, {})[fid] = None
     for var, reduce in phases:
@@ -329,7 +327,7 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
             for v in factor_vars[fid]:
                 if v != var:
                     holding[v].pop(fid, None)
-        live[next_id] = set(out_vars)
+        live[next_id] = None
         for v in out_vars:
             holding[v][next_id] = None
         next_id += 1
@@ -343,8 +341,4 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
 
 
 def _union(inputs: tuple[int, ...], factor_vars: Mapping[int, tuple[str, ...]]) -> tuple[str, ...]:
-    seen: dict[str, None] = {}
-    for fid in inputs:
-        for v in factor_vars[fid]:
-            seen.setdefault(v, None)
-    return tuple(seen)
+    return tuple(dict.fromkeys([v for fid in inputs for v in factor_vars[fid]]))
