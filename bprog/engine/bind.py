@@ -161,8 +161,8 @@ def _absorb_constants(steps: list[BoundStep], gathers: list[Gather], constants: 
                     absorbed.append(fid)
         if absorbed:
             keep = [i for i, fid in enumerate(step.inputs) if fid not in absorbed]
-            step = replace(step, inputs=tuple(step.inputs[i] for i in keep), perms=tuple(step.perms[i] for i in keep),
-                           shapes=tuple(step.shapes[i] for i in keep))
+            step = replace(step, inputs=tuple(step.inputs[i] for i in keep),
+                           input_vars=tuple(step.input_vars[i] for i in keep))
             bound = bind_step(step, plan.factor_vars, not semiring.log)
         out.append(bound)
     return out

@@ -23,6 +23,7 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Callable, Literal, Mapping, Sequence
 
 from .structure import Decomposition, TermShape, detached, prune_barren
@@ -62,13 +63,32 @@ class Step:
 
     inputs: tuple[int, ...]
     union: tuple[str, ...]
-    perms: tuple[tuple[int, ...], ...]  # per input: its axes put in union order
-    shapes: tuple[tuple[int, ...], ...]  # per input: the union shape with 1 where it lacks a variable
+    input_vars: tuple[tuple[str, ...], ...]  # per input: its variables
+    union_cards: tuple[int, ...]
     eliminate: str | None
     reduce: Literal["sum", "max"] | None
     output: int
     size: int  # entries of the union table, per evidence row
     record: bool = False  # keep the union table (sampling) or the argmax (max)
+
+    @cached_property
+    def perms(self) -> tuple[tuple[int, ...], ...]:
+        """Per input: its axes put in union order (derived when a log-space step first combines)."""
+        position = {v: i for i, v in enumerate(self.union)}
+        out = []
+        for names in self.input_vars:
+            places = [position[v] for v in names]
+            out.append(tuple(sorted(range(len(places)), key=places.__getitem__)))
+        return tuple(out)
+
+    @cached_property
+    def shapes(self) -> tuple[tuple[int, ...], ...]:
+        """Per input: the union shape with 1 where it lacks a variable."""
+        out = []
+        for names in self.input_vars:
+            present = set(names)
+            out.append(tuple(c if v in present else 1 for v, c in zip(self.union, self.union_cards)))
+        return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -253,17 +273,9 @@ def _sources(terms: Sequence[TermShape], kept: Sequence[int], known: set[str],
 
 def _step(inputs: tuple[int, ...], union: tuple[str, ...], eliminate: str | None, reduce, output: int,
           factor_vars: Mapping[int, tuple[str, ...]], cards: Mapping[str, int], record: bool) -> Step:
-    perms, shapes = [], []
-    position = {v: i for i, v in enumerate(union)}
-    sizes = [cards[v] for v in union]
-    for fid in inputs:
-        places = [position[v] for v in factor_vars[fid]]
-        perms.append(tuple(sorted(range(len(places)), key=places.__getitem__)))
-        shape = [1] * len(union)
-        for p in places:
-            shape[p] = sizes[p]
-        shapes.append(tuple(shape))
-    return Step(inputs, union, tuple(perms), tuple(shapes), eliminate, reduce, output, math.prod(sizes), record)
+    sizes = tuple([cards[v] for v in union])
+    return Step(inputs, union, tuple([factor_vars[fid] for fid in inputs]), sizes, eliminate, reduce, output,
+                math.prod(sizes), record)
 
 
 def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[str], known: Sequence[str] = (),
