@@ -95,7 +95,7 @@ def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring,
     with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
         for step in plan.steps:
             if not all(fid in constants for fid in step.inputs):
-                steps.append(bind_step(step, factor_vars, linear))
+                steps.append(bind_step(step, factor_vars))
             elif _foldable(step) and (linear or _safe(step.inputs, lowest)):
                 low = sum(lowest.pop(fid) for fid in step.inputs) if not linear else 0.0
                 constants[step.output] = _einsum(*_operands(step, factor_vars, constants))
@@ -103,7 +103,7 @@ def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring,
                     lowest[step.output] = low
             else:
                 _to_logs([fid for fid in step.inputs if fid in lowest], constants, lowest)
-                execute_step(bind_step(step, factor_vars, linear), constants, records, semiring)
+                execute_step(bind_step(step, factor_vars), constants, records, semiring)
         _to_logs(list(lowest), constants, lowest)
         steps = _absorb_constants(steps, gathers, constants, plan, semiring)
     return Bound(plan, semiring, tuple(gathers), tuple(soft), constants, tuple(steps), records)
@@ -163,7 +163,7 @@ def _absorb_constants(steps: list[BoundStep], gathers: list[Gather], constants: 
             keep = [i for i, fid in enumerate(step.inputs) if fid not in absorbed]
             step = replace(step, inputs=tuple(step.inputs[i] for i in keep),
                            input_vars=tuple(step.input_vars[i] for i in keep))
-            bound = bind_step(step, plan.factor_vars, not semiring.log)
+            bound = bind_step(step, plan.factor_vars)
         out.append(bound)
     return out
 

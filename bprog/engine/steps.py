@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import string
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
@@ -19,29 +20,36 @@ MAX_LETTERS = len(_LETTERS)  # einsum labels: a step over more variables runs in
 
 @dataclass(frozen=True)
 class BoundStep:
-    """A plan step with what its semiring needs precomputed (einsum subscripts, the eliminated axis)."""
+    """A plan step with what its semiring needs (the eliminated axis; einsum subscripts, derived when read)."""
 
     step: Step
     axis: int  # the eliminated variable's position in the union (-1 if none)
-    combine_subscripts: str
-    contract_subscripts: str
     passthrough: bool = False  # one input already in union order, nothing eliminated or recorded
 
+    @cached_property
+    def combine_subscripts(self) -> str:
+        """The product of the inputs over the union, rows first ("" beyond einsum's letters)."""
+        return self._subscripts(self.step.union)
 
-def bind_step(step: Step, factor_vars: Mapping[int, tuple[str, ...]], subscripts: bool = True) -> BoundStep:
-    """The step bound; ``subscripts`` False leaves out the einsum subscripts (log space never reads them)."""
+    @cached_property
+    def contract_subscripts(self) -> str:
+        """The product with the eliminated variable summed out."""
+        return self._subscripts(tuple(v for v in self.step.union if v != self.step.eliminate))
+
+    def _subscripts(self, out: tuple[str, ...]) -> str:
+        step = self.step
+        if self.passthrough or len(step.union) > MAX_LETTERS:
+            return ""
+        letters = {v: _LETTERS[i] for i, v in enumerate(step.union)}
+        operands = ",".join("..." + "".join(letters[v] for v in names) for names in step.input_vars)
+        return f"{operands}->...{''.join(letters[v] for v in out)}"
+
+
+def bind_step(step: Step, factor_vars: Mapping[int, tuple[str, ...]]) -> BoundStep:
     axis = step.union.index(step.eliminate) if step.eliminate is not None else -1
-    if (len(step.inputs) == 1 and step.eliminate is None and not step.record
-            and factor_vars[step.inputs[0]] == step.union):
-        return BoundStep(step, axis, "", "", passthrough=True)
-    letters = ({v: _LETTERS[i] for i, v in enumerate(step.union)}
-               if subscripts and len(step.union) <= MAX_LETTERS else None)
-    if letters is None:
-        return BoundStep(step, axis, "", "")
-    operands = ",".join("..." + "".join(letters[v] for v in factor_vars[fid]) for fid in step.inputs)
-    union = "".join(letters[v] for v in step.union)
-    kept = "".join(letters[v] for v in step.union if v != step.eliminate)
-    return BoundStep(step, axis, f"{operands}->...{union}", f"{operands}->...{kept}")
+    passthrough = (len(step.inputs) == 1 and step.eliminate is None and not step.record
+                   and factor_vars[step.inputs[0]] == step.union)
+    return BoundStep(step, axis, passthrough)
 
 
 def execute_step(step: BoundStep, arrays: dict[int, np.ndarray], records: dict[int, np.ndarray],
