@@ -116,3 +116,23 @@ def test_linear_space_is_chosen_by_the_sum_of_the_smallest_entries():
     assert not rare.question(["A0"], ["A5"], tabulate=False).linear
     np.testing.assert_allclose(rare.question(["A0"], ["A5"], tabulate=False)(A5=1).log_probs,
                                enumerate_log_answer(rare, ["A0"], {"A5": 1}), rtol=1e-12)
+
+
+def test_a_log_space_plan_folds_its_safe_constant_steps_in_linear_space_to_the_same_numbers():
+    from bprog.engine.bind import bind
+    from bprog.engine.oracle import enumerate_log_answer
+    from bprog.engine.semiring import LINEAR, LOG
+
+    # every link's rarest entry is e**-130: summing out A0, A1, A2, A3 in turn stays above the floor
+    # (-521 with P(A0)), A4 (-651) does not, so the plan of P(A6) has both linear folds and log steps
+    program = _chain(np.array([0.5, 0.5]), 6, float(np.exp(-130)))
+    q = program.question(["A6"], tabulate=False)
+    assert not q.linear and q.plan.order == ("A0", "A1", "A2", "A3", "A4", "A5")
+    planned, terms = q.plan, program.tables
+    logs = {i: terms.encoded(i, LOG) for i in planned.kept}
+    folded = bind(planned, logs, LOG, {i: (terms.encoded(i, LINEAR), terms.smallest(i)) for i in planned.kept})
+    plain = bind(planned, logs, LOG)
+    assert folded.constants.keys() == plain.constants.keys()
+    for fid, table in plain.constants.items():
+        np.testing.assert_allclose(folded.constants[fid], table, rtol=1e-12)
+    np.testing.assert_allclose(q().log_probs, enumerate_log_answer(program, ["A6"], {}), rtol=1e-12)
