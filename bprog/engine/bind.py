@@ -23,6 +23,10 @@ except ImportError:  # another numpy layout: the public function, the same resul
     _einsum = np.einsum
 
 
+_ALONE = np.arange(1)  # the members of a gather that is not a group (never read)
+_ALONE.setflags(write=False)
+
+
 @dataclass(frozen=True)
 class Gather:
     """A sliced factor: ``table`` has its Known axes first (grouped: (G, K, free...), one Known per member)."""
@@ -87,7 +91,8 @@ def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring,
             constants[fid] = arrays[0][None, ...]
             continue
         table = np.stack(arrays) if src.grouped else arrays[0]
-        gathers.append(Gather(fid, np.ascontiguousarray(table), src.known, src.grouped, np.arange(len(src.known))))
+        members = np.arange(len(src.known)) if src.grouped else _ALONE
+        gathers.append(Gather(fid, np.ascontiguousarray(table), src.known, src.grouped, members))
     records: dict[int, np.ndarray] = {}
     steps: list[BoundStep] = []
     factor_vars = plan.factor_vars

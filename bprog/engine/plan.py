@@ -326,19 +326,19 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
         for v in vs:
             holding.setdefault(v, {})[fid] = None
     for var, reduce in phases:
-        inputs = tuple(holding.pop(var, {}))
-        union = _union(inputs, factor_vars)
-        out_vars = tuple(v for v in union if v != var)
+        inputs = tuple(holding.pop(var, ()))
+        union = tuple(dict.fromkeys([v for fid in inputs for v in factor_vars[fid]]))
+        out_vars = tuple([v for v in union if v != var])
         if mode != "answer":  # large recorded tables: max and argmax run fastest over the last, contiguous axis
             union = out_vars + (var,)
         record = reduce != "sum" or mode == "sum" and var in search_set
         steps.append(_step(inputs, union, var, reduce, next_id, factor_vars, cards, record))
         factor_vars[next_id] = out_vars
         for fid in inputs:
-            live.pop(fid)
+            del live[fid]
             for v in factor_vars[fid]:
                 if v != var:
-                    holding[v].pop(fid, None)
+                    del holding[v][fid]
         live[next_id] = None
         for v in out_vars:
             holding[v][next_id] = None
@@ -350,7 +350,3 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
     cost = sum(s.size * max(len(s.inputs), 1) for s in steps)
     return Plan(mode, search, known, free, soft, dict(cards), sources, factor_vars, tuple(order), tuple(steps),
                 next_id, tuple(kept), tuple(pruned), largest, cost)
-
-
-def _union(inputs: tuple[int, ...], factor_vars: Mapping[int, tuple[str, ...]]) -> tuple[str, ...]:
-    return tuple(dict.fromkeys([v for fid in inputs for v in factor_vars[fid]]))
