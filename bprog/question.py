@@ -129,7 +129,8 @@ class Question:
             cards = {n: v.card for n, v in self.program.variables.items()}
             search = [] if mode == "evidence" else [v.name for v in self.search]
             found = plan(self.program.term_shapes, cards, search, [v.name for v in self.known], soft,
-                         "sum" if mode == "evidence" else mode, positive=self._positive)
+                         "sum" if mode == "evidence" else mode, positive=self._positive,
+                         structure=self.program.structure)
             self._plans[key] = found
         return found
 
@@ -154,7 +155,10 @@ class Question:
         linear = (may_be_linear and not self._log_space
                   and linear_is_safe([terms.smallest(i) for i in planned.kept], planned))
         semiring = LINEAR if linear else LOG
-        return bind(planned, {i: terms.encoded(i, semiring) for i in planned.kept}, semiring)
+        # log space: the steps that read no evidence are folded in linear space where they alone cannot underflow
+        folds = None if linear or self._log_space else {i: (terms.encoded(i, LINEAR), terms.smallest(i))
+                                                        for i in planned.kept}
+        return bind(planned, {i: terms.encoded(i, semiring) for i in planned.kept}, semiring, folds)
 
     # -- tabulating ----------------------------------------------------------
     def _joint_plan(self) -> Plan | None:
@@ -170,7 +174,7 @@ class Question:
             if self.known and self.plan.configurations * max(self.plan.cost, 1) > JOINT_FROM:
                 cards = {n: v.card for n, v in self.program.variables.items()}
                 joint = plan(self.program.term_shapes, cards, self._names + tuple(v.name for v in self.search),
-                             positive=self._positive)
+                             positive=self._positive, structure=self.program.structure)
                 if joint.cost < self.plan.configurations * max(self.plan.cost, 1):
                     found = joint
             self._plans["joint"] = found  # type: ignore[assignment]

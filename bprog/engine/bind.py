@@ -13,9 +13,18 @@ from typing import Mapping
 
 import numpy as np
 
-from .plan import Plan
-from .semiring import Semiring
-from .steps import BoundStep, bind_step, execute_step
+from .plan import Plan, Step
+from .semiring import LOG_FLOOR, Semiring
+from .steps import MAX_LETTERS, BoundStep, bind_step, execute_step
+
+try:  # einsum's C entry point: np.einsum without its Python wrapper, as bprog.engine.rows uses it
+    from numpy._core.multiarray import c_einsum as _einsum
+except ImportError:  # another numpy layout: the public function, the same result
+    _einsum = np.einsum
+
+
+_ALONE = np.arange(1)  # the members of a gather that is not a group (never read)
+_ALONE.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -56,32 +65,81 @@ class Bound:
     records: Mapping[int, np.ndarray]  # recorded tables of folded steps, by output id
 
 
-def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring) -> Bound:
-    """Operands for ``plan`` from the tables of its kept terms (by term index), in ``semiring``'s numbers."""
+def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring,
+         linear_tables: Mapping[int, tuple[np.ndarray, float]] | None = None) -> Bound:
+    """Operands for ``plan`` from the tables of its kept terms (by term index), in ``semiring``'s numbers.
+
+    ``linear_tables`` (log space): per kept term, its table in probabilities and its smallest finite log.
+    A constant step whose entries cannot underflow (the sum of its tables' smallest logs is above
+    :data:`LOG_FLOOR`, the bound of :func:`~bprog.engine.semiring.linear_is_safe` for that step alone) is
+    then one einsum in linear space; its result is taken to logs when a log step needs it.
+    """
     constants: dict[int, np.ndarray] = {}
+    lowest: dict[int, float] = {}  # constants held in probabilities: their entries are 0 or >= e**lowest
     gathers: list[Gather] = []
     soft: list[tuple[int, str]] = []
     for fid, src in plan.sources.items():
         if src.soft is not None:
             soft.append((fid, src.soft))
             continue
+        if not src.known and linear_tables is not None:
+            table, lowest[fid] = linear_tables[src.terms[0]]
+            constants[fid] = np.transpose(table, src.perms[0])[None, ...]
+            continue
         arrays = [np.transpose(tables[ti], perm) for ti, perm in zip(src.terms, src.perms)]
         if not src.known:
             constants[fid] = arrays[0][None, ...]
             continue
         table = np.stack(arrays) if src.grouped else arrays[0]
-        gathers.append(Gather(fid, np.ascontiguousarray(table), src.known, src.grouped, np.arange(len(src.known))))
+        members = np.arange(len(src.known)) if src.grouped else _ALONE
+        gathers.append(Gather(fid, np.ascontiguousarray(table), src.known, src.grouped, members))
     records: dict[int, np.ndarray] = {}
     steps: list[BoundStep] = []
+    factor_vars = plan.factor_vars
+    linear = not semiring.log
     with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
         for step in plan.steps:
-            bound = bind_step(step, plan.factor_vars)
-            if all(fid in constants for fid in step.inputs):
-                execute_step(bound, constants, records, semiring)
+            if not all(fid in constants for fid in step.inputs):
+                steps.append(bind_step(step, factor_vars))
+            elif _foldable(step) and (linear or _safe(step.inputs, lowest)):
+                low = sum(lowest.pop(fid) for fid in step.inputs) if not linear else 0.0
+                constants[step.output] = _einsum(*_operands(step, factor_vars, constants))
+                if not linear:
+                    lowest[step.output] = low
             else:
-                steps.append(bound)
+                _to_logs([fid for fid in step.inputs if fid in lowest], constants, lowest)
+                execute_step(bind_step(step, factor_vars), constants, records, semiring)
+        _to_logs(list(lowest), constants, lowest)
         steps = _absorb_constants(steps, gathers, constants, plan, semiring)
     return Bound(plan, semiring, tuple(gathers), tuple(soft), constants, tuple(steps), records)
+
+
+def _foldable(step: Step) -> bool:
+    """Whether a constant step is one einsum: summed or kept, nothing recorded."""
+    return bool(step.inputs) and not step.record and step.reduce != "max" and len(step.union) <= MAX_LETTERS
+
+
+def _safe(inputs: tuple[int, ...], lowest: Mapping[int, float]) -> bool:
+    """Whether the product of these constants (all in probabilities) stays far above the smallest double."""
+    return all(fid in lowest for fid in inputs) and sum(lowest[fid] for fid in inputs) >= LOG_FLOOR
+
+
+def _to_logs(fids: list[int], constants: dict[int, np.ndarray], lowest: dict[int, float]) -> None:
+    """Constants held in probabilities put in logs (errors ignored by the caller: log 0 is -inf)."""
+    for fid in fids:
+        constants[fid] = np.log(constants[fid])
+        del lowest[fid]
+
+
+def _operands(step: Step, factor_vars: Mapping[int, tuple[str, ...]], constants: dict[int, np.ndarray]) -> list:
+    """The step's inputs (taken out of ``constants``) as einsum operands with axis numbers, then its output's:
+    the step's contraction (:meth:`LinearSemiring.contract`) without building its subscripts."""
+    axis = {v: i for i, v in enumerate(step.union)}
+    operands: list = []
+    for fid in step.inputs:
+        operands += [constants.pop(fid), [Ellipsis] + [axis[v] for v in factor_vars[fid]]]
+    operands.append([Ellipsis] + [axis[v] for v in factor_vars[step.output]])
+    return operands
 
 
 def _absorb_constants(steps: list[BoundStep], gathers: list[Gather], constants: dict[int, np.ndarray],
@@ -108,8 +166,8 @@ def _absorb_constants(steps: list[BoundStep], gathers: list[Gather], constants: 
                     absorbed.append(fid)
         if absorbed:
             keep = [i for i, fid in enumerate(step.inputs) if fid not in absorbed]
-            step = replace(step, inputs=tuple(step.inputs[i] for i in keep), perms=tuple(step.perms[i] for i in keep),
-                           shapes=tuple(step.shapes[i] for i in keep))
+            step = replace(step, inputs=tuple(step.inputs[i] for i in keep),
+                           input_vars=tuple(step.input_vars[i] for i in keep))
             bound = bind_step(step, plan.factor_vars)
         out.append(bound)
     return out
