@@ -242,15 +242,30 @@ class _Fuser:
 
     def _best_pair(self, leaves, out_vars: tuple[str, ...]) -> tuple[int, int, tuple[str, ...]]:
         """The two leaves whose product, summed over what no other leaf and not the output has, is smallest."""
+        sets = [set(vs) for _, vs in leaves]
+        uses: dict[str, int] = {}
+        for vs in sets:
+            for v in vs:
+                uses[v] = uses.get(v, 0) + 1
+        for v in out_vars:
+            uses[v] = uses.get(v, 0) + len(leaves)  # never summed
+        cards = self.cards
         best = None
         for i in range(len(leaves)):
             for j in range(i + 1, len(leaves)):
-                needed = set(out_vars).union(*(vs for k, (_, vs) in enumerate(leaves) if k != i and k != j))
-                kept = tuple(dict.fromkeys(v for v in leaves[i][1] + leaves[j][1] if v in needed))
-                key = (math.prod(self.cards[v] for v in kept), self._entries([leaves[i], leaves[j]]), i, j)
-                if best is None or key < best[0]:
-                    best = (key, kept)
-        (_, _, i, j), kept = best  # type: ignore[misc]
+                a, b = sets[i], sets[j]
+                union = a | b
+                size = entries = 1
+                for v in union:
+                    entries *= cards[v]
+                    if uses[v] > (v in a) + (v in b):  # another leaf or the output still has it
+                        size *= cards[v]
+                key = (size, entries, i, j)
+                if best is None or key < best:
+                    best = key
+        _, _, i, j = best  # type: ignore[misc]
+        a, b = sets[i], sets[j]
+        kept = tuple(dict.fromkeys(v for v in leaves[i][1] + leaves[j][1] if uses[v] > (v in a) + (v in b)))
         return i, j, kept
 
     def _contract(self, leaves, out_vars: tuple[str, ...]):
