@@ -4,14 +4,23 @@
 once, when the question is compiled. Per call there is no dict and no step
 object: each slice table is read by basic indexing (one int per Known
 variable), a group of slices by one ``take`` on its flattened table and one
-reduction; in linear space the steps left after binding are fused into as few
-``einsum`` calls as keep each call small (:data:`FUSE_WORK`), so a small
-network's whole answer is one ``einsum``. Log-space plans run their bound
-steps (log-sum-exp per eliminated variable) on the gathered slices.
+reduction; in linear space the steps left after binding are fused into
+products of tables while they span few entries (:data:`FUSE_WORK`); a product
+is then one ``einsum`` when it is small (:data:`PAIRWISE_FROM`: a small
+network's whole answer is one ``einsum``), else its private variables are
+summed out first and its tables contracted two at a time, the smallest result
+first, an order chosen for the row rather than taken from the plan's steps.
+Log-space plans run their bound steps (log-sum-exp per eliminated variable) on
+the gathered slices.
 
 The result is the same as :func:`bprog.engine.execute.run_one`'s (up to the
-order of floating-point sums); ``tests/test_rows.py`` checks it on random
-programs against the oracle and against the step-by-step executor.
+order of floating-point sums); ``tests/test_engine_rows.py`` checks it on
+random programs against the oracle and against the step-by-step executor.
+
+The two sizes were set on the bench's questions, cycled as ``bench/peers.py``
+asks them (200 per network, medians): with 2**11 and no pairs, water's
+untabulated question took 53 us; with 2**15 and pairs, 43-45; pathfinder's
+needed the private sums (24 us without, 14 with).
 """
 
 from __future__ import annotations
@@ -27,7 +36,7 @@ import numpy as np
 from .bind import Bound, Gather
 from .steps import execute_step
 
-FUSE_WORK = 1 << 11  # entries x operands one fused einsum may loop over (its inner loop runs ~1 ns each)
+FUSE_WORK = 1 << 15  # entries x operands one fused expression may span (its einsums then go in pairs, see _Fuser)
 MAX_OPERANDS = 32  # operands of one einsum call
 PAIRWISE_FROM = 256  # entries of an einsum over three operands or more above which it is done in pairs
 _LETTERS = string.ascii_letters
@@ -223,19 +232,34 @@ class _Fuser:
     def materialise(self, leaves, out_vars: tuple[str, ...]):
         """One leaf over ``out_vars`` for the product of ``leaves`` (summing their other variables).
 
-        Over :data:`PAIRWISE_FROM` entries, three or more leaves are contracted two at a time (the pair
-        with the smallest result first): einsum's loop over three operands or more is a generic one, a
-        few times slower per entry than its two-operand loops.
+        Over :data:`PAIRWISE_FROM` entries, a leaf's variables that no other leaf and not the output has
+        are summed out first, and three or more leaves are contracted two at a time (the pair with the
+        smallest result first): einsum loops over every variable of a call at once, and its loop over
+        three operands or more is a generic one, a few times slower per entry than its two-operand loops.
         """
         if len(leaves) == 1 and leaves[0][1] == out_vars:
             return leaves[0]
         leaves = list(leaves)
-        if len(leaves) > 2 and self._entries(leaves) > PAIRWISE_FROM:
+        if len(leaves) > 1 and self._entries(leaves) > PAIRWISE_FROM:
+            leaves = self._private_summed(leaves, out_vars)
             while len(leaves) > 2:
                 i, j, kept = self._best_pair(leaves, out_vars)
                 pair = self._contract([leaves[i], leaves[j]], kept)
                 leaves = [leaf for k, leaf in enumerate(leaves) if k != i and k != j] + [pair]
         return self._contract(leaves, out_vars)
+
+    def _private_summed(self, leaves, out_vars: tuple[str, ...]) -> list:
+        """Each leaf with variables no other leaf and not the output has, summed over them first (one einsum
+        of it alone), so the product never loops over them."""
+        uses: dict[str, int] = dict.fromkeys(out_vars, 2)
+        for _, vs in leaves:
+            for v in set(vs):
+                uses[v] = uses.get(v, 0) + 1
+        out = []
+        for leaf in leaves:
+            kept = tuple(v for v in leaf[1] if uses[v] > 1)
+            out.append(leaf if len(kept) == len(leaf[1]) else self._contract([leaf], kept))
+        return out
 
     def _entries(self, leaves) -> int:
         return math.prod(self.cards[v] for v in {v for _, vs in leaves for v in vs})
