@@ -25,6 +25,7 @@ needed the private sums (24 us without, 14 with).
 
 from __future__ import annotations
 
+import heapq
 import math
 import string
 from dataclasses import dataclass, field, replace
@@ -242,10 +243,8 @@ class _Fuser:
         leaves = list(leaves)
         if len(leaves) > 1 and self._entries(leaves) > PAIRWISE_FROM:
             leaves = self._private_summed(leaves, out_vars)
-            while len(leaves) > 2:
-                i, j, kept = self._best_pair(leaves, out_vars)
-                pair = self._contract([leaves[i], leaves[j]], kept)
-                leaves = [leaf for k, leaf in enumerate(leaves) if k != i and k != j] + [pair]
+            if len(leaves) > 2:
+                leaves = self._paired(leaves, out_vars)
         return self._contract(leaves, out_vars)
 
     def _private_summed(self, leaves, out_vars: tuple[str, ...]) -> list:
@@ -264,33 +263,63 @@ class _Fuser:
     def _entries(self, leaves) -> int:
         return math.prod(self.cards[v] for v in {v for _, vs in leaves for v in vs})
 
-    def _best_pair(self, leaves, out_vars: tuple[str, ...]) -> tuple[int, int, tuple[str, ...]]:
-        """The two leaves whose product, summed over what no other leaf and not the output has, is smallest."""
-        sets = [set(vs) for _, vs in leaves]
-        uses: dict[str, int] = {}
-        for vs in sets:
+    def _paired(self, leaves, out_vars: tuple[str, ...]) -> list:
+        """Leaves contracted two at a time until two are left, each time the pair whose product, summed over
+        what no other leaf and not the output has, is smallest (then fewest entries, then first made).
+
+        Only pairs that share a variable are sized while there are any. A pair's size depends on the other
+        leaves only through whether they have its variables, which a contraction of two other leaves does
+        not change: each pair is sized once, in a heap."""
+        live = dict(enumerate(leaves))
+        sets = {n: set(vs) for n, (_, vs) in live.items()}
+        uses: dict[str, int] = dict.fromkeys(out_vars, len(leaves) + 1)  # the output's are never summed
+        for vs in sets.values():
             for v in vs:
                 uses[v] = uses.get(v, 0) + 1
-        for v in out_vars:
-            uses[v] = uses.get(v, 0) + len(leaves)  # never summed
-        cards = self.cards
-        best = None
-        for i in range(len(leaves)):
-            for j in range(i + 1, len(leaves)):
-                a, b = sets[i], sets[j]
-                union = a | b
-                size = entries = 1
-                for v in union:
-                    entries *= cards[v]
-                    if uses[v] > (v in a) + (v in b):  # another leaf or the output still has it
-                        size *= cards[v]
-                key = (size, entries, i, j)
-                if best is None or key < best:
-                    best = key
-        _, _, i, j = best  # type: ignore[misc]
+        heap = [self._pair_key(sets, uses, i, j) for i, j in self._sharing(sets, live)]
+        heapq.heapify(heap)
+        made = len(leaves)
+        while len(live) > 2:
+            if not heap:  # no two leaves share a variable: an outer product, of the smallest pair
+                heap = [self._pair_key(sets, uses, i, j) for i in live for j in live if i < j]
+                heapq.heapify(heap)
+            _, _, i, j = heapq.heappop(heap)
+            if i not in live or j not in live:
+                continue
+            a, b = sets.pop(i), sets.pop(j)
+            kept = tuple(dict.fromkeys(v for v in live[i][1] + live[j][1] if uses[v] > (v in a) + (v in b)))
+            pair = self._contract([live.pop(i), live.pop(j)], kept)
+            for v in a:
+                uses[v] -= 1
+            for v in b:
+                uses[v] -= 1
+            for v in kept:
+                uses[v] += 1
+            live[made], sets[made] = pair, set(kept)
+            for other in live:
+                if other != made and not sets[other].isdisjoint(sets[made]):
+                    heapq.heappush(heap, self._pair_key(sets, uses, other, made))
+            made += 1
+        return list(live.values())
+
+    @staticmethod
+    def _sharing(sets, live) -> set[tuple[int, int]]:
+        """The pairs of leaves that share a variable (a pair that shares none makes an outer product)."""
+        holders: dict[str, list[int]] = {}
+        for n in live:
+            for v in sets[n]:
+                holders.setdefault(v, []).append(n)
+        return {(a, b) for ns in holders.values() for k, a in enumerate(ns) for b in ns[k + 1:]}
+
+    def _pair_key(self, sets, uses, i: int, j: int) -> tuple[int, int, int, int]:
         a, b = sets[i], sets[j]
-        kept = tuple(dict.fromkeys(v for v in leaves[i][1] + leaves[j][1] if uses[v] > (v in a) + (v in b)))
-        return i, j, kept
+        cards = self.cards
+        size = entries = 1
+        for v in a | b:
+            entries *= cards[v]
+            if uses[v] > (v in a) + (v in b):  # another leaf or the output still has it
+                size *= cards[v]
+        return size, entries, i, j
 
     def _contract(self, leaves, out_vars: tuple[str, ...]):
         """One einsum of ``leaves`` to a new slot over ``out_vars``."""
