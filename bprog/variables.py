@@ -69,6 +69,11 @@ class Variable:
         object.__setattr__(self, "values", values)
         object.__setattr__(self, "_index", {v: i for i, v in enumerate(values)})
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the addresses of its labels (``_label_ids``): they mean nothing in another process,
+        or after the labels are copied, and could match unrelated objects there."""
+        return {k: v for k, v in self.__dict__.items() if k != "_label_ids"}
+
     def __eq__(self, other: object) -> bool:
         return (
             isinstance(other, Variable)

@@ -76,3 +76,17 @@ def test_objects_that_are_not_labels_are_refused_by_value(var):
     column = np.array([object() for _ in range(20)], dtype=object)
     with pytest.raises(EvidenceError, match="object"):
         var.indices(column)
+
+
+def test_a_pickled_variable_carries_no_addresses(var, draws):
+    """Addresses mean nothing in another process (a Distribution sent back by a worker holds Variables):
+    the copy looks its own labels up again."""
+    import pickle
+
+    var.prepare_indices()
+    assert "_label_ids" in var.__dict__
+    copy = pickle.loads(pickle.dumps(var))
+    assert "_label_ids" not in copy.__dict__ and copy == var
+    column = np.asarray(copy.values, dtype=object)[draws]
+    assert np.array_equal(copy.indices(column), draws)
+    assert copy._label_ids[0].tolist() == sorted(id(v) for v in copy.values)
