@@ -6,6 +6,7 @@ from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
@@ -112,6 +113,11 @@ class Program:
     def term_shapes(self) -> tuple[TermShape, ...]:
         """The decomposition's structure, as planning sees it (names only)."""
         return shapes_of(self.terms)
+
+    @cached_property
+    def cards(self) -> Mapping[str, int]:
+        """Each variable's number of values, by name, read-only (plans keep it without a copy)."""
+        return MappingProxyType({n: v.card for n, v in self.variables.items()})
 
     @cached_property
     def structure(self) -> Decomposition:

@@ -68,16 +68,15 @@ class Question:
         search, known = tuple(search), tuple(known)
         if not search:
             raise QuestionError("a question needs at least one searched variable")
-        for name in search + known:
-            program.variable(name)  # raises with the valid names
+        variables = [program.variable(name) for name in search + known]  # raises with the valid names
         both = sorted(set(search) & set(known))
         if both:
             raise QuestionError(f"{both[0]} is both searched and known")
         if len(set(search)) != len(search) or len(set(known)) != len(known):
             raise QuestionError("a variable is named twice in the question")
         self.program = program
-        self.search: tuple[Variable, ...] = tuple(program.variable(n) for n in search)
-        self.known: tuple[Variable, ...] = tuple(program.variable(n) for n in known)
+        self.search: tuple[Variable, ...] = tuple(variables[:len(search)])
+        self.known: tuple[Variable, ...] = tuple(variables[len(search):])
         self._names = tuple(v.name for v in self.known)
         self._name_set = frozenset(self._names)
         self._lookups = tuple(v._index.get for v in self.known)  # value -> index, None if it needs converting
@@ -126,9 +125,8 @@ class Question:
         key = (mode, soft)
         found = self._plans.get(key)
         if found is None:
-            cards = {n: v.card for n, v in self.program.variables.items()}
             search = [] if mode == "evidence" else [v.name for v in self.search]
-            found = plan(self.program.term_shapes, cards, search, [v.name for v in self.known], soft,
+            found = plan(self.program.term_shapes, self.program.cards, search, self._names, soft,
                          "sum" if mode == "evidence" else mode, positive=self._positive,
                          structure=self.program.structure)
             self._plans[key] = found
@@ -140,9 +138,10 @@ class Question:
         found = self._bound.get(key)
         if found is None:
             planned = self._planned(mode, soft)
-            what = {"answer": self.text, "max": f"{self.text} (most probable values)",
-                    "sum": f"{self.text} (sampling)", "evidence": f"P({' '.join(v.name for v in self.known)})"}[mode]
-            check(what, planned.largest, self.memory, ADVICE if mode == "answer" else "ask about fewer variables")
+            if table_bytes(planned.largest) > self.memory:  # the message only when it is needed
+                what = {"answer": self.text, "max": f"{self.text} (most probable values)",
+                        "sum": f"{self.text} (sampling)", "evidence": f"P({' '.join(v.name for v in self.known)})"}[mode]
+                check(what, planned.largest, self.memory, ADVICE if mode == "answer" else "ask about fewer variables")
             found = _Compiled(planned, self._bind(planned, mode == "answer"))
             self._bound[key] = found
         return found
@@ -172,8 +171,7 @@ class Question:
         if "joint" not in self._plans:
             found = None
             if self.known and self.plan.configurations * max(self.plan.cost, 1) > JOINT_FROM:
-                cards = {n: v.card for n, v in self.program.variables.items()}
-                joint = plan(self.program.term_shapes, cards, self._names + tuple(v.name for v in self.search),
+                joint = plan(self.program.term_shapes, self.program.cards, self._names + tuple(v.name for v in self.search),
                              positive=self._positive, structure=self.program.structure)
                 if joint.cost < self.plan.configurations * max(self.plan.cost, 1):
                     found = joint

@@ -58,12 +58,10 @@ def test_fused_and_unfused_row_programs_agree(case):
     names = [v.name for v in q.known]
     index = q.index_of(**evidence)
     fused = rows.compile_row(bound, names)
-    previous = rows.FUSE_WORK
-    rows.FUSE_WORK = 0  # every step its own einsum
-    try:
+    with pytest.MonkeyPatch.context() as mp:  # every step its own einsum
+        mp.setattr(rows, "FUSE_WORK", 0)
+        mp.setattr(rows, "SMALL_FUSE_WORK", 0)
         unfused = rows.compile_row(bound, names)
-    finally:
-        rows.FUSE_WORK = previous
     if not bound.semiring.log:
         assert len(unfused.contractions) >= len(fused.contractions)
     np.testing.assert_allclose(fused(index), unfused(index), rtol=1e-12, atol=1e-300)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from types import MappingProxyType
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Callable, Literal, Mapping, Sequence
@@ -348,5 +349,6 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
     factor_vars[next_id] = final_vars
     largest = max(s.size for s in steps)
     cost = sum(s.size * max(len(s.inputs), 1) for s in steps)
-    return Plan(mode, search, known, free, soft, dict(cards), sources, factor_vars, tuple(order), tuple(steps),
+    kept_cards = cards if isinstance(cards, MappingProxyType) else dict(cards)  # read-only already: no copy
+    return Plan(mode, search, known, free, soft, kept_cards, sources, factor_vars, tuple(order), tuple(steps),
                 next_id, tuple(kept), tuple(pruned), largest, cost)

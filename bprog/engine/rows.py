@@ -5,7 +5,8 @@ once, when the question is compiled. Per call there is no dict and no step
 object: each slice table is read by basic indexing (one int per Known
 variable), a group of slices by one ``take`` on its flattened table and one
 reduction; in linear space the steps left after binding are fused into
-products of tables while they span few entries (:data:`FUSE_WORK`); a product
+products of tables while they span few entries (:data:`FUSE_WORK`, or
+:data:`SMALL_FUSE_WORK` for a plan too cheap for its order to matter); a product
 is then one ``einsum`` when it is small (:data:`PAIRWISE_FROM`: a small
 network's whole answer is one ``einsum``), else its private variables are
 summed out first and its tables contracted two at a time, the smallest result
@@ -20,7 +21,10 @@ random programs against the oracle and against the step-by-step executor.
 The two sizes were set on the bench's questions, cycled as ``bench/peers.py``
 asks them (200 per network, medians): with 2**11 and no pairs, water's
 untabulated question took 53 us; with 2**15 and pairs, 43-45; pathfinder's
-needed the private sums (24 us without, 14 with).
+needed the private sums (24 us without, 14 with). Fusing wide costs compile
+time (alarm's median row program 35 -> 47 us to compile, insurance's 78 ->
+144), which the cheap plans (alarm's median cost is 921) never win back: plans under 2**12
+additions keep 2**11.
 """
 
 from __future__ import annotations
@@ -38,6 +42,8 @@ from .bind import Bound, Gather
 from .steps import execute_step
 
 FUSE_WORK = 1 << 15  # entries x operands one fused expression may span (its einsums then go in pairs, see _Fuser)
+SMALL_FUSE_WORK = 1 << 11  # the same for a plan of under REORDER_FROM additions: little to reorder, quick to compile
+REORDER_FROM = 1 << 12  # plan cost (additions a row) from which fusing wide pays for the compile time it takes
 MAX_OPERANDS = 32  # operands of one einsum call
 PAIRWISE_FROM = 256  # entries of an einsum over three operands or more above which it is done in pairs
 _LETTERS = string.ascii_letters
@@ -170,7 +176,7 @@ def compile_row(bound: Bound, known: Sequence[str]) -> RowProgram:
     for fid, array in bound.constants.items():
         slot_of[fid] = len(slot_of)
         constants.append((slot_of[fid], array[0]))
-    fuser = _Fuser(bound.plan.cards, len(slot_of))
+    fuser = _Fuser(bound.plan.cards, len(slot_of), FUSE_WORK if bound.plan.cost >= REORDER_FROM else SMALL_FUSE_WORK)
     factor_vars = bound.plan.factor_vars
     exprs = {fid: (((slot, factor_vars[fid]),), factor_vars[fid]) for fid, slot in slot_of.items()}
     for step in bound.steps:
@@ -216,9 +222,10 @@ def _row_gather(g: Gather, slot: int, position: dict[str, int]) -> RowGather:
 class _Fuser:
     """Builds the contractions: expressions (products of leaves) stay lazy while one einsum over them is small."""
 
-    def __init__(self, cards, slots: int) -> None:
+    def __init__(self, cards, slots: int, fuse_work: int) -> None:
         self.cards = cards
         self.slots = slots
+        self.fuse_work = fuse_work
         self.contractions: list[Contraction] = []
 
     def fresh(self) -> int:
@@ -228,7 +235,7 @@ class _Fuser:
     def small(self, leaves) -> bool:
         names = {v for _, vs in leaves for v in vs}
         work = math.prod(self.cards[v] for v in names) * max(len(leaves), 1)
-        return work <= FUSE_WORK and len(names) <= len(_LETTERS) and len(leaves) <= MAX_OPERANDS
+        return work <= self.fuse_work and len(names) <= len(_LETTERS) and len(leaves) <= MAX_OPERANDS
 
     def materialise(self, leaves, out_vars: tuple[str, ...]):
         """One leaf over ``out_vars`` for the product of ``leaves`` (summing their other variables).
