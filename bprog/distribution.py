@@ -49,6 +49,19 @@ class Distribution:
         exact = method == "exact" and stderr is None and converged is None and change is None
         _set(self, "_quality", None if exact else (method, stderr, converged, change))
 
+    @classmethod
+    def exact(cls, variables: tuple[Variable, ...], probs: np.ndarray, evidence: tuple[tuple[Variable, ...], Sequence[int]],
+              log_probs: np.ndarray | None = None) -> "Distribution":
+        """An exact answer given its Known variables and their indices: what ``Distribution(variables, probs,
+        log_probs=log_probs, evidence=evidence)`` makes, without checking its arguments (a question's call)."""
+        self = cls.__new__(cls)
+        _set(self, "variables", variables)
+        _set(self, "probs", probs)
+        _set(self, "_given", evidence)
+        _set(self, "_log", log_probs)
+        _set(self, "_quality", None)
+        return self
+
     @property
     def known(self) -> dict[str, Value]:
         """The Known values the answer is conditioned on, by variable name."""

@@ -257,13 +257,13 @@ class Question:
         tabulated = self._tabulated
         if tabulated is not None:
             row = self._table_row(index)
-            return Distribution(self.search, tabulated[2][row], None, tabulated[3][row], evidence=(self.known, index))
+            return Distribution.exact(self.search, tabulated[2][row], (self.known, index), tabulated[3][row])
         row_program = self._row or self._row_program()
         weights = row_program(index)
         if not row_program.log:  # the common case inline (a question's call is a few microseconds)
             total = _add(weights, axis=None)
             if total > 0:
-                return Distribution(self.search, weights / total, evidence=(self.known, index))
+                return Distribution.exact(self.search, weights / total, (self.known, index))
         return self._normalised(weights, row_program.log, index)
 
     def _row_program(self) -> RowProgram:
