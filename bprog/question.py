@@ -80,8 +80,6 @@ class Question:
         self._names = tuple(v.name for v in self.known)
         self._name_set = frozenset(self._names)
         self._lookups = tuple(v._index.get for v in self.known)  # value -> index, None if it needs converting
-        for v in self.known:
-            v.prepare_indices()
         self.memory = parse_memory(program.memory if memory is None else memory)
         self._log_space = log_space
         self._shape = tuple(v.card for v in self.search)
@@ -138,13 +136,17 @@ class Question:
         found = self._bound.get(key)
         if found is None:
             planned = self._planned(mode, soft)
-            if table_bytes(planned.largest) > self.memory:  # the message only when it is needed
-                what = {"answer": self.text, "max": f"{self.text} (most probable values)",
-                        "sum": f"{self.text} (sampling)", "evidence": f"P({' '.join(v.name for v in self.known)})"}[mode]
-                check(what, planned.largest, self.memory, ADVICE if mode == "answer" else "ask about fewer variables")
+            check(self._what(mode), planned.largest, self.memory,
+                  ADVICE if mode == "answer" else "ask about fewer variables")
             found = _Compiled(planned, self._bind(planned, mode == "answer"))
             self._bound[key] = found
         return found
+
+    def _what(self, mode: Mode | Literal["evidence"]) -> str:
+        """What a plan of ``mode`` computes, as a refusal names it."""
+        if mode == "evidence":
+            return f"P({' '.join(v.name for v in self.known)})"
+        return self.text + {"answer": "", "max": " (most probable values)", "sum": " (sampling)"}[mode]
 
     def _bind(self, planned: Plan, may_be_linear: bool) -> Bound:
         """``planned`` bound to the program's tables, in linear space when allowed and nothing can underflow."""
@@ -170,18 +172,23 @@ class Question:
         """
         if "joint" not in self._plans:
             found = None
-            if self.known and self.plan.configurations * max(self.plan.cost, 1) > JOINT_FROM:
+            if self.known and self._row_by_row_work > JOINT_FROM:
                 joint = plan(self.program.term_shapes, self.program.cards, self._names + tuple(v.name for v in self.search),
                              positive=self._positive, structure=self.program.structure)
-                if joint.cost < self.plan.configurations * max(self.plan.cost, 1):
+                if joint.cost < self._row_by_row_work:
                     found = joint
             self._plans["joint"] = found  # type: ignore[assignment]
         return self._plans["joint"]  # type: ignore[return-value]
 
+    @property
+    def _row_by_row_work(self) -> int:
+        """Additions spent tabulating by running the answer plan on every Known configuration."""
+        return self.plan.configurations * max(self.plan.cost, 1)
+
     def _tabulation_work(self) -> int:
         """Additions spent building the answer table (see :meth:`_joint_plan`)."""
         joint = self._joint_plan()
-        return joint.cost if joint is not None else self.plan.configurations * max(self.plan.cost, 1)
+        return joint.cost if joint is not None else self._row_by_row_work
 
     def _every_log_weight(self) -> np.ndarray:
         """Unnormalised log-weights (configurations, searched size) of every Known configuration, row-major."""

@@ -9,37 +9,10 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from .addresses import AddressTable, addresses
 from .errors import EvidenceError, shown
 
 Value = Any  # a label (str) or a number (int/float)
-_ADDRESSES = sys.implementation.name == "cpython"  # id() is the object's address, which a column holds
-_INTP = np.dtype(np.intp).str
-
-
-class _Addresses:
-    """The pointers an object column holds, as integers: ``np.asarray(_Addresses(column))`` is a read-only
-    view (no copy) that keeps the column alive; nothing is dereferenced."""
-
-    __slots__ = ("column", "__array_interface__")
-
-    def __init__(self, column: np.ndarray) -> None:
-        self.column = column
-        self.__array_interface__ = {"shape": column.shape, "typestr": _INTP, "version": 3,
-                                    "data": (column.__array_interface__["data"][0], True)}
-
-
-def addresses(columns: Sequence[Any]) -> np.ndarray | None:
-    """The addresses of the objects in equal-length 1-D object columns, shape (columns, rows); None when
-    a column is something else (or on an interpreter whose ``id`` is not an address)."""
-    if not _ADDRESSES:
-        return None
-    rows = len(columns[0]) if columns else 1
-    out = np.empty((len(columns), rows), dtype=np.intp)
-    for j, column in enumerate(columns):
-        if type(column) is not np.ndarray or column.dtype.kind != "O" or column.shape != (rows,):
-            return None
-        out[j] = np.asarray(_Addresses(column if column.flags.c_contiguous else np.ascontiguousarray(column)))
-    return out
 
 
 def _is_number(value: object) -> bool:
@@ -70,9 +43,9 @@ class Variable:
         object.__setattr__(self, "_index", {v: i for i, v in enumerate(values)})
 
     def __getstate__(self) -> dict[str, Any]:
-        """Pickled without the addresses of its labels (``_label_ids``): they mean nothing in another process,
-        or after the labels are copied, and could match unrelated objects there."""
-        return {k: v for k, v in self.__dict__.items() if k != "_label_ids"}
+        """Pickled without the addresses of its labels (``_label_table``): they mean nothing in another
+        process, or after the labels are copied, and could match unrelated objects there."""
+        return {k: v for k, v in self.__dict__.items() if k != "_label_table"}
 
     def __eq__(self, other: object) -> bool:
         return (
@@ -144,12 +117,6 @@ class Variable:
         except (KeyError, TypeError):
             raise EvidenceError(self._not_in_domain(value)) from None
 
-    def prepare_indices(self) -> None:
-        """Build now what :meth:`indices` builds on its first column (the label lookups), so a first
-        batch costs what the next ones do."""
-        if not self.numeric:
-            self._label_ids
-
     def indices(self, values: Iterable[Value] | np.ndarray) -> np.ndarray:
         """Vectorised :meth:`index` for a column of values."""
         arr = np.asarray(values)
@@ -170,13 +137,9 @@ class Variable:
         return labels[order], order.astype(np.intp)
 
     @cached_property
-    def _label_ids(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The addresses of the domain's own label objects, sorted; the same with one more entry, for an
-        address above them all (the first one again, which cannot match it); the labels' indices in that order."""
-        pairs = sorted((id(v), i) for i, v in enumerate(self.values))  # in Python: a few labels, no numpy calls
-        pairs.append(pairs[0])
-        return (np.array([a for a, _ in pairs[:-1]], dtype=np.intp), np.array([a for a, _ in pairs], dtype=np.intp),
-                np.array([i for _, i in pairs], dtype=np.intp))
+    def _label_table(self) -> AddressTable | None:
+        """The addresses of the domain's own label objects, to their indices (see :mod:`bprog.addresses`)."""
+        return AddressTable.of([id(v) for v in self.values], range(len(self.values)))
 
     def _label_indices(self, arr: np.ndarray) -> np.ndarray:
         """Labels to indices without a Python loop: an object column by identity first, then by value."""
@@ -186,16 +149,14 @@ class Variable:
 
     def _object_indices(self, arr: np.ndarray) -> np.ndarray:
         """An object column: entries that are the domain's own label objects (``values``, or a literal,
-        since labels are interned) are found by their address, a few ns a row, by binary search over the
-        domain's addresses (identity implies equality, so this cannot mistake a label); the others,
-        such as strings read from a file, by value (a dict lookup each)."""
+        since labels are interned) are found by their address, a few ns a row, in the domain's
+        :class:`~bprog.addresses.AddressTable` (identity implies equality, so this cannot mistake a
+        label); the others, such as strings read from a file, by value (a dict lookup each)."""
         found = addresses([arr]) if len(arr) else None
-        if found is not None:
-            found = found[0]
-            ids, padded, order = self._label_ids
-            pos = np.searchsorted(ids, found)
-            rest = padded.take(pos) != found
-            index = order.take(pos)
+        table = self._label_table if found is not None else None
+        if table is not None:
+            index, hit = table.look_up(found[0].view(np.uint64))
+            rest = ~hit
             if not np.count_nonzero(rest):
                 return index
         else:

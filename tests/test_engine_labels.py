@@ -73,7 +73,7 @@ def test_other_objects_fall_back_to_values(question):
 
 
 def test_every_label_has_its_own_slot(question):
-    lookup = question._label_rows
+    lookup = question._label_rows.table
     filled = lookup.keys != np.uint64(2**64 - 1)
     assert filled.sum() == sum(v.card for v in question.known)
     assert len(lookup.keys) <= 16 * filled.sum()

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from bprog.addresses import EMPTY
 from bprog.errors import EvidenceError
 from bprog.variables import Variable
 
@@ -83,10 +84,11 @@ def test_a_pickled_variable_carries_no_addresses(var, draws):
     the copy looks its own labels up again."""
     import pickle
 
-    var.prepare_indices()
-    assert "_label_ids" in var.__dict__
+    var.indices(np.asarray(var.values, dtype=object))  # builds the table of the labels' addresses
+    assert "_label_table" in var.__dict__
     copy = pickle.loads(pickle.dumps(var))
-    assert "_label_ids" not in copy.__dict__ and copy == var
+    assert "_label_table" not in copy.__dict__ and copy == var
     column = np.asarray(copy.values, dtype=object)[draws]
     assert np.array_equal(copy.indices(column), draws)
-    assert copy._label_ids[0].tolist() == sorted(id(v) for v in copy.values)
+    keys = copy._label_table.keys
+    assert sorted(keys[keys != EMPTY].tolist()) == sorted(id(v) for v in copy.values)

@@ -209,6 +209,15 @@ def _folded(constants: list, contractions: list[Contraction], result: int) -> tu
     return [(slot, array) for slot, array in values.items() if slot in read], left
 
 
+def _uses(leaves, out_vars: tuple[str, ...]) -> dict[str, int]:
+    """Per variable, how many leaves have it; the output's count more than all of them (never summed)."""
+    uses: dict[str, int] = dict.fromkeys(out_vars, len(leaves) + 1)
+    for _, vs in leaves:
+        for v in set(vs):
+            uses[v] = uses.get(v, 0) + 1
+    return uses
+
+
 def _row_gather(g: Gather, slot: int, position: dict[str, int]) -> RowGather:
     positions = tuple(position[name] for name in g.known)
     if not g.grouped:
@@ -257,10 +266,7 @@ class _Fuser:
     def _private_summed(self, leaves, out_vars: tuple[str, ...]) -> list:
         """Each leaf with variables no other leaf and not the output has, summed over them first (one einsum
         of it alone), so the product never loops over them."""
-        uses: dict[str, int] = dict.fromkeys(out_vars, 2)
-        for _, vs in leaves:
-            for v in set(vs):
-                uses[v] = uses.get(v, 0) + 1
+        uses = _uses(leaves, out_vars)
         out = []
         for leaf in leaves:
             kept = tuple(v for v in leaf[1] if uses[v] > 1)
@@ -279,10 +285,7 @@ class _Fuser:
         not change: each pair is sized once, in a heap."""
         live = dict(enumerate(leaves))
         sets = {n: set(vs) for n, (_, vs) in live.items()}
-        uses: dict[str, int] = dict.fromkeys(out_vars, len(leaves) + 1)  # the output's are never summed
-        for vs in sets.values():
-            for v in vs:
-                uses[v] = uses.get(v, 0) + 1
+        uses = _uses(leaves, out_vars)
         heap = [self._pair_key(sets, uses, i, j) for i, j in self._sharing(sets, live)]
         heapq.heapify(heap)
         made = len(leaves)
