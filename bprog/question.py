@@ -25,6 +25,7 @@ from .engine.bind import Bound, bind
 from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
 from .engine.execute import run, run_one
 from .engine.labels import LabelRows
+from .engine.once import answer_once, runs_once
 from .engine.plan import Mode, Plan, plan
 from .engine.rows import RowProgram, compile_row
 from .engine.semiring import LINEAR, LOG, linear_is_safe
@@ -88,9 +89,11 @@ class Question:
         # Compile the answers now when they fit the budget (so a term that cannot be used fails here);
         # otherwise answering is refused, while best() and sample() may still fit.
         fits = table_bytes(math.prod(self._shape)) <= self.memory and table_bytes(self.plan.largest) <= self.memory
-        self._row: RowProgram | None = None  # the answer plan for one row of indices, when it fits
+        self._row: RowProgram | None = None  # the answer plan for one row of indices (compiled on the second call)
+        self._once = fits  # the first call may answer straight from the tables (bprog.engine.once)
         if fits:
-            self._row = compile_row(self._compiled("answer").bound, [v.name for v in self.known])
+            for i in self.plan.kept:  # a term that cannot be used fails here, not on the first call
+                program.tables.log(i)
         if tabulate is None:  # the default: tabulate a small answer table
             small = math.prod(v.card for v in self.search + self.known) <= MAX_ENTRIES
             tabulate = small and fits and self._tabulation_work() <= MAX_WORK
@@ -265,13 +268,29 @@ class Question:
         if tabulated is not None:
             row = self._table_row(index)
             return Distribution.exact(self.search, tabulated[2][row], (self.known, index), tabulated[3][row])
-        row_program = self._row or self._row_program()
+        row_program = self._row
+        if row_program is None and self._once:
+            self._once = False
+            weights = self._answered_once(index)
+            if weights is not None:
+                return self._normalised(weights, False, index)
+        row_program = row_program or self._row_program()
         weights = row_program(index)
         if not row_program.log:  # the common case inline (a question's call is a few microseconds)
             total = _add(weights, axis=None)
             if total > 0:
                 return Distribution.exact(self.search, weights / total, (self.known, index))
         return self._normalised(weights, row_program.log, index)
+
+    def _answered_once(self, index: Sequence[int]) -> np.ndarray | None:
+        """The first call's unnormalised answer, without binding or compiling (None when the plan needs
+        log space or more than :func:`~bprog.engine.once.answer_once` runs)."""
+        planned, terms = self.plan, self.program.tables
+        if self._log_space or not runs_once(planned) or not linear_is_safe([terms.smallest(i) for i in planned.kept],
+                                                                           planned):
+            return None
+        return answer_once(planned, lambda i: terms.encoded(i, LINEAR), self.program.term_shapes,
+                           dict(zip(self._names, index)))
 
     def _row_program(self) -> RowProgram:
         row_program = self._row

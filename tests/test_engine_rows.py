@@ -94,7 +94,7 @@ def test_pairwise_and_folded_contractions_give_the_step_by_step_answer(case):
 
 def test_a_small_network_is_one_einsum(asia_question):
     q = asia_question
-    assert q.linear and len(q._row.contractions) == 1  # gathers, one einsum, then one normalisation
+    assert q.linear and len(q._row_program().contractions) == 1  # gathers, one einsum, then one normalisation
 
 
 @pytest.fixture(scope="module")

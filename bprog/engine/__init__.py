@@ -5,6 +5,7 @@
 - :mod:`.semiring`, :mod:`.steps`, :mod:`.execute` — one executor, sum-product in linear or
   log space and max-product (max-sum in log space);
 - :mod:`.rows` — a bound answer plan compiled for one row of evidence indices (a few numpy calls);
+- :mod:`.once` — a question's first answer, run once from the tables without binding or compiling;
 - :mod:`.tables` — a program's term tables as questions bind them, derived once per program;
 - :mod:`.backward` — the most probable configuration and exact samples from a recorded run;
 - :mod:`.ancestral` — joint draws from a whole program;

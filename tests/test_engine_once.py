@@ -1,0 +1,103 @@
+"""A question's first call answers straight from the tables (``bprog.engine.once``); the second compiles.
+
+Both calls must give the log-space oracle's answer, and the same answer as each other; the first call
+must leave nothing compiled, fall back to the compiled plan where linear space could underflow or the
+plan is too large, and raise on impossible evidence as the compiled plan does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+import bprog
+import bprog.engine.once as once
+from bprog.engine.oracle import enumerate_log_answer
+from bprog.forms import Scope, Table
+from bprog.program import Program
+from bprog.variables import Variable
+
+from test_engine_linear import chain
+from test_engine_properties import program_and_question
+
+
+@settings(max_examples=200, deadline=None)
+@given(case=program_and_question())
+def test_the_first_call_equals_the_compiled_call_and_the_oracle(case):
+    program, search, evidence = case
+    q = program.question(search, list(evidence), tabulate=False)
+    try:
+        expected = enumerate_log_answer(program, search, evidence)
+    except bprog.ImpossibleEvidence:
+        with pytest.raises(bprog.ImpossibleEvidence):
+            q(**evidence)
+        with pytest.raises(bprog.ImpossibleEvidence):
+            q(**evidence)
+        return
+    index = q.index_of(**evidence)
+    direct = q._answered_once(index) if q.linear else None
+    first = q(**evidence)
+    assert (q._row is None) == (direct is not None)  # answered once: nothing compiled yet
+    second = q(**evidence)
+    assert q._row is not None
+    np.testing.assert_allclose(first.probs, np.exp(expected), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(first.probs, second.probs, rtol=1e-12, atol=1e-300)
+    if direct is not None:
+        assert direct.shape == q._shape
+        np.testing.assert_allclose(direct / direct.sum(), second.probs, rtol=1e-12, atol=1e-300)
+
+
+def _sensors(n: int) -> Program:
+    """P(C) prod_i P(S_i | C): with every S_i known, one group of slices over C."""
+    rng = np.random.default_rng(n)
+    c = Variable("C", tuple(range(3)))
+    sensors = [Variable(f"S{i}", tuple(range(4))) for i in range(n)]
+    variables = {v.name: v for v in [c, *sensors]}
+    terms = [Table(Scope((c,), ()), np.array([0.2, 0.3, 0.5]))]
+    for s in sensors:
+        probs = rng.dirichlet(np.ones(4), size=3)
+        terms.append(Table(Scope((s,), (c,)), probs))
+    return Program("sensors", variables, tuple(terms))
+
+
+def test_a_group_of_slices_enters_as_its_members():
+    program = _sensors(5)
+    known = [f"S{i}" for i in range(5)]
+    evidence = dict(zip(known, [0, 3, 1, 1, 2]))
+    q = program.question(["C"], known, tabulate=False)
+    assert any(src.grouped for src in q.plan.sources.values())
+    first = q(**evidence)
+    assert q._row is None
+    np.testing.assert_allclose(np.log(first.probs), enumerate_log_answer(program, ["C"], evidence), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(first.probs, q(**evidence).probs, rtol=1e-12)
+
+
+def test_log_space_plans_are_compiled_on_the_first_call():
+    """Six flips of e**-110 (-660, below the floor): linear space could underflow, so not answered once."""
+    path = [f"X{i}" for i in range(1, 7)]
+    q = chain([-110.0] * 6).question(path, ["X0"], tabulate=False)
+    assert q._answered_once((0,)) is None
+    answer = q(X0=0)
+    assert q._row is not None and q._row.log
+    expected = enumerate_log_answer(q.program, path, {"X0": 0})
+    np.testing.assert_allclose(answer.log_probs, expected, rtol=1e-12)
+
+
+def test_a_plan_over_the_limit_is_compiled_on_the_first_call(monkeypatch):
+    program = _sensors(3)
+    evidence = {"S0": 2, "S1": 0}
+    q = program.question(["C"], list(evidence), tabulate=False)
+    monkeypatch.setattr(once, "ONCE_UP_TO", q.plan.cost - 1)
+    assert not once.runs_once(q.plan)
+    answer = q(**evidence)
+    assert q._row is not None
+    np.testing.assert_allclose(np.log(answer.probs), enumerate_log_answer(program, ["C"], evidence), rtol=0, atol=1e-12)
+
+
+def test_log_space_questions_are_compiled_on_the_first_call():
+    program = _sensors(2)
+    q = program.question(["C"], ["S0"], tabulate=False, log_space=True)
+    assert q._answered_once((1,)) is None
+    q(S0=1)
+    assert q._row is not None and q._row.log
