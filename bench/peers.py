@@ -319,6 +319,9 @@ def run_network(name: str, args) -> Result:
     for i, query in enumerate(queries):
         compile_times.append(timed(lambda: plan_only.compile(i, query))[0])
         default_times.append(timed(lambda: default.compile(i, query))[0])
+        for engine in (default, plan_only):  # the first call answers from the tables, the second compiles
+            engine.ask(i, query)              # the row program (bprog.engine.once): asked twice, not timed
+            engine.ask(i, query)
         result.costs.append(plan_only.compiled[i].plan.cost)
         result.largest.append(plan_only.compiled[i].plan.largest)
     result.compile_median = statistics.median(compile_times)
@@ -364,7 +367,9 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
     b, bp = "bprog", "bprog (tabulate=False)"
     out = [header(versions), "",
            f"{args.queries} seeded questions per network (seed {args.seed}; target random, 0-5 evidence variables "
-           f"drawn from the network), best of {args.repeat} passes per question, median over questions. "
+           f"drawn from the network), best of {args.repeat} passes per question, median over questions; bprog's "
+           "questions asked twice before (a question's first call answers from the tables, its second compiles "
+           "the row program the next calls run). "
            "pyAgrum: one LazyPropagation, evidence and single target re-set per question. "
            "pgmpy: one VariableElimination. All answers agree to 1e-9 on the rescaled tables (max difference in "
            "the last column).", "",
@@ -383,9 +388,10 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
            table(["network", *(f"pass {k + 1}" for k in range(args.repeat))],
                  [[r.network, *(fmt(s, US) for s in r.per_pass.get(b, []))] for r in results]), "",
            "## First question (planning included), ms", "",
-           "A fresh engine per question: bprog compiles a plan (tabulate=False) and answers; pyAgrum builds a "
-           "LazyPropagation; pgmpy a VariableElimination. bprog's compile alone is the median of compiling every "
-           "question with tabulate=False; \"bprog compile (default)\" with the default strategy, which also "
+           "A fresh engine per question: bprog plans a question (tabulate=False) and answers it once, straight "
+           "from the tables (bprog.engine.once; binding and the row program wait for a second call); pyAgrum "
+           "builds a LazyPropagation; pgmpy a VariableElimination. bprog's compile alone is the median of "
+           "constructing every question with tabulate=False; \"bprog compile (default)\" with the default strategy, which also "
            "tabulates the answers when the Known variables have few configurations.", "",
            table(["network", "bprog", "bprog compile", "bprog compile (default)", *peers, "pyAgrum / bprog",
                   "pgmpy / bprog"],

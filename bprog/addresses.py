@@ -18,19 +18,13 @@ import numpy as np
 IDS_ARE_ADDRESSES = sys.implementation.name == "cpython"  # id() is the object's address, which a column holds
 EMPTY = np.uint64(2**64 - 1)  # an empty slot's key: no key is this (user-space addresses are below 2**56)
 HASH_TRIES = 64  # multipliers tried per table size
-_INTP = np.dtype(np.intp).str
 
 
-class _View:
-    """``np.asarray(_View(column))``: the pointers an object column holds, as integers, a read-only view
-    (no copy) that keeps the column alive; nothing is dereferenced."""
-
-    __slots__ = ("column", "__array_interface__")
-
-    def __init__(self, column: np.ndarray) -> None:
-        self.column = column
-        self.__array_interface__ = {"shape": column.shape, "typestr": _INTP, "version": 3,
-                                    "data": (column.__array_interface__["data"][0], True)}
+def _pointers(column: np.ndarray) -> np.ndarray:
+    """The pointers a C-contiguous object column holds, as integers: a read-only view (no copy) of its
+    buffer, which keeps the column alive; nothing is dereferenced. (A memoryview of an object array
+    exports its pointers with format "O"; cast to bytes, numpy reads them as integers.)"""
+    return np.frombuffer(memoryview(column).cast("B"), dtype=np.intp)
 
 
 def addresses(columns: Sequence[Any]) -> np.ndarray | None:
@@ -43,7 +37,7 @@ def addresses(columns: Sequence[Any]) -> np.ndarray | None:
     for j, column in enumerate(columns):
         if type(column) is not np.ndarray or column.dtype.kind != "O" or column.shape != (rows,):
             return None
-        out[j] = np.asarray(_View(column if column.flags.c_contiguous else np.ascontiguousarray(column)))
+        out[j] = _pointers(column if column.flags.c_contiguous else np.ascontiguousarray(column))
     return out
 
 
@@ -78,8 +72,11 @@ class AddressTable:
     def look_up(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each key's number, and whether it is one of the table's (where not, its number means nothing);
         ``keys`` is an array of uint64 of any shape."""
-        slot = ((keys * self.multiplier) >> self.shift).view(np.int64)
-        return self.values.take(slot), self.keys.take(slot) == keys
+        slot = keys * self.multiplier
+        slot >>= self.shift
+        slot = slot.view(np.int64)  # in range by construction: below the table's 2**bits slots
+        hit = self.keys.take(slot) == keys
+        return self.values.take(slot, out=slot, mode="clip"), hit  # (in place: each slot read, then written)
 
 
 def _perfect_hash(keys: np.ndarray) -> tuple[np.uint64, int, np.ndarray] | None:

@@ -60,7 +60,8 @@ class LabelRows:
             raise ValueError(f"{found.shape[0]} columns for {len(self.tags)} Known variables")
         # A tag cannot meet an address's bits: user-space addresses are below 2**56 on every 64-bit system
         # (47 bits on x86-64, 56 with five-level paging, 52 on arm64); the labels' own are checked in of().
-        terms, hit = self.table.look_up((found + self.tags).view(np.uint64))
+        found += self.tags  # (a new array: tagged in place)
+        terms, hit = self.table.look_up(found.view(np.uint64))
         if not _all(hit, axis=None):
             return None
         return _add(terms, 0)
