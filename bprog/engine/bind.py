@@ -3,11 +3,15 @@
 Binding is where tables first appear: each source becomes a constant (no
 Known axis), a slice table gathered by the evidence indices, or a group of
 slices stacked for one gather. Steps whose inputs are all constants are folded
-here, once; what is left runs per evidence row (:func:`bprog.engine.execute.run`).
+here, once; so is a step whose only evidence-dependent input is one slice table:
+it is run for every value of that table's Known variables, and its output becomes
+the slice table (within :data:`FOLD_ENTRIES`). What is left runs per evidence row
+(:func:`bprog.engine.execute.run`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Mapping
 
@@ -23,6 +27,10 @@ except ImportError:  # another numpy layout: the public function, the same resul
     _einsum = np.einsum
 
 
+# A step whose only evidence-dependent input is one slice table is run once, for all that table's Known
+# configurations, when the table it makes has at most FOLD_ENTRIES entries and costs at most FOLD_WORK
+FOLD_ENTRIES = 1 << 16
+FOLD_WORK = 1 << 20
 _ALONE = np.arange(1)  # the members of a gather that is not a group (never read)
 _ALONE.setflags(write=False)
 
@@ -97,9 +105,19 @@ def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring,
     steps: list[BoundStep] = []
     factor_vars = plan.factor_vars
     linear = not semiring.log
+    sliced = {g.fid: i for i, g in enumerate(gathers)}
     with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
         for step in plan.steps:
-            if not all(fid in constants for fid in step.inputs):
+            batched = [fid for fid in step.inputs if fid not in constants]
+            if batched:
+                i = sliced.pop(batched[0]) if len(batched) == 1 and batched[0] in sliced else None
+                if i is not None and _folds_into(gathers[i], step, plan):
+                    _to_logs([fid for fid in step.inputs if fid in lowest], constants, lowest)
+                    gathers[i] = _step_folded(gathers[i], step, factor_vars, constants, semiring)
+                    sliced[step.output] = i
+                    continue
+                if i is not None:
+                    sliced[batched[0]] = i
                 steps.append(bind_step(step, factor_vars))
             elif _foldable(step) and (linear or _safe(step.inputs, lowest)):
                 low = sum(lowest.pop(fid) for fid in step.inputs) if not linear else 0.0
@@ -112,6 +130,29 @@ def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring,
         _to_logs(list(lowest), constants, lowest)
         steps = _absorb_constants(steps, gathers, constants, plan, semiring)
     return Bound(plan, semiring, tuple(gathers), tuple(soft), constants, tuple(steps), records)
+
+
+def _folds_into(g: Gather, step: Step, plan: Plan) -> bool:
+    """Whether ``step``, whose one evidence-dependent input is the plain slice table ``g``, is computed once
+    for every value of ``g``'s Known variables: the table that makes stays within :data:`FOLD_ENTRIES`."""
+    if g.grouped or not _foldable(step):
+        return False
+    configurations = g.table.size // max(math.prod(g.table.shape[len(g.known):]), 1)
+    out = math.prod([plan.cards[v] for v in plan.factor_vars[step.output]])
+    return configurations * out <= FOLD_ENTRIES and configurations * step.size <= FOLD_WORK
+
+
+def _step_folded(g: Gather, step: Step, factor_vars: Mapping[int, tuple[str, ...]],
+                 constants: dict[int, np.ndarray], semiring: Semiring) -> Gather:
+    """The slice table of ``step``'s output: the step run once with ``g``'s Known configurations as its rows
+    (its other inputs, constants, taken out of ``constants``)."""
+    known_shape = g.table.shape[:len(g.known)]
+    arrays = {fid: constants.pop(fid) for fid in step.inputs if fid != g.fid}
+    arrays[g.fid] = g.table.reshape((math.prod(known_shape),) + g.table.shape[len(g.known):])
+    execute_step(bind_step(step, factor_vars), arrays, {}, semiring)
+    table = arrays[step.output]
+    return Gather(step.output, np.ascontiguousarray(table.reshape(known_shape + table.shape[1:])), g.known, False,
+                  _ALONE)
 
 
 def _foldable(step: Step) -> bool:
