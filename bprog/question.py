@@ -20,14 +20,9 @@ from typing import TYPE_CHECKING, Any, Literal, Mapping, Sequence
 import numpy as np
 
 from .distribution import ConditionalTable, Distribution, MostProbable, cumulative, cumulative_rows, value_at
-from .engine.backward import backward_sample, most_probable
-from .engine.bind import Bound, bind
 from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
-from .engine.execute import run, run_one
-from .engine.labels import LabelRows
 from .engine.once import answer_once, runs_once
 from .engine.plan import Mode, Plan, plan
-from .engine.rows import RowProgram, compile_row
 from .engine.semiring import LINEAR, LOG, linear_is_safe
 from .engine.tabulate import (JOINT_FROM, MAX_ENTRIES, MAX_WORK, AnswerTable, configurations,
                              tabulate as tabulate_answers)
@@ -36,7 +31,12 @@ from .logspace import log_normalise
 from .variables import Value, Variable
 
 if TYPE_CHECKING:
+    from .engine.bind import Bound
+    from .engine.labels import LabelRows
+    from .engine.rows import RowProgram
     from .program import Program
+# Binding, the executor, the row programs, the label lookup and the backward passes are imported where a
+# question first needs them: a question asked once (``bprog ask``) answers from the tables (engine.once).
 
 Likelihood = Mapping[str, Any]  # variable -> {label: weight}, a weight vector, or (batch) a (rows, card) array
 # without the array methods' Python wrappers (one answer each)
@@ -110,6 +110,8 @@ class Question:
             self._tabulated = (self._answers.strides, self._answers.possible.tolist(),
                                self._answers.probs.reshape(rows), self._answers.log_probs.reshape(rows))
             self._all_possible = bool(self._answers.possible.all())
+            from .engine.labels import LabelRows
+
             self._label_rows = LabelRows.of(self.known, self._answers.strides)
 
     # -- compiling ---------------------------------------------------------
@@ -158,6 +160,8 @@ class Question:
             terms.log(i)
         linear = (may_be_linear and not self._log_space
                   and linear_is_safe([terms.smallest(i) for i in planned.kept], planned))
+        from .engine.bind import bind
+
         semiring = LINEAR if linear else LOG
         # log space: the steps that read no evidence are folded in linear space where they alone cannot underflow
         folds = None if linear or self._log_space else {i: (terms.encoded(i, LINEAR), terms.smallest(i))
@@ -199,6 +203,8 @@ class Question:
         if joint is None or table_bytes(joint.largest) > self.memory:
             count, columns = configurations(self.known)
             return self.log_weights(columns, count).reshape(count, -1)
+        from .engine.execute import run
+
         bound = self._bind(joint, True)
         out, _ = run(bound, {}, 1)
         return bound.semiring.to_log(out).reshape(self.plan.configurations, -1)
@@ -245,6 +251,8 @@ class Question:
     def __call__(self, likelihood: Likelihood | None = None, **evidence: Value) -> Distribution:
         index = self._indices_of(evidence)
         if likelihood:
+            from .engine.execute import run_one
+
             soft = self._soft(likelihood, 1)
             compiled = self._compiled("answer", tuple(sorted(soft)))
             out, _ = run_one(compiled.bound, {v.name: i for v, i in zip(self.known, index)}, soft)
@@ -294,7 +302,9 @@ class Question:
 
     def _row_program(self) -> RowProgram:
         row_program = self._row
-        if row_program is None:  # not compiled at construction: over the budget, which this raises
+        if row_program is None:  # compiled on the second call (or over the budget, which this raises)
+            from .engine.rows import compile_row
+
             row_program = self._row = compile_row(self._compiled("answer").bound, [v.name for v in self.known])
         return row_program
 
@@ -503,6 +513,9 @@ class Question:
         log_z = self._log_evidence(columns, soft, names)
         if not np.isfinite(log_z):
             raise ImpossibleEvidence(known)
+        from .engine.backward import most_probable
+        from .engine.execute import run_one
+
         compiled = self._compiled("max", names)
         top, records = run_one(compiled.bound, columns, soft)
         chosen = most_probable(compiled.plan, records, 1)
@@ -526,6 +539,9 @@ class Question:
         compiled = self._compiled("sum", names)
         check(f"{n:,} draws of {self.text}", n * (len(self.search) + max(v.card for v in self.search)),
               self.memory, "draw fewer at a time")
+        from .engine.backward import backward_sample
+        from .engine.execute import run_one
+
         log_z, records = run_one(compiled.bound, columns, soft)
         if not np.isfinite(log_z.reshape(-1)[0]):
             raise ImpossibleEvidence(known)
@@ -535,6 +551,8 @@ class Question:
     def log_weights(self, indices: dict[str, np.ndarray], rows: int,
                     soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
         """Unnormalised log-weights of the searched values for rows of evidence indices."""
+        from .engine.execute import run
+
         names = tuple(sorted(soft)) if soft else ()
         compiled = self._compiled("answer", names)
         step = rows_per_chunk(compiled.plan.largest, self.memory)
@@ -551,6 +569,8 @@ class Question:
 
     def _log_evidence(self, columns: dict[str, int], soft, names) -> float:
         """log P(evidence): every other variable summed out (barren ones pruned away)."""
+        from .engine.execute import run_one
+
         compiled = self._compiled("evidence", names)
         log_z, _ = run_one(compiled.bound, columns, soft)
         return float(compiled.bound.semiring.to_log(log_z).reshape(-1)[0])

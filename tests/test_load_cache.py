@@ -316,7 +316,8 @@ def run_python(code: str, folder: Path) -> str:
 
 # What a cached `bprog ask` on a program of tables never imports: libraries it does not use, bprog's layers above
 # reading (maps, REPL, executors, learning), the spec reader and what only reading needs (the YAML nodes, a form's
-# parameter readers, the expression language), the other commands, the form families it does not hold, sampling;
+# parameter readers, the expression language), the other commands, the form families it does not hold, sampling,
+# binding, the executor and the row programs (a question asked once answers from the tables, bprog.engine.once);
 # and from the standard library, hashlib (OpenSSL's start), secrets, difflib, traceback (only under --debug), html
 # (its entity table), shutil (argparse's terminal size, with bz2 and lzma) and the editable install's import hook.
 NOT_ON_THE_CACHED_ASK = (
@@ -328,7 +329,8 @@ NOT_ON_THE_CACHED_ASK = (
     "bprog.commands.check", "bprog.commands.compare", "bprog.commands.convert", "bprog.commands.draw",
     "bprog.commands.learn", "bprog.commands.map", "bprog.commands.repl", "bprog.plot", "bprog.interop",
     "bprog.forms.uniform", "bprog.forms.gaussian", "bprog.forms.deterministic", "bprog.forms.question",
-    "bprog.engine.ancestral",
+    "bprog.engine.ancestral", "bprog.engine.bind", "bprog.engine.rows", "bprog.engine.execute", "bprog.engine.labels",
+    "bprog.engine.backward",
 )
 
 ASK_AND_LIST = f"""
