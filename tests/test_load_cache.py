@@ -281,6 +281,16 @@ def test_the_cli_uses_the_cache_unless_told_not_to(folder, capsys, no_build):
     assert status == 0 and cached == uncached
 
 
+def test_the_repl_uses_the_cache_unless_told_not_to(folder, capsys):
+    """--no-cache holds for the specs on the command line and for those a ``load`` line reads."""
+    spec, other = (str(SPECS / "examples" / name) for name in ("sprinkler.yaml", "dice.yaml"))
+    script = f"P(Rain | Wet=wet)\nload {other}\n"
+    status, out, _ = run_cli(capsys, "repl", spec, "--no-cache", "--allow-path", str(SPECS), stdin=script)
+    assert status == 0 and "0.708" in out and entries(folder) == []
+    status, cached, _ = run_cli(capsys, "repl", spec, "--allow-path", str(SPECS), stdin=script)
+    assert status == 0 and cached == out and len(entries(folder)) == 2
+
+
 def test_prune_removes_old_entries_then_the_least_recently_used(tmp_path):
     now = time.time()
     for i, age_days in enumerate([40, 3, 2, 1]):

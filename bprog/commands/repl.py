@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from functools import partial
 
 from ..engine.budget import parse_memory
 from . import Command
@@ -27,13 +28,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from ..api import load_any
     from ..repl import Options, ReplError, Session, Streams, default_table, start
 
     if args.limit < 1:
         raise ReplError(f"--limit must be at least 1, got {args.limit}")
     options = Options(json=args.json, limit=args.limit, echo=args.echo)
     memory = parse_memory(args.memory) if args.memory is not None else None
-    session = Session(options=options, rng=np.random.default_rng(args.seed), files=args.files, memory=memory)
+    loader = load_any if args.cache else partial(load_any, cache=False)  # --no-cache: every spec the session loads
+    session = Session(options=options, rng=np.random.default_rng(args.seed), files=args.files, memory=memory,
+                      loader=loader)
     return start(session, args.specs, default_table(), sys.stdin, Streams(sys.stdout, sys.stderr))
 
 
