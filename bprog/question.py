@@ -380,7 +380,7 @@ class Question:
         if self._tabulated is not None:
             cdf = self._cumulative[self._table_row(index)]
         else:
-            row_program = self._row_program()
+            row_program = self._row or self._row_program()
             cdf = cumulative(self._probabilities(row_program(index), row_program.log, index)[0])
         return self._value_at(int(cdf.searchsorted(rng.random(), "right")))
 
@@ -392,7 +392,7 @@ class Question:
         if self._tabulated is not None:
             probs = self._tabulated[2][self._table_row(index)]
         else:
-            row_program = self._row_program()
+            row_program = self._row or self._row_program()
             probs = self._probabilities(row_program(index), row_program.log, index)[0]
         return self._value_at(int(np.argmax(probs)))
 

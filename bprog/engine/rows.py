@@ -126,6 +126,8 @@ class RowProgram:
 
     def __call__(self, index: Sequence[int]) -> np.ndarray:
         if self.bound is not None:
+            if self.result == -1:  # one group of slices is the whole answer (a sensor model given its readings)
+                return self.gathers[0].read(index, True)
             return self._run_log(index)
         slots = list(self._slots)
         for slot, table, key in self._plain:
@@ -138,8 +140,6 @@ class RowProgram:
 
     def _run_log(self, index: Sequence[int]) -> np.ndarray:
         bound = self.bound
-        if self.result == -1:  # one group of slices is the whole answer (a sensor model given its readings)
-            return self.gathers[0].read(index, True)
         arrays = dict(bound.constants)
         for g in self.gathers:
             arrays[g.slot] = g.read(index, True)[None]
