@@ -110,9 +110,9 @@ class Question:
             self._tabulated = (self._answers.strides, self._answers.possible.tolist(),
                                self._answers.probs.reshape(rows), self._answers.log_probs.reshape(rows))
             self._all_possible = bool(self._answers.possible.all())
-            from .engine.labels import LabelRows
+            from .engine import labels
 
-            self._label_rows = LabelRows.of(self.known, self._answers.strides)
+            self._label_rows = labels.LabelRows.of(self.known, self._answers.strides)
 
     # -- compiling ---------------------------------------------------------
     @property
