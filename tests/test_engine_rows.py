@@ -9,12 +9,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import bprog
 from bprog.engine import rows
 from bprog.engine.execute import run_one
 from bprog.engine.oracle import enumerate_log_answer
 from bprog.errors import EvidenceError
+from bprog.interop import example_network
+from bprog.interop.queries import random_queries
 from test_engine_properties import program_and_question
 
 
@@ -67,11 +70,13 @@ def test_fused_and_unfused_row_programs_agree(case):
     np.testing.assert_allclose(fused(index), unfused(index), rtol=1e-12, atol=1e-300)
 
 
+@pytest.mark.parametrize("matmul_from", [1 << 62, 0], ids=["einsum", "matmul"])
 @settings(max_examples=80)
 @given(case=program_and_question())
-def test_pairwise_and_folded_contractions_give_the_step_by_step_answer(case):
-    """Every einsum of three operands or more done two at a time (PAIRWISE_FROM = 0), and contractions
-    of constants folded at compile time: the answer is the step-by-step executor's and the oracle's."""
+def test_pairwise_and_folded_contractions_give_the_step_by_step_answer(case, matmul_from):
+    """Every einsum of three operands or more done two at a time (PAIRWISE_FROM = 0), contractions of
+    constants folded at compile time, and (MATMUL_FROM = 0) every pair that sums done by np.matmul: the
+    answer is the step-by-step executor's and the oracle's."""
     program, search, evidence = case
     q = program.question(search, list(evidence), tabulate=False)
     bound = q._compiled("answer").bound
@@ -79,6 +84,7 @@ def test_pairwise_and_folded_contractions_give_the_step_by_step_answer(case):
         return
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(rows, "PAIRWISE_FROM", 0)
+        mp.setattr(rows, "MATMUL_FROM", matmul_from)
         pairwise = rows.compile_row(bound, [v.name for v in q.known])
     assert all(c.subscripts.count(",") <= 1 for c in pairwise.contractions)
     constants = {slot for slot, _ in pairwise.constants}
@@ -90,6 +96,57 @@ def test_pairwise_and_folded_contractions_give_the_step_by_step_answer(case):
     weights = pairwise(q.index_of(**evidence))
     np.testing.assert_allclose(weights / weights.sum(), _step_by_step(q, evidence), rtol=1e-12, atol=1e-300)
     np.testing.assert_allclose(weights / weights.sum(), expected, atol=1e-9)
+
+
+@st.composite
+def _pairs(draw):
+    """Two tables' variables and an output: shared ones batched or summed, each table's own ones kept."""
+    roles = draw(st.lists(st.sampled_from(["batch", "summed", "left", "right"]), min_size=1, max_size=6))
+    names = [f"V{i}" for i in range(len(roles))]
+    cards = {n: draw(st.integers(1, 4)) for n in names}
+    a = draw(st.permutations([n for n, r in zip(names, roles) if r in ("batch", "summed", "left")]))
+    b = draw(st.permutations([n for n, r in zip(names, roles) if r in ("batch", "summed", "right")]))
+    out = draw(st.permutations([n for n, r in zip(names, roles) if r in ("batch", "left", "right")]))
+    return tuple(a), tuple(b), tuple(out), cards
+
+
+@settings(max_examples=150)
+@given(case=_pairs(), seed=st.integers(0, 2**16))
+def test_a_matrix_product_is_its_einsum(case, seed):
+    a, b, out, cards = case
+    product = rows.MatrixProduct.of(a, b, out, cards)
+    summed = set(a) & set(b) - set(out)
+    assert (product is None) == (not summed)
+    if product is None:
+        return
+    rng = np.random.default_rng(seed)
+    left, right = rng.random(tuple(cards[v] for v in a)), rng.random(tuple(cards[v] for v in b))
+    letters = {v: chr(ord("a") + i) for i, v in enumerate(sorted(cards))}
+    subscripts = f"{''.join(letters[v] for v in a)},{''.join(letters[v] for v in b)}->{''.join(letters[v] for v in out)}"
+    np.testing.assert_allclose(product(left, right), np.einsum(subscripts, left, right), rtol=1e-12, atol=1e-300)
+
+
+def test_a_pair_with_a_private_variable_is_no_matrix_product():
+    cards = {"A": 2, "B": 3, "C": 2}
+    assert rows.MatrixProduct.of(("A", "B"), ("B", "C"), ("A",), cards) is None  # C is summed in its table alone
+    assert rows.MatrixProduct.of(("A", "B"), ("B", "C"), ("A", "B", "C"), cards) is None  # nothing summed
+    assert rows.MatrixProduct.of(("A", "B"), ("B", "C"), ("C", "A"), cards) is not None
+
+
+def test_water_uses_matrix_products():
+    """On a network whose untabulated questions are large, some row programs contract pairs by np.matmul."""
+    program = bprog.load_any(str(example_network("water")))
+    queries = random_queries(program, 40, seed=0)
+    products = 0
+    for query in queries:
+        q = program.question([query.target], list(query.evidence), tabulate=False)
+        row_program = q._row_program()
+        products += sum(c.product is not None for c in row_program.contractions if isinstance(c, rows.Contraction))
+        if products:  # (too large for the oracle: against the step-by-step executor, checked against it above)
+            np.testing.assert_allclose(q.at(q.index_of(**query.evidence)).probs, _step_by_step(q, query.evidence),
+                                       rtol=1e-12, atol=1e-300)
+            return
+    raise AssertionError("no matrix product in 40 water questions")
 
 
 def test_a_small_network_is_one_einsum(asia_question):

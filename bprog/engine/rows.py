@@ -46,8 +46,9 @@ SMALL_FUSE_WORK = 1 << 11  # the same for a plan of under REORDER_FROM additions
 REORDER_FROM = 1 << 12  # plan cost (additions a row) from which fusing wide pays for the compile time it takes
 MAX_OPERANDS = 32  # operands of one einsum call
 PAIRWISE_FROM = 256  # entries of an einsum over three operands or more above which it is done in pairs
+MATMUL_FROM = 1 << 11  # entries (of the two tables' variables) from which a pair that sums is one np.matmul
 _LETTERS = string.ascii_letters
-_add, _multiply = np.add.reduce, np.multiply.reduce
+_add, _multiply, _matmul = np.add.reduce, np.multiply.reduce, np.matmul
 try:  # einsum's C entry point: np.einsum without its Python wrapper (half the cost of a small call)
     from numpy._core.multiarray import c_einsum as _einsum
 except ImportError:  # another numpy layout: the public function, the same result
@@ -84,11 +85,49 @@ def _picker(positions: tuple[int, ...]) -> Callable[[Sequence[int]], Any]:
 
 @dataclass(frozen=True, eq=False)  # never compared: no __eq__ to build at import
 class Contraction:
-    """One ``einsum`` over slots (no row axis), its result put in slot ``output``."""
+    """One ``einsum`` over slots (no row axis), its result put in slot ``output``; ``product``, when set,
+    computes the same as a batched matrix product (:class:`MatrixProduct`)."""
 
     subscripts: str
     inputs: tuple[int, ...]
     output: int
+    product: "MatrixProduct | None" = None
+
+
+@dataclass(frozen=True, eq=False)  # never compared: no __eq__ to build at import
+class MatrixProduct:
+    """Two tables contracted over the variables they share and the output lacks, as ``np.matmul``: each is
+    put (batch, own, summed) and (batch, summed, own) by a transpose and a reshape, and the product's axes
+    put in the output's order. einsum's two-operand loop does not block for the cache; matmul's does
+    (water's untabulated questions of 10**5-10**6 additions: about 3x less time in their contractions)."""
+
+    left: tuple[int, ...]  # the first table's axes in (batch, own, summed) order
+    right: tuple[int, ...]  # the second's in (batch, summed, own) order
+    left_shape: tuple[int, int, int]
+    right_shape: tuple[int, int, int]
+    shape: tuple[int, ...]  # the product's, (batch..., first's own..., second's own...)
+    order: tuple[int, ...]  # the output's axes among those
+
+    def __call__(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        out = _matmul(a.transpose(self.left).reshape(self.left_shape), b.transpose(self.right).reshape(self.right_shape))
+        return out.reshape(self.shape).transpose(self.order)
+
+    @staticmethod
+    def of(a: tuple[str, ...], b: tuple[str, ...], out: tuple[str, ...], cards) -> "MatrixProduct | None":
+        """The matrix product of tables over ``a`` and ``b`` to ``out``, when it is one: every variable of one
+        table is in the other or in the output, and at least one is summed."""
+        summed = [v for v in a if v in b and v not in out]
+        if not summed or any(v not in b and v not in out for v in a) or any(v not in a and v not in out for v in b):
+            return None
+        batch = [v for v in out if v in a and v in b]
+        own_a = [v for v in out if v in a and v not in b]
+        own_b = [v for v in out if v in b and v not in a]
+        size = lambda vs: math.prod(cards[v] for v in vs)  # noqa: E731
+        kept = batch + own_a + own_b
+        return MatrixProduct(tuple(a.index(v) for v in batch + own_a + summed),
+                             tuple(b.index(v) for v in batch + summed + own_b),
+                             (size(batch), size(own_a), size(summed)), (size(batch), size(summed), size(own_b)),
+                             tuple(cards[v] for v in kept), tuple(kept.index(v) for v in out))
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: compared by identity (and no __eq__ to build at import)
@@ -121,7 +160,7 @@ class RowProgram:
         _set(self, "_plain", tuple((g.slot, g.table, g.key) for g in self.gathers if g.offsets is None))
         _set(self, "_grouped", tuple(g for g in self.gathers if g.offsets is not None))
         _set(self, "_calls", tuple((c.subscripts, _picker(c.inputs) if len(c.inputs) > 1
-                                    else (lambda items, i=c.inputs[0]: (items[i],)), c.output)
+                                    else (lambda items, i=c.inputs[0]: (items[i],)), c.output, c.product)
                                    for c in self.contractions if isinstance(c, Contraction)))
 
     def __call__(self, index: Sequence[int]) -> np.ndarray:
@@ -134,8 +173,8 @@ class RowProgram:
             slots[slot] = table[key(index)]
         for g in self._grouped:
             slots[g.slot] = g.read(index, False)
-        for subscripts, inputs, output in self._calls:
-            slots[output] = _einsum(subscripts, *inputs(slots))
+        for subscripts, inputs, output, product in self._calls:
+            slots[output] = _einsum(subscripts, *inputs(slots)) if product is None else product(*inputs(slots))
         return slots[self.result]
 
     def _run_log(self, index: Sequence[int]) -> np.ndarray:
@@ -343,6 +382,9 @@ class _Fuser:
             letters.setdefault(v, _LETTERS[len(letters)])
         inputs = ",".join("".join(letters[v] for v in vs) for _, vs in leaves)
         slot = self.fresh()
+        product = None
+        if len(leaves) == 2 and self._entries(leaves) >= MATMUL_FROM:
+            product = MatrixProduct.of(leaves[0][1], leaves[1][1], out_vars, self.cards)
         self.contractions.append(Contraction(f"{inputs}->{''.join(letters[v] for v in out_vars)}",
-                                             tuple(s for s, _ in leaves), slot))
+                                             tuple(s for s, _ in leaves), slot, product))
         return slot, out_vars
