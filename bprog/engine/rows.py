@@ -10,7 +10,8 @@ products of tables while they span few entries (:data:`FUSE_WORK`, or
 is then one ``einsum`` when it is small (:data:`PAIRWISE_FROM`: a small
 network's whole answer is one ``einsum``), else its private variables are
 summed out first and its tables contracted two at a time, the smallest result
-first, an order chosen for the row rather than taken from the plan's steps.
+first, an order chosen for the row rather than taken from the plan's steps (a
+large pair that sums is one ``np.matmul``, :class:`MatrixProduct`).
 Log-space plans run their bound steps (log-sum-exp per eliminated variable) on
 the gathered slices.
 
