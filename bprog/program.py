@@ -121,8 +121,9 @@ class Program:
 
     @cached_property
     def structure(self) -> Decomposition:
-        """The decomposition's structure indexed once for planning its questions (names only)."""
-        return Decomposition(self.term_shapes)
+        """The decomposition's structure indexed once for planning its questions (names only; every variable has
+        an id, even one no term holds)."""
+        return Decomposition(self.term_shapes, self.variables)
 
     def question(self, search: Sequence[str], known: Sequence[str] = (), tabulate: bool | None = None,
                  log_space: bool = False, memory: int | str | None = None) -> Question:

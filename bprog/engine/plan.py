@@ -22,40 +22,16 @@ from __future__ import annotations
 
 import heapq
 import math
-from types import MappingProxyType
 from dataclasses import dataclass
 from functools import cached_property
+from itertools import filterfalse
+from types import MappingProxyType
 from typing import Callable, Literal, Mapping, Sequence
 
-from .structure import Decomposition, TermShape, detached, prune_barren
+from .structure import Decomposition, Source, TermShape, _mask, bits
 
 Mode = Literal["answer", "max", "sum"]
 MODES: tuple[str, ...] = ("answer", "max", "sum")
-
-
-@dataclass(frozen=True)
-class Source:
-    """How a factor of the plan enters: from terms (sliced or not), or from soft evidence.
-
-    ``terms`` has one term index, or several for a group (same free variables,
-    one Known variable each, stacked and gathered in one call). ``perms`` put
-    each term's axes known-first. ``soft`` names the variable of a soft-evidence factor.
-    """
-
-    terms: tuple[int, ...]
-    perms: tuple[tuple[int, ...], ...]
-    known: tuple[str, ...]
-    vars: tuple[str, ...]
-    soft: str | None = None
-
-    @property
-    def grouped(self) -> bool:
-        return len(self.terms) > 1
-
-    @property
-    def batched(self) -> bool:
-        """True when the factor depends on the evidence row (sliced, or soft evidence)."""
-        return bool(self.known) or self.soft is not None
 
 
 @dataclass(frozen=True)
@@ -122,161 +98,253 @@ class Plan:
         return math.prod(self.cards[n] for n in self.search)
 
 
+# Up to this many vertices to eliminate, min-fill finds each smallest key by scanning them (min() over a dict of
+# keys) rather than keeping a heap and skipping its outdated entries
+SCAN_UP_TO = 24
+
+
 class _Graph:
     """The interaction graph of the live factors, with greedy min-fill elimination.
 
-    Variables get integer ids and their neighbours a bit mask. Each vertex keeps its degree, the
-    number of edges among its neighbours and the size of its clique (the product of the
-    cardinalities), updated edge by edge as vertices are eliminated: its fill-in is then
-    ``degree * (degree - 1) / 2 - edges`` without looking at its neighbours again, and only the
-    vertices whose numbers changed are put back in the heap. The order is that of recomputing
-    every key after every elimination (``tests/test_engine_ordering.py`` checks it against that).
+    Variables are integer ids in name order (so that the smallest id breaks a tie as the name does) and
+    their neighbours a bit mask. Each vertex that may be eliminated keeps the number of edges among its
+    neighbours and the size of its clique (the product of the cardinalities), updated edge by edge as
+    vertices are eliminated: its fill-in is then ``degree * (degree - 1) / 2 - edges`` without looking at
+    its neighbours again, and only the vertices whose numbers changed are put back in the heap. The order
+    is that of recomputing every key after every elimination (``tests/test_engine_ordering.py`` checks it
+    against that).
     """
 
     def __init__(self, scopes: Sequence[Sequence[str]], card: Mapping[str, int]) -> None:
-        ids: dict[str, int] = {}
+        """The graph of factors over ``scopes`` (by name); every vertex may be eliminated."""
+        names = sorted({v for scope in scopes for v in scope})
+        ids = {v: i for i, v in enumerate(names)}
+        near = [0] * len(names)
         for scope in scopes:
+            joined = _mask(ids[v] for v in scope)
             for v in scope:
-                ids.setdefault(v, len(ids))
-        self.ids = ids
-        self.names = list(ids)
-        self.card = [card[v] for v in self.names]
-        mask = [0] * len(ids)
-        for scope in scopes:
-            bits = 0
-            for v in scope:
-                bits |= 1 << ids[v]
-            for v in scope:
-                mask[ids[v]] |= bits
-        for i in range(len(mask)):
-            mask[i] &= ~(1 << i)
-        self.mask = mask
-        self.degree = [m.bit_count() for m in mask]
-        self.edges = []  # among each vertex's neighbours
-        self.clique = []
-        for i, m in enumerate(mask):
-            near = _bits(m)
-            self.edges.append(sum([(m & mask[a]).bit_count() for a in near]) // 2)
-            self.clique.append(math.prod([self.card[a] for a in near], start=self.card[i]))
+                near[ids[v]] |= joined
+        everything = (1 << len(names)) - 1
+        self._setup(names, ids, [card[v] for v in names], [m & ~(1 << i) for i, m in enumerate(near)], everything,
+                    everything)
 
-    def _key(self, v: int, rank: int, version: int) -> tuple[int, int, int, int, int]:
-        d = self.degree[v]
-        return d * (d - 1) // 2 - self.edges[v], self.clique[v], rank, version, v
+    @classmethod
+    def of(cls, names: Sequence[str], ids: Mapping[str, int], card: list[int], near: list[int], present: int,
+           eliminable: int) -> _Graph:
+        """The graph over ids ``0 .. len(names) - 1`` given by each vertex's neighbours (a mask; 0 for a vertex not
+        ``present``); the numbers min-fill reads are kept for the ``eliminable`` vertices only."""
+        graph = object.__new__(cls)
+        graph._setup(names, ids, card, near, present, eliminable)
+        return graph
 
-    def _remove(self, v: int) -> tuple[list[int], int]:
-        """Take ``v`` out of the graph; its neighbours, as a list and as a mask."""
-        mask, edges, degree, clique, card = self.mask, self.edges, self.degree, self.clique, self.card
-        near_mask, keep = mask[v], ~(1 << v)
-        near = _bits(near_mask)
-        for u in near:
-            mask[u] &= keep
-            edges[u] -= (mask[u] & near_mask).bit_count()  # the edges from v to u's other neighbours
-            degree[u] -= 1
-            clique[u] //= card[v]
-        mask[v] = 0
-        return near, near_mask
-
-    def _link(self, a: int, b: int) -> int:
-        """Add the edge a-b; the vertices (besides a and b) whose neighbours it links."""
-        mask, edges = self.mask, self.edges
-        common = mask[a] & mask[b]
-        shared = common.bit_count()
-        edges[a] += shared
-        edges[b] += shared
-        for w in _bits(common):
-            edges[w] += 1
-        mask[a] |= 1 << b
-        mask[b] |= 1 << a
-        self.degree[a] += 1
-        self.degree[b] += 1
-        self.clique[a] *= self.card[b]
-        self.clique[b] *= self.card[a]
-        return common
+    def _setup(self, names: Sequence[str], ids: Mapping[str, int], card: list[int], near: list[int], present: int,
+               eliminable: int) -> None:
+        self.names, self.ids, self.card, self.mask, self.present = names, ids, card, near, present
+        self.edges = edges = [0] * len(near)  # among each vertex's neighbours
+        self.clique = clique = [0] * len(near)
+        for v in bits(eliminable & present):
+            m = near[v]
+            count, size, rest = 0, card[v], m
+            while rest:
+                low = rest & -rest
+                rest ^= low
+                a = low.bit_length() - 1
+                count += (m & near[a]).bit_count()
+                size *= card[a]
+            edges[v], clique[v] = count // 2, size
 
     def order(self, eliminate: Sequence[str]) -> list[str]:
         """Eliminate ``eliminate`` greedily (fewest fill-in edges, then smallest clique, then name); the graph
-        is updated."""
-        ids, mask = self.ids, self.mask
-        todo = sorted({ids[v] for v in eliminate if v in ids}, key=self.names.__getitem__)
-        rank = {v: i for i, v in enumerate(todo)}
-        stamp = dict.fromkeys(todo, 0)
-        pending = 0  # not yet eliminated
-        for v in todo:
-            pending |= 1 << v
-        heap = [self._key(v, rank[v], 0) for v in todo]
-        heapq.heapify(heap)
-        pop, push, key = heapq.heappop, heapq.heappush, self._key
-        order: list[int] = []
-        while heap:
-            entry = pop(heap)
-            v = entry[4]
-            if stamp.get(v) != entry[3]:
-                continue
-            order.append(v)
-            del stamp[v]
-            pending &= ~(1 << v)
-            near, near_mask = self._remove(v)
-            changed = near_mask
-            for a in near:  # v's neighbours become a clique: each missing pair a < b linked once
-                missing = near_mask & ~mask[a] & -(2 << a)
-                if missing:
-                    for b in _bits(missing):
-                        changed |= self._link(a, b)
-            changed &= pending
-            while changed:
-                low = changed & -changed
-                changed ^= low
-                u = low.bit_length() - 1
-                stamp[u] = version = stamp[u] + 1
-                push(heap, key(u, rank[u], version))
+        is updated. The variables not in the graph are left out."""
+        ids, todo = self.ids, 0
+        for v in eliminate:
+            if v in ids:
+                todo |= 1 << ids[v]
         names = self.names
-        return [names[v] for v in order]
+        return [names[v] for v in self.eliminate(todo & self.present)]
+
+    def eliminate(self, todo: int) -> list[int]:
+        """:meth:`order` by ids: ``todo`` a mask of eliminable vertices of the graph."""
+        mask, edges, clique, card = self.mask, self.edges, self.clique, self.card
+        current: dict[int, tuple[int, int, int]] = {}  # each pending vertex's key, as last pushed
+        for v in bits(todo):
+            d = mask[v].bit_count()
+            current[v] = (d * (d - 1) // 2 - edges[v], clique[v], v)
+        heap = list(current.values())
+        scan = len(heap) <= SCAN_UP_TO  # few vertices: the smallest key found by min(), without a heap
+        if scan:
+            heap = None
+        else:
+            heapq.heapify(heap)
+        pop, push = heapq.heappop, heapq.heappush
+        pending, order = todo, []
+        while current:
+            if scan:
+                key = min(current.values())
+            else:
+                key = pop(heap)
+                if current.get(key[2]) is not key:  # an older key of that vertex, or one eliminated
+                    continue
+            v = key[2]
+            del current[v]
+            order.append(v)
+            pending ^= 1 << v
+            near, keep, cv = mask[v], ~(1 << v), card[v]
+            mask[v] = 0
+            rest = near
+            while rest:  # v taken out of the graph
+                low = rest & -rest
+                rest ^= low
+                u = low.bit_length() - 1
+                mu = mask[u] = mask[u] & keep
+                edges[u] -= (mu & near).bit_count()  # the edges from v to u's other neighbours
+                clique[u] //= cv
+            changed = near
+            if key[0]:  # fill-in: v's neighbours become a clique, each missing pair a < b linked once
+                changed |= self._link(near)
+            rest = changed & pending
+            while rest:
+                low = rest & -rest
+                rest ^= low
+                u = low.bit_length() - 1
+                d = mask[u].bit_count()
+                key = current[u] = (d * (d - 1) // 2 - edges[u], clique[u], u)
+                if not scan:
+                    push(heap, key)
+        return order
+
+    def _link(self, near: int) -> int:
+        """Make the vertices ``near`` a clique; the vertices whose numbers changed besides them."""
+        mask, edges, clique, card = self.mask, self.edges, self.clique, self.card
+        changed = 0
+        for a in bits(near):
+            missing = near & ~mask[a] & -(2 << a)
+            while missing:
+                low = missing & -missing
+                missing ^= low
+                b = low.bit_length() - 1
+                common = mask[a] & mask[b]  # the vertices (besides a and b) whose neighbours a-b links
+                shared = common.bit_count()
+                edges[a] += shared
+                edges[b] += shared
+                changed |= common
+                while common:
+                    w = common & -common
+                    common ^= w
+                    edges[w.bit_length() - 1] += 1
+                mask[a] |= low
+                mask[b] |= 1 << a
+                clique[a] *= card[b]
+                clique[b] *= card[a]
+        return changed
 
 
-def _bits(mask: int) -> list[int]:
-    """The positions of the set bits of ``mask``, lowest first."""
-    out = []
-    while mask:
-        low = mask & -mask
-        out.append(low.bit_length() - 1)
-        mask ^= low
-    return out
-
-
-def _sources(terms: Sequence[TermShape], kept: Sequence[int], known: set[str],
+def _sources(index: Decomposition, kept: Sequence[int], known_mask: int, known: set[str],
              cards: Mapping[str, int]) -> list[Source]:
     """One source per kept term; then terms sliced by one Known variable over the same free axes are grouped."""
     single: list[Source] = []
-    for ti in kept:
-        names = terms[ti].names
-        if known.isdisjoint(names):  # most terms of a question on a large program: taken as they are
-            single.append(Source((ti,), (tuple(range(len(names))),), (), names))
-            continue
-        k_axes = [i for i, n in enumerate(names) if n in known]
-        f_axes = [i for i, n in enumerate(names) if n not in known]
-        single.append(Source((ti,), (tuple(k_axes + f_axes),), tuple(names[i] for i in k_axes),
-                             tuple(names[i] for i in f_axes)))
     groups: dict[tuple, list[int]] = {}
-    for i, src in enumerate(single):
+    defaults, once, masks = index.sources, index.sliced_once, index.term_masks
+    for ti in kept:
+        sliced = masks[ti] & known_mask
+        if not sliced:  # most terms of a question on a large program: taken as they are
+            single.append(defaults[ti])
+            continue
+        src = once[ti].get(sliced)  # sliced by one Known variable (prepared by the program's structure)
+        if src is None:
+            names = index.terms[ti].names
+            k_axes = [i for i, n in enumerate(names) if n in known]
+            f_axes = [i for i, n in enumerate(names) if n not in known]
+            src = Source((ti,), (tuple(k_axes + f_axes),), tuple(names[i] for i in k_axes),
+                         tuple(names[i] for i in f_axes))
         if len(src.known) == 1:
-            groups.setdefault((src.vars, cards[src.known[0]]), []).append(i)
+            groups.setdefault((src.vars, cards[src.known[0]]), []).append(len(single))
+        single.append(src)
     merged: dict[int, Source] = {}
     dropped: set[int] = set()
     for members in groups.values():
         if len(members) < 2:
             continue
-        first = single[members[0]]
         merged[members[0]] = Source(tuple(single[i].terms[0] for i in members), tuple(single[i].perms[0] for i in members),
-                                    tuple(single[i].known[0] for i in members), first.vars)
+                                    tuple(single[i].known[0] for i in members), single[members[0]].vars)
         dropped.update(members[1:])
+    if not merged:
+        return single
     return [merged.get(i, src) for i, src in enumerate(single) if i not in dropped]
 
 
-def _step(inputs: tuple[int, ...], union: tuple[str, ...], eliminate: str | None, reduce, output: int,
-          factor_vars: Mapping[int, tuple[str, ...]], cards: Mapping[str, int], record: bool) -> Step:
-    sizes = tuple([cards[v] for v in union])
-    return Step(inputs, union, tuple([factor_vars[fid] for fid in inputs]), sizes, eliminate, reduce, output,
-                math.prod(sizes), record)
+_new = object.__new__
+
+
+def _frozen(cls: type, **fields: object):
+    """An instance of the frozen dataclass ``cls`` given every field, without the generated ``__init__``'s
+    ``object.__setattr__`` per field."""
+    made = object.__new__(cls)
+    made.__dict__.update(fields)
+    return made
+
+
+def _graph(index: Decomposition, kept: int, known: int, present: int,
+           cards: Mapping[str, int]) -> tuple[list[int], list[int]]:
+    """Each variable's neighbours in the interaction graph of the ``kept`` terms sliced by the ``known``
+    variables (a mask of ids; 0 for a variable not ``present``), and each present variable's cardinality."""
+    holders, near, masks, names = index.holders, index.near, index.term_masks, index.names
+    adjacency, card = [0] * len(names), [1] * len(names)
+    rest = present
+    while rest:
+        low = rest & -rest
+        rest ^= low
+        v = low.bit_length() - 1
+        held = holders[v]
+        if held & kept == held:  # every term over v is kept (the common case): its neighbours in all the terms
+            adjacency[v] = near[v] & ~known
+        else:
+            joined, held = 0, held & kept
+            while held:
+                t = held & -held
+                held ^= t
+                joined |= masks[t.bit_length() - 1]
+            adjacency[v] = joined & ~known & ~low
+        card[v] = cards[names[v]]
+    return adjacency, card
+
+
+def _reach(adjacency: Sequence[int], start: int) -> int:
+    """The variables joined to ``start`` (a mask of ids) in the graph ``adjacency``, ``start`` included."""
+    reached = todo = start
+    while todo:
+        low = todo & -todo
+        new = adjacency[low.bit_length() - 1] & ~reached
+        reached |= new
+        todo = (todo ^ low) | new
+    return reached
+
+
+def _without_detached(index: Decomposition, adjacency: Sequence[int], kept: int, known: int, present: int,
+                      anchors: int, positive: Callable[[int], bool]) -> tuple[int, int]:
+    """``kept`` (terms) and ``present`` (variables) without the parts of the program that the Known variables
+    cut off from every anchor (a searched or soft-evidence variable), when their terms are all positive.
+
+    Slicing the Known variables splits the kept terms into parts joined by their other variables; a part
+    with no anchor multiplies every answer by the same number per evidence row (it is d-separated from the
+    searched variables). A term over Known variables only is a part of its own. Parts go by lowest term.
+    """
+    holders, masks = index.holders, index.term_masks
+    anchored = 0
+    for v in bits(_reach(adjacency, anchors & present)):
+        anchored |= holders[v]
+    rest = kept & ~anchored
+    while rest:
+        part = rest & -rest
+        free = masks[part.bit_length() - 1] & ~known
+        joined = _reach(adjacency, free) if free else 0
+        for v in bits(joined):
+            part |= holders[v] & rest
+        rest &= ~part
+        if all(positive(ti) for ti in bits(part)):
+            kept &= ~part
+            present &= ~joined
+    return kept, present
 
 
 def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[str], known: Sequence[str] = (),
@@ -288,67 +356,103 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
     numbers. In ``answer`` mode a part of the program that the evidence cuts off from the searched
     variables only scales the answer, so it is dropped when all its terms are positive (it can then never
     make the evidence impossible, which keeping it would report). ``structure`` is ``terms`` indexed
-    (:class:`Decomposition`, kept by the program for all its questions): pruning then walks only the kept terms.
+    (:class:`Decomposition`, kept by the program for all its questions; built here when not given): the
+    planner works on bit masks of its variable ids and term indices.
     """
     search, known, soft = tuple(search), tuple(known), tuple(soft)
+    index = structure
+    if index is None or any(n not in index.ids for n in soft):  # (soft evidence on a variable no term has)
+        index = Decomposition(terms, cards)
     search_set, known_set = set(search), set(known)
-    free = tuple(n for n in cards if n not in search_set and n not in known_set)
-    if structure is not None:
-        kept, pruned = structure.prune(search + known + soft)
-    else:
-        kept, pruned = prune_barren(terms, set(free) - set(soft))
+    asked = search_set | known_set
+    free = tuple(filterfalse(asked.__contains__, cards))
+    bit, masks, names = index.bit, index.term_masks, index.names
+    known_mask = search_mask = soft_mask = present = 0
+    for name in known:
+        known_mask |= bit.get(name, 0)
+    for name in search:
+        search_mask |= bit.get(name, 0)
+    for name in soft:
+        soft_mask |= bit[name]
+    kept = index.kept(search + known + soft)
+    for ti in bits(kept):
+        present |= masks[ti]
+    present = present & ~known_mask | soft_mask  # the variables of the factors
+    adjacency, card = _graph(index, kept, known_mask, present, cards)
     if mode == "answer" and positive is not None and known:  # without evidence every kept term reaches the search
-        drop = {ti for part in detached(terms, kept, known_set, search_set, set(soft))
-                if all(positive(ti) for ti in part) for ti in part}
-        if drop:
-            kept, pruned = [ti for ti in kept if ti not in drop], sorted(set(pruned) | drop)
+        kept, present = _without_detached(index, adjacency, kept, known_mask, present, search_mask | soft_mask,
+                                          positive)
+    kept_terms = bits(kept)
 
     sources: dict[int, Source] = {}
     factor_vars: dict[int, tuple[str, ...]] = {}
-    for fid, src in enumerate(_sources(terms, kept, known_set, cards)):
+    for fid, src in enumerate(_sources(index, kept_terms, known_mask, known_set, cards)):
         sources[fid], factor_vars[fid] = src, src.vars
     for name in soft:
         fid = len(sources)
         sources[fid], factor_vars[fid] = Source((), (), (), (name,), soft=name), (name,)
 
-    graph = _Graph(list(factor_vars.values()), cards)
-    order = graph.order(free)  # (the variables no factor has are left out)
+    graph = _Graph.of(names, index.ids, card, adjacency, present, present & ~search_mask if mode == "answer" else present)
+    order = [names[v] for v in graph.eliminate(present & ~search_mask)]  # (variables no factor has: left out)
     phases = [(v, "sum") for v in order]
     if mode != "answer":
-        searched = graph.order(search)
+        searched = [names[v] for v in graph.eliminate(present & search_mask)]
         order += searched
         phases += [(v, mode) for v in searched]
+    steps, final = _steps(phases, factor_vars, search, search_set, mode, cards)
+    largest = max([s.size for s in steps])
+    cost = sum([s.size * (len(s.inputs) or 1) for s in steps])
+    kept_cards = cards if isinstance(cards, MappingProxyType) else dict(cards)  # read-only already: no copy
+    return _frozen(Plan, mode=mode, search=search, known=known, free=free, soft=soft, cards=kept_cards,
+                   sources=sources, factor_vars=factor_vars, order=tuple(order), steps=tuple(steps), final=final,
+                   kept=tuple(kept_terms), pruned=tuple(bits(index.every_term & ~kept)), largest=largest, cost=cost)
 
+
+def _steps(phases: Sequence[tuple[str, str]], factor_vars: dict[int, tuple[str, ...]], search: tuple[str, ...],
+           search_set: set[str], mode: Mode, cards: Mapping[str, int]) -> tuple[list[Step], int]:
+    """The steps eliminating ``phases`` (variable, reduction) from the factors ``factor_vars`` (extended here
+    with each step's output), then the final product; and the final factor's id."""
     steps: list[Step] = []
-    next_id = len(sources)
-    live = dict.fromkeys(factor_vars)  # the factors not yet combined, in creation order
-    holding: dict[str, dict[int, None]] = {}  # variable -> live factors over it, in creation order
+    next_id = len(factor_vars)
+    live = (1 << next_id) - 1  # the factors not yet combined (by id: in creation order)
+    holding: dict[str, int] = {}  # variable -> the live factors over it
     for fid, vs in factor_vars.items():
         for v in vs:
-            holding.setdefault(v, {})[fid] = None
+            holding[v] = holding.get(v, 0) | 1 << fid
     for var, reduce in phases:
-        inputs = tuple(holding.pop(var, ()))
-        union = tuple(dict.fromkeys([v for fid in inputs for v in factor_vars[fid]]))
+        held = holding.pop(var, 0)
+        if held & (held - 1) == 0:  # one input (or none): its variables are the union
+            inputs = (held.bit_length() - 1,) if held else ()
+            input_vars = tuple([factor_vars[fid] for fid in inputs])
+            union = input_vars[0] if held else ()
+        else:
+            inputs = tuple(bits(held))
+            input_vars = tuple([factor_vars[fid] for fid in inputs])
+            union = tuple(dict.fromkeys([v for vs in input_vars for v in vs]))
         out_vars = tuple([v for v in union if v != var])
         if mode != "answer":  # large recorded tables: max and argmax run fastest over the last, contiguous axis
             union = out_vars + (var,)
         record = reduce != "sum" or mode == "sum" and var in search_set
-        steps.append(_step(inputs, union, var, reduce, next_id, factor_vars, cards, record))
+        steps.append(_step(inputs, union, input_vars, var, reduce, next_id, cards, record))
         factor_vars[next_id] = out_vars
-        for fid in inputs:
-            del live[fid]
-            for v in factor_vars[fid]:
-                if v != var:
-                    del holding[v][fid]
-        live[next_id] = None
+        output = 1 << next_id
+        live = live & ~held | output
         for v in out_vars:
-            holding[v][next_id] = None
+            holding[v] = holding[v] & ~held | output
         next_id += 1
+    inputs = tuple(bits(live))
     final_vars = search if mode == "answer" else ()
-    steps.append(_step(tuple(live), final_vars, None, None, next_id, factor_vars, cards, False))
+    steps.append(_step(inputs, final_vars, tuple([factor_vars[fid] for fid in inputs]), None, None, next_id, cards,
+                       False))
     factor_vars[next_id] = final_vars
-    largest = max(s.size for s in steps)
-    cost = sum(s.size * max(len(s.inputs), 1) for s in steps)
-    kept_cards = cards if isinstance(cards, MappingProxyType) else dict(cards)  # read-only already: no copy
-    return Plan(mode, search, known, free, soft, kept_cards, sources, factor_vars, tuple(order), tuple(steps),
-                next_id, tuple(kept), tuple(pruned), largest, cost)
+    return steps, next_id
+
+
+def _step(inputs: tuple[int, ...], union: tuple[str, ...], input_vars: tuple[tuple[str, ...], ...],
+          eliminate: str | None, reduce, output: int, cards: Mapping[str, int], record: bool) -> Step:
+    sizes = tuple([cards[v] for v in union])
+    step = _new(Step)  # a frozen dataclass, without its __init__'s object.__setattr__ per field (one step per variable)
+    step.__dict__.update({"inputs": inputs, "union": union, "input_vars": input_vars, "union_cards": sizes,
+                          "eliminate": eliminate, "reduce": reduce, "output": output, "size": math.prod(sizes),
+                          "record": record})
+    return step

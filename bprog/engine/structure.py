@@ -64,17 +64,49 @@ def prune_barren(terms: Sequence[TermShape], free: set[str]) -> tuple[list[int],
     return kept, sorted(set(range(len(terms))) - alive)
 
 
+@dataclass(frozen=True)
+class Source:
+    """How a factor of a plan enters: from terms (sliced or not), or from soft evidence.
+
+    ``terms`` has one term index, or several for a group (same free variables,
+    one Known variable each, stacked and gathered in one call). ``perms`` put
+    each term's axes known-first. ``soft`` names the variable of a soft-evidence factor.
+    """
+
+    terms: tuple[int, ...]
+    perms: tuple[tuple[int, ...], ...]
+    known: tuple[str, ...]
+    vars: tuple[str, ...]
+    soft: str | None = None
+
+    @property
+    def grouped(self) -> bool:
+        return len(self.terms) > 1
+
+    @property
+    def batched(self) -> bool:
+        """True when the factor depends on the evidence row (sliced, or soft evidence)."""
+        return bool(self.known) or self.soft is not None
+
+
 class Decomposition:
     """A decomposition's structure indexed once, for the many questions asked of one program.
 
-    Each Left variable's term and each term's parents (the terms of its Right variables) make barren
-    pruning a walk up from the question's variables, over the terms it keeps only, instead of a pass
-    over the whole decomposition. A decomposition that is not a DAG of terms with one term per Left
-    variable (which the spec reader guarantees, a program built by hand may not) is pruned by
-    :func:`prune_barren`, the same answer either way.
+    Barren pruning keeps the terms of a question's variables and those above them: each term's
+    ancestors (itself, the terms of its Right variables, theirs, ...) are a bit mask of term indices
+    made once, so a question ORs a few of them (a decomposition of more than :data:`CLOSED_UP_TO` terms
+    walks up the parents instead, over the terms it keeps only). A decomposition that is not a DAG of
+    terms with one term per Left variable (which the spec reader guarantees, a program built by hand may
+    not) is pruned by :func:`prune_barren`, the same answer either way.
+
+    For the planner's bit-mask work, each variable (of the terms, and of ``names``: the program's others)
+    has an id, its position in name order (so that ids break ties as names do), and a bit ``1 << id``; each
+    term its variables as a mask of ids, and the :class:`Source` it enters a plan by when no Known variable
+    slices it and when one does (by that variable's bit); each variable the terms that hold it (a mask of term indices) and its neighbours in all the
+    terms (a mask of ids).
     """
 
-    def __init__(self, terms: Sequence[TermShape]) -> None:
+    def __init__(self, terms: Sequence[TermShape], names: Iterable[str] = ()) -> None:
         self.terms = tuple(terms)
         owner: dict[str, int] = {}
         simple = True
@@ -83,66 +115,115 @@ class Decomposition:
                 simple = simple and name not in owner
                 owner[name] = i
         self._owner = owner
-        self._parents = {i: {owner[n] for n in term.right if n in owner} for i, term in enumerate(self.terms)}
-        self._simple = simple and _acyclic(self._parents)
+        parents = [_mask(owner[n] for n in term.right if n in owner) for term in self.terms]
+        ordered = _topological(parents) if simple else None
+        self._simple = ordered is not None
+        self._parents = parents
+        self._closures: list[int] | None = None  # each term's ancestors and itself
+        if ordered is not None and len(self.terms) <= CLOSED_UP_TO:
+            closures = [0] * len(self.terms)
+            for i in ordered:
+                closed = 1 << i
+                for p in bits(parents[i]):
+                    closed |= closures[p]
+                closures[i] = closed
+            self._closures = closures
+        self.names = tuple(sorted({n for t in self.terms for n in t.names}.union(names)))
+        self.ids = {n: i for i, n in enumerate(self.names)}
+        self.bit = {n: 1 << i for i, n in enumerate(self.names)}
+        self.term_masks = tuple(_mask(self.ids[n] for n in t.names) for t in self.terms)
+        self.sources = tuple(Source((i,), (tuple(range(len(t.names))),), (), t.names) for i, t in enumerate(self.terms))
+        self.sliced_once = tuple({self.bit[n]: _sliced(i, t.names, k) for k, n in enumerate(t.names)}
+                                 if len(set(t.names)) == len(t.names) else {} for i, t in enumerate(self.terms))
+        holders, near = [0] * len(self.names), [0] * len(self.names)
+        for i, term_mask in enumerate(self.term_masks):
+            for v in bits(term_mask):
+                holders[v] |= 1 << i
+                near[v] |= term_mask
+        self.holders = tuple(holders)
+        self.near = tuple(m & ~(1 << v) for v, m in enumerate(near))
+        self.every_term = (1 << len(self.terms)) - 1
 
     def prune(self, asked: Iterable[str]) -> tuple[list[int], list[int]]:
         """Kept and pruned terms for a question on ``asked`` (searched, known, soft evidence; every other
         variable free): the terms of ``asked`` and those above them, as :func:`prune_barren` keeps."""
-        asked = set(asked)
+        kept = self.kept(asked)
+        return bits(kept), bits(self.every_term & ~kept)
+
+    def kept(self, asked: Iterable[str]) -> int:
+        """The terms :meth:`prune` keeps, as a mask of term indices."""
         if not self._simple:
-            return prune_barren(self.terms, {n for t in self.terms for n in t.names} - asked)
-        owner = self._owner
-        kept = _reach(self._parents, [owner[n] for n in asked if n in owner])
-        return sorted(kept), [i for i in range(len(self.terms)) if i not in kept]
+            asked = set(asked)
+            return _mask(prune_barren(self.terms, {n for t in self.terms for n in t.names} - asked)[0])
+        owner, closures = self._owner, self._closures
+        kept = 0
+        if closures is not None:
+            for n in asked:
+                if n in owner:
+                    kept |= closures[owner[n]]
+            return kept
+        todo = 0
+        for n in asked:
+            if n in owner:
+                todo |= 1 << owner[n]
+        parents = self._parents
+        while todo:  # a walk up the parents: each kept term visited once
+            low = todo & -todo
+            kept |= low
+            todo = (todo ^ low) | parents[low.bit_length() - 1] & ~kept
+        return kept
 
 
-def _acyclic(parents: Mapping[int, set[int]]) -> bool:
-    """Whether the terms' parent links (term ``i``: ``parents[i]``, i in 0..n-1) have no cycle (Kahn's algorithm)."""
+def _sliced(term: int, names: tuple[str, ...], axis: int) -> Source:
+    """How a term over ``names`` enters a plan sliced by its one Known variable ``names[axis]``."""
+    rest = tuple(i for i in range(len(names)) if i != axis)
+    return Source((term,), ((axis,) + rest,), (names[axis],), tuple(names[i] for i in rest))
+
+
+# Above this many terms a decomposition walks up its terms' parents for each question instead of keeping
+# every term's ancestors (a mask of up to that many bits per term: 2 MiB at most)
+CLOSED_UP_TO = 4096
+
+
+def bits(mask: int) -> list[int]:
+    """The positions of the set bits of ``mask``, lowest first."""
+    count = mask.bit_count()
+    if count > 8 and 4 * count > mask.bit_length():  # dense (a program's pruned terms): read its binary digits
+        return [i for i, digit in enumerate(bin(mask)[:1:-1]) if digit == "1"]
+    out = []
+    while mask:
+        low = mask & -mask
+        out.append(low.bit_length() - 1)
+        mask ^= low
+    return out
+
+
+def _mask(positions: Iterable[int]) -> int:
+    """The mask with the bits ``positions`` set."""
+    out = 0
+    for i in positions:
+        out |= 1 << i
+    return out
+
+
+def _topological(parents: Sequence[int]) -> list[int] | None:
+    """The terms ordered parents first (term ``i``'s parents: the mask ``parents[i]``), or None if their links
+    have a cycle (Kahn's algorithm)."""
     children: list[list[int]] = [[] for _ in parents]
-    waiting = [len(parents[i]) for i in range(len(parents))]
-    for i, ps in parents.items():
-        for p in ps:
+    waiting = [m.bit_count() for m in parents]
+    for i, ps in enumerate(parents):
+        for p in bits(ps):
             children[p].append(i)
     ready = [i for i, w in enumerate(waiting) if w == 0]
-    seen = 0
+    ordered = []
     while ready:
-        seen += 1
-        for c in children[ready.pop()]:
+        i = ready.pop()
+        ordered.append(i)
+        for c in children[i]:
             waiting[c] -= 1
             if waiting[c] == 0:
                 ready.append(c)
-    return seen == len(parents)
-
-
-def detached(terms: Sequence[TermShape], kept: Sequence[int], known: set[str], search: set[str],
-             soft: set[str]) -> list[list[int]]:
-    """Groups of kept terms cut off from every searched variable by the evidence (d-separated from it).
-
-    Slicing the Known variables splits the kept terms into parts joined by
-    their other variables; a part with no searched variable (and no soft
-    evidence) multiplies every answer by the same number per evidence row.
-    """
-    parent: dict[str, str] = {}
-
-    def root(v: str) -> str:
-        while parent.setdefault(v, v) != v:
-            parent[v] = parent[parent[v]]
-            v = parent[v]
-        return v
-
-    for ti in kept:
-        names = [n for n in terms[ti].names if n not in known]
-        for other in names[1:]:
-            parent[root(other)] = root(names[0])
-    anchored = {root(v) for v in search | soft}
-    parts: dict[str, list[int]] = {}
-    for ti in kept:
-        names = [n for n in terms[ti].names if n not in known]
-        key = root(names[0]) if names else f"#{ti}"  # a term over Known variables only is a part of its own
-        if key not in anchored:
-            parts.setdefault(key, []).append(ti)
-    return list(parts.values())
+    return ordered if len(ordered) == len(parents) else None
 
 
 def ancestral(terms: Sequence[TermShape], names: Iterable[str]) -> set[str]:
