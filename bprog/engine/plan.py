@@ -24,7 +24,7 @@ import heapq
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from itertools import filterfalse
+from itertools import chain, filterfalse
 from types import MappingProxyType
 from typing import Callable, Literal, Mapping, Sequence
 
@@ -142,7 +142,14 @@ class _Graph:
         self.names, self.ids, self.card, self.mask, self.present = names, ids, card, near, present
         self.edges = edges = [0] * len(near)  # among each vertex's neighbours
         self.clique = clique = [0] * len(near)
-        for v in bits(eliminable & present):
+        self._keys: dict[int, tuple[int, int, int]] | None = {}  # each eliminable vertex's first key
+        self._eliminable = eliminable = eliminable & present
+        keys = self._keys
+        todo = eliminable
+        while todo:
+            low = todo & -todo
+            todo ^= low
+            v = low.bit_length() - 1
             m = near[v]
             count, size, rest = 0, card[v], m
             while rest:
@@ -151,7 +158,9 @@ class _Graph:
                 a = low.bit_length() - 1
                 count += (m & near[a]).bit_count()
                 size *= card[a]
+            d = m.bit_count()
             edges[v], clique[v] = count // 2, size
+            keys[v] = (d * (d - 1) // 2 - count // 2, size, v)
 
     def order(self, eliminate: Sequence[str]) -> list[str]:
         """Eliminate ``eliminate`` greedily (fewest fill-in edges, then smallest clique, then name); the graph
@@ -166,10 +175,13 @@ class _Graph:
     def eliminate(self, todo: int) -> list[int]:
         """:meth:`order` by ids: ``todo`` a mask of eliminable vertices of the graph."""
         mask, edges, clique, card = self.mask, self.edges, self.clique, self.card
-        current: dict[int, tuple[int, int, int]] = {}  # each pending vertex's key, as last pushed
-        for v in bits(todo):
-            d = mask[v].bit_count()
-            current[v] = (d * (d - 1) // 2 - edges[v], clique[v], v)
+        current = self._keys  # each pending vertex's key, as last pushed
+        if current is None or todo != self._eliminable:  # not the first elimination of all that may be
+            current = {}
+            for v in bits(todo):
+                d = mask[v].bit_count()
+                current[v] = (d * (d - 1) // 2 - edges[v], clique[v], v)
+        self._keys = None
         heap = list(current.values())
         scan = len(heap) <= SCAN_UP_TO  # few vertices: the smallest key found by min(), without a heap
         if scan:
@@ -330,10 +342,14 @@ def _without_detached(index: Decomposition, adjacency: Sequence[int], kept: int,
     searched variables). A term over Known variables only is a part of its own. Parts go by lowest term.
     """
     holders, masks = index.holders, index.term_masks
-    anchored = 0
-    for v in bits(_reach(adjacency, anchors & present)):
-        anchored |= holders[v]
-    rest = kept & ~anchored
+    rest = 0  # the kept terms of no anchored part: over a variable the anchors do not reach, or over Known ones only
+    for v in bits(present & ~_reach(adjacency, anchors & present)):
+        rest |= holders[v]
+    for v in bits(known):
+        for ti in bits(holders[v] & kept & ~rest):
+            if not masks[ti] & ~known:
+                rest |= 1 << ti
+    rest &= kept
     while rest:
         part = rest & -rest
         free = masks[part.bit_length() - 1] & ~known
@@ -366,17 +382,15 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
     search_set, known_set = set(search), set(known)
     asked = search_set | known_set
     free = tuple(filterfalse(asked.__contains__, cards))
-    bit, masks, names = index.bit, index.term_masks, index.names
-    known_mask = search_mask = soft_mask = present = 0
+    bit, names = index.bit, index.names
+    known_mask = search_mask = soft_mask = 0
     for name in known:
         known_mask |= bit.get(name, 0)
     for name in search:
         search_mask |= bit.get(name, 0)
     for name in soft:
         soft_mask |= bit[name]
-    kept = index.kept(search + known + soft)
-    for ti in bits(kept):
-        present |= masks[ti]
+    kept, present = index.reach(search + known + soft)
     present = present & ~known_mask | soft_mask  # the variables of the factors
     adjacency, card = _graph(index, kept, known_mask, present, cards)
     if mode == "answer" and positive is not None and known:  # without evidence every kept term reaches the search
@@ -394,63 +408,84 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
 
     graph = _Graph.of(names, index.ids, card, adjacency, present, present & ~search_mask if mode == "answer" else present)
     order = [names[v] for v in graph.eliminate(present & ~search_mask)]  # (variables no factor has: left out)
-    phases = [(v, "sum") for v in order]
-    if mode != "answer":
-        searched = [names[v] for v in graph.eliminate(present & search_mask)]
-        order += searched
-        phases += [(v, mode) for v in searched]
-    steps, final = _steps(phases, factor_vars, search, search_set, mode, cards)
-    largest = max([s.size for s in steps])
-    cost = sum([s.size * (len(s.inputs) or 1) for s in steps])
+    searched = [] if mode == "answer" else [names[v] for v in graph.eliminate(present & search_mask)]
+    steps, final, largest, cost = _steps(order, searched, factor_vars, search, search_set, mode, cards)
     kept_cards = cards if isinstance(cards, MappingProxyType) else dict(cards)  # read-only already: no copy
-    return _frozen(Plan, mode=mode, search=search, known=known, free=free, soft=soft, cards=kept_cards,
-                   sources=sources, factor_vars=factor_vars, order=tuple(order), steps=tuple(steps), final=final,
-                   kept=tuple(kept_terms), pruned=tuple(bits(index.every_term & ~kept)), largest=largest, cost=cost)
+    plan = _new(Plan)  # a frozen dataclass, without its __init__'s object.__setattr__ per field
+    plan.__dict__.update({"mode": mode, "search": search, "known": known, "free": free, "soft": soft,
+                          "cards": kept_cards, "sources": sources, "factor_vars": factor_vars,
+                          "order": tuple(order + searched), "steps": steps, "final": final, "kept": tuple(kept_terms),
+                          "pruned": tuple(bits(index.every_term & ~kept)), "largest": largest, "cost": cost})
+    return plan
 
 
-def _steps(phases: Sequence[tuple[str, str]], factor_vars: dict[int, tuple[str, ...]], search: tuple[str, ...],
-           search_set: set[str], mode: Mode, cards: Mapping[str, int]) -> tuple[list[Step], int]:
-    """The steps eliminating ``phases`` (variable, reduction) from the factors ``factor_vars`` (extended here
-    with each step's output), then the final product; and the final factor's id."""
+def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int, tuple[str, ...]],
+           search: tuple[str, ...], search_set: set[str], mode: Mode,
+           cards: Mapping[str, int]) -> tuple[tuple[Step, ...], int, int, int]:
+    """The steps summing out ``order``, then reducing ``searched`` by ``mode``, from the factors ``factor_vars``
+    (extended here with each step's output), then the final product; the final factor's id, the largest
+    step's size and the cost (each step's size times its inputs)."""
     steps: list[Step] = []
     next_id = len(factor_vars)
     live = (1 << next_id) - 1  # the factors not yet combined (by id: in creation order)
     holding: dict[str, int] = {}  # variable -> the live factors over it
     for fid, vs in factor_vars.items():
+        mine = 1 << fid
         for v in vs:
-            holding[v] = holding.get(v, 0) | 1 << fid
-    for var, reduce in phases:
+            holding[v] = holding.get(v, 0) | mine
+    largest = cost = 0
+    answer = mode == "answer"
+    for var in chain(order, searched):
         held = holding.pop(var, 0)
-        if held & (held - 1) == 0:  # one input (or none): its variables are the union
-            inputs = (held.bit_length() - 1,) if held else ()
-            input_vars = tuple([factor_vars[fid] for fid in inputs])
-            union = input_vars[0] if held else ()
+        low = held & -held
+        rest = held ^ low
+        if rest and not rest & (rest - 1):  # two inputs, the most common step
+            inputs = (low.bit_length() - 1, rest.bit_length() - 1)
+            input_vars = (factor_vars[inputs[0]], factor_vars[inputs[1]])
+            joined = dict.fromkeys(input_vars[0] + input_vars[1])  # the union in order of first appearance
         else:
-            inputs = tuple(bits(held))
+            inputs = _ids(held)
             input_vars = tuple([factor_vars[fid] for fid in inputs])
-            union = tuple(dict.fromkeys([v for vs in input_vars for v in vs]))
-        out_vars = tuple([v for v in union if v != var])
-        if mode != "answer":  # large recorded tables: max and argmax run fastest over the last, contiguous axis
+            joined = dict.fromkeys(sum(input_vars, ()))
+        union = tuple(joined)
+        joined.pop(var, None)
+        out_vars = tuple(joined)
+        if answer:
+            reduce, record = "sum", False
+        else:  # large recorded tables: max and argmax run fastest over the last, contiguous axis
             union = out_vars + (var,)
-        record = reduce != "sum" or mode == "sum" and var in search_set
-        steps.append(_step(inputs, union, input_vars, var, reduce, next_id, cards, record))
+            record = var in search_set  # a searched variable: its table (sampling) or its argmax (max) is kept
+            reduce = mode if record else "sum"
+        step = _step(inputs, union, input_vars, var, reduce, next_id, cards, record)
+        steps.append(step)
+        largest = max(largest, step.size)
+        cost += step.size * (len(inputs) or 1)
         factor_vars[next_id] = out_vars
         output = 1 << next_id
         live = live & ~held | output
         for v in out_vars:
             holding[v] = holding[v] & ~held | output
         next_id += 1
-    inputs = tuple(bits(live))
-    final_vars = search if mode == "answer" else ()
-    steps.append(_step(inputs, final_vars, tuple([factor_vars[fid] for fid in inputs]), None, None, next_id, cards,
-                       False))
+    inputs = _ids(live)
+    final_vars = search if answer else ()
+    step = _step(inputs, final_vars, tuple([factor_vars[fid] for fid in inputs]), None, None, next_id, cards, False)
+    steps.append(step)
     factor_vars[next_id] = final_vars
-    return steps, next_id
+    return tuple(steps), next_id, max(largest, step.size), cost + step.size * (len(inputs) or 1)
+
+
+def _ids(mask: int) -> tuple[int, ...]:
+    """The factor ids in ``mask``, lowest first (most steps combine two factors)."""
+    low = mask & -mask
+    rest = mask ^ low
+    if rest & (rest - 1) == 0:
+        return (low.bit_length() - 1, rest.bit_length() - 1) if rest else (low.bit_length() - 1,) if low else ()
+    return tuple(bits(mask))
 
 
 def _step(inputs: tuple[int, ...], union: tuple[str, ...], input_vars: tuple[tuple[str, ...], ...],
           eliminate: str | None, reduce, output: int, cards: Mapping[str, int], record: bool) -> Step:
-    sizes = tuple([cards[v] for v in union])
+    sizes = tuple(map(cards.__getitem__, union))
     step = _new(Step)  # a frozen dataclass, without its __init__'s object.__setattr__ per field (one step per variable)
     step.__dict__.update({"inputs": inputs, "union": union, "input_vars": input_vars, "union_cards": sizes,
                           "eliminate": eliminate, "reduce": reduce, "output": output, "size": math.prod(sizes),

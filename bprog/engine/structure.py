@@ -15,6 +15,7 @@ P(X | Y Z) = P(X | Z).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import compress
 from typing import Any, Iterable, Mapping, Sequence
 
 
@@ -120,18 +121,20 @@ class Decomposition:
         self._simple = ordered is not None
         self._parents = parents
         self._closures: list[int] | None = None  # each term's ancestors and itself
-        if ordered is not None and len(self.terms) <= CLOSED_UP_TO:
-            closures = [0] * len(self.terms)
-            for i in ordered:
-                closed = 1 << i
-                for p in bits(parents[i]):
-                    closed |= closures[p]
-                closures[i] = closed
-            self._closures = closures
         self.names = tuple(sorted({n for t in self.terms for n in t.names}.union(names)))
         self.ids = {n: i for i, n in enumerate(self.names)}
         self.bit = {n: 1 << i for i, n in enumerate(self.names)}
         self.term_masks = tuple(_mask(self.ids[n] for n in t.names) for t in self.terms)
+        self._closure_vars: list[int] = []  # the variables of each term's ancestors and itself
+        if ordered is not None and len(self.terms) <= CLOSED_UP_TO:
+            closures, variables = [0] * len(self.terms), [0] * len(self.terms)
+            for i in ordered:
+                closed, over = 1 << i, self.term_masks[i]
+                for p in bits(parents[i]):
+                    closed |= closures[p]
+                    over |= variables[p]
+                closures[i], variables[i] = closed, over
+            self._closures, self._closure_vars = closures, variables
         self.sources = tuple(Source((i,), (tuple(range(len(t.names))),), (), t.names) for i, t in enumerate(self.terms))
         self.sliced_once = tuple({self.bit[n]: _sliced(i, t.names, k) for k, n in enumerate(t.names)}
                                  if len(set(t.names)) == len(t.names) else {} for i, t in enumerate(self.terms))
@@ -152,17 +155,29 @@ class Decomposition:
 
     def kept(self, asked: Iterable[str]) -> int:
         """The terms :meth:`prune` keeps, as a mask of term indices."""
-        if not self._simple:
-            asked = set(asked)
-            return _mask(prune_barren(self.terms, {n for t in self.terms for n in t.names} - asked)[0])
-        owner, closures = self._owner, self._closures
-        kept = 0
-        if closures is not None:
+        return self.reach(asked)[0]
+
+    def reach(self, asked: Iterable[str]) -> tuple[int, int]:
+        """The terms :meth:`prune` keeps (a mask of term indices) and their variables (a mask of ids)."""
+        owner, closures, variables = self._owner, self._closures, self._closure_vars
+        if self._simple and closures is not None:
+            kept = over = 0
             for n in asked:
                 if n in owner:
                     kept |= closures[owner[n]]
-            return kept
-        todo = 0
+                    over |= variables[owner[n]]
+            return kept, over
+        kept, over = self._walk(asked), 0
+        for ti in bits(kept):
+            over |= self.term_masks[ti]
+        return kept, over
+
+    def _walk(self, asked: Iterable[str]) -> int:
+        """:meth:`kept` by walking up the parents (or by :func:`prune_barren`, not a DAG of terms)."""
+        if not self._simple:
+            asked = set(asked)
+            return _mask(prune_barren(self.terms, {n for t in self.terms for n in t.names} - asked)[0])
+        owner, kept, todo = self._owner, 0, 0
         for n in asked:
             if n in owner:
                 todo |= 1 << owner[n]
@@ -188,14 +203,18 @@ CLOSED_UP_TO = 4096
 def bits(mask: int) -> list[int]:
     """The positions of the set bits of ``mask``, lowest first."""
     count = mask.bit_count()
-    if count > 8 and 4 * count > mask.bit_length():  # dense (a program's pruned terms): read its binary digits
-        return [i for i, digit in enumerate(bin(mask)[:1:-1]) if digit == "1"]
+    if count > 6 and 8 * count > mask.bit_length():  # dense (a program's pruned terms): its binary digits, read in C
+        digits = bin(mask)[:1:-1].encode().translate(_DIGITS)
+        return list(compress(range(len(digits)), digits))
     out = []
     while mask:
         low = mask & -mask
         out.append(low.bit_length() - 1)
         mask ^= low
     return out
+
+
+_DIGITS = bytes.maketrans(b"01", b"\x00\x01")
 
 
 def _mask(positions: Iterable[int]) -> int:
