@@ -434,7 +434,7 @@ def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int,
         for v in vs:
             holding[v] = holding.get(v, 0) | mine
     largest = cost = 0
-    answer = mode == "answer"
+    answer, new, prod = mode == "answer", _new, math.prod
     for var in chain(order, searched):
         held = holding.pop(var, 0)
         low = held & -held
@@ -456,10 +456,15 @@ def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int,
             union = out_vars + (var,)
             record = var in search_set  # a searched variable: its table (sampling) or its argmax (max) is kept
             reduce = mode if record else "sum"
-        step = _step(inputs, union, input_vars, var, reduce, next_id, cards, record)
+        sizes = tuple(map(cards.__getitem__, union))
+        size = prod(sizes)
+        step = new(Step)  # a frozen dataclass, without its __init__'s object.__setattr__ per field
+        step.__dict__.update({"inputs": inputs, "union": union, "input_vars": input_vars, "union_cards": sizes,
+                              "eliminate": var, "reduce": reduce, "output": next_id, "size": size, "record": record})
         steps.append(step)
-        largest = max(largest, step.size)
-        cost += step.size * (len(inputs) or 1)
+        if size > largest:
+            largest = size
+        cost += size * (len(inputs) or 1)
         factor_vars[next_id] = out_vars
         output = 1 << next_id
         live = live & ~held | output
