@@ -8,6 +8,14 @@ the steps with their sizes, so the largest table a question needs is known
 before anything is allocated. :mod:`bprog.engine.bind` turns it into arrays;
 :mod:`bprog.engine.execute` runs it under a semiring.
 
+Planning is most of a question's first answer, so it works on bit masks of the
+program's variable ids (in name order) and term indices, which the program's
+:class:`~bprog.engine.structure.Decomposition` makes once: a question ORs its
+variables' terms' ancestors, reads its interaction graph off each variable's
+neighbours and holding terms, finds the parts the evidence cuts off on that
+graph, and takes each term's :class:`Source` ready-made. The plans are those of
+the plain way on names, field for field (``tests/test_engine_plan_reference.py``).
+
 Three modes share the same machinery:
 
 * ``answer``: sum out the free variables, keep a table over the searched ones;
@@ -28,7 +36,7 @@ from itertools import chain, filterfalse
 from types import MappingProxyType
 from typing import Callable, Literal, Mapping, Sequence
 
-from .structure import Decomposition, Source, TermShape, _mask, bits
+from .structure import Decomposition, Source, TermShape, bits
 
 Mode = Literal["answer", "max", "sum"]
 MODES: tuple[str, ...] = ("answer", "max", "sum")
@@ -110,9 +118,9 @@ class _Graph:
     their neighbours a bit mask. Each vertex that may be eliminated keeps the number of edges among its
     neighbours and the size of its clique (the product of the cardinalities), updated edge by edge as
     vertices are eliminated: its fill-in is then ``degree * (degree - 1) / 2 - edges`` without looking at
-    its neighbours again, and only the vertices whose numbers changed are put back in the heap. The order
-    is that of recomputing every key after every elimination (``tests/test_engine_ordering.py`` checks it
-    against that).
+    its neighbours again, and only the vertices whose numbers changed get a new key (the smallest is found
+    by a scan of the keys, or a heap above :data:`SCAN_UP_TO` vertices). The order is that of recomputing
+    every key after every elimination (``tests/test_engine_ordering.py`` checks it against that).
     """
 
     def __init__(self, scopes: Sequence[Sequence[str]], card: Mapping[str, int]) -> None:
@@ -121,7 +129,9 @@ class _Graph:
         ids = {v: i for i, v in enumerate(names)}
         near = [0] * len(names)
         for scope in scopes:
-            joined = _mask(ids[v] for v in scope)
+            joined = 0
+            for v in scope:
+                joined |= 1 << ids[v]
             for v in scope:
                 near[ids[v]] |= joined
         everything = (1 << len(names)) - 1
@@ -152,6 +162,9 @@ class _Graph:
             v = low.bit_length() - 1
             m = near[v]
             count, size, rest = 0, card[v], m
+            if not m & (m - 1):  # a leaf (or alone): no edge among its neighbours
+                size *= card[m.bit_length() - 1] if m else 1
+                rest = 0
             while rest:
                 low = rest & -rest
                 rest ^= low
@@ -288,14 +301,6 @@ def _sources(index: Decomposition, kept: Sequence[int], known_mask: int, known: 
 _new = object.__new__
 
 
-def _frozen(cls: type, **fields: object):
-    """An instance of the frozen dataclass ``cls`` given every field, without the generated ``__init__``'s
-    ``object.__setattr__`` per field."""
-    made = object.__new__(cls)
-    made.__dict__.update(fields)
-    return made
-
-
 def _graph(index: Decomposition, kept: int, known: int, present: int,
            cards: Mapping[str, int]) -> tuple[list[int], list[int]]:
     """Each variable's neighbours in the interaction graph of the ``kept`` terms sliced by the ``known``
@@ -398,25 +403,25 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
                                           positive)
     kept_terms = bits(kept)
 
-    sources: dict[int, Source] = {}
-    factor_vars: dict[int, tuple[str, ...]] = {}
-    for fid, src in enumerate(_sources(index, kept_terms, known_mask, known_set, cards)):
-        sources[fid], factor_vars[fid] = src, src.vars
+    sources: dict[int, Source] = dict(enumerate(_sources(index, kept_terms, known_mask, known_set, cards)))
+    factor_vars: dict[int, tuple[str, ...]] = {fid: src.vars for fid, src in sources.items()}
     for name in soft:
         fid = len(sources)
         sources[fid], factor_vars[fid] = Source((), (), (), (name,), soft=name), (name,)
 
-    graph = _Graph.of(names, index.ids, card, adjacency, present, present & ~search_mask if mode == "answer" else present)
+    eliminable = present & ~search_mask if mode == "answer" else present
+    graph = _Graph.of(names, index.ids, card, adjacency, present, eliminable)
     order = [names[v] for v in graph.eliminate(present & ~search_mask)]  # (variables no factor has: left out)
     searched = [] if mode == "answer" else [names[v] for v in graph.eliminate(present & search_mask)]
     steps, final, largest, cost = _steps(order, searched, factor_vars, search, search_set, mode, cards)
     kept_cards = cards if isinstance(cards, MappingProxyType) else dict(cards)  # read-only already: no copy
-    plan = _new(Plan)  # a frozen dataclass, without its __init__'s object.__setattr__ per field
-    plan.__dict__.update({"mode": mode, "search": search, "known": known, "free": free, "soft": soft,
-                          "cards": kept_cards, "sources": sources, "factor_vars": factor_vars,
-                          "order": tuple(order + searched), "steps": steps, "final": final, "kept": tuple(kept_terms),
-                          "pruned": tuple(bits(index.every_term & ~kept)), "largest": largest, "cost": cost})
-    return plan
+    planned = _new(Plan)  # a frozen dataclass, without its __init__'s object.__setattr__ per field
+    planned.__dict__.update({"mode": mode, "search": search, "known": known, "free": free, "soft": soft,
+                             "cards": kept_cards, "sources": sources, "factor_vars": factor_vars,
+                             "order": tuple(order + searched), "steps": steps, "final": final,
+                             "kept": tuple(kept_terms), "pruned": tuple(bits(index.every_term & ~kept)),
+                             "largest": largest, "cost": cost})
+    return planned
 
 
 def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int, tuple[str, ...]],
@@ -434,7 +439,7 @@ def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int,
         for v in vs:
             holding[v] = holding.get(v, 0) | mine
     largest = cost = 0
-    answer, new, prod = mode == "answer", _new, math.prod
+    answer = mode == "answer"
     for var in chain(order, searched):
         held = holding.pop(var, 0)
         low = held & -held
@@ -456,15 +461,11 @@ def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int,
             union = out_vars + (var,)
             record = var in search_set  # a searched variable: its table (sampling) or its argmax (max) is kept
             reduce = mode if record else "sum"
-        sizes = tuple(map(cards.__getitem__, union))
-        size = prod(sizes)
-        step = new(Step)  # a frozen dataclass, without its __init__'s object.__setattr__ per field
-        step.__dict__.update({"inputs": inputs, "union": union, "input_vars": input_vars, "union_cards": sizes,
-                              "eliminate": var, "reduce": reduce, "output": next_id, "size": size, "record": record})
+        step = _step(inputs, union, input_vars, var, reduce, next_id, cards, record)
         steps.append(step)
-        if size > largest:
-            largest = size
-        cost += size * (len(inputs) or 1)
+        if step.size > largest:
+            largest = step.size
+        cost += step.size * (len(inputs) or 1)
         factor_vars[next_id] = out_vars
         output = 1 << next_id
         live = live & ~held | output
@@ -491,7 +492,7 @@ def _ids(mask: int) -> tuple[int, ...]:
 def _step(inputs: tuple[int, ...], union: tuple[str, ...], input_vars: tuple[tuple[str, ...], ...],
           eliminate: str | None, reduce, output: int, cards: Mapping[str, int], record: bool) -> Step:
     sizes = tuple(map(cards.__getitem__, union))
-    step = _new(Step)  # a frozen dataclass, without its __init__'s object.__setattr__ per field (one step per variable)
+    step = _new(Step)  # a frozen dataclass, without its __init__'s object.__setattr__ per field (a step per variable)
     step.__dict__.update({"inputs": inputs, "union": union, "input_vars": input_vars, "union_cards": sizes,
                           "eliminate": eliminate, "reduce": reduce, "output": output, "size": math.prod(sizes),
                           "record": record})

@@ -2,8 +2,9 @@
 
 A decomposition is a product of terms P(Left | Right), seen here by variable
 names only (:class:`TermShape`). Planning uses barren-term pruning and the
-parts of a program the evidence cuts off from the searched variables; the
-Bayesian-map operators use d-separation: to ask whether X and Y are
+parts of a program the evidence cuts off from the searched variables, on bit
+masks that :class:`Decomposition` makes once per program (how a term enters a
+plan is a :class:`Source`); the Bayesian-map operators use d-separation: to ask whether X and Y are
 independent given Z, keep the terms that matter to X, Y and Z (a term matters
 when one of its Left variables is an ancestor of the query: the others sum to
 one and drop out), link the variables of each kept term, remove Z, and look
@@ -102,9 +103,9 @@ class Decomposition:
 
     For the planner's bit-mask work, each variable (of the terms, and of ``names``: the program's others)
     has an id, its position in name order (so that ids break ties as names do), and a bit ``1 << id``; each
-    term its variables as a mask of ids, and the :class:`Source` it enters a plan by when no Known variable
-    slices it and when one does (by that variable's bit); each variable the terms that hold it (a mask of term indices) and its neighbours in all the
-    terms (a mask of ids).
+    term its variables as a mask of ids, its ancestors' variables, and the :class:`Source` it enters a plan
+    by when no Known variable slices it and when one does (by that variable's bit); each variable the terms
+    that hold it (a mask of term indices) and its neighbours in all the terms (a mask of ids).
     """
 
     def __init__(self, terms: Sequence[TermShape], names: Iterable[str] = ()) -> None:
