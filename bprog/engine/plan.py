@@ -264,24 +264,17 @@ class _Graph:
         return changed
 
 
-def _sources(index: Decomposition, kept: Sequence[int], known_mask: int, known: set[str],
-             cards: Mapping[str, int]) -> list[Source]:
+def _sources(index: Decomposition, kept: Sequence[int], known_mask: int, cards: Mapping[str, int]) -> list[Source]:
     """One source per kept term; then terms sliced by one Known variable over the same free axes are grouped."""
     single: list[Source] = []
     groups: dict[tuple, list[int]] = {}
-    defaults, once, masks = index.sources, index.sliced_once, index.term_masks
+    defaults, masks = index.sources, index.term_masks
     for ti in kept:
         sliced = masks[ti] & known_mask
         if not sliced:  # most terms of a question on a large program: taken as they are
             single.append(defaults[ti])
             continue
-        src = once[ti].get(sliced)  # sliced by one Known variable (prepared by the program's structure)
-        if src is None:
-            names = index.terms[ti].names
-            k_axes = [i for i, n in enumerate(names) if n in known]
-            f_axes = [i for i, n in enumerate(names) if n not in known]
-            src = Source((ti,), (tuple(k_axes + f_axes),), tuple(names[i] for i in k_axes),
-                         tuple(names[i] for i in f_axes))
+        src = index.sliced(ti, sliced)
         if len(src.known) == 1:
             groups.setdefault((src.vars, cards[src.known[0]]), []).append(len(single))
         single.append(src)
@@ -384,8 +377,8 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
     index = structure
     if index is None or any(n not in index.ids for n in soft):  # (soft evidence on a variable no term has)
         index = Decomposition(terms, cards)
-    search_set, known_set = set(search), set(known)
-    asked = search_set | known_set
+    search_set = set(search)
+    asked = search_set.union(known)
     free = tuple(filterfalse(asked.__contains__, cards))
     bit, names = index.bit, index.names
     known_mask = search_mask = soft_mask = 0
@@ -403,7 +396,7 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
                                           positive)
     kept_terms = bits(kept)
 
-    sources: dict[int, Source] = dict(enumerate(_sources(index, kept_terms, known_mask, known_set, cards)))
+    sources: dict[int, Source] = dict(enumerate(_sources(index, kept_terms, known_mask, cards)))
     factor_vars: dict[int, tuple[str, ...]] = {fid: src.vars for fid, src in sources.items()}
     for name in soft:
         fid = len(sources)

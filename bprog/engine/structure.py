@@ -104,8 +104,8 @@ class Decomposition:
     For the planner's bit-mask work, each variable (of the terms, and of ``names``: the program's others)
     has an id, its position in name order (so that ids break ties as names do), and a bit ``1 << id``; each
     term its variables as a mask of ids, its ancestors' variables, and the :class:`Source` it enters a plan
-    by when no Known variable slices it and when one does (by that variable's bit); each variable the terms
-    that hold it (a mask of term indices) and its neighbours in all the terms (a mask of ids).
+    by when no Known variable slices it (and, made when first needed, when one does); each variable the
+    terms that hold it (a mask of term indices) and its neighbours in all the terms (a mask of ids).
     """
 
     def __init__(self, terms: Sequence[TermShape], names: Iterable[str] = ()) -> None:
@@ -137,8 +137,7 @@ class Decomposition:
                 closures[i], variables[i] = closed, over
             self._closures, self._closure_vars = closures, variables
         self.sources = tuple(Source((i,), (tuple(range(len(t.names))),), (), t.names) for i, t in enumerate(self.terms))
-        self.sliced_once = tuple({self.bit[n]: _sliced(i, t.names, k) for k, n in enumerate(t.names)}
-                                 if len(set(t.names)) == len(t.names) else {} for i, t in enumerate(self.terms))
+        self._sliced: list[dict[int, Source]] = [{} for _ in self.terms]  # by the one Known variable's bit
         holders, near = [0] * len(self.names), [0] * len(self.names)
         for i, term_mask in enumerate(self.term_masks):
             for v in bits(term_mask):
@@ -147,6 +146,21 @@ class Decomposition:
         self.holders = tuple(holders)
         self.near = tuple(m & ~(1 << v) for v, m in enumerate(near))
         self.every_term = (1 << len(self.terms)) - 1
+
+    def sliced(self, term: int, known: int) -> Source:
+        """How ``term`` enters a plan sliced by the Known variables ``known`` (a mask of ids, all the term's): its
+        Known axes first. Made once per term and variable when one Known variable slices it (the common case)."""
+        memo = self._sliced[term]
+        found = memo.get(known)
+        if found is None:
+            names, bit = self.terms[term].names, self.bit
+            k_axes = [i for i, n in enumerate(names) if bit[n] & known]
+            f_axes = [i for i, n in enumerate(names) if not bit[n] & known]
+            found = Source((term,), (tuple(k_axes + f_axes),), tuple(names[i] for i in k_axes),
+                           tuple(names[i] for i in f_axes))
+            if not known & (known - 1):
+                memo[known] = found
+        return found
 
     def prune(self, asked: Iterable[str]) -> tuple[list[int], list[int]]:
         """Kept and pruned terms for a question on ``asked`` (searched, known, soft evidence; every other
@@ -188,12 +202,6 @@ class Decomposition:
             kept |= low
             todo = (todo ^ low) | parents[low.bit_length() - 1] & ~kept
         return kept
-
-
-def _sliced(term: int, names: tuple[str, ...], axis: int) -> Source:
-    """How a term over ``names`` enters a plan sliced by its one Known variable ``names[axis]``."""
-    rest = tuple(i for i in range(len(names)) if i != axis)
-    return Source((term,), ((axis,) + rest,), (names[axis],), tuple(names[i] for i in rest))
 
 
 # Above this many terms a decomposition walks up its terms' parents for each question instead of keeping
