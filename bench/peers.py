@@ -65,6 +65,7 @@ from bprog.interop import example_network, libraries  # noqa: E402
 from bprog.interop.queries import Query, evidence_rows, normalised, random_queries  # noqa: E402
 from bprog.api import load_any  # noqa: E402
 from bprog.question import Question  # noqa: E402
+from bprog.engine.structure import Decomposition  # noqa: E402
 from bprog.writing import dump_spec  # noqa: E402
 
 # pathfinder and munin are larger than the default network_bytes limit (pgmpy parses about 1 MB in 20 s)
@@ -204,6 +205,7 @@ class Result:
     batch_cost: int = 0
     compile_median: float = 0.0
     compile_default_median: float = 0.0  # the default strategy's construction (tabulates when worth it)
+    structure: float = 0.0  # seconds to index the program's structure (Program.structure), once per program
     costs: list[int] = field(default_factory=list)
     largest: list[int] = field(default_factory=list)
     disagreement: float = 0.0
@@ -312,7 +314,9 @@ def run_network(name: str, args) -> Result:
         result = Result(name, len(raw.variables), args.queries)
         measure_loads(name, Path(folder), result)
     program = normalised(raw)
+    result.structure = timed(lambda: Decomposition(program.term_shapes, program.variables))[0]
     queries = random_queries(program, args.queries, seed=args.seed)
+    unseen = random_queries(program, args.first, seed=args.seed + 1)  # for the first question: none compiled before
     default = Bprog(program, None, "bprog")
     plan_only = Bprog(program, False, "bprog (tabulate=False)")
     compile_times, default_times = [], []
@@ -330,7 +334,7 @@ def run_network(name: str, args) -> Result:
     answers: dict = {}
     per_question(engines, queries, args.repeat, args.budget, result, answers)
     check_agreement(answers, plan_only.name, result, queries)
-    first_questions(engines[1:], queries[: args.first], args.budget, result)
+    first_questions(engines[1:], unseen, args.budget, result)
     result.first["bprog"] = result.first.pop(plan_only.name)  # one answer: planning, no table
     batch_workload(program, engines, args.rows, args.seed, args.budget, result)
     result.peak_rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -388,15 +392,18 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
            table(["network", *(f"pass {k + 1}" for k in range(args.repeat))],
                  [[r.network, *(fmt(s, US) for s in r.per_pass.get(b, []))] for r in results]), "",
            "## First question (planning included), ms", "",
-           "A fresh engine per question: bprog plans a question (tabulate=False) and answers it once, straight "
+           f"{args.first} other seeded questions (seed {args.seed + 1}), none of them compiled before, each with a "
+           "fresh engine: bprog plans a question (tabulate=False) and answers it once, straight "
            "from the tables (bprog.engine.once; binding and the row program wait for a second call); pyAgrum "
            "builds a LazyPropagation; pgmpy a VariableElimination. bprog's compile alone is the median of "
-           "constructing every question with tabulate=False; \"bprog compile (default)\" with the default strategy, which also "
-           "tabulates the answers when the Known variables have few configurations.", "",
-           table(["network", "bprog", "bprog compile", "bprog compile (default)", *peers, "pyAgrum / bprog",
-                  "pgmpy / bprog"],
+           "constructing every question of the first section with tabulate=False; \"bprog compile (default)\" with "
+           "the default strategy, which also tabulates the answers when the Known variables have few configurations. "
+           "bprog indexes a program's structure once, for all its questions (\"structure, once\": "
+           "Program.structure, built by the program's first question; not in the other columns).", "",
+           table(["network", "bprog", "bprog compile", "bprog compile (default)", "structure, once", *peers,
+                  "pyAgrum / bprog", "pgmpy / bprog"],
                  [[r.network, fmt(r.first["bprog"], MS, 2), fmt(r.compile_median, MS, 2),
-                   fmt(r.compile_default_median, MS, 2),
+                   fmt(r.compile_default_median, MS, 2), fmt(r.structure, MS, 2),
                    *(fmt(r.first.get(k, float("nan")), MS, 2) for k in peers),
                    ratio(r.first.get("pyAgrum", float("nan")), r.first["bprog"]),
                    ratio(r.first.get("pgmpy", float("nan")), r.first["bprog"])] for r in results]), "",

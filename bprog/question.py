@@ -130,7 +130,7 @@ class Question:
         if found is None:
             search = [] if mode == "evidence" else [v.name for v in self.search]
             found = plan(self.program.term_shapes, self.program.cards, search, self._names, soft,
-                         "sum" if mode == "evidence" else mode, positive=self._positive,
+                         "sum" if mode == "evidence" else mode, positive=self.program.tables.positive,
                          structure=self.program.structure)
             self._plans[key] = found
         return found
@@ -181,7 +181,7 @@ class Question:
             found = None
             if self.known and self._row_by_row_work > JOINT_FROM:
                 joint = plan(self.program.term_shapes, self.program.cards, self._names + tuple(v.name for v in self.search),
-                             positive=self._positive, structure=self.program.structure)
+                             positive=self.program.tables.positive, structure=self.program.structure)
                 if joint.cost < self._row_by_row_work:
                     found = joint
             self._plans["joint"] = found  # type: ignore[assignment]
@@ -208,10 +208,6 @@ class Question:
         bound = self._bind(joint, True)
         out, _ = run(bound, {}, 1)
         return bound.semiring.to_log(out).reshape(self.plan.configurations, -1)
-
-    def _positive(self, i: int) -> bool:
-        """Whether term ``i``'s table has no zero (asked once per program, see :mod:`bprog.engine.tables`)."""
-        return self.program.tables.positive(i)
 
     @property
     def answers(self) -> AnswerTable | None:
