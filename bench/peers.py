@@ -232,26 +232,37 @@ def measure_loads(name: str, folder: Path, result: Result) -> None:
         result.notes.append(f"pyAgrum's BIF reader rejects the file: {message[:110]}")
 
 
+ROUNDS = 2  # each engine's passes are run this many times, the rounds apart in time (see per_question)
+
+
 def per_question(engines, queries, repeat: int, budget: float, result: Result, answers: dict) -> None:
     """Each engine alone (its code and data warm, as in a program that uses one), ``repeat`` passes over all
-    the questions in turn, so consecutive calls never repeat the evidence; best pass per question."""
+    the questions in turn, so consecutive calls never repeat the evidence; best pass per question.
+
+    The engines' passes are run in :data:`ROUNDS` rounds, one engine after the other in each: the machine
+    slows down in spells of a few hundred milliseconds, longer than all of bprog's passes over a network
+    (200 questions x 3 passes x 5 us), so one round can fall in a spell for one engine and not another;
+    each engine's best over the rounds is its time outside the spells."""
+    best = {e.name: [float("inf")] * len(queries) for e in engines}
+    spent = {e.name: 0.0 for e in engines}
     for engine in engines:
-        best = [float("inf")] * len(queries)
-        spent = 0.0
         result.per_pass[engine.name] = []
-        for _ in range(repeat):
-            this_pass = []
-            for i, query in enumerate(queries):
-                if spent > budget:
-                    break
-                seconds, out = timed(lambda: engine.ask(i, query))
-                spent += seconds
-                this_pass.append(seconds)
-                best[i] = min(best[i], seconds)
-                answers.setdefault(engine.name, {})[i] = out
-            if this_pass:
-                result.per_pass[engine.name].append(statistics.median(this_pass))
-        times = [t for t in best if t < float("inf")]
+    for _ in range(ROUNDS):
+        for engine in engines:
+            for _ in range(repeat):
+                this_pass = []
+                for i, query in enumerate(queries):
+                    if spent[engine.name] > budget:
+                        break
+                    seconds, out = timed(lambda: engine.ask(i, query))
+                    spent[engine.name] += seconds
+                    this_pass.append(seconds)
+                    best[engine.name][i] = min(best[engine.name][i], seconds)
+                    answers.setdefault(engine.name, {})[i] = out
+                if this_pass:
+                    result.per_pass[engine.name].append(statistics.median(this_pass))
+    for engine in engines:
+        times = [t for t in best[engine.name] if t < float("inf")]
         result.answered[engine.name] = len(times)
         result.per_question[engine.name] = statistics.median(times) if times else float("nan")
         if len(times) < len(queries):
@@ -260,14 +271,19 @@ def per_question(engines, queries, repeat: int, budget: float, result: Result, a
 
 
 def first_questions(engines, queries, budget: float, result: Result) -> None:
+    """Each question answered once by a fresh engine of each kind, the engines in turn question by question
+    (a slow spell of the machine then falls on all of them alike); the median per engine."""
+    times: dict[str, list[float]] = {e.name: [] for e in engines}
+    for query in queries:
+        for engine in engines:
+            if sum(times[engine.name]) > budget:
+                continue
+            times[engine.name].append(timed(lambda: engine.first(query))[0])
     for engine in engines:
-        times, start = [], now()
-        for query in queries:
-            if now() - start > budget:
-                result.notes.append(f"{engine.name}: first-question budget reached after {len(times)} questions")
-                break
-            times.append(timed(lambda: engine.first(query))[0])
-        result.first[engine.name] = statistics.median(times) if times else float("nan")
+        if len(times[engine.name]) < len(queries):
+            result.notes.append(f"{engine.name}: first-question budget reached after {len(times[engine.name])} "
+                                "questions")
+        result.first[engine.name] = statistics.median(times[engine.name]) if times[engine.name] else float("nan")
 
 
 def check_agreement(answers: dict, reference: str, result: Result, queries) -> None:
@@ -371,7 +387,8 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
     b, bp = "bprog", "bprog (tabulate=False)"
     out = [header(versions), "",
            f"{args.queries} seeded questions per network (seed {args.seed}; target random, 0-5 evidence variables "
-           f"drawn from the network), best of {args.repeat} passes per question, median over questions; bprog's "
+           f"drawn from the network), best of {ROUNDS} rounds of {args.repeat} passes per question (each engine's "
+           "passes in turn in each round), median over questions; bprog's "
            "questions asked twice before (a question's first call answers from the tables, its second compiles "
            "the row program the next calls run). "
            "pyAgrum: one LazyPropagation, evidence and single target re-set per question. "
@@ -389,11 +406,11 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
            "bprog by default builds the table of all a question's answers when it compiles the question, if "
            "the Known variables have few configurations (bprog.engine.tabulate), and looks answers up from then "
            "on (compiling is timed in the next section); the median of each pass, µs:", "",
-           table(["network", *(f"pass {k + 1}" for k in range(args.repeat))],
+           table(["network", *(f"pass {k + 1}" for k in range(ROUNDS * args.repeat))],
                  [[r.network, *(fmt(s, US) for s in r.per_pass.get(b, []))] for r in results]), "",
            "## First question (planning included), ms", "",
            f"{args.first} other seeded questions (seed {args.seed + 1}), none of them compiled before, each with a "
-           "fresh engine: bprog plans a question (tabulate=False) and answers it once, straight "
+           "fresh engine, the engines in turn question by question: bprog plans a question (tabulate=False) and answers it once, straight "
            "from the tables (bprog.engine.once; binding and the row program wait for a second call); pyAgrum "
            "builds a LazyPropagation; pgmpy a VariableElimination. bprog's compile alone is the median of "
            "constructing every question of the first section with tabulate=False; \"bprog compile (default)\" with "
