@@ -21,7 +21,7 @@ import numpy as np
 
 from .distribution import ConditionalTable, Distribution, MostProbable, cumulative, cumulative_rows, value_at
 from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
-from .engine.once import answer_once, runs_once
+from .engine.once import answer_once, mixed_answer_once, runs_once
 from .engine.plan import Mode, Plan, plan
 from .engine.semiring import LINEAR, LOG, linear_is_safe
 from .engine.tabulate import (JOINT_FROM, MAX_ENTRIES, MAX_WORK, AnswerTable, configurations,
@@ -275,9 +275,9 @@ class Question:
         row_program = self._row
         if row_program is None and self._once:
             self._once = False
-            weights = self._answered_once(index)
-            if weights is not None:
-                return self._normalised(weights, False, index)
+            once = self._answered_once(index)
+            if once is not None:
+                return self._normalised(*once, index)
         row_program = row_program or self._row_program()
         weights = row_program(index)
         if not row_program.log:  # the common case inline (a question's call is a few microseconds)
@@ -286,15 +286,16 @@ class Question:
                 return Distribution.exact(self.search, weights / total, (self.known, index))
         return self._normalised(weights, row_program.log, index)
 
-    def _answered_once(self, index: Sequence[int]) -> np.ndarray | None:
-        """The first call's unnormalised answer, without binding or compiling (None when the plan needs
-        log space or more than :func:`~bprog.engine.once.answer_once` runs)."""
+    def _answered_once(self, index: Sequence[int]) -> tuple[np.ndarray, bool] | None:
+        """The first call's unnormalised answer without binding or compiling, and whether it is in logs (None
+        when ``log_space`` was asked for, or the plan is more than :func:`~bprog.engine.once.runs_once` allows)."""
         planned, terms = self.plan, self.program.tables
-        if self._log_space or not runs_once(planned) or not linear_is_safe([terms.smallest(i) for i in planned.kept],
-                                                                           planned):
+        if self._log_space or not runs_once(planned):
             return None
-        return answer_once(planned, lambda i: terms.encoded(i, LINEAR), self.program.term_shapes,
-                           dict(zip(self._names, index)))
+        linear, evidence = (lambda i: terms.encoded(i, LINEAR)), dict(zip(self._names, index))
+        if linear_is_safe([terms.smallest(i) for i in planned.kept], planned):
+            return answer_once(planned, linear, self.program.term_shapes, evidence), False
+        return mixed_answer_once(planned, linear, terms.log, terms.smallest, self.program.term_shapes, evidence), True
 
     def _row_program(self) -> RowProgram:
         row_program = self._row

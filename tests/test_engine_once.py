@@ -36,16 +36,22 @@ def test_the_first_call_equals_the_compiled_call_and_the_oracle(case):
             q(**evidence)
         return
     index = q.index_of(**evidence)
-    direct = q._answered_once(index) if q.linear else None
+    once = q._answered_once(index)
     first = q(**evidence)
-    assert (q._row is None) == (direct is not None)  # answered once: nothing compiled yet
+    assert (q._row is None) == (once is not None)  # answered once: nothing compiled yet
     second = q(**evidence)
     assert q._row is not None
     np.testing.assert_allclose(first.probs, np.exp(expected), rtol=0, atol=1e-9)
     np.testing.assert_allclose(first.probs, second.probs, rtol=1e-12, atol=1e-300)
-    if direct is not None:
-        assert direct.shape == q._shape
-        np.testing.assert_allclose(direct / direct.sum(), second.probs, rtol=1e-12, atol=1e-300)
+    if once is not None:
+        weights, log = once
+        assert weights.shape == q._shape and log == (not q.linear)
+        if log:  # in logs where linear space could underflow: every entry the oracle's, tiny ones too
+            possible = np.isfinite(expected)
+            assert np.array_equal(np.isfinite(first.log_probs), possible)
+            np.testing.assert_allclose(first.log_probs[possible], expected[possible], rtol=1e-9, atol=1e-9)
+        else:
+            np.testing.assert_allclose(weights / weights.sum(), second.probs, rtol=1e-12, atol=1e-300)
 
 
 def _sensors(n: int) -> Program:
@@ -73,15 +79,20 @@ def test_a_group_of_slices_enters_as_its_members():
     np.testing.assert_allclose(first.probs, q(**evidence).probs, rtol=1e-12)
 
 
-def test_log_space_plans_are_compiled_on_the_first_call():
-    """Six flips of e**-110 (-660, below the floor): linear space could underflow, so not answered once."""
+def test_a_plan_that_could_underflow_is_answered_once_partly_in_logs():
+    """Six flips of e**-110 (-660, below the floor): linear space could underflow, so the first call holds the
+    products that could in logs, and keeps the unlikeliest path (e**-660, 0 in probabilities) exactly."""
     path = [f"X{i}" for i in range(1, 7)]
     q = chain([-110.0] * 6).question(path, ["X0"], tabulate=False)
-    assert q._answered_once((0,)) is None
-    answer = q(X0=0)
-    assert q._row is not None and q._row.log
+    assert not q.linear and q._answered_once((0,))[1] is True
+    first = q(X0=0)
+    assert q._row is None
     expected = enumerate_log_answer(q.program, path, {"X0": 0})
-    np.testing.assert_allclose(answer.log_probs, expected, rtol=1e-12)
+    assert expected.min() < -650
+    np.testing.assert_allclose(first.log_probs, expected, rtol=1e-12)
+    second = q(X0=0)
+    assert q._row is not None and q._row.log
+    np.testing.assert_allclose(second.log_probs, first.log_probs, rtol=1e-12)
 
 
 def test_a_plan_over_the_limit_is_compiled_on_the_first_call(monkeypatch):

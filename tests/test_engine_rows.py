@@ -44,7 +44,9 @@ def test_indices_give_the_label_answer_and_the_oracle(case, log_space):
         with pytest.raises(bprog.ImpossibleEvidence):
             q.at(index)
         return
+    first = q.at(index)  # the first call answers from the tables (bprog.engine.once), the next ones compiled
     by_index, by_label = q.at(index), q(**evidence)
+    np.testing.assert_allclose(first.probs, expected, atol=1e-9)
     np.testing.assert_allclose(by_index.probs, expected, atol=1e-9)
     np.testing.assert_array_equal(by_index.probs, by_label.probs)
     np.testing.assert_array_equal(by_index.log_probs, by_label.log_probs)

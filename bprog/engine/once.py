@@ -1,9 +1,10 @@
-"""One answer without compiling: a linear-space answer plan run once, on one row, straight from the tables.
+"""One answer without compiling: an answer plan run once, on one row, straight from the tables.
 
 A question's first call needs one answer. Binding its plan (transposed, stacked and folded
 operands, :mod:`bprog.engine.bind`) and compiling a row program (:mod:`bprog.engine.rows`) pay
 off over the rows that follow; for one row, each kept term's table is sliced by the evidence
-with basic indexing and each step of the plan is one einsum over axis numbers.
+with basic indexing and each step of the plan is one einsum over axis numbers; where linear space
+could underflow, the factors that could are held in logs (:func:`mixed_answer_once`).
 :class:`bprog.question.Question` answers its first call here and compiles on its second.
 """
 
@@ -14,7 +15,8 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from .plan import Plan
-from .steps import MAX_LETTERS
+from .semiring import LOG, LOG_FLOOR
+from .steps import MAX_LETTERS, bind_step, execute_step
 from .structure import TermShape
 
 try:  # einsum's C entry point, as bprog.engine.rows uses it
@@ -43,15 +45,7 @@ def answer_once(plan: Plan, table: Callable[[int], np.ndarray], shapes: Sequence
     linear space (:func:`~bprog.engine.semiring.linear_is_safe`). A group of slices enters as its members,
     each an operand over the group's variables.
     """
-    factors: dict[int, list[np.ndarray]] = {}
-    for fid, src in plan.sources.items():
-        parts = []
-        for ti in src.terms:
-            part = table(ti)
-            if src.known:
-                part = part[tuple([evidence[n] if n in evidence else _ALL for n in shapes[ti].names])]
-            parts.append(part)
-        factors[fid] = parts
+    factors = _sliced(plan, table, shapes, evidence)
     factor_vars = plan.factor_vars
     for step in plan.steps:
         axis = {v: i for i, v in enumerate(step.union)}
@@ -63,3 +57,59 @@ def answer_once(plan: Plan, table: Callable[[int], np.ndarray], shapes: Sequence
         operands.append([axis[v] for v in factor_vars[step.output]])
         factors[step.output] = [_einsum(*operands)]
     return factors[plan.final][0]
+
+
+def mixed_answer_once(plan: Plan, table: Callable[[int], np.ndarray], log_table: Callable[[int], np.ndarray],
+                      smallest: Callable[[int], float], shapes: Sequence[TermShape],
+                      evidence: Mapping[str, int]) -> np.ndarray:
+    """:func:`answer_once` for a plan that could underflow in linear space: the unnormalised log-weights.
+
+    Each factor is held in probabilities while its entries are provably 0 or at least ``e**LOG_FLOOR`` (the
+    sum of its tables' smallest logs, ``smallest(i)``, is at least :data:`LOG_FLOOR`; as bind folds a log
+    plan's constant steps), and a step over such factors is one einsum; any other step takes its inputs to
+    logs, combines them and takes the log-sum-exp of its variable, as the log semiring runs a bound step."""
+    held: dict[int, tuple[np.ndarray, float | None]] = {}  # factor -> (its table, its lowest log or None: logs)
+    for fid, src in plan.sources.items():
+        lowest = sum(min(smallest(ti), 0.0) for ti in src.terms)
+        if lowest >= LOG_FLOOR:  # its probabilities: none underflows
+            parts = _slices(src, table, shapes, evidence)
+            held[fid] = (parts[0] if len(parts) == 1 else np.multiply.reduce(np.stack(parts), 0), lowest)
+        else:  # its logs, read from the log tables (their probabilities may have underflowed)
+            parts = _slices(src, log_table, shapes, evidence)
+            held[fid] = (parts[0] if len(parts) == 1 else np.add.reduce(np.stack(parts), 0), None)
+    factor_vars = plan.factor_vars
+    with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
+        for step in plan.steps:
+            inputs = [held.pop(fid) for fid in step.inputs]
+            if all(low is not None for _, low in inputs) and sum(low for _, low in inputs) >= LOG_FLOOR:
+                axis = {v: i for i, v in enumerate(step.union)}
+                operands: list = []
+                for fid, (part, _) in zip(step.inputs, inputs):
+                    operands += (part, [axis[v] for v in factor_vars[fid]])
+                operands.append([axis[v] for v in factor_vars[step.output]])
+                held[step.output] = (_einsum(*operands), sum(low for _, low in inputs))
+                continue
+            arrays = {fid: (np.log(part) if low is not None else part)[None]
+                      for fid, (part, low) in zip(step.inputs, inputs)}
+            execute_step(bind_step(step, factor_vars), arrays, {}, LOG)
+            held[step.output] = (arrays[step.output][0], None)
+    out, low = held[plan.final]
+    return np.log(out) if low is not None else out
+
+
+def _sliced(plan: Plan, table: Callable[[int], np.ndarray], shapes: Sequence[TermShape],
+            evidence: Mapping[str, int]) -> dict[int, list[np.ndarray]]:
+    """Per factor of the plan, its terms' tables sliced by the evidence (a group's members, one each)."""
+    return {fid: _slices(src, table, shapes, evidence) for fid, src in plan.sources.items()}
+
+
+def _slices(src, table: Callable[[int], np.ndarray], shapes: Sequence[TermShape],
+            evidence: Mapping[str, int]) -> list[np.ndarray]:
+    """A source's terms' tables, each sliced by the evidence."""
+    parts = []
+    for ti in src.terms:
+        part = table(ti)
+        if src.known:
+            part = part[tuple([evidence[n] if n in evidence else _ALL for n in shapes[ti].names])]
+        parts.append(part)
+    return parts
