@@ -155,20 +155,10 @@ class _Graph:
         self._keys: dict[int, tuple[int, int, int]] | None = {}  # each eliminable vertex's first key
         self._eliminable = eliminable = eliminable & present
         keys = self._keys
-        todo = eliminable
-        while todo:
-            low = todo & -todo
-            todo ^= low
-            v = low.bit_length() - 1
+        for v in bits(eliminable):
             m = near[v]
-            count, size, rest = 0, card[v], m
-            if not m & (m - 1):  # a leaf (or alone): no edge among its neighbours
-                size *= card[m.bit_length() - 1] if m else 1
-                rest = 0
-            while rest:
-                low = rest & -rest
-                rest ^= low
-                a = low.bit_length() - 1
+            count, size = 0, card[v]
+            for a in bits(m):
                 count += (m & near[a]).bit_count()
                 size *= card[a]
             d = m.bit_count()
@@ -300,21 +290,15 @@ def _graph(index: Decomposition, kept: int, known: int, present: int,
     variables (a mask of ids; 0 for a variable not ``present``), and each present variable's cardinality."""
     holders, near, masks, names = index.holders, index.near, index.term_masks, index.names
     adjacency, card = [0] * len(names), [1] * len(names)
-    rest = present
-    while rest:
-        low = rest & -rest
-        rest ^= low
-        v = low.bit_length() - 1
+    for v in bits(present):
         held = holders[v]
         if held & kept == held:  # every term over v is kept (the common case): its neighbours in all the terms
             adjacency[v] = near[v] & ~known
         else:
-            joined, held = 0, held & kept
-            while held:
-                t = held & -held
-                held ^= t
-                joined |= masks[t.bit_length() - 1]
-            adjacency[v] = joined & ~known & ~low
+            joined = 0
+            for t in bits(held & kept):
+                joined |= masks[t]
+            adjacency[v] = joined & ~known & ~(1 << v)
         card[v] = cards[names[v]]
     return adjacency, card
 
