@@ -92,8 +92,7 @@ class Question:
         self._row: RowProgram | None = None  # the answer plan for one row of indices (compiled on the second call)
         self._once = fits  # the first call may answer straight from the tables (bprog.engine.once)
         if fits:
-            for i in self.plan.kept:  # a term that cannot be used fails here, not on the first call
-                program.tables.log(i)
+            self._read_terms(self.plan)  # a term that cannot be used fails here, not on the first call
         if tabulate is None:  # the default: tabulate a small answer table
             small = math.prod(v.card for v in self.search + self.known) <= MAX_ENTRIES
             tabulate = small and fits and self._tabulation_work() <= MAX_WORK
@@ -156,10 +155,8 @@ class Question:
     def _bind(self, planned: Plan, may_be_linear: bool) -> Bound:
         """``planned`` bound to the program's tables, in linear space when allowed and nothing can underflow."""
         terms = self.program.tables
-        for i in planned.kept:  # a term pruned away is never read; one that cannot be computed says why here
-            terms.log(i)
-        linear = (may_be_linear and not self._log_space
-                  and linear_is_safe([terms.smallest(i) for i in planned.kept], planned))
+        self._read_terms(planned)
+        linear = may_be_linear and not self._log_space and self._cannot_underflow(planned)
         from .engine.bind import bind
 
         semiring = LINEAR if linear else LOG
@@ -167,6 +164,17 @@ class Question:
         folds = None if linear or self._log_space else {i: (terms.encoded(i, LINEAR), terms.smallest(i))
                                                         for i in planned.kept}
         return bind(planned, {i: terms.encoded(i, semiring) for i in planned.kept}, semiring, folds)
+
+    def _read_terms(self, planned: Plan) -> None:
+        """Each kept term's table computed (a term pruned away is never read; one that cannot be computed says
+        why here)."""
+        for i in planned.kept:
+            self.program.tables.log(i)
+
+    def _cannot_underflow(self, planned: Plan) -> bool:
+        """Whether ``planned`` runs in linear space without underflowing (:func:`linear_is_safe` on its tables)."""
+        terms = self.program.tables
+        return linear_is_safe([terms.smallest(i) for i in planned.kept], planned)
 
     # -- tabulating ----------------------------------------------------------
     def _joint_plan(self) -> Plan | None:
@@ -293,7 +301,7 @@ class Question:
         if self._log_space or not runs_once(planned):
             return None
         linear, evidence = (lambda i: terms.encoded(i, LINEAR)), dict(zip(self._names, index))
-        if linear_is_safe([terms.smallest(i) for i in planned.kept], planned):
+        if self._cannot_underflow(planned):
             return answer_once(planned, linear, self.program.term_shapes, evidence), False
         return mixed_answer_once(planned, linear, terms.log, terms.smallest, self.program.term_shapes, evidence), True
 

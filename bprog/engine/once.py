@@ -14,10 +14,10 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .plan import Plan
+from .plan import Plan, Step
 from .semiring import LOG, LOG_FLOOR
 from .steps import MAX_LETTERS, bind_step, execute_step
-from .structure import TermShape
+from .structure import Source, TermShape
 
 try:  # einsum's C entry point, as bprog.engine.rows uses it
     from numpy._core.multiarray import c_einsum as _einsum
@@ -45,17 +45,9 @@ def answer_once(plan: Plan, table: Callable[[int], np.ndarray], shapes: Sequence
     linear space (:func:`~bprog.engine.semiring.linear_is_safe`). A group of slices enters as its members,
     each an operand over the group's variables.
     """
-    factors = _sliced(plan, table, shapes, evidence)
-    factor_vars = plan.factor_vars
+    factors = {fid: _slices(src, table, shapes, evidence) for fid, src in plan.sources.items()}
     for step in plan.steps:
-        axis = {v: i for i, v in enumerate(step.union)}
-        operands: list = []
-        for fid in step.inputs:
-            labels = [axis[v] for v in factor_vars[fid]]
-            for part in factors.pop(fid):
-                operands += (part, labels)
-        operands.append([axis[v] for v in factor_vars[step.output]])
-        factors[step.output] = [_einsum(*operands)]
+        factors[step.output] = [_contracted(step, plan.factor_vars, [factors.pop(fid) for fid in step.inputs])]
     return factors[plan.final][0]
 
 
@@ -81,13 +73,10 @@ def mixed_answer_once(plan: Plan, table: Callable[[int], np.ndarray], log_table:
     with np.errstate(divide="ignore", under="ignore", invalid="ignore", over="ignore"):
         for step in plan.steps:
             inputs = [held.pop(fid) for fid in step.inputs]
-            if all(low is not None for _, low in inputs) and sum(low for _, low in inputs) >= LOG_FLOOR:
-                axis = {v: i for i, v in enumerate(step.union)}
-                operands: list = []
-                for fid, (part, _) in zip(step.inputs, inputs):
-                    operands += (part, [axis[v] for v in factor_vars[fid]])
-                operands.append([axis[v] for v in factor_vars[step.output]])
-                held[step.output] = (_einsum(*operands), sum(low for _, low in inputs))
+            lows = [low for _, low in inputs]
+            lowest = sum(lows) if None not in lows else None  # (None: an input held in logs)
+            if lowest is not None and lowest >= LOG_FLOOR:
+                held[step.output] = (_contracted(step, factor_vars, [[part] for part, _ in inputs]), lowest)
                 continue
             arrays = {fid: (np.log(part) if low is not None else part)[None]
                       for fid, (part, low) in zip(step.inputs, inputs)}
@@ -97,13 +86,21 @@ def mixed_answer_once(plan: Plan, table: Callable[[int], np.ndarray], log_table:
     return np.log(out) if low is not None else out
 
 
-def _sliced(plan: Plan, table: Callable[[int], np.ndarray], shapes: Sequence[TermShape],
-            evidence: Mapping[str, int]) -> dict[int, list[np.ndarray]]:
-    """Per factor of the plan, its terms' tables sliced by the evidence (a group's members, one each)."""
-    return {fid: _slices(src, table, shapes, evidence) for fid, src in plan.sources.items()}
+def _contracted(step: Step, factor_vars: Mapping[int, tuple[str, ...]],
+                inputs: Sequence[Sequence[np.ndarray]]) -> np.ndarray:
+    """The step's product summed over its variable, one einsum over axis numbers; ``inputs`` holds each input's
+    tables (a group's members, each over the group's variables)."""
+    axis = {v: i for i, v in enumerate(step.union)}
+    operands: list = []
+    for fid, parts in zip(step.inputs, inputs):
+        labels = [axis[v] for v in factor_vars[fid]]
+        for part in parts:
+            operands += (part, labels)
+    operands.append([axis[v] for v in factor_vars[step.output]])
+    return _einsum(*operands)
 
 
-def _slices(src, table: Callable[[int], np.ndarray], shapes: Sequence[TermShape],
+def _slices(src: Source, table: Callable[[int], np.ndarray], shapes: Sequence[TermShape],
             evidence: Mapping[str, int]) -> list[np.ndarray]:
     """A source's terms' tables, each sliced by the evidence."""
     parts = []
