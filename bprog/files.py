@@ -101,6 +101,8 @@ class FilePolicy:
             linked = real != Path(os.path.abspath(path))  # a symbolic link on the way: say where it leads
             raise FileError(f"{what}: {text} is outside {rule[0]}" + (f" (it leads to {real})" if linked else "")
                             + f"; {rule[1]}", source, line)
+        if self.reads is not None:  # the name and where it leads now: a cached load resolves the name again
+            self.reads.named(os.path.join(os.getcwd(), path), str(real))
         return path
 
     def permits(self, real: Path) -> bool:
@@ -143,7 +145,7 @@ class FilePolicy:
         except BaseException:
             os.close(fd)
             raise
-        noted = None if self.reads is None else self.reads.opened(real, limit, info.st_size)
+        noted = None if self.reads is None else self.reads.opened(os.path.join(os.getcwd(), name), limit, info.st_size)
         return _Bounded(os.fdopen(fd, "rb"), size_limit, refuse, limit, noted)
 
     def read_bytes(self, path: str | os.PathLike[str], limit: str, what: str = "file",
@@ -216,7 +218,8 @@ class _Bounded:
 
 
 class FileRead:
-    """One file a build opened: its real path, the limit it was read under, and the digest of what was read."""
+    """One file a build opened: the path it was opened by (absolute), the limit it was read under, and the digest
+    of what was read."""
 
     def __init__(self, path: str, limit: str, size: int) -> None:
         self.path, self.limit, self.size = path, limit, size
@@ -235,10 +238,15 @@ class FileRead:
 
 
 class ReadLog:
-    """The files opened through a recording :class:`FilePolicy`, in order (see :meth:`FilePolicy.recording`)."""
+    """The files opened through a recording :class:`FilePolicy`, in order (see :meth:`FilePolicy.recording`),
+    and the references it allowed: (the path a spec named, made absolute with its links kept; its real path)."""
 
     def __init__(self) -> None:
         self.files: list[FileRead] = []
+        self.references: list[tuple[str, str]] = []
+
+    def named(self, path: str, real: str) -> None:
+        self.references.append((path, real))
 
     def opened(self, path: str, limit: str, size: int) -> FileRead:
         read = FileRead(path, limit, size)

@@ -21,7 +21,7 @@ from bprog import spec as spec_module
 from bprog.api import cacheable
 from bprog.cache import SUFFIX, ProgramCache, default_folder, prune
 from bprog.cache.codec import BadEntry, Codec, Uncacheable
-from bprog.cache.entry import Entry, pack, unpack
+from bprog.cache.entry import MAGIC, Dependency, Entry, entry_key, pack, unpack
 from bprog.files import SMALL_DIGEST, bytes_digest, text_digest
 from bprog.forms import Table
 from bprog.variables import Variable
@@ -227,26 +227,29 @@ def test_an_entry_that_names_another_class_is_not_trusted(folder):
     fresh = bprog.load(path, cache=False)
     bprog.load(path)
     [file] = entries(folder)
-    key = file.name[: -len(SUFFIX)]
-    entry = unpack(file.read_bytes(), key)
+    entry = unpack(file.read_bytes())
     tree = dict(entry.tree)
     tree["terms"] = [{"c": "os.system", "f": {"command": "true"}}] + list(tree["terms"][1:])
-    file.write_bytes(pack(Entry(key, entry.files, tree, entry.arrays)))
+    file.write_bytes(pack(Entry(entry.key, entry.files, tree, entry.arrays)))
     with pytest.raises(BadEntry, match="not one the codec writes"):
         Codec(cacheable()).decode(tree, entry.arrays)
     same(fresh, bprog.load(path))
 
 
-def test_unpack_checks_the_key_and_the_arrays():
+def test_unpack_checks_the_seal_and_the_arrays_and_the_key_covers_every_file():
     arrays = [np.arange(6.0).reshape(2, 3), np.array(["a", "bc"]), np.zeros((0, 2), dtype=np.intp)]
-    data = pack(Entry("k", (), {"x": 1}, arrays))
-    out = unpack(data, "k")
+    data = pack(Entry("k", (Dependency("/a/b.csv", "data_bytes"),), {"x": 1}, arrays))
+    out = unpack(data)
+    assert out.key == "k" and out.files == (Dependency("/a/b.csv", "data_bytes"),)
     for a, b in zip(arrays, out.arrays):
         assert a.dtype == b.dtype and np.array_equal(a, b)
     with pytest.raises(BadEntry):
-        unpack(data, "another key")
-    with pytest.raises(BadEntry):
-        unpack(data[:-1], "k")
+        unpack(data[:-1])
+    files = (Dependency("/a/b.csv", "data_bytes"), Dependency("/a/c.yaml", "spec_bytes"))
+    key = entry_key("spec", files, ["0" * 64, "1" * 64])
+    assert key != entry_key("spec", files, ["0" * 64, "2" * 64])  # another byte in a file
+    assert key != entry_key("other spec", files, ["0" * 64, "1" * 64])
+    assert key != entry_key("spec", (files[0], Dependency("/a/link.yaml", "spec_bytes")), ["0" * 64, "1" * 64])
 
 
 def test_what_the_codec_cannot_write_is_not_cached(folder):
@@ -292,16 +295,22 @@ def test_the_repl_uses_the_cache_unless_told_not_to(folder, capsys):
 
 
 def test_prune_removes_old_entries_then_the_least_recently_used(tmp_path):
+    """Of bprog's own files (named by a key, starting with the entries' header); a file of the same name
+    pattern without the header, and any other file, stay."""
     now = time.time()
-    for i, age_days in enumerate([40, 3, 2, 1]):
-        path = tmp_path / f"{i}{SUFFIX}"
-        path.write_bytes(b"x" * 100)
-        os.utime(path, (now - age_days * 86400, now - age_days * 86400))
-    (tmp_path / ".dead.tmp").write_bytes(b"x")
-    os.utime(tmp_path / ".dead.tmp", (now - 7200, now - 7200))
+
+    def aged(name: str, data: bytes, days: float) -> str:
+        (tmp_path / name).write_bytes(data)
+        os.utime(tmp_path / name, (now - days * 86400, now - days * 86400))
+        return name
+
+    names = [aged(f"{i:064x}{SUFFIX}", MAGIC + b"x" * 86, days) for i, days in enumerate([40, 3, 2, 1])]
+    dead = aged(f".{'a' * 64}{SUFFIX}.0badf00d.tmp", MAGIC[:5], 2 / 24)
+    kept = [aged(f"{'b' * 64}{SUFFIX}", b"not an entry" * 9, 40), aged(f".{'c' * 64}{SUFFIX}.1.tmp", b"mine", 1),
+            aged("thesis.bpc", MAGIC, 40), aged("report.tmp", b"", 1)]
     removed = prune(tmp_path, max_bytes=250, max_age=30 * 86400, now=now)
-    assert sorted(p.name for p in removed) == [".dead.tmp", f"0{SUFFIX}", f"1{SUFFIX}"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == [f"2{SUFFIX}", f"3{SUFFIX}"]
+    assert sorted(p.name for p in removed) == sorted([dead, names[0], names[1]])
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names[2:] + kept)
 
 
 def test_a_hit_refreshes_the_entry_so_it_is_pruned_last(folder):

@@ -7,7 +7,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Callable, ClassVar, Mapping
+from typing import Any, Callable, ClassVar, Mapping, Sequence
 
 import numpy as np
 
@@ -73,6 +73,25 @@ class Form(ABC):
     @abstractmethod
     def to_spec(self) -> Any:
         """The form written as a spec value (``{kind: params}`` or a bare kind)."""
+
+    def verify(self) -> None:
+        """Raise ValueError unless the form's parameters are what its builder makes (the program cache checks
+        a form it reads back so, never trusting the entry's word; see bprog.cache.verify). The cache checks the
+        scope; a form with parameters checks them, cheaply (never by computing its table)."""
+
+    @classmethod
+    def verify_all(cls, forms: Sequence["Form"]) -> None:
+        """:meth:`verify` each of ``forms`` (all of this class); a class of many small forms checks them at once."""
+        for form in forms:
+            form.verify()
+
+
+def check_array(array: Any, shape: tuple[int, ...], kinds: str, what: str) -> np.ndarray:
+    """``array`` if it is an array of ``shape`` whose dtype kind is one of ``kinds``, else ValueError."""
+    if not isinstance(array, np.ndarray) or array.dtype.kind not in kinds or array.shape != shape:
+        got = f"{array.dtype} {array.shape}" if isinstance(array, np.ndarray) else type(array).__name__
+        raise ValueError(f"{what}: expected an array of shape {shape}, got {got}")
+    return array
 
 
 @dataclass

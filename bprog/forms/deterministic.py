@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import EvidenceError
-from .base import BuildContext, Form, Scope
+from .base import BuildContext, Form, Scope, check_array
 from .expr import ExpressionError
 from .exprparams import check_cells, parse_parameter, standalone_text
 from .params import read_conditional
@@ -34,6 +34,13 @@ class Deterministic(Form):
         grids = np.indices(self.index.shape)
         table[(self.index,) + tuple(grids)] = 0.0
         return table
+
+    def verify(self) -> None:
+        if len(self.scope.left) != 1:
+            raise ValueError(f"deterministic {self.scope.text()}: one Left variable")
+        index = check_array(self.index, tuple(v.card for v in self.scope.right), "iu", f"{self.scope.text()}")
+        if index.size and not (index.min() >= 0 and index.max() < self.scope.left[0].card):
+            raise ValueError(f"deterministic {self.scope.text()}: a value index out of the domain")
 
     def to_spec(self) -> Any:
         if self.expression is not None:

@@ -16,7 +16,7 @@ from typing import Any, Mapping
 import numpy as np
 from ..logspace import logsumexp
 
-from .base import BuildContext, Form, Scope
+from .base import BuildContext, Form, Scope, check_array
 from .exprparams import cell_suffix, is_expression, read_parameter_grid, written
 from .params import read_conditional, read_number
 from .table import nested_spec
@@ -53,6 +53,14 @@ class Gaussian(Form):
         table = logp.reshape(r_shape + tuple(v.card for v in left))
         n_right = len(right)
         return np.transpose(table, tuple(range(n_right, table.ndim)) + tuple(range(n_right)))
+
+    def verify(self) -> None:
+        right, k = tuple(v.card for v in self.scope.right), len(self.scope.left)
+        mean = check_array(self.mean, right + (k,), "f", f"mean of {self.scope.text()}")
+        cov = check_array(self.cov, right + (k, k), "f", f"covariance of {self.scope.text()}")
+        if not (np.isfinite(mean).all() and np.isfinite(cov).all()):
+            raise ValueError(f"gaussian {self.scope.text()}: a parameter is not finite")
+        np.linalg.cholesky(cov)  # LinAlgError, a ValueError, unless every covariance is positive definite
 
     @property
     def shared_mean(self) -> bool:

@@ -33,7 +33,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..variables import Value, Variable
-from .base import Form, Scope
+from .base import Form, Scope, check_array
 from .table import nested_spec
 
 IMPOSSIBLE = ("uniform", "error")
@@ -126,6 +126,9 @@ class SubQuestion(Form):
     def compute_log_table(self) -> np.ndarray:
         return self.values
 
+    def verify(self) -> None:
+        verify_log_table(self.values, self.scope)
+
     def to_spec(self) -> Any:
         if self.reference.spec is None:
             return inline_table(self)
@@ -148,6 +151,9 @@ class SubQuestionCases(Form):
 
     def compute_log_table(self) -> np.ndarray:
         return self.values
+
+    def verify(self) -> None:
+        verify_log_table(self.values, self.scope)
 
     def to_spec(self) -> Any:
         if any(ref is not None and ref.spec is None for _, ref in self.cases):
@@ -187,6 +193,18 @@ def sub_question_cases(scope: Scope, by: str, cases: Mapping[Value, tuple[Answer
     values.setflags(write=False)
     refs = tuple((value, None if cases.get(value) is None else cases[value][1]) for value in by_var.values)
     return SubQuestionCases(scope, values, by, refs, impossible)
+
+
+def verify_log_table(values: Any, scope: Scope) -> None:
+    """ValueError unless ``values`` is a log table of ``scope`` (axes left..., right...) normalised over left."""
+    check_array(values, scope.shape, "f", f"answers of {scope.text()}")
+    if np.isnan(values).any() or (values > 0).any():
+        raise ValueError(f"answers of {scope.text()}: not log-probabilities")
+    if len(scope.left) and values.size:
+        with np.errstate(under="ignore"):
+            sums = np.exp(values).sum(axis=tuple(range(len(scope.left))))
+        if np.abs(sums - 1.0).max() > 1e-6:
+            raise ValueError(f"answers of {scope.text()}: not normalised")
 
 
 def inline_table(form: Form) -> Any:

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
 from ..variables import Variable
-from .base import BuildContext, Form, Scope
+from .base import BuildContext, Form, Scope, check_array
 
 # The readers of a table's parameters (.params, and .exprparams with the expression language) are imported by
 # the functions that read a spec: a table taken from the program cache needs neither.
@@ -44,6 +44,29 @@ class Table(Form):
         if self.expression is not None:
             return {"table": {"p": self.expression}}
         return {"table": nested_spec(self.probs, self.scope.right)}
+
+    def verify(self) -> None:
+        verify_tables([self])
+
+    @classmethod
+    def verify_all(cls, forms: Sequence[Form]) -> None:
+        verify_tables(forms)
+
+
+def verify_tables(tables: Sequence[Any]) -> None:
+    """ValueError unless each table's ``probs`` are probabilities of its scope's shape, finite, non-negative and
+    summing to 1 over its Left values (within TOLERANCE), as a table's builder makes them. Tables of as many
+    Left configurations are checked as one array: a network's hundred tables cost a few numpy calls."""
+    rows: dict[int, list[np.ndarray]] = {}
+    for table in tables:
+        right, left = table.scope.right, table.scope.left
+        probs = check_array(table.probs, tuple(v.card for v in right + left), "f", "a table's probabilities")
+        width = math.prod(v.card for v in left)
+        rows.setdefault(width, []).append(probs.reshape(-1, width))
+    for parts in rows.values():
+        flat = parts[0] if len(parts) == 1 else np.concatenate(parts)
+        if not (flat.min() >= 0 and np.abs(flat.sum(axis=1) - 1.0).max() <= TOLERANCE):  # NaN fails both
+            raise ValueError("a table whose entries are not probabilities summing to 1")
 
 
 def nested_spec(array: np.ndarray, right: tuple[Variable, ...]) -> Any:

@@ -10,8 +10,9 @@ of samples in each Right configuration. ``comment`` gives that as text, which
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -68,6 +69,15 @@ class LearnedTable(Table):
     def comment(self) -> str:
         return provenance_comment(self.scope, self.provenance)
 
+    def verify(self) -> None:
+        self.verify_all([self])
+
+    @classmethod
+    def verify_all(cls, forms: Sequence[Form]) -> None:
+        super().verify_all(forms)
+        for form in forms:
+            verify_provenance(form.scope, getattr(form, "provenance", None))
+
 
 @dataclass(frozen=True, eq=False)
 class LearnedGaussian(Gaussian):
@@ -77,8 +87,21 @@ class LearnedGaussian(Gaussian):
     def comment(self) -> str:
         return provenance_comment(self.scope, self.provenance)
 
+    def verify(self) -> None:
+        super().verify()
+        verify_provenance(self.scope, self.provenance)
+
 
 LEARNED_FORMS = (LearnedTable, LearnedGaussian)
+
+
+def verify_provenance(scope: Scope, prov: Any) -> None:
+    """ValueError unless ``prov`` is a provenance whose counts are counts, one per Right configuration."""
+    counts = getattr(prov, "cell_counts", None)
+    if (not isinstance(prov, Provenance) or not isinstance(counts, np.ndarray) or counts.dtype.kind not in "iu"
+            or counts.size != math.prod(v.card for v in scope.right) or (counts.size and counts.min() < 0)
+            or type(prov.rows) is not int or prov.rows < 0):
+        raise ValueError(f"the provenance of {scope.text()} is not one learning writes")
 
 
 def provenance_comment(scope: Scope, prov: Provenance) -> str:
