@@ -310,6 +310,56 @@ def patched(data: bytes, position: float, patch: bytes, seal: bool) -> bytes:
     return MAGIC + (bytes_digest(rest).encode("ascii") if seal else data[len(MAGIC):start]) + rest
 
 
+def field_of_first(class_suffix: str, path: str, change):
+    """An entry's change: the array at ``path`` (``mean``, ``provenance.cell_counts``) of its first term whose
+    class name ends with ``class_suffix``, replaced by ``change(array)``."""
+    def corrupt(data: bytes) -> bytes:
+        entry = unpack(data)
+        term = next(t for t in entry.tree["terms"] if t["c"].endswith(class_suffix))
+        for name in path.split("."):
+            term = term["f"][name] if "f" in term else term[name]
+        arrays = list(entry.arrays)
+        arrays[term["a"]] = change(arrays[term["a"]])
+        return pack(Entry(entry.key, entry.files, entry.tree, arrays, entry.named))
+    return corrupt
+
+
+FAMILIES = {
+    "deterministic index out of the domain": ("dice.yaml", ".Deterministic", "index", lambda a: a + 100),
+    "deterministic index of floats": ("dice.yaml", ".Deterministic", "index", lambda a: a.astype(float)),
+    "gaussian mean NaN": ("fusion.yaml", ".Gaussian", "mean", lambda a: a * np.nan),
+    "gaussian covariance not positive": ("fusion.yaml", ".Gaussian", "cov", lambda a: -a),
+    "gaussian mean of another shape": ("fusion.yaml", ".Gaussian", "mean", lambda a: a.ravel()[:1]),
+    "learned counts negative": ("robot.yaml", ".LearnedGaussian", "provenance.cell_counts", lambda a: a - 10**6),
+    "sub-question log-probabilities over 0": ("maps/copy.yaml", ".SubQuestion", "values", lambda a: a + 1.0),
+    "sub-question NaN": ("maps/copy.yaml", ".SubQuestion", "values", lambda a: a * np.nan),
+}
+
+
+def log_tables(program) -> list:
+    tables = []
+    for term in program.terms:
+        try:
+            tables.append(term.log_table.tolist())
+        except bprog.NotLearnedError:
+            tables.append(None)
+    return tables
+
+
+@pytest.mark.parametrize("corruption", list(FAMILIES))
+def test_a_malformed_form_of_any_family_is_rebuilt(corruption, folder):
+    name, cls, path, change = FAMILIES[corruption]
+    spec = SPECS / "examples" / name
+    fresh = log_tables(bprog.load(spec, cache=False))
+    bprog.load(spec)
+    entry = the_entry(folder)
+    good = entry.read_bytes()
+    entry.write_bytes(field_of_first(cls, path, change)(good))
+    assert entry.read_bytes() != good
+    assert log_tables(bprog.load(spec)) == fresh
+    assert entry.read_bytes() == good
+
+
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(position=st.floats(0, 1, exclude_max=True), patch=st.binary(min_size=1, max_size=8))
 def test_changed_bytes_give_the_fresh_answer_and_never_an_internal_error(position, patch, folder, fresh_sprinkler,
