@@ -71,7 +71,8 @@ class FilePolicy:
     reads: "ReadLog | None" = field(default=None, compare=False)  # where the files opened are noted, if anywhere
 
     def recording(self, log: "ReadLog") -> "FilePolicy":
-        """The same policy, noting in ``log`` every file it opens (what a build read, for the program cache)."""
+        """The same policy, noting in ``log`` every file it opens and every reference it allows (what a build
+        read, and by which names, for the program cache)."""
         return replace(self, reads=log)
 
     @classmethod

@@ -367,6 +367,8 @@ def test_changed_bytes_give_the_fresh_answer_and_never_an_internal_error(positio
     """Bytes anywhere after the seal overwritten: the entry is rebuilt. Sealed again, the change may make
     another program that is whole (a label spelled otherwise: the trust boundary, see
     test_a_resealed_entry_in_your_own_folder_is_yours), but never a load that fails or an internal error."""
+    for left in folder.glob("*.bpc"):  # the folder is the test's, not the example's: start from a fresh entry
+        left.unlink()
     bprog.load(SPRINKLER)
     entry = the_entry(folder)
     data = entry.read_bytes()

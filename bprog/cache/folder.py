@@ -79,14 +79,14 @@ def _distrust_one(at: Path, info: os.stat_result, uid: int, own: bool) -> str | 
 def make(real: Path) -> bool:
     """Create the folder at ``real`` and any missing folder above it, each 0700; whether it is trusted then."""
     missing = [at for at in (real, *real.parents) if not at.exists()]
-    try:
-        for at in reversed(missing):
+    for at in reversed(missing):
+        try:
             os.mkdir(at, 0o700)
             os.chmod(at, 0o700)  # whatever the umask
-    except FileExistsError:
-        pass  # made meanwhile by another bprog: checked below like any other
-    except OSError:
-        return False
+        except FileExistsError:
+            continue  # made meanwhile by another bprog: checked below like any other
+        except OSError:
+            return False
     return distrust(real) is None
 
 
