@@ -200,6 +200,30 @@ def test_a_link_re_pointed_outside_the_folder_is_refused_as_a_fresh_load_refuses
     assert asked(main, allow_paths=[tmp_path]) == 0.9  # allowed, it is read (and cached) again
 
 
+def test_a_re_pointed_data_link_is_learned_again(tmp_path, folder):
+    examples = tmp_path / "examples"
+    shutil.copytree(SPECS / "examples", examples)
+    data = examples / "data"
+    original = (data / "sensor.csv").read_text().splitlines()
+    moved = [original[0]] + [",".join(row[:2] + [str(min(int(row[2]) + 300, 1023))] + row[3:])
+                             for row in (line.split(",") for line in original[1:])]  # Px0 readings moved up
+    (data / "moved.csv").write_text("\n".join(moved) + "\n")
+    (data / "sensor.csv").rename(data / "kept.csv")
+    (data / "sensor.csv").symlink_to("kept.csv")
+    spec = examples / "robot.yaml"
+
+    def px0_means(**options):
+        program = bprog.load(spec, **options)
+        return next(t for t in program.terms if t.scope.left[0].name == "Px0").mean.ravel().tolist()
+
+    before = px0_means()
+    assert px0_means() == before  # from the cache
+    (data / "sensor.csv").unlink()
+    (data / "sensor.csv").symlink_to("moved.csv")
+    after = px0_means()
+    assert after == px0_means(cache=False) and after != before
+
+
 # -- malformed entries are rebuilt -----------------------------------------------------
 def edit_body(data: bytes, change) -> bytes:
     """The entry with its JSON body replaced by ``change(body)`` (a dict, or the body's text) and sealed again."""
