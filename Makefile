@@ -1,7 +1,7 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-EXTRAS ?= test,hardware,figures,interop,cluster,notebook
+EXTRAS ?= test,hardware,figures,interop,cluster,notebook,robotics
 # Every install is pinned: constraints.txt holds the exact version of each package
 # (runtime, test tools, extras). `make constraints` regenerates it.
 PIN := -c constraints.txt

@@ -160,6 +160,8 @@ class BehaviourPolicy:
         self._done: dict[str, Any] | None = None  # the action of the last step, which the filter predicts with
         self._evidence = _PerceptionIndices(self.localisation)
         self._steps: dict[tuple, tuple[dict[str, Any], bprog.Question, tuple[int, ...]]] = {}
+        self.explaining = False  # keep each step's belief and decision (for a recording): see explanation()
+        self._explained: dict[str, dict[str, Any]] | None = None
 
     @property
     def needs_ambient(self) -> bool:
@@ -178,7 +180,15 @@ class BehaviourPolicy:
         goal, question, index = self._step_from(location)
         action = question.draw_at(index, self.rng) if self.behaviour.choose == "draw" else question.best_at(index)
         self._done = {self.behaviour.action: action}
+        if self.explaining:
+            self._explained["decision"] = {**posterior(question.at(index)), "chosen": _plain(action)}
         return {"location": location, "goal": dict(goal), "action": action}
+
+    def explanation(self) -> dict[str, dict[str, Any]] | None:
+        """The last step's ``belief`` (the location posterior it localised from: P(L | P), or the filter's) and
+        ``decision`` (P(action | location, goal), and the action chosen), when :attr:`explaining`; the
+        answers are asked only then, and draw nothing, so a run explained is the run unexplained."""
+        return self._explained
 
     def _step_from(self, location: dict[str, Any]) -> tuple[dict[str, Any], bprog.Question, tuple[int, ...]]:
         """The goal for ``location``, the behaviour question for it and its evidence indices (the location and
@@ -204,10 +214,15 @@ class BehaviourPolicy:
             except bprog.EvidenceError:  # an index outside its domain: said again in terms of the values given
                 where.index_of(**perception)
                 raise
+            if self.explaining:
+                self._explained = {"belief": posterior(where.at(index))}
         else:
             if self._done is not None:
                 self._filter.predict(**self._done)
-            loc = self._filter.update(**perception).best()
+            belief = self._filter.update(**perception)
+            loc = belief.best()
+            if self.explaining:
+                self._explained = {"belief": posterior(belief)}
         return dict(zip(self.location_vars, loc if isinstance(loc, tuple) else (loc,)))
 
     def _perceive(self, readings: Readings) -> dict[str, int]:
@@ -229,6 +244,17 @@ class BehaviourPolicy:
         info.update({keys[k]: v for k, v in decision["goal"].items()})
         info.update({"rot": rot, "trans": self.behaviour.translation})
         return Action(left, right, info)
+
+
+def posterior(answer: bprog.Distribution) -> dict[str, Any]:
+    """An answer as JSON: its variables, their values and the probabilities over them, row-major."""
+    return {"variables": [v.name for v in answer.variables],
+            "values": [[_plain(x) for x in v.values] for v in answer.variables],
+            "probabilities": [float(p) for p in np.asarray(answer.probs).ravel()]}
+
+
+def _plain(value: Any) -> Any:
+    return value.item() if isinstance(value, np.generic) else value
 
 
 class _PerceptionIndices:

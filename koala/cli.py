@@ -13,6 +13,8 @@ report, exit status 1, and the traceback only with ``koala --debug ...``.
     koala run obstacle_avoidance --sim --steps 3000                    a behaviour spec, simulated
     koala reproduce --out report/ [--seed S] [--quick]                 the whole paper, in simulation
     koala sweep --seeds 0-19 --out sweep/ [--quick] [--workers N | --scheduler tcp://HOST:PORT]   over seeds
+    koala convert run.csv run.mcap [--arena NAME]                      a CSV log to MCAP, or back
+    koala view run.mcap -o run.html                                    a replay page of a run
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from koala.control import RealClock, run_loop
 from koala.errors import BehaviourError, CommandLineError, KoalaError, ProtocolError
 from koala.random_behaviour import RandomRotPolicy, explore
 from koala.recording import CsvRecorder
+from koala.recordings_cli import COMMANDS as RECORDING_COMMANDS, add_recording_commands, check_out, open_recorder
 from koala.robot import KoalaRobot
 from koala.sim import Arena, Simulator
 from koala.transport import SerialTransport
@@ -79,7 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("sim", help="random-exploration run in the simulator, recorded to CSV")
     sim.add_argument("--steps", type=_nonneg_int, required=True, help="control steps (100 ms) per Prox phase; 3000 = 5 min")
-    sim.add_argument("--out", required=True, help="CSV log to write")
+    sim.add_argument("--out", required=True, help="the log to write: run.csv, or run.mcap (the robotics extra)")
     sim.add_argument("--seed", type=_nonneg_int, default=0)
     sim.add_argument("--prox", type=int, nargs="+", default=[0, 1, 2], choices=[0, 1, 2], help="phases to run")
     sim.add_argument("--translation", type=int, default=0, help="translation speed units (paper: 0)")
@@ -108,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "own map that `make demo` writes, e.g. report/learned/light_map.yaml for phototaxis)")
     run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                      help="a behaviour parameter, e.g. goal=-5 for turn_to_goal")
-    run.add_argument("--out", help="CSV log to write")
+    run.add_argument("--out", help="the log to write: run.csv, or run.mcap (the robotics extra)")
     run.add_argument("--seed", type=_nonneg_int, default=0)
     run.add_argument("--translation", type=int, default=0, help="for the random behaviour")
     run.add_argument("--timeout", type=_positive_float, default=0.5)
@@ -130,6 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     _add_quiet(swp)
     add_executor_arguments(swp)
+    add_recording_commands(sub)
     return parser
 
 
@@ -146,7 +150,7 @@ def _progress(args: argparse.Namespace) -> bool | None:
 class _Counting:
     """A recorder that advances a progress bar by one step per record it passes on."""
 
-    def __init__(self, recorder: CsvRecorder, bar: Progress) -> None:
+    def __init__(self, recorder, bar: Progress) -> None:
         self.recorder, self.bar = recorder, bar
 
     def write(self, record) -> None:
@@ -164,6 +168,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "run": _run,
             "reproduce": _reproduce,
             "sweep": _sweep,
+            **RECORDING_COMMANDS,
         }[args.command](args)
     except (KoalaError, BprogError, OSError) as exc:
         _say(args.command, _user_message(exc))
@@ -192,9 +197,10 @@ def _say(command: str, message: str) -> None:
 
 
 def _sim(args: argparse.Namespace) -> int:
+    check_out(args.out)
     started = time.perf_counter()
     total = args.steps * len(args.prox)
-    with CsvRecorder(args.out) as recorder, Progress("koala sim", total, unit="steps",
+    with open_recorder(args.out, Arena.single_wall()) as recorder, Progress("koala sim", total, unit="steps",
                                                      enabled=_progress(args)) as bar:
         rows = explore(
             args.steps,
@@ -240,6 +246,7 @@ def _protocol_check(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    check_out(args.out)
     rng = np.random.default_rng(args.seed)
     params = _params(args.param)
     files = file_policy(args)  # --allow-path and --max, checked before any work
@@ -254,7 +261,7 @@ def _run(args: argparse.Namespace) -> int:
     robot = KoalaRobot(SerialTransport(args.port), timeout=args.timeout)
     try:  # the loop reads the ambient sensors too when the behaviour perceives light
         if args.out:
-            with CsvRecorder(args.out) as recorder:
+            with open_recorder(args.out, policy=policy) as recorder:
                 result = run_loop(robot, policy, RealClock(), steps=args.steps, recorder=recorder)
         else:
             result = run_loop(robot, policy, RealClock(), steps=args.steps)
@@ -316,7 +323,7 @@ def _run_simulated(args: argparse.Namespace, behaviour, policy, rng) -> int:
         sim.place_at_location(0, 1)
     else:
         default_start(sim, rng)
-    recorder = CsvRecorder(args.out) if args.out else None
+    recorder = open_recorder(args.out, sim.arena, policy) if args.out else None
     try:
         run_policy(sim, policy, args.steps, recorder)
     finally:

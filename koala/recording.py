@@ -6,6 +6,7 @@
   silently changes shape. :func:`read_log` reads it back as columns.
 * :class:`MemoryRecorder`: keeps the records, as numpy columns on demand.
 * :class:`TeeRecorder`: writes each record to several recorders at once.
+* :class:`Run`: a recorded run read back whole (from a CSV log or an MCAP recording), for converting and viewing.
 
 The control loop takes any :class:`Recorder`.
 """
@@ -16,6 +17,7 @@ import csv
 import io
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Protocol
 
@@ -108,6 +110,26 @@ def _format(value: object) -> str:
     return str(value)
 
 
+@dataclass(frozen=True)
+class Run:
+    """A recorded run: its log's columns in order and one record per step (as the CSV log holds them), and what
+    only an MCAP recording holds: each step's log time (ns), belief and decision (JSON payloads, or None) and the
+    arena (a ``foxglove.SceneUpdate`` payload). ``closed``: the recording was finished (an MCAP file stopped by a
+    crash has its complete steps but no summary)."""
+
+    source: str
+    columns: tuple[str, ...]
+    records: tuple[Mapping[str, object], ...]
+    log_times: tuple[int, ...] | None = None
+    beliefs: tuple[Mapping[str, object] | None, ...] | None = None
+    decisions: tuple[Mapping[str, object] | None, ...] | None = None
+    arena: Mapping[str, object] | None = None
+    closed: bool = True
+
+    def __len__(self) -> int:
+        return len(self.records)
+
+
 class TextFiles(Protocol):
     """What reads a user's file as text: ``bprog.FilePolicy`` (regular files only, within their size limit).
 
@@ -128,17 +150,28 @@ def read_log(source: str | Path | IO[str], files: TextFiles | None = None) -> di
             else Path(source).read_text(encoding="utf-8")
     else:
         text = source.read()
+    header, rows = csv_rows(text)
+    columns = list(zip(*rows)) if rows else [()] * len(header)
+    return {name: _column(values) for name, values in zip(header, columns)}
+
+
+def csv_rows(text: str, source: str = "log") -> tuple[list[str], list[list[str]]]:
+    """The header and the rows of a CSV log, each row as long as the header (else a located LogError)."""
     reader = csv.reader(io.StringIO(text))
     try:
         header = next(reader)
     except StopIteration:
-        raise LogError("empty log: no header row") from None
-    rows = list(reader)
+        raise LogError(f"empty {source}: no header row") from None
+    except csv.Error as exc:
+        raise LogError(f"{source} line 1: {exc}") from None
+    try:
+        rows = list(reader)
+    except csv.Error as exc:
+        raise LogError(f"{source} line {reader.line_num}: {exc}") from None
     for number, row in enumerate(rows, start=2):
         if len(row) != len(header):
-            raise LogError(f"log line {number}: {len(row)} fields, header has {len(header)}")
-    columns = list(zip(*rows)) if rows else [()] * len(header)
-    return {name: _column(values) for name, values in zip(header, columns)}
+            raise LogError(f"{source} line {number}: {len(row)} fields, header has {len(header)}")
+    return header, rows
 
 
 def _column(values: Sequence[str]) -> np.ndarray:

@@ -24,7 +24,7 @@ import koala
 
 KOALA = Path(koala.__file__).parent
 BPROG = Path(bprog.__file__).parent
-BUILT_ON_BPROG = ("behaviour.py", "cli.py", "experiment")  # koala modules that may import bprog
+BUILT_ON_BPROG = ("behaviour.py", "cli.py", "recordings_cli.py", "experiment")  # koala modules that may import bprog
 
 
 def _is_bprog(module: str | None) -> bool:
@@ -136,8 +136,9 @@ def test_the_check_accepts_the_public_api():
 # koala's floors, lowest first (docs/architecture.md). ``pkg.*`` stands for a package and all its modules.
 FLOORS = (
     ("koala.errors", "koala.motion"),
-    ("koala.protocol", "koala.sim.*", "koala.recording"),
-    ("koala.transport", "koala.firmware", "koala.robot", "koala.replay"),
+    ("koala.protocol", "koala.sim.*", "koala.recording", "koala.foxglove", "koala.mcap_log", "koala.mcap_read"),
+    ("koala.transport", "koala.firmware", "koala.robot", "koala.replay", "koala.run_file", "koala.view",
+     "koala.view_assets"),
     ("koala.control",),
     ("koala.random_behaviour", "koala.calibration"),
     ("koala.behaviour",),
@@ -153,7 +154,7 @@ FLOORS = (
      "koala.experiment.summary_figures"),
     ("koala.experiment.reproduce", "koala.experiment"),
     ("koala.experiment.sweep",),
-    ("koala.cli", "koala"),
+    ("koala.cli", "koala.recordings_cli", "koala"),
 )
 
 
