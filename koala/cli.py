@@ -33,7 +33,8 @@ from bprog.scale import add_executor_arguments, executor_from_args
 
 from koala.calibration import record_placements
 from koala.control import RealClock, run_loop
-from koala.errors import BehaviourError, CommandLineError, KoalaError, ProtocolError
+from koala.errors import BehaviourError, CommandLineError, KoalaError, LogError, ProtocolError
+from koala.mcap_log import ExtraMissing
 from koala.random_behaviour import RandomRotPolicy, explore
 from koala.recording import CsvRecorder
 from koala.recordings_cli import COMMANDS as RECORDING_COMMANDS, add_recording_commands, check_out, open_recorder
@@ -186,7 +187,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _user_message(exc: BaseException) -> str:
     """A located spec error or a command-line mistake reads as it is; other faults say what kind they are."""
-    if isinstance(exc, (BprogError, BehaviourError, CommandLineError)):
+    if isinstance(exc, (BprogError, BehaviourError, CommandLineError, LogError, ExtraMissing)):
         return str(exc)
     return f"{type(exc).__name__}: {exc}"
 

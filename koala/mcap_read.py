@@ -57,19 +57,21 @@ class McapContents:
             except StopIteration:
                 self.closed = True
                 return
-            except EndOfFile:
+            except (EndOfFile, McapError, *_FAULTS) as exc:
                 if header and start == len(data):
                     return  # a recording stopped between two steps (killed): every record is whole
-                self._cut(start, header)
-                return
-            except (McapError, *_FAULTS) as exc:
+                if _runs_past_end(data, start):
+                    self._cut(start, header)
+                    return
                 raise LogError(f"{self.source}: bad MCAP record at byte {start}: {_said(exc)}") from None
             header = header or isinstance(record, Header)
             self._take(record, start)
 
     def _cut(self, start: int, header: bool) -> None:
-        steps = len({t for _, t, _ in self.messages})
-        if not header or not self.partial:
+        if not header:
+            raise LogError(f"{self.source}: truncated: the file ends inside its MCAP header")
+        if not self.partial:
+            steps = len({t for _, t, _ in self.messages})
             raise LogError(f"{self.source}: truncated: the file ends inside the record at byte {start} "
                            f"(after {steps} whole steps); a recording stopped by a crash ends between records")
 
@@ -197,6 +199,15 @@ class McapContents:
                 raise LogError(f"{where}: {fx.MOTORS} must hold left and right, integers")
             record.update(left=motors["left"], right=motors["right"])
         return {c: record[c] for c in layout.columns}
+
+
+def _runs_past_end(data: bytes, start: int) -> bool:
+    """Whether the record at ``start`` (the header, after the magic bytes, at 0) is longer than what is left."""
+    at = len(MAGIC) if start == 0 else start
+    if len(data) - at < 9:  # an opcode byte and an 8-byte length
+        return True
+    (length,) = struct.unpack_from("<Q", data, at + 1)
+    return at + 9 + length > len(data)
 
 
 def _said(exc: BaseException) -> str:

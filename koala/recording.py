@@ -155,22 +155,22 @@ def read_log(source: str | Path | IO[str], files: TextFiles | None = None) -> di
     return {name: _column(values) for name, values in zip(header, columns)}
 
 
-def csv_rows(text: str, source: str = "log") -> tuple[list[str], list[list[str]]]:
-    """The header and the rows of a CSV log, each row as long as the header (else a located LogError)."""
+def csv_rows(text: str, source: str | None = None) -> tuple[list[str], list[list[str]]]:
+    """The header and the rows of a CSV log, each row as long as the header (else a located LogError).
+
+    ``source``: the file's name, which the errors start with (without it they say "log")."""
+    empty, line = ("empty log", "log line") if source is None else (f"{source}: empty file", f"{source} line")
     reader = csv.reader(io.StringIO(text))
     try:
         header = next(reader)
-    except StopIteration:
-        raise LogError(f"empty {source}: no header row") from None
-    except csv.Error as exc:
-        raise LogError(f"{source} line 1: {exc}") from None
-    try:
         rows = list(reader)
+    except StopIteration:
+        raise LogError(f"{empty}: no header row") from None
     except csv.Error as exc:
-        raise LogError(f"{source} line {reader.line_num}: {exc}") from None
+        raise LogError(f"{line} {reader.line_num}: {exc}") from None
     for number, row in enumerate(rows, start=2):
         if len(row) != len(header):
-            raise LogError(f"{source} line {number}: {len(row)} fields, header has {len(header)}")
+            raise LogError(f"{line} {number}: {len(row)} fields, header has {len(header)}")
     return header, rows
 
 

@@ -78,7 +78,7 @@ def _arena(args: argparse.Namespace, run: Run) -> Arena | None:
 def _convert(args: argparse.Namespace) -> int:
     kinds = {kind_of(args.input), kind_of(args.output)}
     if ".mcap" in kinds:
-        check_out(".mcap")
+        check_out("run.mcap")
     run = read_run(args.input, file_policy(args))
     arena = _arena(args, run)
     if kind_of(args.output) == ".mcap":
@@ -96,7 +96,7 @@ def _view(args: argparse.Namespace) -> int:
     from koala.view import page
 
     if kind_of(args.run) == ".mcap":
-        check_out(".mcap")
+        check_out(args.run)
     run = read_run(args.run, file_policy(args))
     text = page(run, _arena(args, run), title=args.title)
     bprog.atomic_write(args.out, text)
