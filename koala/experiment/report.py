@@ -371,6 +371,9 @@ def _behaviours(r: ExperimentResults, fig: Figure) -> list[str]:
         *rows,
         "",
         *_sides(r),
+        "",
+        "Replay pages (one self-contained HTML file each; `koala view` makes one of any run): "
+        + ", ".join(f"[{name.replace('_', ' ')}](replay/{name}.html)" for name in r.behaviours) + ".",
         *(line for name in r.behaviours for line in ("", fig(f"trajectory_{name}", name))),
     ]
 

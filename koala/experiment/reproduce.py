@@ -25,7 +25,7 @@ from bprog.learn import find_term
 from bprog.progress import Progress
 
 from koala.behaviour import load_behaviour
-from koala.recording import CsvRecorder
+from koala.recording import CsvRecorder, Run
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.exploration import coverage, learning_series, run_exploration
 from koala.experiment.hierarchy import run_hierarchy
@@ -35,7 +35,8 @@ from koala.experiment.report import write_report
 from koala.experiment.results import (BehaviourSummary, Coverage, ExperimentResults, GoalSummary, Localisation,
                                       LocalisationTrack, PredictionSettings)
 from koala.experiment.sensor import learn_sensor_model, record_sensor_data
-from koala.experiment.trials import BehaviourRun, goal_summary, run_behaviour, turn_to_goal_tracked
+from koala.experiment.trials import BehaviourRun, arena_named, goal_summary, run_behaviour, turn_to_goal_tracked
+from koala.view import page
 
 BEHAVIOURS = ("obstacle_avoidance", "wall_following_right", "wall_following_left", "ball_pushing",
               "ball_avoidance", "ball_orbiting")
@@ -49,7 +50,7 @@ Bar = Callable[[str, int], Progress]
 def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None) -> ExperimentResults:
     """Run the experiment; write results.json, report.md, figures, data and learned maps under ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    for sub in ("data", "learned", "figures"):
+    for sub in ("data", "learned", "figures", "replay"):
         (out / sub).mkdir(exist_ok=True)
     rng = np.random.default_rng(config.seed)
     started = time.perf_counter()
@@ -203,12 +204,22 @@ def _behaviours(config: ExperimentConfig, main: Maps, rng: np.random.Generator, 
             with CsvRecorder(out / "data" / f"{name}.csv") as csv:
                 run = run_behaviour(main["plain"], behaviour, steps, np.random.default_rng(seed), recorder=csv)
             runs[name] = run
+            _write_replay(out / "replay" / f"{name}.html", name, run, behaviour.arena, config.seed)
             summaries["plain"][name] = run.summary()
             b.advance()
             circular = run_behaviour(main["circular"], behaviour, steps, np.random.default_rng(seed))
             summaries["circular"][name] = circular.summary()
             b.advance()
     return summaries["plain"], summaries["circular"], runs
+
+
+def _write_replay(path: Path, name: str, run: BehaviourRun, arena: str, seed: int) -> None:
+    """The run's replay page (koala view's), from the records in memory: what data/NAME.csv holds."""
+    columns = run.columns
+    names = tuple(columns)
+    records = tuple(dict(zip(names, row)) for row in zip(*(columns[n].tolist() for n in names)))
+    recorded = Run(f"data/{name}.csv", names, records)
+    bprog.atomic_write(path, page(recorded, arena_named(arena), title=f"koala reproduce (seed {seed}): {name}"))
 
 
 def _coverage(config: ExperimentConfig, series: dict[str, np.ndarray], avoidance: BehaviourRun) -> Coverage:

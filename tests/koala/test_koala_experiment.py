@@ -16,6 +16,7 @@ from koala.experiment.config import ExperimentConfig, quick
 from koala.experiment.exploration import coverage
 from koala.experiment.prediction import behaviour_answer, prediction_grid, records_for, unchanged_fraction
 from koala.experiment.trials import judge_window, wilson
+from koala.recording import read_log
 
 
 def test_learned_prediction_term_matches_fig4(learned_koala):
@@ -162,6 +163,13 @@ def test_reproduce_end_to_end(tmp_path):
     assert 0.5 < saved["localisation_accuracy"] <= 1
     assert saved["behaviours"]["ball_pushing"]["ball_pushed_m"] >= 0
     report = (tmp_path / "report.md").read_text()
+    for name in saved["behaviours"]:  # a replay page per behaviour run, linked from the report, of its logged run
+        assert f"](replay/{name}.html)" in report
+        page = (tmp_path / "replay" / f"{name}.html").read_text()
+        shown = json.loads(page.split('<script type="application/json" id="run-data">')[1].split("</script>")[0])
+        logged = read_log(tmp_path / "data" / f"{name}.csv")
+        assert shown["px"] == np.column_stack([logged[f"px{i}"] for i in range(16)]).tolist()
+        assert shown["pose"] == np.column_stack([logged[c] for c in ("x", "y", "heading")]).tolist()
     assert "| turn to a goal at dt = 900 ms | roughly 90% |" in report
     assert "| the paper: a covariance per cell, no trim |" in report
     assert "18.8%" in report
