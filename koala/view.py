@@ -3,7 +3,7 @@
 The page shows the arena, the trajectory, the robot at the selected step with its 16 sensor rays (brighter
 for a higher reading), the readings, the log's other columns and, when the run recorded them, the belief
 over the location as a heat map and P(action) as bars. A slider, play/pause and the URL's ``#step=N`` select
-the step. For tests and scripts: the element showing the selected step has ``data-step="N"``; sensor i's
+the step (``#step=N&play`` plays from step N, ten steps a second). For tests and scripts: the element showing the selected step has ``data-step="N"``; sensor i's
 reading is the text of the element with ``data-sensor="i"``; a belief cell ``data-cell="Dir=d,Prox=p"`` and
 an action bar ``data-action="v"`` carry their probability as ``data-p``.
 """

@@ -167,6 +167,7 @@ SCRIPT = r"""
   window.addEventListener("hashchange", function () { show(hashStep()); });
   drawArena();
   show(hashStep());
+  if (/(?:^#|&)play(?:&|$)/.test(location.hash)) { toggle(); }
 })();
 """
 

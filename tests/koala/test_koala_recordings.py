@@ -21,6 +21,7 @@ from mcap.stream_reader import StreamReader
 
 from conftest import ROOT
 from koala.cli import main
+from koala.errors import LogError
 from koala.mcap_log import read_mcap
 from koala.recording import read_log
 from koala.run_file import csv_text
@@ -161,7 +162,7 @@ def test_a_run_killed_by_sigkill_reads_back_to_its_last_complete_step(tmp_path, 
     try:
         read_mcap(data, str(out))
         torn = False
-    except Exception:  # the kill came in the middle of a step's write: the file ends inside a record
+    except LogError:  # the kill came in the middle of a step's write: the file ends inside a record
         torn = True
     capsys.readouterr()
     status = main(["view", str(out), "-o", str(tmp_path / "killed.html")])

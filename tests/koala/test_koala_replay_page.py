@@ -82,6 +82,15 @@ def test_the_page_at_step_120_shows_that_steps_readings_and_the_arena(browser, r
     assert [a for a in dom.tags("input") if a.get("id") == "slider"][0]["max"] == "299"
 
 
+def test_play_moves_through_the_steps_ten_a_second(browser, random_page):
+    run = read_mcap((random_page / "run.mcap").read_bytes(), "run.mcap")
+    dom = Elements(render(browser, random_page / "run.html", "#step=100&play", budget_ms=1000))
+    [(shown, (_, _, text))] = dom.where("data-step").items()
+    assert 108 <= int(shown) <= 110 and text == shown  # one step per 100 ms of the page's (virtual) time
+    readings = dom.where("data-sensor")
+    assert [int(readings[str(i)][2]) for i in range(16)] == [run.records[int(shown)][f"px{i}"] for i in range(16)]
+
+
 def test_the_page_needs_nothing_from_outside(random_page):
     text = (random_page / "run.html").read_text()
     assert not re.search(r"(?i)\b(?:https?|ftp|wss?|file):", text)
