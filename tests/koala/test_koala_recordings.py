@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 import pytest
+from jsonschema import Draft202012Validator
 from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
@@ -38,6 +39,18 @@ def messages(path) -> list[tuple[str, int, bytes]]:
 
 def decoded(path, topic: str) -> list[tuple[int, dict]]:
     return [(t, json.loads(data)) for name, t, data in messages(path) if name == topic]
+
+
+def valid_messages(path) -> int:
+    """How many messages the recording has, each checked against its channel's JSON schema (else it raises)."""
+    with open(path, "rb") as handle:
+        summary = make_reader(handle).get_summary()
+    validators = {c.topic: Draft202012Validator(json.loads(summary.schemas[c.schema_id].data))
+                  for c in summary.channels.values()}
+    found = messages(path)
+    for topic, _, data in found:
+        validators[topic].validate(json.loads(data))
+    return len(found)
 
 
 @pytest.fixture(scope="module")
@@ -74,6 +87,7 @@ def test_the_mcap_reader_finds_300_steps_with_foxglove_schemas(random_run, capsy
         assert pose["frame_id"] == "arena" and pose["timestamp"] == {"sec": t // 10**9, "nsec": t % 10**9}
         assert (pose["pose"]["position"]["x"], pose["pose"]["position"]["y"]) == (step["x"], step["y"])
         assert math.isclose(2 * math.atan2(q["z"], q["w"]), step["heading"], abs_tol=1e-12)
+    assert valid_messages(path) == 300 * 4 + 1  # step, proximity, motors, pose; the arena once
     [(t, arena)] = decoded(path, "/koala/arena")
     walls = arena["entities"][0]
     assert t == 0 and walls["id"] == "walls"  # the single wall, from (-3, 0) to (3, 0)
@@ -109,6 +123,7 @@ def test_a_map_behaviour_records_the_belief_and_decision_of_each_step(tmp_path, 
         assert main(["run", "obstacle_avoidance", "--sim", "--steps", "40", "--seed", "4", "--map",
                      str(tmp_path / "map.yaml"), "--out", str(tmp_path / f"oa.{suffix}")]) == 0
     run = read_mcap((tmp_path / "oa.mcap").read_bytes(), "oa.mcap")
+    assert valid_messages(tmp_path / "oa.mcap") == 40 * 6 + 1  # step, proximity, motors, pose, belief, decision
     assert csv_text(run) == (tmp_path / "oa.csv").read_text()  # recording the belief does not change the run
     localisation = program.question(("Dir", "Prox"), tuple(f"Px{i}" for i in range(16)))
     behaviour = program.question(("Rot",), ("Dir", "Prox", "Dir_next", "Prox_next"))
