@@ -78,6 +78,8 @@ def _note(run: Run, data: Mapping[str, Any]) -> str:
         parts.append("no pose recorded (a real robot): the robot is drawn still, at the centre")
     if data["arena"] is None:
         parts.append("no arena recorded")
+    elif data["arena"]["ball"]:
+        parts.append("the ball is drawn where it started (the log does not follow it)")
     if not run.closed:
         parts.append("the recording was not closed (the run was stopped): its complete steps")
     return "; ".join(parts) + "."

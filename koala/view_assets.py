@@ -31,6 +31,10 @@ SCRIPT = r"""
   var n = run.steps, RAY = 0.25, current = -1, timer = null;
   var slider = document.getElementById("slider"), stepOut = document.getElementById("step");
   var playButton = document.getElementById("play");
+  var columnCells = Array.prototype.slice.call(document.querySelectorAll("[data-column]"));  // in run.columns' order
+  function esc(v) {  // a value from the file, as text inside markup built as a string
+    return String(v).replace(/&/g, "&amp;").replace(/</g, "&lt;").replace(/>/g, "&gt;").replace(/"/g, "&quot;");
+  }
   function fmt(v) { return typeof v === "number" && !Number.isInteger(v) ? v.toFixed(3) : String(v); }
   function pt(x, y) { return x.toFixed(4) + "," + (-y).toFixed(4); }
   function clamp(k) { return Math.max(0, Math.min(n - 1, k)); }
@@ -85,20 +89,20 @@ SCRIPT = r"""
     cols.forEach(function (c, i) {
       rows.forEach(function (r, j) {
         var q = p ? p[i * rows.length + j] : 0, shade = top_p > 0 ? q / top_p : 0;
-        var name = belief.variables[0] + "=" + c + (belief.values.length > 1 ? "," + belief.variables[1] + "=" + r : "");
+        var name = esc(belief.variables[0] + "=" + c + (belief.values.length > 1 ? "," + belief.variables[1] + "=" + r : ""));
         parts.push('<rect data-cell="' + name + '" data-p="' + q + '" x="' + (left + i * w) + '" y="' + (top + j * h) +
                    '" width="' + (w - 1) + '" height="' + (h - 1) + '" fill="rgb(' + Math.round(255 - 225 * shade) + ',' +
                    Math.round(255 - 165 * shade) + ',' + Math.round(255 - 55 * shade) + ')"><title>P(' + name + ') = ' +
                    q.toFixed(4) + '</title></rect>');
       });
       parts.push('<text x="' + (left + i * w + w / 2) + '" y="' + (top + rows.length * h + 14) +
-                 '" font-size="11" text-anchor="middle">' + c + '</text>');
+                 '" font-size="11" text-anchor="middle">' + esc(c) + '</text>');
     });
     rows.forEach(function (r, j) {
       parts.push('<text x="' + (left - 6) + '" y="' + (top + j * h + h / 2 + 4) + '" font-size="11" text-anchor="end">' +
-                 (belief.values.length > 1 ? belief.variables[1] + "=" + r : "") + '</text>');
+                 (belief.values.length > 1 ? esc(belief.variables[1] + "=" + r) : "") + '</text>');
     });
-    parts.push('<text x="' + left + '" y="' + (top + rows.length * h + 28) + '" font-size="11">' + belief.variables[0] +
+    parts.push('<text x="' + left + '" y="' + (top + rows.length * h + 28) + '" font-size="11">' + esc(belief.variables[0]) +
                '</text>');
     box.innerHTML = parts.join("");
   }
@@ -110,9 +114,9 @@ SCRIPT = r"""
     box.setAttribute("viewBox", "0 0 360 120");
     d.values.forEach(function (v, i) {
       var q = p ? p[i] : 0, height = 80 * q, chosen = d.chosen[k] === v;
-      parts.push('<rect data-action="' + v + '" data-p="' + q + '" x="' + (i * w + 10) + '" y="' + (90 - height) +
+      parts.push('<rect data-action="' + esc(v) + '" data-p="' + q + '" x="' + (i * w + 10) + '" y="' + (90 - height) +
                  '" width="' + (w - 20) + '" height="' + height + '" fill="' + (chosen ? "#c0392b" : "#9bb0c8") + '"/>');
-      parts.push('<text x="' + (i * w + w / 2) + '" y="106" font-size="11" text-anchor="middle">' + d.variable + '=' + v +
+      parts.push('<text x="' + (i * w + w / 2) + '" y="106" font-size="11" text-anchor="middle">' + esc(d.variable + '=' + v) +
                  ': ' + q.toFixed(3) + (chosen ? ' (taken)' : '') + '</text>');
     });
     box.innerHTML = parts.join("");
@@ -134,7 +138,7 @@ SCRIPT = r"""
     if (run.amb) {
       run.amb[k].forEach(function (v, i) { document.querySelector('[data-light="' + i + '"]').textContent = String(v); });
     }
-    run.columns.forEach(function (c) { document.querySelector('[data-column="' + c + '"]').textContent = fmt(run.table[c][k]); });
+    columnCells.forEach(function (cell, i) { cell.textContent = fmt(run.table[run.columns[i]][k]); });
     if (run.pose) {
       var pose = run.pose[k], piece = run.pieces.filter(function (p) { return p[0] <= k && k < p[1]; })[0], pts = [];
       for (var j = piece[0]; j <= k; j++) { pts.push(pt(run.pose[j][0], run.pose[j][1])); }

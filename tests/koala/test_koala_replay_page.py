@@ -91,6 +91,17 @@ def test_play_moves_through_the_steps_ten_a_second(browser, random_page):
     assert [int(readings[str(i)][2]) for i in range(16)] == [run.records[int(shown)][f"px{i}"] for i in range(16)]
 
 
+def test_a_logs_text_is_shown_as_text_not_markup(browser, random_page, tmp_path, capsys):
+    assert main(["convert", str(random_page / "run.mcap"), str(tmp_path / "run.csv")]) == 0
+    header, *rows = (tmp_path / "run.csv").read_text().splitlines()
+    hostile = '<img src=x onerror="document.title=1">'
+    quoted = hostile.replace('"', '""')
+    (tmp_path / "hostile.csv").write_text("\n".join([header + ',"note ""<b>"""', *(f'{row},"{quoted}"' for row in rows)]))
+    assert main(["view", str(tmp_path / "hostile.csv"), "-o", str(tmp_path / "hostile.html")]) == 0
+    dom = Elements(render(browser, tmp_path / "hostile.html", "#step=3"))
+    assert dom.where("data-column")['note "<b>"'][2] == hostile and not dom.tags("img") and not dom.tags("b")
+
+
 def test_the_page_needs_nothing_from_outside(random_page):
     text = (random_page / "run.html").read_text()
     assert not re.search(r"(?i)\b(?:https?|ftp|wss?|file):", text)
