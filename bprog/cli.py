@@ -23,12 +23,12 @@ from .errors import BprogError, one_line
 from .files import FilePolicy
 from .limits import DEFAULT_LIMITS, NAMES
 
-__all__ = ["add_file_options", "file_policy", "main", "run_command"]
+__all__ = ["Version", "add_file_options", "file_policy", "installed_version", "main", "run_command"]
 BUG_STATUS = 70  # EX_SOFTWARE: an internal error, not the user's
 BUG_REPORT = "this is a bug in bprog; please report it with the command that caused it"
 
 
-COMMAND_NAMES = ("ask", "check", "compare", "convert", "draw", "learn", "map", "repl")  # and a branch in command()
+COMMAND_NAMES = ("ask", "check", "compare", "convert", "draw", "examples", "learn", "map", "repl")  # and a branch in command()
 
 
 def command(name: str) -> commands.Command:
@@ -44,6 +44,8 @@ def command(name: str) -> commands.Command:
         from .commands import convert as module
     elif name == "draw":
         from .commands import draw as module
+    elif name == "examples":
+        from .commands import examples as module
     elif name == "learn":
         from .commands import learn as module
     elif name == "map":
@@ -82,14 +84,17 @@ def file_policy(args: argparse.Namespace) -> FilePolicy:
     return FilePolicy.make(args.allow_path, DEFAULT_LIMITS.changed(args.max))
 
 
-class _Version(argparse.Action):
-    """``--version``: looks the installed version up only when asked (the lookup reads package metadata)."""
+class Version(argparse.Action):
+    """``--version``: prints the program's name and the installed version, then exits (``bprog 0.1.0``); the
+    version is looked up only when asked (the lookup reads package metadata). ``koala --version`` uses it too.
+    """
 
-    def __init__(self, option_strings, dest, **kwargs) -> None:
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: object) -> None:
         super().__init__(option_strings, dest, nargs=0, help="show the version and exit")
 
-    def __call__(self, parser, namespace, values, option_string=None) -> None:
-        print(f"bprog {_version()}")
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: object,
+                 option_string: str | None = None) -> None:
+        print(f"{parser.prog.split()[0]} {installed_version()}")
         parser.exit()
 
 
@@ -99,7 +104,7 @@ def build_parser(found: dict[str, commands.Command], chosen: str | None = None) 
     formatter = help_formatter()
     parser = argparse.ArgumentParser(prog="bprog", description="Declarative Bayesian programming.",
                                      formatter_class=formatter)
-    parser.add_argument("--version", action=_Version)
+    parser.add_argument("--version", action=Version)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, command in found.items():
         p = sub.add_parser(name, help=command.help, description=command.help, formatter_class=formatter)
@@ -190,7 +195,10 @@ def report_bug(exc: BaseException, debug: bool) -> int:
     return BUG_STATUS
 
 
-def _version() -> str:
+def installed_version() -> str:
+    """The version of the installed distribution ``bprog`` (it carries koala too), from its metadata: the one
+    written in pyproject.toml. Returns ``"(not installed)"`` when no distribution is installed (a bare source
+    folder on ``sys.path``); raises nothing."""
     from importlib.metadata import PackageNotFoundError, version
 
     try:

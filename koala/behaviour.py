@@ -49,6 +49,7 @@ import numpy as np
 
 import bprog
 from bprog import LMap, SpecError, load_yaml
+from bprog.shipped import Shipped
 
 from koala.control import Action, Readings
 from koala.errors import BehaviourError
@@ -60,7 +61,9 @@ READINGS = ("proximity", "ambient")
 DEFAULT_SENSORS = (("Px", "proximity"), ("Amb", "ambient"))
 CHOICES = ("draw", "best")  # how the action is chosen (``choose``)
 LOCALISE = ("draw", "best", "filter")  # how the location is taken (``localise``): from P(L | P) now, or a filter
-SHIPPED_SPECS = Path(__file__).resolve().parent.parent / "specs" / "koala"  # the maps koala ships, always allowed
+# The maps and behaviours koala ships, always allowed: package data in a wheel (koala/_specs/), the repository's
+# specs/koala/ in a checkout (bprog.shipped).
+SHIPPED_SPECS = Shipped("koala", "_specs", "specs/koala").folder()
 MAX_REMEMBERED = 4096  # (location, parameters) whose goal and action evidence a policy keeps
 
 

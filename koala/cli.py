@@ -25,7 +25,7 @@ from dataclasses import replace
 from typing import NoReturn
 
 from bprog import BprogError, FilePolicy
-from bprog.cli import add_file_options, file_policy
+from bprog.cli import Version, add_file_options, file_policy
 from bprog.progress import Progress
 from bprog.scale import add_executor_arguments, executor_from_args
 
@@ -75,6 +75,7 @@ _positive_int = _at_least(1)
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="koala", description="The Koala robot: simulator, serial protocol, control loop.")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+    parser.add_argument("--version", action=Version)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     sim = sub.add_parser("sim", help="random-exploration run in the simulator, recorded to CSV")
@@ -98,7 +99,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a behaviour spec (or the random behaviour) on a robot or in the simulator")
     run.add_argument("behaviour", nargs="?", default="random",
-                     help="a behaviour spec file, a name under specs/koala/behaviours/, or 'random' (default)")
+                     help="a behaviour spec file, the name of one koala ships (specs/koala/behaviours/), or "
+                          "'random' (default)")
     where = run.add_mutually_exclusive_group(required=True)
     where.add_argument("--port", help="serial port of a real Koala")
     where.add_argument("--sim", action="store_true", help="run in the simulator, in the behaviour's arena")

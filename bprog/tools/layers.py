@@ -49,7 +49,7 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("foundations", ("bprog.addresses", "bprog.variables", "bprog.distribution", "bprog.errors", "bprog.logspace",
                      "bprog.yamlsrc", "bprog.syntax", "bprog.indexing", "bprog.data", "bprog.files", "bprog.limits", "bprog.format",
                      "bprog.writing", "bprog.roundtrip", "bprog.layout", "bprog.html",
-                     "bprog.plot", "bprog.progress")),
+                     "bprog.plot", "bprog.progress", "bprog.shipped")),
 )
 
 

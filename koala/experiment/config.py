@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-SPECS = Path(__file__).resolve().parent.parent.parent / "specs" / "koala"
+from koala.behaviour import SHIPPED_SPECS as SPECS
 PAPER_DTS_MS = tuple(range(100, 1001, 100))
 
 

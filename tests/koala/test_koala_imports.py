@@ -153,7 +153,7 @@ FLOORS = (
      "koala.experiment.summary_figures"),
     ("koala.experiment.reproduce", "koala.experiment"),
     ("koala.experiment.sweep",),
-    ("koala.cli", "koala"),
+    ("koala.cli", "koala", "koala.__main__"),
 )
 
 
