@@ -28,6 +28,11 @@ class Distribution:
     """
 
     __slots__ = ("variables", "probs", "_given", "_log", "_quality")
+    variables: tuple[Variable, ...]
+    probs: np.ndarray
+    _given: dict[str, Value] | tuple[tuple[Variable, ...], Sequence[int]] | None  # see __init__
+    _log: np.ndarray | tuple[np.ndarray, float] | None
+    _quality: tuple[str, np.ndarray | None, bool | None, float | None] | None
 
     def __init__(self, variables: tuple[Variable, ...], probs: np.ndarray, known: dict[str, Value] | None = None,
                  log_probs: np.ndarray | None = None, method: str = "exact", stderr: np.ndarray | None = None,
@@ -205,7 +210,8 @@ class Distribution:
         if self.method != "exact":
             data["method"] = self.method
             if self.converged is not None:
-                data["converged"], data["change"] = bool(self.converged), float(self.change)
+                data["converged"] = bool(self.converged)
+                data["change"] = None if self.change is None else float(self.change)
         return data
 
     def quality(self) -> str:
@@ -223,7 +229,7 @@ class Distribution:
 
         return answer_html(self.to_json(), note="" if self.method == "exact" else self.method)
 
-    def plot(self, ax=None):
+    def plot(self, ax: Any = None) -> Any:
         """A bar chart (one searched variable) or a heat map (two) on ``ax``, or a new figure; returns the Axes."""
         from .plot import plot_answer
 

@@ -41,12 +41,12 @@ class CompiledQuestions:
         if size < 1:
             raise ValueError(f"a memo of compiled questions needs room for one, got {size}")
         self.size = size
-        self._entries: OrderedDict[tuple, Question] = OrderedDict()
+        self._entries: OrderedDict[tuple[Any, ...], Question] = OrderedDict()
 
     def __len__(self) -> int:
         return len(self._entries)
 
-    def get(self, key: tuple, compile: Any) -> Question:
+    def get(self, key: tuple[Any, ...], compile: Any) -> Question:
         """The question compiled for ``key``, compiling it with ``compile()`` if it is not kept."""
         found = self._entries.get(key)
         if found is not None:
@@ -202,9 +202,9 @@ class Program:
             if {v.name for v in form.scope.variables} != {v.name for v in terms[index].scope.variables}:
                 raise ValueError(f"replacement for {terms[index].scope.text()} has scope {form.scope.text()}")
             terms[index] = form
-        fields = dict(name=self.name, variables=self.variables, terms=tuple(terms), questions=self.questions,
-                      source=self.source, extras=self.extras, memory=self.memory, constants=self.constants,
-                      layout=self.layout)
+        fields: dict[str, Any] = dict(name=self.name, variables=self.variables, terms=tuple(terms),
+                                      questions=self.questions, source=self.source, extras=self.extras,
+                                      memory=self.memory, constants=self.constants, layout=self.layout)
         fields.update(changes)
         return Program(**fields)
 

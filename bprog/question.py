@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, Literal, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Literal, Mapping, Sequence, cast
 
 import numpy as np
 
@@ -84,7 +84,7 @@ class Question:
         self.memory = parse_memory(program.memory if memory is None else memory)
         self._log_space = log_space
         self._shape = tuple(v.card for v in self.search)
-        self._plans: dict[tuple[str, tuple[str, ...]], Plan] = {}  # by (mode, soft-evidence variables)
+        self._plans: dict[tuple[str, tuple[str, ...]] | str, Plan | None] = {}  # by (mode, soft-evidence variables)
         self._bound: dict[tuple[str, tuple[str, ...]], _Compiled] = {}
         # Compile the answers now when they fit the budget (so a term that cannot be used fails here);
         # otherwise answering is refused, while best() and sample() may still fit.
@@ -99,7 +99,7 @@ class Question:
         self._tabulate = bool(tabulate)
         self._answers: AnswerTable | None = None
         self._all_possible = False  # tabulated, and no Known configuration is impossible
-        self._tabulated: tuple | None = None  # (strides, possible, probs, log probs), shaped for lookups
+        self._tabulated: Any = None  # (strides, possible, probs, log probs), shaped for lookups; None: not tabulated
         self._label_rows: LabelRows | None = None  # tabulated, labelled Known variables: labels -> table rows
         if self._tabulate:
             check(f"{self.text}, tabulated for all {self.plan.configurations:,} Known configurations",
@@ -192,8 +192,8 @@ class Question:
                              positive=self.program.tables.positive, structure=self.program.structure)
                 if joint.cost < self._row_by_row_work:
                     found = joint
-            self._plans["joint"] = found  # type: ignore[assignment]
-        return self._plans["joint"]  # type: ignore[return-value]
+            self._plans["joint"] = found
+        return self._plans["joint"]
 
     @property
     def _row_by_row_work(self) -> int:
@@ -323,7 +323,7 @@ class Question:
             raise ImpossibleEvidence(self._known_values(index))
         return row
 
-    def _checked(self, index: Sequence[int]) -> Sequence[int]:
+    def _checked(self, index: Sequence[int] | np.ndarray) -> Sequence[int]:
         """``index`` if it holds one domain index per Known variable, else the EvidenceError that says which not.
 
         An ``intp`` array is checked in one comparison: viewed as unsigned, a negative index is too large."""
@@ -331,14 +331,14 @@ class Question:
         if type(index) is np.ndarray and index.dtype == _INTP and index.shape == (len(known),):
             cards, unsigned = self._cards, index.view(_UINTP)
             if (_maximum(unsigned) < cards) if type(cards) is int else _all(unsigned < cards):
-                return index
+                return cast(Sequence[int], index)  # an intp array indexes as a sequence of ints does
         if len(index) != len(known):
             raise EvidenceError(f"{self.text}: expected {len(known)} indices ({' '.join(v.name for v in known)}), "
                                 f"got {len(index)}")
         for var, i in zip(known, index):
             if not (type(i) is int or isinstance(i, np.integer)) or not 0 <= i < var.card:
                 raise EvidenceError(f"{self.text}: index {i!r} of {var.name} is not in 0..{var.card - 1}")
-        return index
+        return cast(Sequence[int], index)
 
     @cached_property
     def _cards(self) -> int | np.ndarray:
@@ -407,7 +407,7 @@ class Question:
         return listed[flat] if listed is not None else value_at(self.search, flat)
 
     @cached_property
-    def _listed(self) -> tuple | None:
+    def _listed(self) -> tuple[Any, ...] | None:
         size = math.prod(self._shape)
         return tuple(value_at(self.search, flat) for flat in range(size)) if size <= MAX_LISTED else None
 
@@ -456,7 +456,8 @@ class Question:
 
         return self._batch(indices, likelihood, evidence_of)
 
-    def _batch(self, indices: dict[str, np.ndarray], likelihood: Likelihood | None, evidence_of) -> np.ndarray:
+    def _batch(self, indices: dict[str, np.ndarray], likelihood: Likelihood | None,
+               evidence_of: Callable[[int], dict[str, Value]]) -> np.ndarray:
         """The answers for index columns (checked): a table lookup when tabulated, else the plan on all rows."""
         lengths = {len(ix) for ix in indices.values()}
         soft = self._soft(likelihood, None) if likelihood else None  # validated once; row counts checked here
@@ -471,9 +472,9 @@ class Question:
         with np.errstate(under="ignore"):
             return np.exp(log_probs).reshape(rows, -1)
 
-    def _looked_up(self, flat: np.ndarray, evidence_of) -> np.ndarray:
+    def _looked_up(self, flat: np.ndarray, evidence_of: Callable[[int], dict[str, Value]]) -> np.ndarray:
         """The tabulated answers of table rows ``flat``; raises on the first impossible one."""
-        answers = self._answers
+        answers = cast(AnswerTable, self._answers)  # tabulated: each caller made sure
         if not self._all_possible:
             impossible = np.flatnonzero(~answers.possible[flat])
             if impossible.size:
@@ -572,7 +573,8 @@ class Question:
             parts.append(compiled.bound.semiring.to_log(out))
         return np.concatenate(parts)
 
-    def _log_evidence(self, columns: dict[str, int], soft, names) -> float:
+    def _log_evidence(self, columns: dict[str, int], soft: Mapping[str, np.ndarray] | None,
+                      names: tuple[str, ...]) -> float:
         """log P(evidence): every other variable summed out (barren ones pruned away)."""
         from .engine.execute import run_one
 
@@ -580,7 +582,7 @@ class Question:
         log_z, _ = run_one(compiled.bound, columns, soft)
         return float(compiled.bound.semiring.to_log(log_z).reshape(-1)[0])
 
-    def _answer(self, indices: dict[str, np.ndarray], rows: int, evidence_of,
+    def _answer(self, indices: dict[str, np.ndarray], rows: int, evidence_of: Callable[[int], dict[str, Value]],
                 soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
         """Normalised log-probabilities (rows, *search cards); raises on impossible rows."""
         log_probs, possible = log_normalise(self.log_weights(indices, rows, soft))
@@ -608,7 +610,7 @@ class Question:
         index = [lookup(x) for lookup, x in zip(self._lookups, values)]
         if None in index or bool in map(type, values):  # a value to convert (or refuse), or True/False (not 1/0)
             return [v.index(x) for v, x in zip(self.known, values)]
-        return index
+        return cast(list[int], index)  # no None in it
 
     def _soft(self, likelihood: Likelihood, rows: int | None) -> dict[str, np.ndarray]:
         """Soft evidence as weight rows (1 or ``rows``, card) per variable, validated."""
@@ -658,7 +660,7 @@ def soft_weights(var: Variable, weights: Any, rows: int | None = None) -> np.nda
     or (for a batch of ``rows``) an array (rows, card).
     """
     if isinstance(weights, Mapping):
-        arr = np.zeros(var.card)
+        arr: np.ndarray = np.zeros(var.card)
         for value, w in weights.items():
             arr[var.index(value)] = _weight(var, w)
         arr = arr[None, :]
@@ -688,7 +690,9 @@ def _weight(var: Variable, w: Any) -> float:
 
 
 def explain_plan(planned: Plan, program: "Program") -> str:
-    names = lambda vs: " ".join(vs) or "-"  # noqa: E731
+    def names(vs: Sequence[str]) -> str:
+        return " ".join(vs) or "-"
+
     pruned = ", ".join(program.terms[i].scope.text() for i in planned.pruned)
     return "\n".join([
         f"search: {names(planned.search)}",

@@ -23,10 +23,10 @@ def most_probable(plan: Plan, records: Mapping[int, np.ndarray], rows: int) -> d
     chosen: dict[str, np.ndarray] = {}
     every_row = np.arange(rows)
     for step in reversed(plan.steps):
-        if step.reduce != "max":
+        if step.reduce != "max" or step.eliminate is None:
             continue
         argmax = records[step.output]
-        index = (every_row if argmax.shape[0] == rows else np.zeros(rows, dtype=np.intp),)
+        index: tuple[np.ndarray, ...] = (every_row if argmax.shape[0] == rows else np.zeros(rows, dtype=np.intp),)
         index += tuple(chosen[v] for v in plan.factor_vars[step.output])
         chosen[step.eliminate] = argmax[index]
     return chosen

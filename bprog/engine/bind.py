@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Mapping
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -172,11 +172,11 @@ def _to_logs(fids: list[int], constants: dict[int, np.ndarray], lowest: dict[int
         del lowest[fid]
 
 
-def _operands(step: Step, factor_vars: Mapping[int, tuple[str, ...]], constants: dict[int, np.ndarray]) -> list:
+def _operands(step: Step, factor_vars: Mapping[int, tuple[str, ...]], constants: dict[int, np.ndarray]) -> list[Any]:
     """The step's inputs (taken out of ``constants``) as einsum operands with axis numbers, then its output's:
     the step's contraction (:meth:`LinearSemiring.contract`) without building its subscripts."""
     axis = {v: i for i, v in enumerate(step.union)}
-    operands: list = []
+    operands: list[Any] = []
     for fid in step.inputs:
         operands += [constants.pop(fid), [Ellipsis] + [axis[v] for v in factor_vars[fid]]]
     operands.append([Ellipsis] + [axis[v] for v in factor_vars[step.output]])

@@ -10,7 +10,7 @@ could underflow, the factors that could are held in logs (:func:`mixed_answer_on
 
 from __future__ import annotations
 
-from typing import Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -74,9 +74,9 @@ def mixed_answer_once(plan: Plan, table: Callable[[int], np.ndarray], log_table:
         for step in plan.steps:
             inputs = [held.pop(fid) for fid in step.inputs]
             lows = [low for _, low in inputs]
-            lowest = sum(lows) if None not in lows else None  # (None: an input held in logs)
-            if lowest is not None and lowest >= LOG_FLOOR:
-                held[step.output] = (_contracted(step, factor_vars, [[part] for part, _ in inputs]), lowest)
+            low_sum = sum(low for low in lows if low is not None) if None not in lows else None  # (None: in logs)
+            if low_sum is not None and low_sum >= LOG_FLOOR:
+                held[step.output] = (_contracted(step, factor_vars, [[part] for part, _ in inputs]), low_sum)
                 continue
             arrays = {fid: (np.log(part) if low is not None else part)[None]
                       for fid, (part, low) in zip(step.inputs, inputs)}
@@ -91,7 +91,7 @@ def _contracted(step: Step, factor_vars: Mapping[int, tuple[str, ...]],
     """The step's product summed over its variable, one einsum over axis numbers; ``inputs`` holds each input's
     tables (a group's members, each over the group's variables)."""
     axis = {v: i for i, v in enumerate(step.union)}
-    operands: list = []
+    operands: list[Any] = []
     for fid, parts in zip(step.inputs, inputs):
         labels = [axis[v] for v in factor_vars[fid]]
         for part in parts:

@@ -187,9 +187,7 @@ class _Graph:
         self._keys = None
         heap = list(current.values())
         scan = len(heap) <= SCAN_UP_TO  # few vertices: the smallest key found by min(), without a heap
-        if scan:
-            heap = None
-        else:
+        if not scan:
             heapq.heapify(heap)
         pop, push = heapq.heappop, heapq.heappush
         pending, order = todo, []
@@ -257,7 +255,7 @@ class _Graph:
 def _sources(index: Decomposition, kept: Sequence[int], known_mask: int, cards: Mapping[str, int]) -> list[Source]:
     """One source per kept term; then terms sliced by one Known variable over the same free axes are grouped."""
     single: list[Source] = []
-    groups: dict[tuple, list[int]] = {}
+    groups: dict[tuple[object, ...], list[int]] = {}
     defaults, masks = index.sources, index.term_masks
     for ti in kept:
         sliced = masks[ti] & known_mask
@@ -417,6 +415,9 @@ def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int,
             holding[v] = holding.get(v, 0) | mine
     largest = cost = 0
     answer = mode == "answer"
+    inputs: tuple[int, ...]
+    input_vars: tuple[tuple[str, ...], ...]
+    reduce: Literal["sum", "max"]
     for var in chain(order, searched):
         held = holding.pop(var, 0)
         low = held & -held
@@ -437,7 +438,7 @@ def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int,
         else:  # large recorded tables: max and argmax run fastest over the last, contiguous axis
             union = out_vars + (var,)
             record = var in search_set  # a searched variable: its table (sampling) or its argmax (max) is kept
-            reduce = mode if record else "sum"
+            reduce = "max" if record and mode == "max" else "sum"  # mode is "max" or "sum" here
         step = _step(inputs, union, input_vars, var, reduce, next_id, cards, record)
         steps.append(step)
         if step.size > largest:
@@ -467,7 +468,7 @@ def _ids(mask: int) -> tuple[int, ...]:
 
 
 def _step(inputs: tuple[int, ...], union: tuple[str, ...], input_vars: tuple[tuple[str, ...], ...],
-          eliminate: str | None, reduce, output: int, cards: Mapping[str, int], record: bool) -> Step:
+          eliminate: str | None, reduce: Literal["sum", "max"] | None, output: int, cards: Mapping[str, int], record: bool) -> Step:
     sizes = tuple(map(cards.__getitem__, union))
     step = _new(Step)  # a frozen dataclass, without its __init__'s object.__setattr__ per field (a step per variable)
     step.__dict__.update({"inputs": inputs, "union": union, "input_vars": input_vars, "union_cards": sizes,

@@ -35,7 +35,7 @@ import math
 import string
 from dataclasses import dataclass, field, replace
 from operator import itemgetter
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -49,6 +49,7 @@ MAX_OPERANDS = 32  # operands of one einsum call
 PAIRWISE_FROM = 256  # entries of an einsum over three operands or more above which it is done in pairs
 MATMUL_FROM = 1 << 11  # entries (of the two tables' variables) from which a pair that sums is one np.matmul
 _LETTERS = string.ascii_letters
+Leaf = tuple[int, tuple[str, ...]]  # a table in a slot, over its variables (a factor of an expression)
 _add, _multiply, _matmul = np.add.reduce, np.multiply.reduce, np.matmul
 try:  # einsum's C entry point: np.einsum without its Python wrapper (half the cost of a small call)
     from numpy._core.multiarray import c_einsum as _einsum
@@ -114,7 +115,8 @@ class MatrixProduct:
         return out.reshape(self.shape).transpose(self.order)
 
     @staticmethod
-    def of(a: tuple[str, ...], b: tuple[str, ...], out: tuple[str, ...], cards) -> "MatrixProduct | None":
+    def of(a: tuple[str, ...], b: tuple[str, ...], out: tuple[str, ...],
+           cards: Mapping[str, int]) -> "MatrixProduct | None":
         """The matrix product of tables over ``a`` and ``b`` to ``out``, when it is one: every variable of one
         table is in the other or in the output, and at least one is summed."""
         summed = [v for v in a if v in b and v not in out]
@@ -123,7 +125,10 @@ class MatrixProduct:
         batch = [v for v in out if v in a and v in b]
         own_a = [v for v in out if v in a and v not in b]
         own_b = [v for v in out if v in b and v not in a]
-        size = lambda vs: math.prod(cards[v] for v in vs)  # noqa: E731
+
+        def size(vs: list[str]) -> int:
+            return math.prod(cards[v] for v in vs)
+
         kept = batch + own_a + own_b
         return MatrixProduct(tuple(a.index(v) for v in batch + own_a + summed),
                              tuple(b.index(v) for v in batch + summed + own_b),
@@ -143,17 +148,17 @@ class RowProgram:
     size: int  # slots
     constants: tuple[tuple[int, np.ndarray], ...]
     gathers: tuple[RowGather, ...]
-    contractions: tuple  # linear space: Contraction; log space: the bound steps, on factors with a row axis of 1
+    contractions: tuple[Any, ...]  # linear space: Contraction; log space: the bound steps, on factors with a row axis of 1
     bound: Bound | None  # log space: the plan's constants and semiring
     result: int
 
-    _slots: tuple = field(init=False, repr=False, compare=False)  # linear space: the constants in place
-    _plain: tuple = field(init=False, repr=False, compare=False)  # (slot, table, key) per plain gather
-    _grouped: tuple = field(init=False, repr=False, compare=False)  # the grouped gathers
-    _calls: tuple = field(init=False, repr=False, compare=False)  # (subscripts, inputs' picker, output) per einsum
+    _slots: tuple[Any, ...] = field(init=False, repr=False, compare=False)  # linear space: the constants in place
+    _plain: tuple[Any, ...] = field(init=False, repr=False, compare=False)  # (slot, table, key) per plain gather
+    _grouped: tuple[Any, ...] = field(init=False, repr=False, compare=False)  # the grouped gathers
+    _calls: tuple[Any, ...] = field(init=False, repr=False, compare=False)  # (subscripts, inputs' picker, output) per einsum
 
     def __post_init__(self) -> None:
-        slots: list = [None] * self.size
+        slots: list[Any] = [None] * self.size
         for slot, array in self.constants:
             slots[slot] = array
         _set = object.__setattr__
@@ -168,7 +173,7 @@ class RowProgram:
         if self.bound is not None:
             if self.result == -1:  # one group of slices is the whole answer (a sensor model given its readings)
                 return self.gathers[0].read(index, True)
-            return self._run_log(index)
+            return self._run_log(self.bound, index)
         slots = list(self._slots)
         for slot, table, key in self._plain:
             slots[slot] = table[key(index)]
@@ -178,8 +183,7 @@ class RowProgram:
             slots[output] = _einsum(subscripts, *inputs(slots)) if product is None else product(*inputs(slots))
         return slots[self.result]
 
-    def _run_log(self, index: Sequence[int]) -> np.ndarray:
-        bound = self.bound
+    def _run_log(self, bound: Bound, index: Sequence[int]) -> np.ndarray:
         arrays = dict(bound.constants)
         for g in self.gathers:
             arrays[g.slot] = g.read(index, True)[None]
@@ -208,23 +212,24 @@ def compile_row(bound: Bound, known: Sequence[str]) -> RowProgram:
         alone = not steps and not bound.constants and len(gathers) == 1 and gathers[0].slot == final
         return RowProgram(True, 0, (), gathers, tuple(steps), bound, -1 if alone else final)
     slot_of: dict[int, int] = {}
-    gathers = []
+    row_gathers: list[RowGather] = []
     for g in bound.gathers:
         slot_of[g.fid] = len(slot_of)
-        gathers.append(_row_gather(g, len(slot_of) - 1, position))
+        row_gathers.append(_row_gather(g, len(slot_of) - 1, position))
     constants = []
     for fid, array in bound.constants.items():
         slot_of[fid] = len(slot_of)
         constants.append((slot_of[fid], array[0]))
     fuser = _Fuser(bound.plan.cards, len(slot_of), FUSE_WORK if bound.plan.cost >= REORDER_FROM else SMALL_FUSE_WORK)
     factor_vars = bound.plan.factor_vars
-    exprs = {fid: (((slot, factor_vars[fid]),), factor_vars[fid]) for fid, slot in slot_of.items()}
+    exprs: dict[int, tuple[tuple[Leaf, ...], tuple[str, ...]]] = {
+        fid: (((slot, factor_vars[fid]),), factor_vars[fid]) for fid, slot in slot_of.items()}
     for step in bound.steps:
         s = step.step
-        inputs = [exprs.pop(fid) for fid in s.inputs]
-        leaves = tuple(leaf for expr in inputs for leaf in expr[0])
+        operands = [exprs.pop(fid) for fid in s.inputs]
+        leaves = tuple(leaf for expr in operands for leaf in expr[0])
         if not fuser.small(leaves):  # each input becomes one table; this step stays lazy over them
-            leaves = tuple(fuser.materialise(*expr) for expr in inputs)
+            leaves = tuple(fuser.materialise(*expr) for expr in operands)
         exprs[s.output] = (leaves, factor_vars[s.output])
     leaves, out_vars = exprs[bound.plan.final]
     if not leaves:  # the empty product: every answer weighs 1
@@ -233,10 +238,11 @@ def compile_row(bound: Bound, known: Sequence[str]) -> RowProgram:
         leaves = ((slot, out_vars),)
     result = fuser.materialise(leaves, out_vars)[0]
     constants, contractions = _folded(constants, fuser.contractions, result)
-    return RowProgram(False, fuser.slots, tuple(constants), tuple(gathers), tuple(contractions), None, result)
+    return RowProgram(False, fuser.slots, tuple(constants), tuple(row_gathers), tuple(contractions), None, result)
 
 
-def _folded(constants: list, contractions: list[Contraction], result: int) -> tuple[list, list[Contraction]]:
+def _folded(constants: list[tuple[int, np.ndarray]], contractions: list[Contraction],
+            result: int) -> tuple[list[tuple[int, np.ndarray]], list[Contraction]]:
     """Contractions of constants only done now, once; the constants left are those still read."""
     values = dict(constants)
     left = []
@@ -249,7 +255,7 @@ def _folded(constants: list, contractions: list[Contraction], result: int) -> tu
     return [(slot, array) for slot, array in values.items() if slot in read], left
 
 
-def _uses(leaves, out_vars: tuple[str, ...]) -> dict[str, int]:
+def _uses(leaves: Sequence[Leaf], out_vars: tuple[str, ...]) -> dict[str, int]:
     """Per variable, how many leaves have it; the output's count more than all of them (never summed)."""
     uses: dict[str, int] = dict.fromkeys(out_vars, len(leaves) + 1)
     for _, vs in leaves:
@@ -271,7 +277,7 @@ def _row_gather(g: Gather, slot: int, position: dict[str, int]) -> RowGather:
 class _Fuser:
     """Builds the contractions: expressions (products of leaves) stay lazy while one einsum over them is small."""
 
-    def __init__(self, cards, slots: int, fuse_work: int) -> None:
+    def __init__(self, cards: Mapping[str, int], slots: int, fuse_work: int) -> None:
         self.cards = cards
         self.slots = slots
         self.fuse_work = fuse_work
@@ -281,12 +287,12 @@ class _Fuser:
         self.slots += 1
         return self.slots - 1
 
-    def small(self, leaves) -> bool:
+    def small(self, leaves: Sequence[Leaf]) -> bool:
         names = {v for _, vs in leaves for v in vs}
         work = math.prod(self.cards[v] for v in names) * max(len(leaves), 1)
         return work <= self.fuse_work and len(names) <= len(_LETTERS) and len(leaves) <= MAX_OPERANDS
 
-    def materialise(self, leaves, out_vars: tuple[str, ...]):
+    def materialise(self, leaves: Sequence[Leaf], out_vars: tuple[str, ...]) -> Leaf:
         """One leaf over ``out_vars`` for the product of ``leaves`` (summing their other variables).
 
         Over :data:`PAIRWISE_FROM` entries, a leaf's variables that no other leaf and not the output has
@@ -296,14 +302,14 @@ class _Fuser:
         """
         if len(leaves) == 1 and leaves[0][1] == out_vars:
             return leaves[0]
-        leaves = list(leaves)
-        if len(leaves) > 1 and self._entries(leaves) > PAIRWISE_FROM:
-            leaves = self._private_summed(leaves, out_vars)
-            if len(leaves) > 2:
-                leaves = self._paired(leaves, out_vars)
-        return self._contract(leaves, out_vars)
+        product = list(leaves)
+        if len(product) > 1 and self._entries(product) > PAIRWISE_FROM:
+            product = self._private_summed(product, out_vars)
+            if len(product) > 2:
+                product = self._paired(product, out_vars)
+        return self._contract(product, out_vars)
 
-    def _private_summed(self, leaves, out_vars: tuple[str, ...]) -> list:
+    def _private_summed(self, leaves: Sequence[Leaf], out_vars: tuple[str, ...]) -> list[Leaf]:
         """Each leaf with variables no other leaf and not the output has, summed over them first (one einsum
         of it alone), so the product never loops over them."""
         uses = _uses(leaves, out_vars)
@@ -313,10 +319,10 @@ class _Fuser:
             out.append(leaf if len(kept) == len(leaf[1]) else self._contract([leaf], kept))
         return out
 
-    def _entries(self, leaves) -> int:
+    def _entries(self, leaves: Sequence[Leaf]) -> int:
         return math.prod(self.cards[v] for v in {v for _, vs in leaves for v in vs})
 
-    def _paired(self, leaves, out_vars: tuple[str, ...]) -> list:
+    def _paired(self, leaves: Sequence[Leaf], out_vars: tuple[str, ...]) -> list[Leaf]:
         """Leaves contracted two at a time until two are left, each time the pair whose product, summed over
         what no other leaf and not the output has, is smallest (then fewest entries, then first made).
 
@@ -353,7 +359,7 @@ class _Fuser:
         return list(live.values())
 
     @staticmethod
-    def _sharing(sets, live) -> set[tuple[int, int]]:
+    def _sharing(sets: Mapping[int, set[str]], live: Mapping[int, Leaf]) -> set[tuple[int, int]]:
         """The pairs of leaves that share a variable (a pair that shares none makes an outer product)."""
         holders: dict[str, list[int]] = {}
         for n in live:
@@ -361,7 +367,7 @@ class _Fuser:
                 holders.setdefault(v, []).append(n)
         return {(a, b) for ns in holders.values() for k, a in enumerate(ns) for b in ns[k + 1:]}
 
-    def _pair_key(self, sets, uses, i: int, j: int) -> tuple[int, int, int, int]:
+    def _pair_key(self, sets: Mapping[int, set[str]], uses: Mapping[str, int], i: int, j: int) -> tuple[int, int, int, int]:
         a, b = sets[i], sets[j]
         cards = self.cards
         size = entries = 1
@@ -371,7 +377,7 @@ class _Fuser:
                 size *= cards[v]
         return size, entries, i, j
 
-    def _contract(self, leaves, out_vars: tuple[str, ...]):
+    def _contract(self, leaves: Sequence[Leaf], out_vars: tuple[str, ...]) -> Leaf:
         """One einsum of ``leaves`` to a new slot over ``out_vars``."""
         if len(leaves) == 1 and leaves[0][1] == out_vars:
             return leaves[0]

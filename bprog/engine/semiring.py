@@ -53,7 +53,7 @@ class Semiring:
         """The product of the step's inputs as one table over its union (rows first)."""
         raise NotImplementedError
 
-    def reduce(self, table: np.ndarray, axis: int, op: str) -> np.ndarray:
+    def reduce(self, table: np.ndarray, axis: int, op: str | None) -> np.ndarray:
         """Eliminate ``axis`` (counted after the row axis) by ``op`` ('sum' or 'max')."""
         raise NotImplementedError
 
@@ -93,7 +93,7 @@ class LogSemiring(Semiring):
             return np.zeros((1,) + tuple(1 for _ in step.step.union))
         return acc
 
-    def reduce(self, table: np.ndarray, axis: int, op: str) -> np.ndarray:
+    def reduce(self, table: np.ndarray, axis: int, op: str | None) -> np.ndarray:
         if op == "max":
             return np.max(table, axis=axis + 1)
         return _logsumexp(table, axis + 1)
@@ -124,7 +124,7 @@ class LinearSemiring(Semiring):
             return np.ones((1,) + tuple(1 for _ in step.step.union))
         return np.einsum(step.combine_subscripts, *arrays)
 
-    def reduce(self, table: np.ndarray, axis: int, op: str) -> np.ndarray:
+    def reduce(self, table: np.ndarray, axis: int, op: str | None) -> np.ndarray:
         return (np.max if op == "max" else np.sum)(table, axis=axis + 1)
 
     def contract(self, step: BoundStep, arrays: Sequence[np.ndarray]) -> np.ndarray:

@@ -19,7 +19,7 @@ for measured cases.
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from typing import Mapping, Sequence, cast
 
 import numpy as np
 
@@ -61,9 +61,10 @@ def approximate(variables: Mapping[str, Variable], terms: Sequence[Form], search
     if method == "lbp":
         return belief_propagation(model, max_iterations, tolerance, damping)
     count = DEFAULT_SAMPLES if samples is None else samples
+    generator = cast(np.random.Generator, rng)  # a sampling method: _check_options made sure
     if method == "importance":
-        return likelihood_weighting(model, count, rng)
-    return gibbs_sampling(model, count, rng)
+        return likelihood_weighting(model, count, generator)
+    return gibbs_sampling(model, count, generator)
 
 
 def _check_options(method: str, samples: int | None, rng: object, max_iterations: int, tolerance: float,

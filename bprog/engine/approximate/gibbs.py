@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Mapping
 
 import numpy as np
 
@@ -101,7 +102,7 @@ def gibbs_sampling(model: Model, samples: int, rng: np.random.Generator, chains:
     for sweep in range(burn + kept):
         for colour, cls in enumerate(classes):
             conditional = _update(cls, state, rng, want=block_of is not None and block_of[0] == colour)
-            if sweep >= burn and conditional is not None:
+            if sweep >= burn and conditional is not None and block_of is not None:
                 totals += _search_marginal(conditional[:, block_of[1]], groups[block_of[0]][block_of[1]], model)
         if sweep >= burn and block_of is None:
             flat = np.ravel_multi_index([state[:, column[n]] for n in model.search], model.search_shape)
@@ -175,11 +176,12 @@ def _colouring(blocks: list[tuple[str, ...]], factors: list[Factor]) -> list[lis
 
 
 def _colour_class(group: list[tuple[str, ...]], factors: list[Factor], column: dict[str, int],
-                  cards: dict[str, int], zero: int) -> ColourClass:
+                  cards: Mapping[str, int], zero: int) -> ColourClass:
     """Precompute the tables of one colour class; state column ``zero`` is always 0, ``zero + 1`` is trash."""
     width = max(math.prod(cards[n] for n in b) for b in group)
     most_vars = max(len(b) for b in group)
-    tables, offsets, others, starts = [], [], [], []
+    tables, others, starts = [], [], []
+    offsets: list[int] = []
     offset = 0
     mentioning: dict[str, list[int]] = {}
     for f, factor in enumerate(factors):
@@ -207,15 +209,15 @@ def _colour_class(group: list[tuple[str, ...]], factors: list[Factor], column: d
     decode = np.zeros((len(group), width, most_vars), dtype=np.intp)
     targets = np.full((len(group), most_vars), zero + 1, dtype=np.intp)
     for b, block in enumerate(group):
-        shape = tuple(cards[n] for n in block)
-        size = math.prod(shape)
-        decode[b, :size, : len(block)] = np.stack(np.unravel_index(np.arange(size), shape), axis=1)
+        block_shape = tuple(cards[n] for n in block)
+        size = math.prod(block_shape)
+        decode[b, :size, : len(block)] = np.stack(np.unravel_index(np.arange(size), block_shape), axis=1)
         targets[b, : len(block)] = [column[n] for n in block]
     return ColourClass(np.concatenate(tables), np.asarray(offsets, dtype=np.intp),
                        other_cols, strides, np.asarray(starts, dtype=np.intp), decode, targets.ravel(), width)
 
 
-def _pair_matrix(block: tuple[str, ...], factors: list[Factor], cards: dict[str, int],
+def _pair_matrix(block: tuple[str, ...], factors: list[Factor], cards: Mapping[str, int],
                  width: int) -> tuple[np.ndarray, tuple[str, ...]]:
     """The product of some factors mentioning the block, as a (block configuration, configuration of their
     other variables) matrix of log values, rows padded to ``width``."""

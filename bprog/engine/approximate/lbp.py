@@ -162,8 +162,8 @@ def _holder(model: Model, graph: FactorGraph) -> int | None:
 def _beliefs(model: Model, graph: FactorGraph, log_f2v: np.ndarray, holder: int | None) -> np.ndarray:
     if holder is None:
         v = graph.variables.index(model.search[0])
-        edges = slice(graph.variable_starts[v], graph.variable_starts[v] + _degree(graph, v))
-        belief = graph.unary[v] + log_f2v[edges].sum(axis=0)
+        span = slice(graph.variable_starts[v], graph.variable_starts[v] + _degree(graph, v))
+        belief = graph.unary[v] + log_f2v[span].sum(axis=0)
         return _normalised(belief[None, : graph.cards[v]], "the belief")[0]
     axes, table, edges = graph.factors[holder]
     v2f = variable_messages(graph, log_f2v)  # the unary weights included
