@@ -30,6 +30,12 @@ test: $(BIN)/.installed-$(EXTRAS)
 wheel-test: $(BIN)/.installed-$(EXTRAS)
 	$(BIN)/python -m pytest -q -m wheel tests/test_wheel.py
 
+# The reference manual: the guides in docs/ and every public name's docstring (Sphinx, autodoc, myst-parser),
+# as HTML in build/docs. Any warning fails it, an unresolved cross-reference or a broken link between pages included.
+docs: $(BIN)/.installed-$(EXTRAS)
+	rm -rf build/docs
+	$(BIN)/python -m sphinx -q -W --keep-going -b html docs build/docs
+
 bench: $(BIN)/.installed-$(EXTRAS)
 	$(BIN)/python bench/engine.py
 

@@ -12,7 +12,7 @@ network converters from :mod:`bprog.interop` (they need the optional extra
 ``bprog[interop]``), each loaded on first use: ``import bprog`` itself
 imports nothing, so a command that needs little (``bprog ask`` on a cached
 spec) loads little. ``bprog.learn`` is the learning function, though a
-subpackage has that name too (see :class:`_Package`).
+subpackage has that name too (see ``_Package``).
 """
 
 import sys

@@ -55,7 +55,12 @@ NETWORK_SUFFIXES = (".bif", ".bifxml", ".xmlbif", ".net", ".uai", ".dsl", ".xdsl
 
 
 def default_registry() -> FormRegistry:
-    """A fresh registry of every form kind a spec may use."""
+    """A fresh registry of every form kind a spec may use (``table``, ``gaussian``, ``uniform``,
+    ``deterministic``, ``learn``, ``question``); register a kind of your own on it.
+
+    :returns: a new :class:`FormRegistry`, shared with nothing.
+    :raises: nothing.
+    """
     registry = basic_registry()
     registry.register("learn", _build_learn)
     registry.register("question", _build_question)
@@ -144,8 +149,22 @@ ASSEMBLY = Assembly(default_registry(), {"map": _map_section}, _compose,
 
 def load(path: str | Path, *, allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None,
          memory: int | str | None = None, cache: bool = True) -> Program:
-    """Load a spec file into a :class:`Program` (see :func:`bprog.spec.load` for the options; ``cache`` False
-    builds it even if the program cache holds it, see :mod:`bprog.cache`)."""
+    """Load a spec file into a :class:`Program`.
+
+    The files the spec names (``data:``, ``spec:``, compose parts) must be in its folder or below, or in one
+    of ``allow_paths`` (docs/security.md).
+
+    :param path: the spec file (YAML).
+    :param allow_paths: further folders the spec may name files in.
+    :param limits: what may be read (default :data:`DEFAULT_LIMITS`).
+    :param memory: its questions' budget: bytes, or ``"512M"``, ``"2G"`` (default 2 GiB).
+    :param cache: False reads and builds the spec even if the program cache holds it (docs/loading.md).
+    :returns: the program, immutable.
+    :raises SpecError: if the spec is wrong (one located line: file, line, what is wrong, the valid choices).
+    :raises FileError: if the spec or a file it names cannot be read, or is outside the allowed folders.
+    :raises LimitError: if an input is larger than a limit.
+    :raises DataError: if data a term learns from on load is unusable.
+    """
     from .spec import load as load_spec  # the reader, when the first spec is loaded (not for a cached bprog ask)
 
     return load_spec(path, ASSEMBLY, allow_paths=allow_paths, limits=limits, memory=memory, cache=cache)
@@ -153,7 +172,19 @@ def load(path: str | Path, *, allow_paths: Iterable[str | os.PathLike[str]] = ()
 
 def read_spec(text: str, source: str = "<string>", directory: Path | None = None, *,
               allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> Program:
-    """Build a program from spec text (see :func:`bprog.spec.read_spec`)."""
+    """Build a program from spec text.
+
+    :param text: the spec, as YAML text.
+    :param source: the name its errors give it.
+    :param directory: where the files it names are looked for (default: the working folder); they must be
+        inside it or one of ``allow_paths``.
+    :param allow_paths: further folders the spec may name files in.
+    :param limits: what may be read (default :data:`DEFAULT_LIMITS`).
+    :returns: the program.
+    :raises SpecError: if the spec is wrong (located in ``source``).
+    :raises FileError: if a file it names cannot be read or is outside the allowed folders.
+    :raises LimitError: if an input is larger than a limit.
+    """
     from .spec import read_spec as read_spec_text
 
     return read_spec_text(text, source, directory, ASSEMBLY, allow_paths=allow_paths, limits=limits)
@@ -161,8 +192,21 @@ def read_spec(text: str, source: str = "<string>", directory: Path | None = None
 
 def load_any(path: str | Path, files: FilePolicy | None = None, referrer: tuple[str, int | None] | None = None,
              memory: int | str | None = None, cache: bool = True) -> Program:
-    """The program in ``path``: a spec, or a network file pgmpy or pyAgrum reads (a spec through the program
-    cache unless ``cache`` is False)."""
+    """The program in ``path``: a spec, or a network file pgmpy or pyAgrum reads (``.bif``, ``.xmlbif``,
+    ``.net``, ``.uai``, ``.xdsl``, or one of them gzip-compressed).
+
+    :param path: the file.
+    :param files: the file policy to read it with (default: that of :func:`load`, no further folders).
+    :param referrer: the (file, line) of a spec that names this one: errors about opening it are located
+        there.
+    :param memory: its questions' budget: bytes, or ``"512M"``, ``"2G"``.
+    :param cache: False reads and builds a spec even if the program cache holds it.
+    :returns: the program.
+    :raises SpecError: if a spec is wrong, or the file's kind is not one of those above.
+    :raises FileError: if the file cannot be read.
+    :raises LimitError: if it is larger than a limit.
+    :raises bprog.interop.MissingExtra: for a network file without the ``interop`` extra installed.
+    """
     return _load_any(path, files, referrer, memory, ASSEMBLY, cache)
 
 

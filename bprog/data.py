@@ -39,7 +39,13 @@ Locator = Callable[[int], str]  # row number (0-based) -> "file.csv:17" or "<dat
 
 @dataclass(frozen=True, eq=False)
 class Data:
-    """Named columns of equal length; ``locate(row)`` names where a row came from."""
+    """Named columns of equal length; ``locate(row)`` names where a row came from.
+
+    :param columns: the columns by name (each made a numpy array).
+    :param source: where the data came from, for messages (a file name).
+    :param locate: names where a row came from (``file line N``); default ``source row N``.
+    :raises DataError: if the columns have different lengths.
+    """
 
     columns: Mapping[str, np.ndarray]
     source: str = "<data>"
@@ -56,13 +62,21 @@ class Data:
 
     @property
     def rows(self) -> int:
+        """The number of rows."""
         return len(next(iter(self.columns.values()))) if self.columns else 0
 
     @property
     def names(self) -> tuple[str, ...]:
+        """The column names, in order."""
         return tuple(self.columns)
 
     def column(self, name: str) -> np.ndarray:
+        """The column ``name``.
+
+        :param name: a column name.
+        :returns: its values.
+        :raises DataError: if there is no such column (the message lists those there are).
+        """
         try:
             return self.columns[name]
         except KeyError:
@@ -70,7 +84,12 @@ class Data:
                             f"columns: {columns_text(list(self.columns))}") from None
 
     def require(self, names: Sequence[str], purpose: str = "") -> None:
-        """A DataError naming the first of ``names`` that is not a column."""
+        """A DataError naming the first of ``names`` that is not a column.
+
+        :param names: the columns needed.
+        :param purpose: what needs them, named in the error.
+        :raises DataError: if one is missing.
+        """
         missing = [n for n in names if n not in self.columns]
         if missing:
             why = f" (needed by {purpose})" if purpose else ""
@@ -78,13 +97,21 @@ class Data:
                             f"columns: {columns_text(list(self.columns))}")
 
     def take(self, rows: slice | np.ndarray) -> "Data":
-        """A subset of the rows (a slice, a boolean mask or row numbers), keeping their locations."""
+        """A subset of the rows, keeping their locations.
+
+        :param rows: a slice, a boolean mask or row numbers.
+        :returns: the rows picked, as a new :class:`Data`.
+        """
         picked = np.arange(self.rows)[rows]
         columns = {name: col[picked] for name, col in self.columns.items()}
         return Data(columns, self.source, MappedLocator(self.locate, picked))
 
     def split(self, at: int) -> tuple["Data", "Data"]:
-        """The first ``at`` rows and the rest (e.g. training and held-out data)."""
+        """The first ``at`` rows and the rest (e.g. training and held-out data).
+
+        :param at: the number of rows in the first part.
+        :returns: the two parts.
+        """
         return self.take(slice(0, at)), self.take(slice(at, None))
 
 
@@ -127,8 +154,14 @@ DataLike = Any  # Data | str | Path | numpy structured array | mapping name -> a
 def as_data(data: DataLike, columns: Sequence[str] | None = None, purpose: str = "") -> Data:
     """A :class:`Data` from a CSV path, a structured array, or a mapping of name -> array.
 
-    ``columns`` limits what is read from a CSV file (other columns are ignored);
-    ``purpose`` is named in the error for a missing column.
+    :param data: a :class:`Data` (returned as it is), a CSV file's path, a numpy structured array, or a
+        mapping of column names to arrays (a pandas DataFrame is one).
+    :param columns: the columns read from a CSV file (the others are ignored).
+    :param purpose: what the data is for, named in the error for a missing column.
+    :returns: the data.
+    :raises DataError: if the data cannot be read (an unstructured array, a column that is not 1-D, a bad
+        CSV file).
+    :raises FileError: if a CSV file cannot be read.
     """
     if isinstance(data, Data):
         return data
@@ -154,8 +187,18 @@ def _column(values: Any, name: str) -> np.ndarray:
 # -- CSV ------------------------------------------------------------------
 def read_csv(path: str | Path, columns: Sequence[str] | None = None, purpose: str = "",
              files: FilePolicy | None = None, rename: Mapping[str, str] | None = None) -> Data:
-    """All rows of a CSV file (only ``columns`` if given) as one :class:`Data`; ``rename`` maps header names
-    (as in the file) to the names used here."""
+    """All rows of a CSV file as one :class:`Data` (its chunks from :func:`iter_csv`, joined).
+
+    :param path: the CSV file (UTF-8, a header line, then one record a line).
+    :param columns: the columns read (default: all).
+    :param purpose: what the data is for, named in the error for a missing column.
+    :param files: the file policy to open it with (default: any regular file, within the default limits).
+    :param rename: header names as in the file, mapped to the names used here.
+    :returns: the data; each row locates itself as ``file line N``.
+    :raises DataError: if a column asked for is missing or a line is malformed (the file and line named).
+    :raises FileError: if the file cannot be read.
+    :raises LimitError: if the file, a line or a field is larger than a limit.
+    """
     chunks = list(iter_csv(path, columns, purpose=purpose, files=files, rename=rename))
     if len(chunks) == 1:
         return chunks[0]
@@ -189,6 +232,17 @@ def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines
 
     The file is opened through ``files`` (default: any regular file, within the
     default limits); it is UTF-8 text, with or without a byte-order mark.
+
+    :param path: the CSV file.
+    :param columns: the columns read (default: all).
+    :param chunk_lines: the most rows in one chunk.
+    :param purpose: what the data is for, named in the error for a missing column.
+    :param files: the file policy to open it with.
+    :param rename: header names as in the file, mapped to the names used here.
+    :returns: an iterator over the chunks, read as it advances.
+    :raises DataError: if a column asked for is missing or a line is malformed.
+    :raises FileError: if the file cannot be read.
+    :raises LimitError: if the file, a line or a field is larger than a limit.
     """
     files = files or FilePolicy()
     name = str(path)

@@ -39,10 +39,24 @@ class Distribution:
                  converged: bool | None = None, change: float | None = None, *,
                  evidence: tuple[tuple[Variable, ...], Sequence[int]] | None = None,
                  log_weights: tuple[np.ndarray, float] | None = None) -> None:
-        """``evidence`` (the Known variables and their domain indices) instead of ``known``: the dict of
-        Known values is then made when first asked for (a control loop never asks). ``log_weights``
-        (unnormalised log-weights and the log of their total) instead of ``log_probs``: the exact
-        log-probabilities are then their difference, taken when first asked for."""
+        """An answer; a question makes it (a user rarely does).
+
+        :param variables: the searched variables, one axis of ``probs`` each.
+        :param probs: the probabilities, shaped by the variables' domains, summing to 1.
+        :param known: the Known values it is conditioned on, by name.
+        :param log_probs: the exact log-probabilities, if the answer was computed in logs.
+        :param method: ``"exact"``, or the approximate method that gave it (``"importance"``, ``"gibbs"``,
+            ``"lbp"``).
+        :param stderr: sampling methods: the standard error of each probability, shaped like ``probs``.
+        :param converged: loopy belief propagation: whether it converged.
+        :param change: loopy belief propagation: its last update's largest difference.
+        :param evidence: the Known variables and their domain indices, instead of ``known``: the dict of
+            Known values is then made when first asked for (a control loop never asks).
+        :param log_weights: unnormalised log-weights and the log of their total, instead of ``log_probs``:
+            the exact log-probabilities are then their difference, taken when first asked for.
+        :raises BprogError: if both ``known`` and ``evidence``, or both ``log_probs`` and ``log_weights``, are
+            given.
+        """
         if known is not None and evidence is not None:
             raise BprogError("a Distribution takes known= or evidence=, not both")
         if log_probs is not None and log_weights is not None:
@@ -58,7 +72,14 @@ class Distribution:
     def exact(cls, variables: tuple[Variable, ...], probs: np.ndarray, evidence: tuple[tuple[Variable, ...], Sequence[int]],
               log_probs: np.ndarray | None = None) -> "Distribution":
         """An exact answer given its Known variables and their indices: what ``Distribution(variables, probs,
-        log_probs=log_probs, evidence=evidence)`` makes, without checking its arguments (a question's call)."""
+        log_probs=log_probs, evidence=evidence)`` makes, without checking its arguments (a question's call).
+
+        :param variables: the searched variables.
+        :param probs: the probabilities.
+        :param evidence: the Known variables and their domain indices.
+        :param log_probs: the exact log-probabilities, if computed in logs.
+        :returns: the answer.
+        """
         self = cls.__new__(cls)
         _set(self, "variables", variables)
         _set(self, "probs", probs)
@@ -117,13 +138,19 @@ class Distribution:
         return log
 
     def log_prob(self, value: Value | tuple[Value, ...]) -> float:
-        """log P(value): finite even when the probability itself underflows to 0."""
+        """log P(value): finite even when the probability itself underflows to 0.
+
+        :param value: a value of the searched variable (a tuple of values for several).
+        :returns: the natural log of its probability.
+        :raises EvidenceError: if the value is not in the domain.
+        """
         values = value if isinstance(value, tuple) else (value,)
         index = tuple(v.index(x) for v, x in zip(self.variables, values))
         return float(self.log_probs[index])
 
     @property
     def names(self) -> tuple[str, ...]:
+        """The searched variables' names, in order."""
         return tuple(v.name for v in self.variables)
 
     def __getitem__(self, value: Value | tuple[Value, ...]) -> float:
@@ -133,7 +160,10 @@ class Distribution:
         return float(self.probs[tuple(v.index(x) for v, x in zip(self.variables, values))])
 
     def rows(self) -> Iterator[tuple[tuple[Value, ...], float]]:
-        """(values, probability) for every configuration, in row-major domain order."""
+        """(values, probability) for every configuration, in row-major domain order.
+
+        :returns: an iterator over the pairs.
+        """
         for combo in itertools.product(*(range(v.card) for v in self.variables)):
             yield tuple(v.values[i] for v, i in zip(self.variables, combo)), float(self.probs[combo])
 
@@ -141,7 +171,10 @@ class Distribution:
         return value_at(self.variables, flat)
 
     def best(self) -> Value | tuple[Value, ...]:
-        """The most probable value (a tuple for several searched variables); first on ties."""
+        """The most probable value (a tuple for several searched variables); first on ties.
+
+        :returns: the value.
+        """
         return self._unflatten(int(np.argmax(self.probs)))
 
     def draw(self, rng: np.random.Generator, size: int | None = None) -> Any:
@@ -149,6 +182,11 @@ class Distribution:
 
         Inverse CDF on one uniform per draw: the same values, from the same stream,
         as ``rng.choice(n, p=probs)``, without its checks on every call.
+
+        :param rng: the generator (``numpy.random.default_rng(seed)``).
+        :param size: the number of draws; None draws one.
+        :returns: a value (a tuple for several searched variables), or a list of ``size`` of them.
+        :raises BprogError: if ``rng`` is not a numpy Generator.
         """
         if not isinstance(rng, np.random.Generator):
             raise BprogError("draw needs a numpy.random.Generator, e.g. numpy.random.default_rng(0)")
@@ -164,6 +202,9 @@ class Distribution:
         vectors, in value units, within [lo - step/2, hi + step/2) for values lo..hi:
         a posterior symmetric about 0 gives 0, one split between the two ends of
         the range gives the wrap point between them.
+
+        :returns: the mean (a tuple, one per searched variable, for several).
+        :raises BprogError: if a searched variable has labels, not numbers.
         """
         means = []
         for axis, var in enumerate(self.variables):
@@ -174,7 +215,11 @@ class Distribution:
         return means[0] if len(means) == 1 else tuple(means)
 
     def circular_spread(self) -> float | tuple[float, ...]:
-        """1 - the mean resultant length, for each circular searched variable (0: all mass on one value)."""
+        """1 - the mean resultant length, for each circular searched variable (0: all mass on one value).
+
+        :returns: the spread (a tuple, one per searched variable, for several).
+        :raises BprogError: if a searched variable is not circular and numeric.
+        """
         spreads = []
         for axis, var in enumerate(self.variables):
             if not var.circular or not var.numeric:
@@ -188,11 +233,21 @@ class Distribution:
         return self.probs.sum(axis=other) if other else self.probs
 
     def entropy(self, base: float = 2.0) -> float:
-        """Shannon entropy, in bits by default."""
+        """Shannon entropy, in bits by default.
+
+        :param base: the logarithm's base (2: bits; e: nats).
+        :returns: the entropy.
+        """
         p = self.probs[self.probs > 0]
         return float(-(p * np.log(p)).sum() / np.log(base))
 
     def marginal(self, names: list[str] | tuple[str, ...]) -> "Distribution":
+        """The distribution of some of the searched variables, the others summed out.
+
+        :param names: the variables kept, in the order wanted.
+        :returns: their distribution, with the same Known values.
+        :raises ValueError: if a name is not a searched variable.
+        """
         keep = [self.names.index(n) for n in names]
         other = tuple(i for i in range(len(self.variables)) if i not in keep)
         probs = self.probs.sum(axis=other) if other else self.probs
@@ -201,6 +256,11 @@ class Distribution:
         return Distribution(tuple(self.variables[i] for i in keep), probs, dict(self.known))
 
     def to_json(self) -> dict[str, Any]:
+        """The answer as ``bprog ask --json`` prints it.
+
+        :returns: ``{"search": [...], "known": {...}, "rows": [{NAME: value, ..., "p": p}, ...]}``, and the
+            method and its quality for an approximate answer.
+        """
         rows = [{**{n: _plain(x) for n, x in zip(self.names, values)}, "p": p} for values, p in self.rows()]
         if self.stderr is not None:
             for row, se in zip(rows, self.stderr.reshape(-1)):
@@ -215,7 +275,10 @@ class Distribution:
         return data
 
     def quality(self) -> str:
-        """One line on how good an approximate answer is ('' for an exact one)."""
+        """One line on how good an approximate answer is ('' for an exact one).
+
+        :returns: the line.
+        """
         if self.method == "exact":
             return ""
         if self.stderr is not None:
@@ -230,7 +293,13 @@ class Distribution:
         return answer_html(self.to_json(), note="" if self.method == "exact" else self.method)
 
     def plot(self, ax: Any = None) -> Any:
-        """A bar chart (one searched variable) or a heat map (two) on ``ax``, or a new figure; returns the Axes."""
+        """A bar chart (one searched variable) or a heat map (two) on ``ax``, or a new figure.
+
+        :param ax: matplotlib Axes to draw on (default: a new figure's).
+        :returns: the Axes.
+        :raises bprog.plot.MissingExtraError: without matplotlib (the ``figures`` extra).
+        :raises BprogError: for three searched variables or more.
+        """
         from .plot import plot_answer
 
         return plot_answer(self, ax)
@@ -242,7 +311,14 @@ class ConditionalTable:
 
     ``probs`` has the given axes first, then the searched ones. Configurations
     of ``given`` that have probability zero under the evidence are marked
-    impossible in ``possible`` and carry no distribution.
+    impossible in ``possible`` and carry no distribution. ``table[value, ...]`` (one value per given
+    variable) is the :class:`Distribution` for that configuration, or raises :class:`ImpossibleEvidence`.
+
+    :param given: the Known variables left unbound, one leading axis of ``probs`` each.
+    :param variables: the searched variables, the trailing axes of ``probs``.
+    :param probs: the probabilities, each given configuration's summing to 1 (or 0 where impossible).
+    :param possible: a boolean array over the given axes: whether that configuration is possible.
+    :param known: the Known values bound, by name.
     """
 
     given: tuple[Variable, ...]
@@ -262,6 +338,11 @@ class ConditionalTable:
         return Distribution(self.variables, self.probs[index], known)
 
     def to_json(self) -> dict[str, Any]:
+        """The table as ``bprog ask --json`` prints it: a row per possible configuration of the given and
+        searched variables.
+
+        :returns: ``{"search": [...], "known": {...}, "rows": [...]}``.
+        """
         rows = []
         given_names = [v.name for v in self.given]
         names = [v.name for v in self.variables]

@@ -19,7 +19,14 @@ SOURCE_CHARS = 200  # the file named in front of a message is cut here
 
 
 class BprogError(Exception):
-    """Base class of every error bprog raises on bad input; ``str()`` is one located line."""
+    """Base class of every error bprog raises on bad input; ``str()`` is one located line,
+    ``source:line:column: message``, with the parts that are known.
+
+    :param message: what is wrong, one line (line breaks and control characters are escaped, a long message is cut).
+    :param source: the file (or other source) it is about, if any.
+    :param line: the line in ``source``, if known.
+    :param column: the column in that line, if known.
+    """
 
     def __init__(self, message: str = "", source: str | None = None, line: int | None = None,
                  column: int | None = None) -> None:
@@ -32,7 +39,13 @@ class BprogError(Exception):
 
 
 class SpecError(BprogError):
-    """A spec is wrong: carries the file and line where it is wrong."""
+    """A spec is wrong: carries the file and line where it is wrong.
+
+    :param message: what is wrong, one line (line breaks and control characters are escaped, a long message is cut).
+    :param source: the spec file (``<spec>`` for spec text without a file).
+    :param line: the line in ``source``, if known.
+    :param column: the column in that line, if known.
+    """
 
     def __init__(self, message: str, source: str = "<spec>", line: int | None = None,
                  column: int | None = None) -> None:
@@ -48,7 +61,11 @@ class EvidenceError(BprogError):
 
 
 class ImpossibleEvidence(BprogError):
-    """The evidence has probability zero under the program."""
+    """The evidence has probability zero under the program.
+
+    :param evidence: the Known values, by variable name (kept as ``evidence``).
+    :param row: for a batch, the first impossible row (kept as ``row``); None for one question.
+    """
 
     def __init__(self, evidence: dict[str, object], row: int | None = None) -> None:
         self.evidence = dict(evidence)
@@ -66,6 +83,11 @@ class FileError(SpecError, DataError):
     """A file may not be read or written: outside the allowed folders, not a regular file, too big, unwritable.
 
     It is both a SpecError and a DataError: whoever handles a bad spec or bad data handles it.
+
+    :param message: what is wrong, one line (line breaks and control characters are escaped, a long message is cut).
+    :param source: the file refused, or the spec that names it.
+    :param line: the line in ``source``, if known.
+    :param column: the column in that line, if known.
     """
 
     def __init__(self, message: str, source: str | None = None, line: int | None = None,
@@ -74,7 +96,13 @@ class FileError(SpecError, DataError):
 
 
 class LimitError(SpecError, DataError):
-    """An input is larger than a limit of :mod:`bprog.limits` (checked before the work it would cause)."""
+    """An input is larger than a limit of :mod:`bprog.limits` (checked before the work it would cause).
+
+    :param message: what is wrong, one line (line breaks and control characters are escaped, a long message is cut).
+    :param source: the file whose input is too large.
+    :param line: the line in ``source``, if known.
+    :param column: the column in that line, if known.
+    """
 
     def __init__(self, message: str, source: str | None = None, line: int | None = None,
                  column: int | None = None) -> None:

@@ -63,6 +63,12 @@ class FilePolicy:
     ``root`` is the folder of the spec the user loaded (None before one is
     loaded: a path the user names is not confined); ``allow`` the folders the
     user allowed besides. Both are kept as real paths (links followed).
+    :meth:`make` builds one from what a user gives.
+
+    :param root: the folder a loaded spec's references are confined to (its own), or None.
+    :param allow: further folders every spec may name files in.
+    :param limits: what may be read (sizes, nodes, digits: :class:`Limits`).
+    :param reads: where each file opened is noted (:meth:`recording`), if anywhere.
     """
 
     root: Path | None = None
@@ -71,27 +77,47 @@ class FilePolicy:
     reads: "ReadLog | None" = field(default=None, compare=False)  # where the files opened are noted, if anywhere
 
     def recording(self, log: "ReadLog") -> "FilePolicy":
-        """The same policy, noting in ``log`` every file it opens (what a build read, for the program cache)."""
+        """The same policy, noting in ``log`` every file it opens (what a build read, for the program cache).
+
+        :param log: where the files opened are noted.
+        :returns: the policy.
+        """
         return replace(self, reads=log)
 
     @classmethod
     def make(cls, allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> "FilePolicy":
-        """A policy for what the user names, allowing ``allow_paths`` (folders) to every spec it loads."""
+        """A policy for what the user names, allowing ``allow_paths`` (folders) to every spec it loads.
+
+        :param allow_paths: folders every spec may name files in, besides its own.
+        :param limits: what may be read (default :data:`DEFAULT_LIMITS`).
+        :returns: the policy, not yet rooted.
+        """
         allowed = tuple(Path(os.path.realpath(p)) for p in allow_paths)
         return cls(None, allowed, limits or DEFAULT_LIMITS)
 
     def rooted(self, folder: str | os.PathLike[str]) -> "FilePolicy":
-        """The policy for the references of a spec in ``folder``: the first spec loaded sets the root."""
+        """The policy for the references of a spec in ``folder``: the first spec loaded sets the root.
+
+        :param folder: the spec's folder.
+        :returns: this policy if it has a root already, else one rooted at ``folder``.
+        """
         if self.root is not None:
             return self
         return replace(self, root=Path(os.path.realpath(folder)))
 
     # -- references a spec makes ---------------------------------------------
     def reference(self, text: str, base: str | os.PathLike[str], source: str | None, line: int | None,
-                  what: str = "file", rule: str = SPEC_RULE) -> Path:
+                  what: str = "file", rule: tuple[str, str] = SPEC_RULE) -> Path:
         """The file a spec in ``base`` names as ``text``, if the policy lets the spec read it.
 
-        ``rule`` is the sentence that says, in the refusal, which files may be named.
+        :param text: the file's name, as the spec writes it.
+        :param base: the spec's folder (a relative name is taken from there).
+        :param source: the spec, for the error.
+        :param line: the line of the reference, for the error.
+        :param what: what the file is, for the error.
+        :param rule: the place the refusal names and the sentence that says which files may be named.
+        :returns: the path (not resolved: links are followed when it is opened).
+        :raises FileError: if the name is empty, or leads outside the root and the allowed folders.
         """
         if not text.strip() or "\x00" in text:
             raise FileError(f"{what}: {text!r} is not a file name", source, line)
@@ -104,7 +130,11 @@ class FilePolicy:
         return path
 
     def permits(self, real: Path) -> bool:
-        """Whether a real path is inside the root or an allowed folder."""
+        """Whether a real path is inside the root or an allowed folder.
+
+        :param real: the path, links resolved.
+        :returns: whether the policy lets a spec read it.
+        """
         return any(real == folder or real.is_relative_to(folder) for folder in (self.root, *self.allow)
                    if folder is not None)
 
@@ -114,6 +144,15 @@ class FilePolicy:
         """``path`` opened for reading in binary if it is a regular file within the size limit ``limit``.
 
         Errors name ``source:line`` if given (the spec that refers to the file), else the file itself.
+
+        :param path: the file.
+        :param limit: the name of the size limit that applies (a field of :class:`Limits`: ``"spec_bytes"``).
+        :param what: what the file is, for messages (``"spec"``, ``"data"``).
+        :param source: the spec that names the file, if any: errors are located there.
+        :param line: the line in ``source``.
+        :returns: a binary file that refuses to read past the limit.
+        :raises FileError: if it is not a regular file, cannot be opened, or is in a pseudo-file system.
+        :raises LimitError: if it is larger than the limit.
         """
         name = str(path)
 
@@ -148,17 +187,48 @@ class FilePolicy:
 
     def read_bytes(self, path: str | os.PathLike[str], limit: str, what: str = "file",
                    source: str | None = None, line: int | None = None) -> bytes:
+        """The whole file, read through :meth:`open`.
+
+        :param path: the file.
+        :param limit: the name of the size limit that applies (a field of :class:`Limits`: ``"spec_bytes"``).
+        :param what: what the file is, for messages (``"spec"``, ``"data"``).
+        :param source: the spec that names the file, if any: errors are located there.
+        :param line: the line in ``source``.
+        :returns: its bytes.
+        :raises FileError: if it is not a regular file, cannot be opened, or is in a pseudo-file system.
+        :raises LimitError: if it is larger than the limit.
+        """
         with self.open(path, limit, what, source, line) as handle:
             return handle.read()
 
     def read_text(self, path: str | os.PathLike[str], limit: str, what: str = "file",
                   source: str | None = None, line: int | None = None) -> str:
-        """The file as text (UTF-8, a byte-order mark dropped); an undecodable byte is located."""
+        """The file as text (UTF-8, a byte-order mark dropped); an undecodable byte is located.
+
+        :returns: the text.
+        :raises DataError: if a byte is not UTF-8 (its line and column named).
+        :raises FileError: as :meth:`read_bytes` does; and :class:`LimitError`.
+        :param path: the file.
+        :param limit: the size limit's name, as for :meth:`read_bytes`.
+        :param what: what it is.
+        :param source: the spec naming it.
+        :param line: the line there.
+        """
         return decode_utf8(self.read_bytes(path, limit, what, source, line), str(path))
 
     def read_inflated(self, path: str | os.PathLike[str], limit: str, what: str = "file",
                       source: str | None = None, line: int | None = None) -> bytes:
-        """A gzip-compressed file, inflated as a stream that stops at the limit ``limit``."""
+        """A gzip-compressed file, inflated as a stream that stops at the limit ``limit``.
+
+        :param path: the file.
+        :param limit: the name of the size limit that applies (a field of :class:`Limits`: ``"spec_bytes"``).
+        :param what: what the file is, for messages (``"spec"``, ``"data"``).
+        :param source: the spec that names the file, if any: errors are located there.
+        :param line: the line in ``source``.
+        :returns: the inflated bytes.
+        :raises FileError: if it is not a regular file, cannot be opened, or is in a pseudo-file system.
+        :raises LimitError: if it is larger than the limit.
+        """
         import gzip  # only for compressed files
 
         size_limit = getattr(self.limits, limit)
@@ -288,6 +358,11 @@ def atomic_write(path: str | os.PathLike[str], content: str | bytes) -> None:
     A temporary file in the same folder is written, flushed, synced and renamed
     over ``path``; it keeps an existing file's permissions. Failures are a
     :class:`~bprog.errors.FileError` naming the path, and leave no temporary file.
+
+    :param path: the file to write (its folder must exist).
+    :param content: the text (written as UTF-8) or bytes.
+    :raises FileError: if ``path`` is a folder, its folder does not exist, or the write fails (the old file,
+        if any, is then unchanged).
     """
     target = Path(path)
     data = content.encode("utf-8") if isinstance(content, str) else bytes(content)

@@ -64,13 +64,26 @@ class Limits:
     """Characters of one REPL line."""
 
     def check(self, name: str, value: int, what: str, source: str | None = None, line: int | None = None) -> None:
-        """Refuse ``value`` (of ``what``) if it is over the limit ``name``."""
+        """Refuse ``value`` (of ``what``) if it is over the limit ``name``.
+
+        :param name: the limit (a field name: ``"yaml_nodes"``).
+        :param value: the size found.
+        :param what: what was measured, for the message.
+        :param source: the file it is in, if any.
+        :param line: the line, if known.
+        :raises LimitError: if ``value`` is over the limit (the message names the limit and how to raise it).
+        """
         limit = getattr(self, name)
         if value > limit:
             raise LimitError(over(what, value, name, limit), source, line)
 
     def changed(self, settings: Iterable[str]) -> "Limits":
-        """These limits with ``NAME=VALUE`` settings applied (the CLI's ``--max``); VALUE may end in K, M or G."""
+        """These limits with ``NAME=VALUE`` settings applied (the CLI's ``--max``); VALUE may end in K, M or G.
+
+        :param settings: the settings, e.g. ``["spec_bytes=64M"]``.
+        :returns: the new limits.
+        :raises LimitError: for an unknown limit (the valid ones are listed) or a value that is not a size.
+        """
         changes = {}
         for text in settings:
             name, _, value = text.partition("=")

@@ -74,8 +74,20 @@ class Program:
     program built from this one (learned, replaced terms) has none. ``layout``
     is the source text it was read from (:class:`bprog.roundtrip.SourceLayout`),
     kept through ``replace_terms`` so that :meth:`save` rewrites only what changed.
-    The program keeps its most recently compiled questions (:class:`CompiledQuestions`),
+    The program keeps its most recently compiled questions (``CompiledQuestions``),
     a bounded memo that never changes an answer.
+
+    :param name: the program's name (the spec's ``program:``).
+    :param variables: its variables by name, in declaration order.
+    :param terms: the decomposition: one form per term, bound to its scope.
+    :param questions: named question texts (``{"rain_given_wet": "P(Rain | Wet=wet)"}``).
+    :param source: where it was read from (a file name), for messages.
+    :param extras: sections other layers read (map roles, behaviours).
+    :param memory: its questions' budget in bytes (None: 2 GiB).
+    :param origin: the digest of the spec text it was read from (None once changed).
+    :param constants: its spec's named integers (``T`` in ``X[T-1]``).
+    :param notes: what its reader did that ``bprog check`` reports (reordered keys, unrolled time).
+    :param layout: the spec text it was read from, which :meth:`save` edits in place.
     """
 
     name: str
@@ -92,13 +104,24 @@ class Program:
     _compiled: CompiledQuestions = field(default_factory=CompiledQuestions, init=False, repr=False, compare=False)
 
     def variable(self, name: str) -> Variable:
+        """The variable ``name``.
+
+        :param name: a variable's name.
+        :returns: the variable.
+        :raises QuestionError: if the program has no such variable (close names are suggested).
+        """
         try:
             return self.variables[name]
         except KeyError:
             raise QuestionError(unknown_name_message(name, list(self.variables))) from None
 
     def term_for(self, name: str) -> Form:
-        """The term whose Left side holds ``name``."""
+        """The term whose Left side holds ``name``.
+
+        :param name: a variable's name.
+        :returns: the term's form.
+        :raises QuestionError: if no term has it on its Left side.
+        """
         for form in self.terms:
             if name in (v.name for v in form.scope.left):
                 return form
@@ -129,15 +152,26 @@ class Program:
                  log_space: bool = False, memory: int | str | None = None) -> Question:
         """Compile P(search | known) once (cached per program).
 
-        ``tabulate`` True computes every answer now (one lookup per call after), False never,
-        None (default) does when the Known variables have few configurations;
-        ``log_space`` forces log-space execution; ``memory`` the budget (see :class:`Question`).
+        :param search: the searched variables' names.
+        :param known: the Known variables' names; their values arrive at each call.
+        :param tabulate: True computes every answer now (one lookup per call after), False never, None
+            (default) does when the Known variables have few configurations.
+        :param log_space: always execute in log space.
+        :param memory: the budget (bytes, or ``"512M"``); default the program's.
+        :returns: the compiled question; ``question(Known=value)`` answers it.
+        :raises QuestionError: for an unknown name, nothing searched, or a variable named twice.
+        :raises LimitError: if a table it needs cannot fit the budget.
         """
         key = (tuple(search), tuple(known), tabulate, log_space, memory)
         return self._compiled.get(key, lambda: Question(self, search, known, tabulate, log_space, memory))
 
     def parse(self, text: str) -> QuestionText:
-        """Parse a question text, or a name from ``questions:``; indexed names (``X[T-1]``, ``Y[0..4]``) expanded."""
+        """Parse a question text, or a name from ``questions:``; indexed names (``X[T-1]``, ``Y[0..4]``) expanded.
+
+        :param text: ``P(Search | Known=value Known)``, or a question's name.
+        :returns: the searched names and the Known names with their values (None for a Known without one).
+        :raises QuestionError: if the text is not a question.
+        """
         text = self.questions.get(text.strip(), text)
         if "[" in text:
             from .indexing import template  # (and below) only for indexed names: a plain ask never imports it
@@ -163,6 +197,18 @@ class Program:
         evidence ``{"Var": {"label": weight, ...}}`` on any variable that is not
         hard evidence. ``method`` ``"lbp"``, ``"gibbs"`` or ``"importance"``
         answers approximately (``samples`` and ``rng`` for the sampling methods).
+
+        :param text: the question, ``P(Rain | Wet=wet)``, or a question's name from the spec.
+        :param likelihood: soft evidence, ``{"Var": {"label": weight, ...}}``.
+        :param method: ``"exact"`` (default), or an approximate method: ``"lbp"``, ``"gibbs"``, ``"importance"``.
+        :param samples: the sampling methods' number of samples.
+        :param rng: the sampling methods' generator.
+        :returns: a :class:`Distribution` when every Known variable has a value, else the whole
+            :class:`ConditionalTable`.
+        :raises QuestionError: if the question is malformed, names an unknown variable, or evidence is given for
+            a variable it does not know.
+        :raises EvidenceError: if a value is not in its variable's domain.
+        :raises ImpossibleEvidence: if the evidence has probability zero.
         """
         parsed = self.parse(text)
         bound: dict[str, Any] = {}
@@ -188,7 +234,13 @@ class Program:
         return q.table(**bound)
 
     def sample(self, n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """``n`` joint draws of every variable from the program (ancestral sampling): name -> array."""
+        """``n`` joint draws of every variable from the program (ancestral sampling).
+
+        :param n: the number of draws.
+        :param rng: the generator (``numpy.random.default_rng(seed)``).
+        :returns: one array of ``n`` values per variable, by name.
+        :raises BprogError: if ``n`` is not a whole number within the limit, or ``rng`` is not a Generator.
+        """
         from .engine.ancestral import ancestral_sample  # sampling: imported when a program first samples
 
         drawn = ancestral_sample(self.term_shapes, [t.log_table for t in self.terms], draw_request(n, rng), rng)
@@ -196,7 +248,13 @@ class Program:
                 for name, var in self.variables.items()}
 
     def replace_terms(self, replacements: Mapping[int, Form], **changes: Any) -> "Program":
-        """A new program with some terms' forms replaced (same scopes)."""
+        """A new program with some terms' forms replaced (same scopes).
+
+        :param replacements: the new forms, by term index.
+        :param changes: other fields of the new program (``name=...``).
+        :returns: the new program; this one is unchanged.
+        :raises ValueError: if a replacement has another scope than its term.
+        """
         terms = list(self.terms)
         for index, form in replacements.items():
             if {v.name for v in form.scope.variables} != {v.name for v in terms[index].scope.variables}:
@@ -215,6 +273,10 @@ class Program:
         return program_html(self)
 
     def to_spec(self) -> dict[str, Any]:
+        """The program as a spec document, afresh (:meth:`save` keeps the source's layout instead).
+
+        :returns: the document, ready for YAML.
+        """
         from .writing import program_to_spec  # the writer imports PyYAML: only for programs that are written
 
         return program_to_spec(self)
@@ -222,8 +284,12 @@ class Program:
     def save(self, path: str | Path, header: str = "") -> None:
         """Write the program as a spec, atomically (a failed write leaves the old file as it was).
 
-        A program read from a spec keeps that spec's comments and layout; only what changed is rewritten
-        (:func:`bprog.roundtrip.spec_text`)."""
+        A program read from a spec keeps that spec's comments and layout; only what changed is rewritten.
+
+        :param path: the file to write.
+        :param header: a comment put at the top of the file.
+        :raises FileError: if the file cannot be written.
+        """
         from .roundtrip import spec_text  # (and yaml) when a program is saved, not when bprog starts
 
         atomic_write(path, spec_text(self, header))

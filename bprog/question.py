@@ -61,11 +61,21 @@ class Question:
 
     def __init__(self, program: "Program", search: Sequence[str], known: Sequence[str],
                  tabulate: bool | None = None, log_space: bool = False, memory: int | str | None = None) -> None:
-        """``tabulate``: True tabulates every answer now, False never; None (default) tabulates now when the
-        Known variables have few configurations (see :mod:`bprog.engine.tabulate`).
-        ``log_space``: always execute in log space (by default a plan that cannot underflow runs in linear
-        space, one einsum per step). ``memory``: the budget (bytes, or ``"512M"``, ``"2G"``); default the
-        program's, 2 GiB unless loaded with another."""
+        """A compiled question; :meth:`Program.question` makes one (and keeps the most recent).
+
+        :param program: the program asked.
+        :param search: the searched variables' names (at least one).
+        :param known: the Known variables' names; their values arrive at each call.
+        :param tabulate: True tabulates every answer now, False never; None (default) tabulates now when the
+            Known variables have few configurations (see :mod:`bprog.engine.tabulate`).
+        :param log_space: always execute in log space (by default a plan that cannot underflow runs in linear
+            space, one einsum per step).
+        :param memory: the budget (bytes, or ``"512M"``, ``"2G"``); default the program's, 2 GiB unless
+            loaded with another.
+        :raises QuestionError: if nothing is searched, a name is not a variable of the program, or a variable
+            is named twice or both searched and known.
+        :raises LimitError: if a table the question needs cannot fit the budget.
+        """
         search, known = tuple(search), tuple(known)
         if not search:
             raise QuestionError("a question needs at least one searched variable")
@@ -229,6 +239,7 @@ class Question:
 
     @property
     def text(self) -> str:
+        """The question as text: ``P(Rain | Wet)``."""
         s = " ".join(v.name for v in self.search)
         k = " ".join(v.name for v in self.known)
         return f"P({s} | {k})" if k else f"P({s})"
@@ -243,6 +254,11 @@ class Question:
         return text_html(self.text, self.explain())
 
     def explain(self) -> str:
+        """The plan, in words: what is searched, known and summed out, the pruned terms, the elimination order,
+        its cost, and how it executes (``bprog ask --explain`` prints it).
+
+        :returns: the explanation, one fact a line.
+        """
         strategy = ("answers tabulated for all Known configurations at compile time" if self._tabulate
                     else "answers computed per evidence row")
         if table_bytes(self.plan.largest) > self.memory:
@@ -264,13 +280,23 @@ class Question:
         return self._at(index)
 
     def index_of(self, **evidence: Value) -> tuple[int, ...]:
-        """The domain indices of the Known values, in the question's Known order (for :meth:`at`)."""
+        """The domain indices of the Known values, in the question's Known order (for :meth:`at`).
+
+        :returns: the indices.
+        :raises EvidenceError: if a Known value is missing, unknown, or not in its domain.
+        """
         return tuple(self._indices_of(evidence))
 
     def at(self, index: Sequence[int]) -> Distribution:
         """The answer for evidence given as domain indices, one per Known variable in order (see :meth:`index_of`).
 
         The fast path for a caller that already holds indices: no label lookup, no dict per call.
+
+        :param index: one domain index per Known variable, in order (a list, tuple or intp array).
+        :returns: the answer.
+        :raises EvidenceError: if an index is out of its variable's range, or there are not as many as Known
+            variables.
+        :raises ImpossibleEvidence: if that evidence has probability zero.
         """
         return self._at(tuple(self._checked(index)))
 
@@ -378,6 +404,14 @@ class Question:
         (see :meth:`at`): the same value, from the same one uniform of ``rng``, as ``q.at(index).draw(rng)``.
 
         A tabulated question draws from each answer's cumulative distribution, computed once for all of them.
+
+        :param index: one domain index per Known variable, in order.
+        :param rng: the generator.
+        :returns: the value drawn.
+        :raises BprogError: if ``rng`` is not a numpy Generator.
+        :raises EvidenceError: if an index is out of its variable's range, or there are not as many as Known
+            variables.
+        :raises ImpossibleEvidence: if that evidence has probability zero.
         """
         if not isinstance(rng, np.random.Generator):
             raise BprogError("draw needs a numpy.random.Generator, e.g. numpy.random.default_rng(0)")
@@ -392,7 +426,14 @@ class Question:
     def best_at(self, index: Sequence[int]) -> Value | tuple[Value, ...]:
         """The most probable value of the answer for evidence indices, first on ties: ``q.at(index).best()``.
 
-        Not :meth:`best`, which maximises by max-product elimination and also gives the probability."""
+        Not :meth:`best`, which maximises by max-product elimination and also gives the probability.
+
+        :param index: one domain index per Known variable, in order.
+        :returns: the value.
+        :raises EvidenceError: if an index is out of its variable's range, or there are not as many as Known
+            variables.
+        :raises ImpossibleEvidence: if that evidence has probability zero.
+        """
         index = self._checked(index)
         if self._tabulated is not None:
             probs = self._tabulated[2][self._table_row(index)]
@@ -418,11 +459,15 @@ class Question:
             return cumulative_rows(self._tabulated[2])
 
     def batch(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
-        """Answer N evidence rows at once: shape (N, |S1|*...*|Sk|), row-major over the searched domains.
+        """Answer N evidence rows at once: shape ``(N, |S1| * ... * |Sk|)``, row-major over the searched domains.
 
-        ``columns`` holds each Known variable's values (labels or numbers), converted here one column
-        at a time. ``likelihood`` gives soft evidence: per variable a weight vector for every row, or a
-        (N, card) array.
+        :param columns: each Known variable's values (labels or numbers), a column of N each, converted here
+            one column at a time.
+        :param likelihood: soft evidence: per variable a weight vector for every row, or an (N, card) array.
+        :returns: the answers, one row each.
+        :raises EvidenceError: if a column is missing, its values are not in the domain, or the columns'
+            lengths differ.
+        :raises ImpossibleEvidence: at the first row whose evidence has probability zero (the row named).
         """
         self._check_names(columns)
 
@@ -438,7 +483,14 @@ class Question:
 
     def batch_at(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
         """:meth:`batch` for evidence given as domain indices: an integer column per Known variable
-        (no label lookup; each column's range is checked)."""
+        (no label lookup; each column's range is checked).
+
+        :param columns: an integer column per Known variable.
+        :param likelihood: soft evidence, as for :meth:`batch`.
+        :returns: the answers, one row each.
+        :raises EvidenceError: if a column is not integers, or an index is out of range.
+        :raises ImpossibleEvidence: at the first row whose evidence has probability zero.
+        """
         self._check_names(columns)
         indices = {}
         for var in self.known:
@@ -483,7 +535,12 @@ class Question:
         return answers.probs.take(flat, 0)  # take: a seventh of the time of fancy indexing rows
 
     def table(self, **bound: Value) -> ConditionalTable:
-        """P(search | given, bound) for every configuration of the unbound known variables."""
+        """P(search | given, bound) for every configuration of the unbound known variables.
+
+        :returns: the table.
+        :raises EvidenceError: if a bound name is not a Known variable, or its value is not in its domain.
+        :raises LimitError: if the table would not fit the budget.
+        """
         self._check_subset(bound)
         given = tuple(v for v in self.known if v.name not in bound)
         count = 1
@@ -510,6 +567,11 @@ class Question:
         Max-product elimination with the free variables summed out first (exact marginal MAP);
         the joint of the searched variables is never built. Ties go to the first configuration
         in the elimination's order.
+
+        :param likelihood: soft evidence, ``{"Var": {"label": weight}}``.
+        :returns: the configuration and its probability.
+        :raises EvidenceError: if a Known value is missing or not in its domain.
+        :raises ImpossibleEvidence: if the evidence has probability zero.
         """
         index = self._indices_of(evidence)
         known = {v.name: v.values[i] for v, i in zip(self.known, index)}
@@ -535,6 +597,14 @@ class Question:
 
         Forward filtering (sum-product over the plan, keeping each searched variable's table),
         then backward sampling; the joint of the searched variables is never built.
+
+        :param n: the number of draws.
+        :param rng: the generator.
+        :param likelihood: soft evidence, ``{"Var": {"label": weight}}``.
+        :returns: one array of ``n`` values per searched variable, by name.
+        :raises BprogError: if ``n`` is not a whole number within the limit, or ``rng`` is not a Generator.
+        :raises EvidenceError: if a Known value is missing or not in its domain.
+        :raises ImpossibleEvidence: if the evidence has probability zero.
         """
         n = draw_request(n, rng)
         index = self._indices_of(evidence)
@@ -556,7 +626,13 @@ class Question:
 
     def log_weights(self, indices: dict[str, np.ndarray], rows: int,
                     soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
-        """Unnormalised log-weights of the searched values for rows of evidence indices."""
+        """Unnormalised log-weights of the searched values for rows of evidence indices.
+
+        :param indices: an index column per Known variable (checked by the caller).
+        :param rows: the number of rows.
+        :param soft: soft-evidence weights per variable, (1 or rows, card) each.
+        :returns: the log-weights, shape (rows, searched configurations), in chunks within the budget.
+        """
         from .engine.execute import run
 
         names = tuple(sorted(soft)) if soft else ()

@@ -26,6 +26,11 @@ class Variable:
     ``numeric`` domains hold numbers (ranges, ``values:``); labelled domains
     hold strings. ``circular`` marks an angular variable whose distances wrap
     around the domain (its values must then be evenly spaced).
+
+    :param name: the variable's name, as specs and questions write it.
+    :param values: its domain, in order: labels (strings) or numbers.
+    :param circular: whether the domain wraps around (an angle).
+    :raises ValueError: if the domain is empty.
     """
 
     name: str
@@ -60,10 +65,12 @@ class Variable:
 
     @property
     def card(self) -> int:
+        """The number of values in the domain."""
         return len(self.values)
 
     @cached_property
     def numeric(self) -> bool:
+        """Whether every value is a number."""
         return all(_is_number(v) for v in self.values)
 
     @cached_property
@@ -81,10 +88,20 @@ class Variable:
         return float(step * len(pts))
 
     def with_name(self, name: str) -> "Variable":
+        """The same domain under another name (``Dir`` -> ``Dir_next``).
+
+        :param name: the new name.
+        :returns: the new variable.
+        """
         return Variable(name, self.values, self.circular)
 
     def parse(self, text: str) -> Value:
-        """Read a value written in a question: literal label, or number for numeric domains."""
+        """Read a value written in a question: literal label, or number for numeric domains.
+
+        :param text: the value as written (``wet``, ``-2``).
+        :returns: the domain's value.
+        :raises EvidenceError: if it is not in the domain (the domain is described).
+        """
         if not self.numeric:
             if text in self._index:
                 return text
@@ -96,7 +113,12 @@ class Variable:
         return self.values[self.index(number)]
 
     def index(self, value: Value) -> int:
-        """The position of ``value`` in the domain, or an EvidenceError."""
+        """The position of ``value`` in the domain.
+
+        :param value: a label, or a number for a numeric domain (a number written as text is read).
+        :returns: its index.
+        :raises EvidenceError: if it is not in the domain.
+        """
         if self.numeric:
             if isinstance(value, str):
                 try:
@@ -118,7 +140,12 @@ class Variable:
             raise EvidenceError(self._not_in_domain(value)) from None
 
     def indices(self, values: Iterable[Value] | np.ndarray) -> np.ndarray:
-        """Vectorised :meth:`index` for a column of values."""
+        """Vectorised :meth:`index` for a column of values.
+
+        :param values: a 1-D column of labels or numbers.
+        :returns: their indices, as an intp array.
+        :raises EvidenceError: if the column is not 1-D, or a value is not in the domain (the first named).
+        """
         arr = np.asarray(values)
         if arr.ndim != 1:
             arr = arr.reshape(-1)
@@ -191,6 +218,10 @@ class Variable:
         return order[pos].astype(np.intp)
 
     def describe(self) -> str:
+        """The domain in a few words, for messages: ``0..49``, ``no, yes``, or its first values and count.
+
+        :returns: the description.
+        """
         vals = list(self.values)
         if self.numeric and len(vals) > 6 and vals == list(range(vals[0], vals[0] + len(vals))):
             text = f"{vals[0]}..{vals[-1]}"

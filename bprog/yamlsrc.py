@@ -39,6 +39,11 @@ class LMap(dict):
     key_lines: dict[Any, int]
 
     def line_of(self, key: Any) -> int:
+        """The line of ``key``.
+
+        :param key: a key of the mapping.
+        :returns: its line, or the mapping's own line for a key it does not have.
+        """
         return self.key_lines.get(key, self.line)
 
 
@@ -250,5 +255,13 @@ def _short_tag(tag: str) -> str:
 
 
 def load_yaml(text: str, source: str = "<string>", limits: Limits = DEFAULT_LIMITS) -> Any:
-    """Parse one YAML document into plain values, LMap and LList, within ``limits``."""
+    """Parse one YAML document into plain values, LMap and LList, within ``limits``.
+
+    :param text: the YAML text (one document; bprog's own reader: no tags, anchors or aliases).
+    :param source: the name its errors give it.
+    :param limits: what may be read (nodes, depth, digits).
+    :returns: the document: mappings as :class:`LMap`, sequences as ``LList``, each knowing its lines.
+    :raises SpecError: if the text is not such a YAML document (the line named).
+    :raises LimitError: if it has more nodes or depth than the limits allow.
+    """
     return _Composer(text, source, limits).document()

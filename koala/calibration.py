@@ -18,10 +18,17 @@ from koala.sim import DIR_VALUES, PROX_VALUES, Simulator
 def record_placement(sim: Simulator, direction: int, prox: int, samples: int = 50, **placement: float) -> np.ndarray:
     """Place the robot at (Dir, Prox) from wall 0 and take ``samples`` readings, 100 ms apart.
 
-    ``placement`` goes to :meth:`Simulator.place_at_location` (``along``,
-    ``bearing_offset``, ``distance_offset``...). Returns an int array
-    (samples, 16). Raises :class:`~koala.errors.PlacementError` if another obstacle makes the
-    ground truth differ from the request.
+    ``placement`` goes to the simulator's ``place_at_location`` (``along``, ``bearing_offset``,
+    ``distance_offset``...).
+
+    :param sim: the simulator (its arena's wall 0 is the one placed against).
+    :param direction: the Dir sector of the wall, as the robot sees it.
+    :param prox: the Prox distance bin.
+    :param samples: the readings to take.
+    :returns: an int array (samples, 16) of proximity readings.
+    :raises ValueError: if ``samples`` is less than 1.
+    :raises PlacementError: if the robot cannot be placed there, or another obstacle makes the ground truth
+        differ from the request.
     """
     if samples < 1:
         raise ValueError("samples must be at least 1")
@@ -42,5 +49,13 @@ def record_placements(
     directions: Iterable[int] = DIR_VALUES,
     prox_values: Iterable[int] = PROX_VALUES,
 ) -> dict[tuple[int, int], np.ndarray]:
-    """:func:`record_placement` for every (Dir, Prox) pair: the supervised sensor-model data."""
+    """:func:`record_placement` for every (Dir, Prox) pair: the supervised sensor-model data.
+
+    :param sim: the simulator.
+    :param samples: the readings per pair.
+    :param directions: the Dir sectors.
+    :param prox_values: the Prox bins.
+    :returns: the readings, by (Dir, Prox).
+    :raises PlacementError: if a pair cannot be placed.
+    """
     return {(d, p): record_placement(sim, d, p, samples) for p in prox_values for d in directions}

@@ -31,10 +31,16 @@ class Clock(Protocol):
     """Where the loop's time comes from."""
 
     def now(self) -> float:
-        """Seconds since the clock started."""
+        """Seconds since the clock started.
+
+        :returns: the time, in seconds.
+        """
 
     def wait_until(self, t: float) -> None:
-        """Return once ``now() >= t`` (at once if already past)."""
+        """Return once ``now() >= t`` (at once if already past).
+
+        :param t: the time to wait for, in seconds since the clock started.
+        """
 
 
 class RealClock:
@@ -44,24 +50,43 @@ class RealClock:
         self._start = time.monotonic()
 
     def now(self) -> float:
+        """Seconds since this clock was made (monotonic).
+
+        :returns: the time, in seconds.
+        """
         return time.monotonic() - self._start
 
     def wait_until(self, t: float) -> None:
+        """Sleep until ``now() >= t``.
+
+        :param t: the time to wait for, in seconds since the clock was made.
+        """
         delay = t - self.now()
         if delay > 0:
             time.sleep(delay)
 
 
 class SimulatedClock:
-    """Simulated time: waiting advances the simulator, in whole control periods."""
+    """Simulated time: waiting advances the simulator, in whole control periods.
+
+    :param simulator: the simulator whose time this is (a :class:`~koala.sim.Simulator`).
+    """
 
     def __init__(self, simulator: Simulator) -> None:
         self.simulator = simulator
 
     def now(self) -> float:
+        """The simulator's time.
+
+        :returns: the time, in seconds.
+        """
         return self.simulator.time
 
     def wait_until(self, t: float) -> None:
+        """Advance the simulator by the whole control periods that reach ``t`` (none if already past).
+
+        :param t: the time to reach, in seconds.
+        """
         period = self.simulator.params.control_period
         missing = round((t - self.simulator.time) / period)
         if missing > 0:
@@ -70,7 +95,12 @@ class SimulatedClock:
 
 @dataclass(frozen=True)
 class Readings:
-    """What the policy sees at one step: time (s), 16 proximity readings, ambient if asked."""
+    """What the policy sees at one step: time (s), 16 proximity readings, ambient if asked.
+
+    :param t: seconds since the run started.
+    :param proximity: the 16 infrared proximity readings.
+    :param ambient: the 16 ambient-light readings, if the loop reads them.
+    """
 
     t: float
     proximity: np.ndarray
@@ -79,7 +109,12 @@ class Readings:
 
 @dataclass(frozen=True)
 class Action:
-    """A policy's decision: wheel speeds, plus anything worth logging (e.g. ``{"rot": -1}``)."""
+    """A policy's decision: wheel speeds, plus anything worth logging (e.g. ``{"rot": -1}``).
+
+    :param left: the left wheel's speed, in speed units (:data:`SPEED_UNIT_MPS`).
+    :param right: the right wheel's speed.
+    :param info: columns added to the step's record.
+    """
 
     left: int
     right: int
@@ -92,7 +127,12 @@ Observer = Callable[[], Mapping[str, object]]
 
 @dataclass(frozen=True)
 class LoopResult:
-    """Summary of a finished run."""
+    """Summary of a finished run.
+
+    :param steps: the control periods run.
+    :param overruns: the steps that started late (real time only).
+    :param last_action: the last action sent, if any.
+    """
 
     steps: int
     overruns: int
@@ -114,11 +154,26 @@ def run_loop(
     """Run ``steps`` control periods; see the module docstring.
 
     ``ambient`` says whether to read the 16 ambient-light sensors each step (None: when the policy
-    perceives light, :func:`needs_ambient`).
+    perceives light, :func:`koala.control.needs_ambient`).
 
     ``observe`` adds columns to each record (in simulation: the ground truth),
     taken at the time of the readings. A step that starts late (real time
     only) counts as an overrun; the schedule does not drift.
+
+    :param robot: what the loop reads and drives (a :class:`Robot`).
+    :param policy: ``policy(readings, t)`` gives an :class:`Action` or ``(left, right)`` speeds.
+    :param clock: where the loop's time comes from (:class:`RealClock` or :class:`SimulatedClock`).
+    :param steps: the control periods to run.
+    :param period: the control period, in seconds.
+    :param ambient: whether to read the 16 ambient-light sensors each step (None: when the policy perceives
+        light).
+    :param recorder: where each step's record goes (readings, action, observed columns), if anywhere.
+    :param observe: a function giving columns to add to each record.
+    :param stop_at_end: whether to wait out the last period and stop the motors.
+    :returns: the run's summary.
+    :raises ValueError: if ``steps`` is negative or ``period`` is not positive.
+    :raises KoalaError: from the robot (a protocol or transport fault); the motors are stopped first, and a
+        failure to stop them is noted on the error.
     """
     if steps < 0:
         raise ValueError(f"steps must be non-negative, got {steps}")
@@ -163,7 +218,14 @@ def needs_ambient(policy: object) -> bool:
 
 
 def stop_motors(robot: Robot, cause: BaseException | None = None, attempts: int = 3) -> bool:
-    """Send ``D,0,0``, retrying; report success. A failure is noted on ``cause``."""
+    """Send ``D,0,0``, retrying; report success. A failure is noted on ``cause``.
+
+    :param robot: the robot to stop.
+    :param cause: the exception that ended the run, if any: a failure to stop is noted on it.
+    :param attempts: how many times to try.
+    :returns: whether the motors were stopped.
+    :raises: nothing: a robot's :class:`KoalaError` is caught (any other error goes through).
+    """
     last: Exception | None = None
     for _ in range(attempts):
         try:

@@ -26,8 +26,9 @@ class CommandError(KoalaError, ValueError):
 class ProtocolError(KoalaError):
     """The robot's reply to a command is not what the protocol says.
 
-    ``command`` is the upper-case letter of the command that was answered (or
-    ``None`` when unknown) and ``raw`` the bytes received.
+    :param message: what is wrong with the reply.
+    :param command: the upper-case letter of the command that was answered (None when unknown).
+    :param raw: the bytes received.
     """
 
     def __init__(self, message: str, *, command: str | None = None, raw: bytes = b"") -> None:
@@ -77,7 +78,12 @@ class LogError(KoalaError, ValueError):
 
 
 class BehaviourError(KoalaError):
-    """A behaviour spec is wrong, or does not fit the map it asks: carries the file and line where it is wrong."""
+    """A behaviour spec is wrong, or does not fit the map it asks: carries the file and line where it is wrong.
+
+    :param message: what is wrong.
+    :param source: the behaviour spec's file.
+    :param line: the line in it, if known.
+    """
 
     def __init__(self, message: str, source: str = "<behaviour>", line: int | None = None) -> None:
         self.message = message

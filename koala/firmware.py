@@ -20,7 +20,12 @@ PROTOCOL_VERSION = "1"
 
 
 class SimulatedKoala:
-    """The firmware of a simulated Koala, as a byte transport."""
+    """The firmware of a simulated Koala, as a byte transport: the command lines written are executed on the
+    simulator at once, and their replies wait to be read.
+
+    :param simulator: the simulated robot and arena (a :class:`~koala.sim.Simulator`).
+    :param version: the firmware and protocol versions the ``B`` command answers.
+    """
 
     def __init__(self, simulator: Simulator, *, version: tuple[str, str] = (FIRMWARE_VERSION, PROTOCOL_VERSION)) -> None:
         self.simulator = simulator
@@ -31,6 +36,11 @@ class SimulatedKoala:
         self.commands_seen = 0
 
     def write(self, data: bytes) -> None:
+        """Execute each complete command line in ``data`` (a partial line waits for the rest).
+
+        :param data: the bytes sent.
+        :raises TransportError: if the link is closed.
+        """
         self._check_open()
         lines, self._incoming = protocol.split_lines(self._incoming + data)
         for line in lines:
@@ -38,17 +48,29 @@ class SimulatedKoala:
             self._replies.append(self.execute(line))
 
     def read_line(self, timeout: float) -> bytes:
+        """The oldest reply not yet read (the firmware answers at once: no wait).
+
+        :param timeout: unused: there is never anything to wait for.
+        :returns: the reply line, or ``b""`` if none is waiting.
+        :raises TransportError: if the link is closed.
+        """
         self._check_open()
         return self._replies.popleft() if self._replies else b""
 
     def discard_input(self) -> None:
+        """Drop the replies not yet read."""
         self._replies.clear()
 
     def close(self) -> None:
+        """Close the link: a later write or read raises :class:`TransportError`."""
         self._closed = True
 
     def execute(self, line: bytes) -> bytes:
-        """The firmware's reply to one command line (without terminator)."""
+        """The firmware's reply to one command line (without terminator).
+
+        :param line: the command line.
+        :returns: the reply line (``z`` for a command it does not understand).
+        """
         try:
             letter, args = protocol.parse_command(line)
         except CommandError:

@@ -28,6 +28,13 @@ ROT_VALUES: Final = (-1, 0, 1)
 def wheel_speeds(rot: int, translation: int = 0, rot_gain: int = DEFAULT_ROT_GAIN) -> tuple[int, int]:
     """The (left, right) wheel speeds, in speed units, for ``Rot`` and ``Trans``.
 
+    :param rot: the rotation: -1 (left), 0 or +1 (right).
+    :param translation: the forward speed, in speed units.
+    :param rot_gain: the speed units one unit of Rot adds to one wheel and takes from the other.
+    :returns: the (left, right) speeds.
+    :raises ValueError: if ``rot`` is not -1, 0 or 1, or ``translation`` or ``rot_gain`` is not a (non-negative)
+        integer.
+
     >>> wheel_speeds(-1)
     (-29, 29)
     >>> wheel_speeds(1, translation=20)
@@ -43,5 +50,13 @@ def wheel_speeds(rot: int, translation: int = 0, rot_gain: int = DEFAULT_ROT_GAI
 
 
 def turn_rate(left: float, right: float, *, wheel_base: float = 0.30, speed_unit: float = SPEED_UNIT_MPS) -> float:
-    """Counter-clockwise turn rate (rad/s) of a differential drive at these wheel speeds."""
+    """Counter-clockwise turn rate (rad/s) of a differential drive at these wheel speeds.
+
+    :param left: the left wheel's speed, in speed units.
+    :param right: the right wheel's speed.
+    :param wheel_base: the distance between the wheels, in metres.
+    :param speed_unit: metres per second per speed unit.
+    :returns: the turn rate, in radians per second.
+    :raises: nothing.
+    """
     return (right - left) * speed_unit / wheel_base

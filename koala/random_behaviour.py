@@ -23,7 +23,16 @@ from koala.sim import DIR_VALUES, PROX_VALUES, Arena, KoalaParams, LocationBins,
 
 
 class RandomRotPolicy:
-    """Draw Rot uniformly every ``hold_steps`` control steps (1 s by default) and hold it."""
+    """Draw Rot uniformly every ``hold_steps`` control steps (1 s by default) and hold it.
+
+    A policy of the control loop: ``policy(readings, t)`` gives the :class:`Action`.
+
+    :param rng: the generator Rot is drawn from.
+    :param hold_steps: the control steps each Rot is held.
+    :param translation: the translation speed, in speed units (the paper: 0).
+    :param rot_gain: speed units per unit of Rot (:func:`wheel_speeds`).
+    :raises ValueError: if ``hold_steps`` is less than 1.
+    """
 
     def __init__(
         self,
@@ -69,6 +78,20 @@ def explore(
     nominal distance. Records hold ``phase, t, rot, trans, left, right,
     px0..px15`` and the ground truth ``dir, prox, distance, bearing, x, y,
     heading, collisions`` at the time of the readings.
+
+    :param steps: control steps per phase.
+    :param rng: the generator (or a seed) for the starting poses, the sensor noise and the Rot draws.
+    :param prox_values: the phases, one per Prox value (0, 1, 2).
+    :param recorder: where the records go, if anywhere.
+    :param params: the simulated robot's parameters (default: the Koala's).
+    :param bins: how the ground truth is binned into Dir and Prox (default: the paper's).
+    :param hold_steps: the control steps each Rot is held.
+    :param translation: the translation speed, in speed units.
+    :param ambient: whether to read and record the ambient-light sensors too.
+    :param rot_gain: speed units per unit of Rot.
+    :returns: the number of rows recorded.
+    :raises ValueError: if a Prox value is not 0, 1 or 2.
+    :raises PlacementError: if the robot cannot be placed for a phase.
     """
     generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     for prox in prox_values:

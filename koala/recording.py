@@ -27,7 +27,11 @@ from koala.errors import LogError
 class Recorder(Protocol):
     """Where the control loop writes each step's record."""
 
-    def write(self, record: Mapping[str, object]) -> None: ...
+    def write(self, record: Mapping[str, object]) -> None:
+        """Take one step's record.
+
+        :param record: column name -> value for one step.
+        """
 
 
 class MemoryRecorder:
@@ -37,9 +41,17 @@ class MemoryRecorder:
         self.records: list[dict[str, object]] = []
 
     def write(self, record: Mapping[str, object]) -> None:
+        """Keep a copy of the record.
+
+        :param record: column name -> value for one step.
+        """
         self.records.append(dict(record))
 
     def columns(self) -> dict[str, np.ndarray]:
+        """The records as columns, named as the first record's keys (empty for no records).
+
+        :returns: one numpy array per column.
+        """
         if not self.records:
             return {}
         names = list(self.records[0])
@@ -53,12 +65,21 @@ class TeeRecorder:
         self.recorders = [r for r in recorders if r is not None]
 
     def write(self, record: Mapping[str, object]) -> None:
+        """Write the record to each recorder, in order.
+
+        :param record: column name -> value for one step.
+        """
         for recorder in self.recorders:
             recorder.write(record)
 
 
 class CsvRecorder:
-    """Write records (mappings of column name to value) to a CSV file, flushing each."""
+    """Write records (mappings of column name to value) to a CSV file, flushing each.
+
+    :param target: a file path (opened, and closed by :meth:`close`) or an open text file (left open).
+    :param fieldnames: the columns, in order (default: the first record's keys).
+    :raises OSError: if the path cannot be opened for writing.
+    """
 
     def __init__(self, target: str | Path | IO[str], fieldnames: Sequence[str] | None = None) -> None:
         if isinstance(target, (str, Path)):
@@ -72,7 +93,11 @@ class CsvRecorder:
         self.rows = 0
 
     def write(self, record: Mapping[str, object]) -> None:
-        """Append one row and flush it to the file."""
+        """Append one row and flush it to the file.
+
+        :param record: column name -> value for one step.
+        :raises ValueError: if the record's columns differ from the log's.
+        """
         if self.fieldnames is None:
             self.fieldnames = tuple(record)
         if self._writer is None:
@@ -87,6 +112,7 @@ class CsvRecorder:
         self.rows += 1
 
     def close(self) -> None:
+        """Close the file, if this recorder opened it."""
         if self._owned and not self._file.closed:
             self._file.close()
 
@@ -120,8 +146,12 @@ class TextFiles(Protocol):
 def read_log(source: str | Path | IO[str], files: TextFiles | None = None) -> dict[str, np.ndarray]:
     """Read a CSV log back as columns: integer, float or string arrays by content.
 
-    ``files``: the file policy a path is read through (``bprog.FilePolicy.make(allow, limits)``; its
-    ``data_bytes`` limit applies, and only a regular file is read). Without one, a path is read as given.
+    :param source: a CSV file's path, or an open text file.
+    :param files: the file policy a path is read through (``bprog.FilePolicy.make(allow, limits)``; its
+        ``data_bytes`` limit applies, and only a regular file is read). Without one, a path is read as given.
+    :returns: the columns by name.
+    :raises LogError: if the log has no header or a row has the wrong number of fields.
+    :raises OSError: if the file cannot be read (``bprog.FileError`` through a file policy).
     """
     if isinstance(source, (str, Path)):
         text = files.read_text(source, "data_bytes", "log") if files is not None \

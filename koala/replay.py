@@ -21,7 +21,14 @@ class ReplayExhausted(KoalaError):
 
 
 class ReplayRobot:
-    """A :class:`~koala.robot.Robot` whose sensors play back a log's ``px0..px15`` rows."""
+    """A :class:`~koala.robot.Robot` whose sensors play back a log's ``px0..px15`` rows.
+
+    The wheel commands it is sent are kept in ``commands``, for a test to compare.
+
+    :param log: the log's columns (:func:`read_log`), or its file.
+    :param files: the file policy a file is read through.
+    :raises LogError: if the log lacks a proximity column, or cannot be read.
+    """
 
     def __init__(self, log: dict[str, np.ndarray] | str | Path, files: TextFiles | None = None) -> None:
         columns = read_log(log, files) if isinstance(log, (str, Path)) else log
@@ -41,6 +48,11 @@ class ReplayRobot:
         return len(self._proximity)
 
     def read_proximity(self) -> np.ndarray:
+        """The next row's proximity readings (the row read then advances).
+
+        :returns: the 16 readings.
+        :raises ReplayExhausted: past the log's last row.
+        """
         if self._row >= len(self._proximity):
             raise ReplayExhausted(f"replay log has only {len(self._proximity)} rows")
         row = self._proximity[self._row]
@@ -48,12 +60,23 @@ class ReplayRobot:
         return row.copy()
 
     def read_ambient(self) -> np.ndarray:
+        """The ambient readings of the row last read by :meth:`read_proximity` (the first, before any).
+
+        :returns: the 16 readings.
+        :raises LogError: if the log has no ambient columns.
+        """
         if self._ambient is None:
             raise LogError("replay log has no ambient columns")
         return self._ambient[max(self._row - 1, 0)].copy()
 
     def set_speeds(self, left: int, right: int) -> None:
+        """Note the command in ``commands``.
+
+        :param left: the left wheel's speed.
+        :param right: the right wheel's speed.
+        """
         self.commands.append((int(left), int(right)))
 
     def close(self) -> None:
+        """Mark the robot closed (``closed``)."""
         self.closed = True

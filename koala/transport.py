@@ -22,7 +22,10 @@ class Transport(Protocol):
     """A bidirectional byte link to one robot."""
 
     def write(self, data: bytes) -> None:
-        """Send bytes to the robot."""
+        """Send bytes to the robot.
+
+        :param data: the bytes (a command line).
+        """
 
     def read_line(self, timeout: float) -> bytes:
         """Return the next reply line including its terminator.
@@ -30,6 +33,9 @@ class Transport(Protocol):
         If no complete line arrives within ``timeout`` seconds, return what did
         arrive (possibly ``b""``); the caller decides whether that is a timeout
         or a partial reply.
+
+        :param timeout: seconds to wait for a complete line.
+        :returns: the line, or what arrived of it.
         """
 
     def discard_input(self) -> None:
@@ -42,10 +48,14 @@ class Transport(Protocol):
 class SerialTransport:
     """A Koala on a serial port, with the robot's line settings (38400 8N2).
 
-    ``cr_grace`` is how long a lone CR waits for a following LF before it is
-    taken as the end of the line (robots differ in the terminator they send).
-    ``serial_factory`` replaces ``serial.Serial`` (for tests); by default
-    pyserial is imported here, only when a port is actually opened.
+    :param port: the serial device (``/dev/ttyUSB0``).
+    :param baudrate: the line speed (the robot's: 38400).
+    :param cr_grace: how long a lone CR waits for a following LF before it is taken as the end of the line
+        (robots differ in the terminator they send), in seconds.
+    :param serial_factory: replaces ``serial.Serial`` (for tests); by default pyserial is imported here,
+        only when a port is actually opened.
+    :raises TransportError: if the port cannot be opened, or pyserial is not installed (the ``hardware``
+        extra).
     """
 
     def __init__(
@@ -75,6 +85,11 @@ class SerialTransport:
         self.port = port
 
     def write(self, data: bytes) -> None:
+        """Send bytes and flush them.
+
+        :param data: the bytes.
+        :raises TransportError: if the write fails.
+        """
         try:
             self._port.write(data)
             self._port.flush()
@@ -82,6 +97,12 @@ class SerialTransport:
             raise TransportError(f"write to {self.port} failed: {exc}") from exc
 
     def read_line(self, timeout: float) -> bytes:
+        """The next line the robot sent, ended by LF, CR LF or a lone CR (see ``cr_grace``).
+
+        :param timeout: seconds to wait for a complete line.
+        :returns: the line with its terminator, or what arrived of it in time (possibly ``b""``).
+        :raises TransportError: if the read fails.
+        """
         deadline = time.monotonic() + timeout
         while True:
             line = self._take_line()
@@ -98,6 +119,10 @@ class SerialTransport:
             self._receive(remaining)
 
     def discard_input(self) -> None:
+        """Drop the bytes received but not read (stale replies).
+
+        :raises TransportError: if the port cannot be flushed.
+        """
         self._buffer = b""
         try:
             self._port.reset_input_buffer()
@@ -105,6 +130,7 @@ class SerialTransport:
             raise TransportError(f"cannot flush {self.port}: {exc}") from exc
 
     def close(self) -> None:
+        """Close the port (twice is harmless)."""
         port = getattr(self, "_port", None)
         if port is not None and port.is_open:
             port.close()

@@ -19,24 +19,35 @@ from ..variables import Variable
 
 @dataclass(frozen=True)
 class Scope:
-    """The variables of a term P(left | right); a form's table axes are left + right."""
+    """The variables of a term P(left | right); a form's table axes are left + right.
+
+    :param left: the variables the term gives a distribution over.
+    :param right: the variables it is conditioned on (none for a prior).
+    """
 
     left: tuple[Variable, ...]
     right: tuple[Variable, ...] = ()
 
     @property
     def variables(self) -> tuple[Variable, ...]:
+        """Left then right: the table's axes in order."""
         return self.left + self.right
 
     @property
     def names(self) -> tuple[str, ...]:
+        """The names of :attr:`variables`, in order."""
         return tuple(v.name for v in self.variables)
 
     @property
     def shape(self) -> tuple[int, ...]:
+        """The table's shape: each variable's number of values, left then right."""
         return tuple(v.card for v in self.variables)
 
     def text(self) -> str:
+        """The term as a spec writes it: ``P(A B | C)``.
+
+        :returns: the text.
+        """
         left = " ".join(v.name for v in self.left)
         if not self.right:
             return f"P({left})"
@@ -56,7 +67,10 @@ class Form(ABC):
 
     @abstractmethod
     def compute_log_table(self) -> np.ndarray:
-        """Compute the full log table (called once, then cached)."""
+        """Compute the full log table (called once, then cached).
+
+        :returns: the log-probabilities, shaped as :attr:`Scope.shape` (left axes, then right).
+        """
 
     @cached_property
     def log_table(self) -> np.ndarray:
@@ -72,7 +86,10 @@ class Form(ABC):
 
     @abstractmethod
     def to_spec(self) -> Any:
-        """The form written as a spec value (``{kind: params}`` or a bare kind)."""
+        """The form written as a spec value (``{kind: params}`` or a bare kind).
+
+        :returns: the value, ready for YAML.
+        """
 
 
 @dataclass
@@ -130,19 +147,42 @@ class FormRegistry:
         self._builders: dict[str, FormBuilder] = {}
 
     def register(self, kind: str, builder: FormBuilder) -> None:
+        """Add a form kind.
+
+        :param kind: its name, as a spec's ``form:`` writes it.
+        :param builder: ``builder(scope, params, ctx)`` makes the form.
+        :raises ValueError: if the kind is registered already.
+        """
         if kind in self._builders:
             raise ValueError(f"form kind {kind!r} is already registered")
         self._builders[kind] = builder
 
     def kinds(self) -> tuple[str, ...]:
+        """The kinds registered, sorted.
+
+        :returns: their names.
+        """
         return tuple(sorted(self._builders))
 
     def copy(self) -> "FormRegistry":
+        """A new registry with the same kinds (adding to it leaves this one unchanged).
+
+        :returns: the copy.
+        """
         new = FormRegistry()
         new._builders = dict(self._builders)
         return new
 
     def build(self, kind: str, scope: Scope, params: Any, ctx: BuildContext) -> Form:
+        """The form of kind ``kind`` for a term.
+
+        :param kind: the form's kind.
+        :param scope: the term's variables.
+        :param params: the form's parameters, as the spec gives them.
+        :param ctx: where the term is (file, line) and the files it may read.
+        :returns: the form.
+        :raises SpecError: if the kind is unknown (the valid kinds are listed) or the parameters are wrong.
+        """
         try:
             builder = self._builders[kind]
         except KeyError:

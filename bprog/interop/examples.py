@@ -38,7 +38,13 @@ def example_networks() -> tuple[str, ...]:
 
 
 def example_network(name: str) -> Path:
-    """The path of a network file shipped with pgmpy (a ``.bif.gz``, which :func:`bprog.load_any` reads)."""
+    """The path of a network file shipped with pgmpy (a ``.bif.gz``, which :func:`bprog.load_any` reads).
+
+    :param name: the network's name (``"asia"``, ``"alarm"``, ...).
+    :returns: the file's path, inside pgmpy's package.
+    :raises bprog.interop.MissingExtra: without pgmpy (the ``interop`` extra).
+    :raises BprogError: if pgmpy ships no network of that name (the message lists those it has).
+    """
     folder = _folder()
     for suffix in SUFFIXES:
         path = folder / f"{name}{suffix}"

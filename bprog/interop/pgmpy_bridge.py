@@ -17,6 +17,12 @@ def from_pgmpy(model: Any, name: str | None = None, source: str = "<pgmpy>") -> 
 
     Variable names, state names (as labels; numbers stay numbers) and
     probabilities are kept exactly; variables keep the model's node order.
+
+    :param model: the pgmpy network.
+    :param name: the program's name (default: the model's).
+    :param source: where it came from, for messages.
+    :returns: the program.
+    :raises BprogError: if ``model`` is not a pgmpy network, or a CPD does not fit its variables.
     """
     if not hasattr(model, "get_cpds") or not hasattr(model, "nodes"):
         raise BprogError(f"from_pgmpy takes a pgmpy DiscreteBayesianNetwork, got {type(model).__name__}")
@@ -67,6 +73,11 @@ def to_pgmpy(program: Program) -> Any:
 
     Every term must have a single variable on its left side. Table forms pass
     their float64 probabilities unchanged; other forms give their tables.
+
+    :param program: the program.
+    :returns: the pgmpy network.
+    :raises bprog.interop.MissingExtra: without pgmpy (the ``interop`` extra).
+    :raises BprogError: if a term has more than one variable on its left side, or is not a probability table.
     """
     models = libraries.pgmpy_models("to_pgmpy")
     cpd_module = libraries.pgmpy_cpds("to_pgmpy")

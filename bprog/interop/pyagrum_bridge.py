@@ -18,6 +18,12 @@ def from_pyagrum(bn: Any, name: str | None = None, source: str = "<pyagrum>") ->
 
     Labels become state labels; integer, range and numerical variables keep
     their numbers. Variables come in node-id order (a file's order).
+
+    :param bn: the pyAgrum network.
+    :param name: the program's name (default: the network's).
+    :param source: where it came from, for messages.
+    :returns: the program.
+    :raises BprogError: if ``bn`` is not a pyAgrum BayesNet, or a CPT does not fit its variables.
     """
     if not hasattr(bn, "cpt") or not hasattr(bn, "nodes"):
         raise BprogError(f"from_pyagrum takes a pyAgrum BayesNet, got {type(bn).__name__}")
@@ -59,6 +65,11 @@ def to_pyagrum(program: Program) -> Any:
 
     Numeric domains in increasing order become integer or numerical
     variables (pyAgrum sorts their values); any other domain becomes labels.
+
+    :param program: the program.
+    :returns: the pyAgrum network.
+    :raises bprog.interop.MissingExtra: without pyAgrum (the ``interop`` extra).
+    :raises BprogError: if a term has more than one variable on its left side, or is not a probability table.
     """
     gum = libraries.pyagrum("to_pyagrum")
     nodes = nodes_of(program, "pyAgrum")

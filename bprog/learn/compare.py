@@ -40,6 +40,16 @@ BATCH_ROWS = 1 << 15
 
 @dataclass(frozen=True)
 class Score:
+    """How well one program explains some records: its log-likelihood (natural logs) and BIC score.
+
+    :param name: the candidate's name.
+    :param question: the question scored, as text (``P(Rot | Dir Prox)``), or the joint.
+    :param records: how many records were scored.
+    :param loglik: the sum of their log-likelihoods.
+    :param params: the program's free parameters (see the module's doc).
+    :param notes: what the count had to assume (a term whose parameters are not counted).
+    """
+
     name: str
     question: str
     records: int
@@ -49,20 +59,32 @@ class Score:
 
     @property
     def mean_loglik(self) -> float:
+        """The log-likelihood per record (NaN for no records)."""
         return self.loglik / self.records if self.records else float("nan")
 
     @property
     def bic(self) -> float:
-        """loglik - params * ln(records) / 2: higher is better."""
+        """``loglik - params * ln(records) / 2``: higher is better."""
         return self.loglik - self.params * math.log(max(self.records, 1)) / 2
 
     def to_json(self) -> dict[str, Any]:
+        """The score as a JSON object (what ``bprog compare --json`` prints for it).
+
+        :returns: its fields, and ``mean_loglik`` and ``bic``.
+        """
         return {"name": self.name, "question": self.question, "records": self.records, "loglik": self.loglik,
                 "mean_loglik": self.mean_loglik, "params": self.params, "bic": self.bic, "notes": list(self.notes)}
 
 
 @dataclass(frozen=True)
 class Comparison:
+    """Programs scored on the same records (:func:`compare`), and the best of them by each measure.
+
+    :param scores: one :class:`Score` per candidate, in the order given.
+    :param columns: the headings of :meth:`table`.
+    :raises DataError: if there are no scores.
+    """
+
     scores: tuple[Score, ...]
     columns: tuple[str, ...] = field(default=("candidate", "records", "log-lik", "per record", "params", "BIC score"))
 
@@ -77,9 +99,14 @@ class Comparison:
 
     @property
     def best_bic(self) -> Score:
+        """The highest BIC score."""
         return max(self.scores, key=lambda s: s.bic)
 
     def table(self) -> str:
+        """The comparison as ``bprog compare`` prints it: a row per candidate, then the best of each measure.
+
+        :returns: the lines of the table, joined.
+        """
         rows = [[s.name, str(s.records), f"{s.loglik:.3f}", f"{s.mean_loglik:.4f}", str(s.params), f"{s.bic:.3f}"]
                 for s in self.scores]
         widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(self.columns)]
@@ -92,18 +119,41 @@ class Comparison:
         return "\n".join(lines)
 
     def to_json(self) -> dict[str, Any]:
+        """The comparison as a JSON object: the scores and the best candidates' names.
+
+        :returns: ``{"scores": [...], "best_loglik": name, "best_bic": name}``.
+        """
         return {"scores": [s.to_json() for s in self.scores], "best_loglik": self.best_loglik.name,
                 "best_bic": self.best_bic.name}
 
 
-def compare(programs: Mapping[str, "Program"], data: DataLike, question: str | None = None) -> Comparison:
-    """Score every program on the same data; see :class:`Comparison` for the winners."""
+def compare(programs: Mapping[str, Program], data: DataLike, question: str | None = None) -> Comparison:
+    """Score every program on the same data; see :class:`Comparison` for the winners.
+
+    :param programs: the candidates, by name.
+    :param data: the records: a :class:`Data`, a mapping of columns, or a CSV file's path.
+    :param question: the question to score (``"P(Rot | Dir Prox)"``, or the name of one of the programs'
+        questions); None scores the joint distribution of every variable.
+    :returns: one score per candidate.
+    :raises DataError: if no program is given, or the records lack a column or hold a value outside a domain.
+    :raises QuestionError: if the question is malformed or names a variable a program does not have.
+    """
     records = as_data(data)
     return Comparison(tuple(score(p, records, question, name) for name, p in programs.items()))
 
 
-def score(program: "Program", data: DataLike, question: str | None = None, name: str | None = None) -> Score:
-    """The log-likelihood of ``data`` under ``program`` (for ``question``, or the joint), with its BIC."""
+def score(program: Program, data: DataLike, question: str | None = None, name: str | None = None) -> Score:
+    """The log-likelihood of ``data`` under ``program`` (for ``question``, or the joint), with its BIC.
+
+    :param program: the program scored.
+    :param data: the records: a :class:`Data`, a mapping of columns, or a CSV file's path.
+    :param question: the question to score; None scores the joint distribution of every variable.
+    :param name: the name the score carries (default: the program's).
+    :returns: the score.
+    :raises DataError: if the records lack a column or hold a value outside a domain.
+    :raises QuestionError: if the question is malformed or names a variable the program does not have.
+    :raises ImpossibleEvidence: if a record has probability zero under the program.
+    """
     records = as_data(data)
     params, notes = parameter_count(program)
     if question is None:

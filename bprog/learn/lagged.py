@@ -24,7 +24,18 @@ from ..errors import DataError
 
 @dataclass(frozen=True)
 class Lag:
-    """The parameters of a lagged reconstruction; :meth:`apply` builds the records."""
+    """The parameters of a lagged reconstruction; :meth:`bprog.Lag.apply` builds the records (each parameter
+    is described at :func:`lagged`).
+
+    :param state: the state columns.
+    :param action: the action columns, held over each pair.
+    :param lag: samples from t to the later state.
+    :param suffix: the later state's column suffix.
+    :param segment: the column of run numbers, if any.
+    :param include_end: the action held at t+lag too.
+    :raises DataError: if the lag is not a whole number from 1, no state is given, the suffix is empty, or a
+        column would appear twice in the records.
+    """
 
     state: tuple[str, ...]
     action: tuple[str, ...] = ()
@@ -52,6 +63,12 @@ class Lag:
         return self.state + self.action + tuple(s + self.suffix for s in self.state)
 
     def apply(self, series: DataLike) -> Data:
+        """The records of ``series``: one row per pair (t, t+lag) kept.
+
+        :param series: the time series: a :class:`Data`, a mapping of columns, or a CSV file's path.
+        :returns: columns :attr:`outputs`, each row located at its first sample.
+        :raises DataError: if a column is missing from the series.
+        """
         data = as_data(series)
         needed = list(self.state) + list(self.action) + ([self.segment] if self.segment else [])
         data.require(needed, f"lagged reconstruction of {' '.join(self.state)}")
@@ -67,7 +84,19 @@ class Lag:
 
 def lagged(series: DataLike, state: Sequence[str], action: Sequence[str] = (), lag: int = 1,
            suffix: str = "_next", segment: str | None = None, include_end: bool = False) -> Data:
-    """Records (state at t, action at t, state at t+lag as ``NAME+suffix``) where the action held."""
+    """Records (state at t, action at t, state at t+lag as ``NAME+suffix``) where the action held.
+
+    :param series: the time series: a :class:`Data`, a mapping of columns, or a CSV file's path.
+    :param state: the state variables' columns (at least one).
+    :param action: the action variables' columns: a pair is kept only if the action held from t to t+lag
+        (and at t+lag too with ``include_end``).
+    :param lag: the samples between the two states (at least 1).
+    :param suffix: appended to a state column's name for the later state (``Dir`` -> ``Dir_next``).
+    :param segment: a column that marks separate runs: no pair spans two of them.
+    :param include_end: whether the action must still hold at t+lag.
+    :returns: the records (see :class:`Lag`).
+    :raises DataError: for bad parameters (see :class:`Lag`) or a column missing from the series.
+    """
     return Lag(tuple(state), tuple(action), lag, suffix, segment, include_end).apply(series)
 
 

@@ -37,13 +37,21 @@ class TermLearning:
 
 @dataclass(frozen=True, eq=False)
 class Learning:
-    """Sufficient statistics of the chosen terms of ``program`` so far; every method returns a new object."""
+    """Sufficient statistics of the chosen terms of ``program`` so far; every method returns a new object.
+
+    :func:`learning` makes an empty one; :meth:`update` adds rows, :meth:`merge` joins two (learned from
+    different data), :meth:`finalize` makes the learned program.
+
+    :param program: the program whose terms are learned.
+    :param terms: each chosen term's learner and statistics.
+    """
 
     program: "Program"
     terms: tuple[TermLearning, ...]
 
     @property
     def rows(self) -> int:
+        """The most rows any term has learned from."""
         return max((t.stats.rows for t in self.terms), default=0)
 
     def update(self, data: DataLike) -> "Learning":
@@ -51,6 +59,10 @@ class Learning:
 
         A term with ``lagged`` settings pairs rows within this batch only: give
         it a whole time series (or a series cut where a ``segment`` changes).
+
+        :param data: the rows: a :class:`Data`, a mapping of columns, or a CSV file's path.
+        :returns: the new statistics.
+        :raises DataError: if a column is missing or holds a value outside its variable's domain.
         """
         data = as_data(data, self.raw_columns(), self.purpose())
         updated = []
@@ -62,7 +74,12 @@ class Learning:
         return Learning(self.program, tuple(updated))
 
     def merge(self, other: "Learning") -> "Learning":
-        """The statistics of both (learned from different data, for the same terms)."""
+        """The statistics of both (learned from different data, for the same terms).
+
+        :param other: a learning of the same terms.
+        :returns: the merged statistics.
+        :raises BprogError: if ``other`` learns other terms.
+        """
         if [t.index for t in self.terms] != [t.index for t in other.terms]:
             raise BprogError("can only merge learnings of the same terms")
         merged = tuple(replace(a, stats=a.stats.merge(b.stats), sources=a.sources + b.sources)
@@ -70,12 +87,20 @@ class Learning:
         return Learning(self.program, merged)
 
     def finalize(self) -> "Program":
-        """A new program whose chosen terms are learned from all the rows seen."""
+        """A new program whose chosen terms are learned from all the rows seen.
+
+        :returns: the learned program; the original is unchanged.
+        :raises DataError: if a term cannot be learned from the rows seen (a gaussian cell with no rows and no
+            ``unseen`` setting).
+        """
         forms = {t.index: t.learner.finalize(t.stats, t.sources) for t in self.terms}
         return self.program.replace_terms(forms)
 
     def raw_columns(self) -> list[str]:
-        """The columns the data must have (time-series columns for lagged terms)."""
+        """The columns the data must have (time-series columns for lagged terms).
+
+        :returns: their names, in the terms' order.
+        """
         names: dict[str, None] = {}
         for term in self.terms:
             lag = term.learner.config.lag
@@ -87,11 +112,23 @@ class Learning:
         return list(names)
 
     def purpose(self) -> str:
+        """The terms learned, as text, for the errors about the data.
+
+        :returns: ``"P(A | B), P(C)"``.
+        """
         return ", ".join(t.learner.scope.text() for t in self.terms)
 
 
 def learning(program: "Program", terms: Sequence[str] | None = None) -> Learning:
-    """An empty :class:`Learning` of the chosen terms (see :func:`choose_terms`)."""
+    """An empty :class:`Learning` of the chosen terms.
+
+    :param program: the program whose terms are learned.
+    :param terms: the terms to learn: ``"P(Rot | Dir)"`` or a Left variable's name; which may also be plain
+        ``table`` or ``gaussian`` terms (learned with the defaults). None: every term declared ``learn`` that is
+        not learned yet, or, if all are learned, every term declared ``learn`` (to learn them again).
+    :returns: the learning, with no rows yet.
+    :raises BprogError: if no term is chosen, or a term named cannot be learned.
+    """
     chosen = choose_terms(program, terms)
     parts = []
     for index in chosen:
@@ -104,8 +141,15 @@ def learning(program: "Program", terms: Sequence[str] | None = None) -> Learning
 def learn(program: "Program", data: DataLike, terms: Sequence[str] | None = None) -> "Program":
     """A new program with the chosen terms learned from ``data``; ``program`` is unchanged.
 
-    ``data`` is a CSV path, a :class:`~bprog.data.Data`, a numpy structured array
-    or a mapping of column names to arrays (a pandas DataFrame works).
+    :param program: the program whose terms are learned.
+    :param data: a CSV path, a :class:`Data`, a numpy structured array or a mapping of column names to
+        arrays (a pandas DataFrame works).
+    :param terms: the terms to learn: ``"P(Rot | Dir)"`` or a Left variable's name; which may also be plain
+        ``table`` or ``gaussian`` terms (learned with the defaults). None: every term declared ``learn`` that is
+        not learned yet, or, if all are learned, every term declared ``learn`` (to learn them again).
+    :returns: the learned program.
+    :raises BprogError: if no term is chosen, or a term named cannot be learned.
+    :raises DataError: if the data lacks a column or holds a value outside a domain (file and row named).
     """
     return learning(program, terms).update(data).finalize()
 

@@ -57,13 +57,22 @@ def abstract(maps: Sequence[Any], behaviours: Sequence[str] | Mapping[str, Mappi
              rename: Sequence[Mapping[str, str]] | Mapping[str, Mapping[str, str]] | None = None) -> Program:
     """The abstraction over ``maps`` (programs with map roles, or BayesianMaps).
 
-    ``places``: the values of the location variable, one per map (default:
-    the maps' program names). ``behaviours``: the values of the action, as
-    names, or ``{name: {"map": place, "goal": {NEXT: value}}}`` (default:
-    every named behaviour of the sub-maps). ``observe``: which roles of the
-    sub-maps make the abstraction's perception. ``prediction``: the ``learn``
-    settings of P(L' | A L); ``transitions``: records with columns L, A, L'
-    to learn it from now.
+    :param maps: the sub-maps, one per place.
+    :param behaviours: the values of the action, as names, or ``{name: {"map": place, "goal": {NEXT:
+        value}}}`` (default: every named behaviour of the sub-maps).
+    :param name: the abstraction's program name.
+    :param places: the values of the location variable, one per map (default: the maps' program names).
+    :param location: the name of the location variable (its next value is ``NAME_next``).
+    :param action: the name of the action variable (the behaviour run).
+    :param observe: which roles of the sub-maps make the abstraction's perception.
+    :param prediction: the ``learn`` settings of P(L' | A L).
+    :param transitions: records with columns L, A, L' to learn the prediction from now.
+    :param rename: per map (a list, or a mapping by map name), its variable names -> names in the result
+        (needed when two maps use the same name for different things).
+    :returns: the abstraction, a program with map roles.
+    :raises bprog.maps.roles.MapError: if no map is given, a name is not a valid variable name or clashes with a sub-map's, or
+        a behaviour or place is unknown.
+    :raises DataError: if the transitions cannot be learned from.
     """
     parts = parts_of(maps, rename)
     program = abstraction_of(parts, behaviours, name=name, places=places, location=location, action=action,

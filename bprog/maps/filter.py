@@ -58,6 +58,9 @@ class BayesFilter:
         f.predict(Rot="left")                # P(L_1 | P_0, A_0)
         f.belief                             # a Distribution over the location variables
         f.reset()                            # back to the map's P(L) (or reset(prior=...))
+
+    :param program: a Bayesian map: a program with a ``map:`` section (its roles).
+    :raises SpecError: if the program has no map roles, or they do not fit its decomposition.
     """
 
     def __init__(self, program: Program) -> None:
@@ -112,12 +115,21 @@ class BayesFilter:
         return Distribution(self.location, probs, {}, log_probs.copy())
 
     def reset(self, prior: Distribution | Any = None) -> None:
-        """Back to the map's own P(L), or to ``prior`` (a Distribution over the location variables, or weights
-        shaped like the location's domains)."""
+        """Back to the map's own P(L), or to ``prior``.
+
+        :param prior: a Distribution over the location variables, or weights shaped like the location's domains.
+        :raises EvidenceError: if the prior's variables or shape do not match, or its weights are not finite
+            and non-negative with a positive sum.
+        """
         self._log_belief = self._prior.copy() if prior is None else self._checked_prior(prior)
 
     def update(self, **perception: Value) -> Distribution:
-        """The belief times P(perception | L), normalised; perception variables left out are summed out."""
+        """The belief times P(perception | L), normalised; perception variables left out are summed out.
+
+        :returns: the new belief.
+        :raises EvidenceError: if a perception variable is unknown or its value is not in its domain.
+        :raises bprog.maps.filter.ImpossiblePerception: if the perception is impossible wherever the belief allows.
+        """
         evidence = self._indices(perception)
         log_like = np.zeros(self.cells)
         for names, index in evidence:
@@ -132,7 +144,11 @@ class BayesFilter:
         return self.belief
 
     def predict(self, **action: Value) -> Distribution:
-        """The belief moved one lag by the action: sum over L of P(L' | action L) P(L), read as the new P(L)."""
+        """The belief moved one lag by the action: sum over L of P(L' | action L) P(L), read as the new P(L).
+
+        :returns: the new belief.
+        :raises EvidenceError: unless exactly the action variables are given, with values in their domains.
+        """
         names = [v.name for v in self.action]
         if set(action) != set(names):
             raise EvidenceError(f"predict needs exactly the action {', '.join(names)}; got {', '.join(action) or 'none'}")

@@ -41,11 +41,16 @@ def superpose(*maps: Any, name: str | None = None,
               behaviours: Mapping[str, Mapping[str, Any]] | None = None) -> Program:
     """The superposition of two or more maps (programs with map roles, or BayesianMaps) sharing their action.
 
-    ``rename``: per map, its variable names -> names in the superposition
-    (needed when two maps use the same name for different things).
-    ``joint_prediction``: True or the ``learn`` settings (e.g. ``{"form":
-    "table", "data": "log.csv"}``) of one joint prediction term.
-    ``behaviours``: named joint goals, ``{"name": {"goal": {NEXT: value}}}``.
+    :param maps: the maps (two or more).
+    :param name: the superposition's program name.
+    :param rename: per map (a list, or a mapping by map name), its variable names -> names in the result
+        (needed when two maps use the same name for different things).
+    :param joint_prediction: True or the ``learn`` settings (e.g. ``{"form": "table", "data": "log.csv"}``) of
+        one joint prediction term instead of the maps' own.
+    :param behaviours: named joint goals, ``{"name": {"goal": {NEXT: value}}}``.
+    :returns: the superposition, a program with map roles whose terms are questions to the maps.
+    :raises bprog.maps.roles.MapError: if fewer than two maps are given, they do not share their action, or a variable means
+        different things in two maps without a rename.
     """
     return superposition_of(parts_of(maps, rename), name, joint_prediction, behaviours)
 

@@ -382,7 +382,12 @@ class Simulator:
 
 
 def ground_truth_columns(sim: Simulator) -> dict[str, object]:
-    """The simulator's ground truth and pose, as log columns."""
+    """The simulator's ground truth and pose, as log columns.
+
+    :param sim: the simulator.
+    :returns: ``dir, prox, distance, bearing, x, y, heading, collisions`` by name.
+    :raises: nothing.
+    """
     truth = sim.ground_truth()
     x, y, heading = sim.pose
     return {
