@@ -23,7 +23,12 @@ $(BIN)/.installed-$(EXTRAS): pyproject.toml constraints.txt Makefile
 demo: $(BIN)/.installed-$(EXTRAS)
 	$(BIN)/koala reproduce --quick --out report/
 
+# The types: bprog and koala in mypy's normal mode, the engine and the public model with --strict
+# (pyproject.toml's [tool.mypy]), then the tests.
+STRICT := bprog/engine bprog/program.py bprog/question.py bprog/distribution.py
 test: $(BIN)/.installed-$(EXTRAS)
+	$(BIN)/python -m mypy
+	$(BIN)/python -m mypy --strict $(STRICT)
 	$(BIN)/python -m pytest -q
 
 # The wheel and sdist built, the wheel installed in a fresh venv and run out of the checkout (about a minute).

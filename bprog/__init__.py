@@ -18,6 +18,16 @@ subpackage has that name too (see ``_Package``).
 import sys
 import types
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (type checkers take it as true)
+if TYPE_CHECKING:  # what a type checker sees: the names as __getattr__ gives them (never imported at run time)
+    from .api import (DEFAULT_LIMITS, BayesFilter, BayesianMap, BprogError, Comparison, ConditionalTable, Data,
+                      DataError, Distribution, EvidenceError, FileError, FilePolicy, Form, FormRegistry,
+                      ImpossibleEvidence, Lag, Learning, LimitError, Limits, LMap, NotLearnedError, Program,
+                      Question, QuestionError, Scope, Score, SpecError, Variable, abstract, as_data, atomic_write,
+                      compare, default_registry, iter_csv, lagged, learn, learning, load, load_any, load_yaml,
+                      read_csv, read_spec, score, superpose)
+    from .interop import example_network, from_pgmpy, from_pyagrum, to_pgmpy, to_pyagrum
+
 _INTEROP = ("example_network", "from_pgmpy", "from_pyagrum", "to_pgmpy", "to_pyagrum")
 
 __all__ = [

@@ -24,7 +24,7 @@ def _pointers(column: np.ndarray) -> np.ndarray:
     """The pointers a C-contiguous object column holds, as integers: a read-only view (no copy) of its
     buffer, which keeps the column alive; nothing is dereferenced. (A memoryview of an object array
     exports its pointers with format "O"; cast to bytes, numpy reads them as integers.)"""
-    return np.frombuffer(memoryview(column).cast("B"), dtype=np.intp)
+    return np.frombuffer(column.data.cast("B"), dtype=np.intp)
 
 
 def addresses(columns: Sequence[Any]) -> np.ndarray | None:

@@ -16,6 +16,7 @@ import argparse
 import functools
 import os
 import sys
+import types
 from typing import Callable, Mapping, Sequence
 
 from . import commands
@@ -34,6 +35,7 @@ COMMAND_NAMES = ("ask", "check", "compare", "convert", "draw", "examples", "lear
 def command(name: str) -> commands.Command:
     """The command ``name``, its module imported now: a command imports no other command's module (``check``'s
     imports the composition root, ``draw``'s the plotting, ``repl``'s the REPL)."""
+    module: types.ModuleType
     if name == "ask":
         from .commands import ask as module
     elif name == "check":
@@ -140,7 +142,7 @@ def help_formatter(environ: Mapping[str, str] | None = None) -> Callable[..., ar
         columns = 0
     if columns <= 0:
         try:
-            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns
+            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns if sys.__stdout__ is not None else 0
         except (AttributeError, ValueError, OSError):
             columns = 0
     return functools.partial(argparse.HelpFormatter, width=(columns or 80) - 2)

@@ -21,7 +21,7 @@ import itertools
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, BinaryIO, Callable, Iterator, Mapping, Sequence
+from typing import Any, BinaryIO, Callable, Iterator, Mapping, Sequence, cast
 
 import numpy as np
 
@@ -49,7 +49,7 @@ class Data:
 
     columns: Mapping[str, np.ndarray]
     source: str = "<data>"
-    locate: Locator | None = None
+    locate: Locator = None  # type: ignore[assignment]  # None: ``SOURCE row N``, made by __post_init__
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "columns", {str(n): np.asarray(c) for n, c in self.columns.items()})
@@ -220,7 +220,7 @@ def _concatenate(parts: list[np.ndarray]) -> np.ndarray:
 
 
 def _lines_of(chunk: Data) -> np.ndarray:
-    loc = chunk.locate  # a LineLocator: iter_csv makes every chunk with one
+    loc = cast(LineLocator, chunk.locate)  # iter_csv makes every chunk with one
     lines = getattr(loc, "lines", None)
     return lines if lines is not None else np.arange(loc.first, loc.first + chunk.rows)
 

@@ -139,7 +139,7 @@ def excerpt(text: str, limit: int = SHOWN_CHARS) -> str:
 def shown(value: object, limit: int = SHOWN_CHARS) -> str:
     """A value as quoted in a message (its ``repr``), at most about ``limit`` characters."""
     cut = isinstance(value, (str, bytes)) and len(value) > limit
-    text = repr(value[:limit] if cut else value)
+    text = repr(value[:limit] if cut and isinstance(value, (str, bytes)) else value)
     if cut or len(text) > limit:
         return text[: limit - 3] + "..."
     return text

@@ -30,8 +30,8 @@ import stat
 import zlib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TextIO
-from typing import BinaryIO, Iterable
+from typing import IO
+from typing import BinaryIO, Iterable, cast
 
 from .errors import FileError
 from .limits import DEFAULT_LIMITS, Limits, over
@@ -183,7 +183,8 @@ class FilePolicy:
             os.close(fd)
             raise
         noted = None if self.reads is None else self.reads.opened(real, limit, info.st_size)
-        return _Bounded(os.fdopen(fd, "rb"), size_limit, refuse, limit, noted)
+        # it reads as a binary file does (read, readline, close, a context), refusing to read past the limit
+        return cast(BinaryIO, _Bounded(os.fdopen(fd, "rb"), size_limit, refuse, limit, noted))
 
     def read_bytes(self, path: str | os.PathLike[str], limit: str, what: str = "file",
                    source: str | None = None, line: int | None = None) -> bytes:
@@ -430,7 +431,7 @@ def _sync_folder(folder: Path) -> None:
 
 
 @contextmanager
-def atomic_writer(path: str | Path, newline: str | None = "") -> Iterator[TextIO]:
+def atomic_writer(path: str | Path, newline: str | None = "") -> Iterator[IO[str]]:
     """``with atomic_writer(path) as out: out.write(...)``: ``path`` appears complete, or is left as it was.
 
     The text goes to a temporary file beside ``path`` (so the rename stays on one

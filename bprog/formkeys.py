@@ -14,7 +14,7 @@ whose order differs, and ``bprog check`` shows the notes.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping, cast
 
 from .errors import QuestionError, excerpt, shown
 from .forms import Scope
@@ -83,7 +83,8 @@ def _targets(reader: "SpecReader", key: Any, at: int, exact: dict[tuple, int], m
             if signature not in reader.families:
                 raise QuestionError("matches no family term of the decomposition (same names, same indices)")
             found: list[tuple[int | None, int | None]] = [(i, members[i].value) for i in reader.families[signature]]
-            texts = [read.term.render({**constants, read.index: v}, names, reader.limits) for _, v in found]
+            texts = [read.term.render({**constants, read.index: cast(int, v)}, names, reader.limits)
+                     for _, v in found]  # a family member's value is its index
             rank = FAMILY
         else:
             rendered = read.members(constants, names, reader.limits)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Collection, Mapping, Union
+from typing import Any, Collection, Mapping, Union
 
 from .errors import LimitError, QuestionError, excerpt
 from .limits import Limits, over
@@ -265,7 +265,7 @@ class Template:
         marks = iter(self.brackets)
         sides = []
         for side in (left, right or ""):
-            atoms = set()
+            atoms: set[tuple[Any, ...]] = set()
             for match in re.finditer(rf"({NAME})(\s*\[[^\[\]]*\])?", side):
                 if match.group(2) is None:
                     atoms.add((match.group(1), None))
@@ -328,7 +328,7 @@ class Entry:
         """The term text of each member and its index value (None: not a family)."""
         if self.index is None:
             return [(self.term.render(constants, families, limits), None)]
-        out = []
+        out: list[tuple[str, int | None]] = []
         for value in range(self.lo, self.hi + 1):
             env = {**constants, self.index: value}
             out.append((self.term.render(env, families, limits, f" at {self.index} = {value}"), value))

@@ -82,13 +82,13 @@ class Progress:
         else:
             count = f"{self.done}/{self.total}"
         words = " ".join(w for w in (count, self.unit, self.note) if w)
-        return f"{self.label}: {words}, " + (self._eta(elapsed) if self.total is not None else f"{elapsed:.1f} s")
+        return f"{self.label}: {words}, " + (self._eta(elapsed, self.total) if self.total is not None else f"{elapsed:.1f} s")
 
-    def _eta(self, elapsed: float) -> str:
+    def _eta(self, elapsed: float, total: int) -> str:
         ran = self.done - self.skipped
         if ran <= 0:
             return f"{elapsed:.1f} s"
-        left = elapsed / ran * (self.total - self.done)
+        left = elapsed / ran * (total - self.done)
         return f"ETA {left / 60:.1f} min" if left >= 60 else f"ETA {left:.0f} s"
 
     def _draw(self, force: bool = False) -> None:

@@ -287,7 +287,7 @@ class Question:
         """
         return tuple(self._indices_of(evidence))
 
-    def at(self, index: Sequence[int]) -> Distribution:
+    def at(self, index: Sequence[int] | np.ndarray) -> Distribution:
         """The answer for evidence given as domain indices, one per Known variable in order (see :meth:`index_of`).
 
         The fast path for a caller that already holds indices: no label lookup, no dict per call.
@@ -357,14 +357,14 @@ class Question:
         if type(index) is np.ndarray and index.dtype == _INTP and index.shape == (len(known),):
             cards, unsigned = self._cards, index.view(_UINTP)
             if (_maximum(unsigned) < cards) if type(cards) is int else _all(unsigned < cards):
-                return cast(Sequence[int], index)  # an intp array indexes as a sequence of ints does
+                return cast("Sequence[int]", index)  # an intp array indexes as a sequence of ints does
         if len(index) != len(known):
             raise EvidenceError(f"{self.text}: expected {len(known)} indices ({' '.join(v.name for v in known)}), "
                                 f"got {len(index)}")
         for var, i in zip(known, index):
             if not (type(i) is int or isinstance(i, np.integer)) or not 0 <= i < var.card:
                 raise EvidenceError(f"{self.text}: index {i!r} of {var.name} is not in 0..{var.card - 1}")
-        return cast(Sequence[int], index)
+        return cast("Sequence[int]", index)
 
     @cached_property
     def _cards(self) -> int | np.ndarray:
@@ -399,7 +399,7 @@ class Question:
         return probs, (shifted, math.log(total))
 
     # -- one value of one answer (a control loop's step): no Distribution is built --------------
-    def draw_at(self, index: Sequence[int], rng: np.random.Generator) -> Value | tuple[Value, ...]:
+    def draw_at(self, index: Sequence[int] | np.ndarray, rng: np.random.Generator) -> Value | tuple[Value, ...]:
         """One value (a tuple for several searched variables) drawn from the answer for evidence indices
         (see :meth:`at`): the same value, from the same one uniform of ``rng``, as ``q.at(index).draw(rng)``.
 
@@ -423,7 +423,7 @@ class Question:
             cdf = cumulative(self._probabilities(row_program(index), row_program.log, index)[0])
         return self._value_at(int(cdf.searchsorted(rng.random(), "right")))
 
-    def best_at(self, index: Sequence[int]) -> Value | tuple[Value, ...]:
+    def best_at(self, index: Sequence[int] | np.ndarray) -> Value | tuple[Value, ...]:
         """The most probable value of the answer for evidence indices, first on ties: ``q.at(index).best()``.
 
         Not :meth:`best`, which maximises by max-product elimination and also gives the probability.
@@ -686,7 +686,7 @@ class Question:
         index = [lookup(x) for lookup, x in zip(self._lookups, values)]
         if None in index or bool in map(type, values):  # a value to convert (or refuse), or True/False (not 1/0)
             return [v.index(x) for v, x in zip(self.known, values)]
-        return cast(list[int], index)  # no None in it
+        return cast("list[int]", index)  # no None in it
 
     def _soft(self, likelihood: Likelihood, rows: int | None) -> dict[str, np.ndarray]:
         """Soft evidence as weight rows (1 or ``rows``, card) per variable, validated."""

@@ -86,8 +86,8 @@ class _Source:
             for line in range(start.line, min(end.line, len(self.lines) - 1) + 1):
                 covered[line] = max(covered[line], end.column if line == end.line else len(self.lines[line]))
         self.comments: dict[int, str] = {}
-        for number, line in enumerate(self.lines):
-            rest = line[covered[number]:].strip()
+        for number, text_line in enumerate(self.lines):
+            rest = text_line[covered[number]:].strip()
             if rest.startswith("#"):
                 self.comments[number] = rest
 

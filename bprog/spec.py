@@ -27,7 +27,7 @@ from .layout import with_layout
 from .syntax import NAME, parse_question, parse_term, repeated
 from .timeslice import read_time
 from .variables import Variable, _is_number
-from .yamlsrc import LList, LMap, load_yaml
+from .yamlsrc import LList, LMap, is_mapping, is_sequence, load_yaml
 
 TOP_LEVEL = ("program", "variables", "decomposition", "forms", "questions", "constants", "time")
 # Sections read by layers built on the engine, as "module:function", imported only when a spec has them:
@@ -62,7 +62,7 @@ class SpecReader:
 
     def read(self) -> Program:
         doc = self.doc
-        if not isinstance(doc, dict):
+        if not is_mapping(doc):
             raise self.fail("a spec is a mapping with keys: " + ", ".join(TOP_LEVEL), getattr(doc, "line", 1))
         if "compose" in doc and self.assembly.compose is not None:
             return self.assembly.compose(self)
@@ -98,7 +98,7 @@ class SpecReader:
     # -- constants -------------------------------------------------------
     def read_constants(self, raw: Any, line: int) -> dict[str, int]:
         """``constants: {T: 50, N: T-1}``: named integers, each a whole number or an expression of those above."""
-        if not isinstance(raw, dict):
+        if not is_mapping(raw):
             raise self.fail("constants: expected a mapping of names to integers, like {T: 50}", line)
         out: dict[str, int] = {}
         for name, value in raw.items():
@@ -124,7 +124,7 @@ class SpecReader:
                        known: Mapping[str, Variable] | None = None) -> dict[str, Variable]:
         """The variables of ``raw``; ``count``: each one is a family of that many (time variables),
         and ``known``: the variables already read, which ``like:`` may name."""
-        if not isinstance(raw, dict) or (required and not raw):
+        if not is_mapping(raw) or (required and not raw):
             raise self.fail(f"{where}: expected a mapping of names to domains", line)
         out: dict[str, Variable] = dict(known or {})
         for name, spec in raw.items():
@@ -141,10 +141,10 @@ class SpecReader:
                       constants: Mapping[str, int], steps: int | None = None,
                       where: str = "variables") -> list[Variable]:
         """One entry of ``variables:`` (``steps``: a time variable, one copy a step)."""
-        if isinstance(spec, list):
+        if is_sequence(spec):
             values = self.read_values(spec, name, at, labels=None, where=where)
             return [Variable(name, values)] if steps is None else [Variable(f"{name}{i}", values) for i in range(steps)]
-        if not isinstance(spec, dict):
+        if not is_mapping(spec):
             raise self.fail(f"{where}: {name}: expected a list of values or a mapping with one of "
                             "range, values, labels, like", at)
         for key in spec:
@@ -196,7 +196,7 @@ class SpecReader:
 
     def read_range(self, raw: Any, name: str, line: int, constants: Mapping[str, int] | None = None,
                    where: str = "variables") -> tuple[int, ...]:
-        if not isinstance(raw, list) or len(raw) != 2 or not all(isinstance(x, (int, str)) for x in raw) \
+        if not is_sequence(raw) or len(raw) != 2 or not all(isinstance(x, (int, str)) for x in raw) \
                 or any(isinstance(x, bool) for x in raw):
             raise self.fail(f"{where}: {name}: range is [low, high] with two integers, got {shown(raw)}", line)
         lo, hi = (self.integer(x, f"{where}: {name}: range", line, constants or {}) for x in raw)
@@ -207,7 +207,7 @@ class SpecReader:
 
     def read_values(self, raw: Any, name: str, line: int, labels: bool | None,
                     where: str = "variables") -> tuple[Any, ...]:
-        if not isinstance(raw, list) or not raw:
+        if not is_sequence(raw) or not raw:
             raise self.fail(f"{where}: {name}: expected a non-empty list of values", line)
         self.check_limit("domain_values", len(raw), f"{where}: {name}: values", line)
         if labels is None:  # a bare list: all numbers, or all labels
@@ -242,7 +242,7 @@ class SpecReader:
     # -- decomposition ---------------------------------------------------
     def decomposition_entries(self, raw: Any, line: int) -> list[tuple[str, Any, int, tuple[str, int, int] | None]]:
         """(where, text, line, fixed index) of each entry of ``decomposition:``."""
-        if not isinstance(raw, list):
+        if not is_sequence(raw):
             raise self.fail("decomposition: expected a list of terms like 'P(A | B)'", line)
         return [(f"decomposition[{i}]", entry, raw.line_of(i), None) for i, entry in enumerate(raw)]
 
@@ -306,7 +306,7 @@ class SpecReader:
     def check_acyclic(self, members: list[Member]) -> None:
         import networkx as nx  # imported here: it is slow to import and only needed for this check
 
-        graph = nx.DiGraph()
+        graph: nx.DiGraph[str] = nx.DiGraph()
         line_of: dict[str, int] = {}
         for member in members:
             for child in member.scope.left:
@@ -324,7 +324,7 @@ class SpecReader:
     # -- forms -----------------------------------------------------------
     def read_forms(self, raw: Any, members: list[Member], variables, line: int,
                    constants: Mapping[str, int]) -> tuple[Form, ...]:
-        if not isinstance(raw, dict):
+        if not is_mapping(raw):
             raise self.fail("forms: expected a mapping from terms to forms", line)
         chosen = choose_forms(self, raw, members, variables, constants, line)
         self.notes += reordered_notes(chosen, members, raw)
@@ -337,7 +337,7 @@ class SpecReader:
         ctx = self.context(at).with_constants(constants or {})
         if isinstance(value, str):
             kind, params = value, None
-        elif isinstance(value, dict) and len(value) == 1:
+        elif is_mapping(value) and len(value) == 1:
             kind, params = next(iter(value.items()))
             if isinstance(params, (LMap, LList)):
                 ctx.line = params.line
@@ -350,7 +350,7 @@ class SpecReader:
     def read_questions(self, raw: Any, variables: dict[str, Variable], line: int,
                        constants: Mapping[str, int] | None = None) -> dict[str, str]:
         """Named questions, checked, their indexed names (``Y[0..T-1]``) written out."""
-        if not isinstance(raw, dict):
+        if not is_mapping(raw):
             raise self.fail("questions: expected a mapping from names to questions like 'P(A | B=b)'", line)
         out: dict[str, str] = {}
         families = Families(variables)

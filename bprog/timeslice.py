@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 
 from .errors import shown_name
 from .variables import Variable
+from .yamlsrc import is_mapping, is_sequence
 
 if TYPE_CHECKING:
     from .spec import SpecReader
@@ -58,7 +59,7 @@ class TimeSection:
 def read_time(reader: "SpecReader", raw: Any, line: int, known: Mapping[str, Variable],
               constants: Mapping[str, int]) -> TimeSection:
     """Read a ``time:`` section: steps, variables, initial and transition terms (see the module's doc)."""
-    if not isinstance(raw, dict):
+    if not is_mapping(raw):
         raise reader.fail("time: expected a mapping with the keys " + ", ".join(TIME_KEYS), line)
     for key in raw:
         if key not in TIME_KEYS:
@@ -76,10 +77,10 @@ def read_time(reader: "SpecReader", raw: Any, line: int, known: Mapping[str, Var
     reader.check_limit("family_count", steps, "time: steps", at)
     variables = reader.read_variables(raw["variables"], raw.line_of("variables"), constants, where="time: variables",
                                       count=steps, known=known)
-    entries = []
+    entries: list[tuple[str, Any, int, tuple[str, int, int] | None]] = []
     for key, lo, hi in (("initial", 0, 0), ("transition", 1, steps - 1)):
         terms = raw.get(key, [])
-        if not isinstance(terms, list) or (key == "initial" and not terms):
+        if not is_sequence(terms) or (key == "initial" and not terms):
             raise reader.fail(f"time: {key}: expected a list of terms like 'P(X[t] | X[t-1])'", raw.line_of(key))
         entries += [(f"time: {key}[{i}]", entry, terms.line_of(i), (INDEX, lo, hi)) for i, entry in enumerate(terms)]
     names = tuple(str(n) for n in raw["variables"])

@@ -181,7 +181,7 @@ class Variable:
         label); the others, such as strings read from a file, by value (a dict lookup each)."""
         found = addresses([arr]) if len(arr) else None
         table = self._label_table if found is not None else None
-        if table is not None:
+        if found is not None and table is not None:
             index, hit = table.look_up(found[0].view(np.uint64))
             rest = ~hit
             if not np.count_nonzero(rest):

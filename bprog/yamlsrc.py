@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Any
+from typing import Any, TypeGuard
 
 from .errors import LimitError, SpecError, shown
 from .limits import DEFAULT_LIMITS, Limits, over
@@ -57,6 +57,17 @@ class LList(list):
         if 0 <= index < len(self.item_lines):
             return self.item_lines[index]
         return self.line
+
+
+def is_mapping(value: object) -> TypeGuard[LMap]:
+    """Whether a value read from a spec is a mapping: this reader makes every mapping an :class:`LMap`, whose
+    lines a reader may then ask for (a plain dict, a default the reader supplies, passes too)."""
+    return isinstance(value, dict)
+
+
+def is_sequence(value: object) -> TypeGuard[LList]:
+    """Whether a value read from a spec is a sequence: this reader makes every sequence an ``LList``."""
+    return isinstance(value, list)
 
 
 def line_of(container: Any, key: Any, default: int | None = None) -> int | None:

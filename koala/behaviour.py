@@ -334,7 +334,7 @@ def load_behaviour(path: str | Path, allow_paths: tuple[str | Path, ...] = ()) -
     try:
         doc, path, files, allowed = _document(path, allow_paths)
     except SpecError as exc:  # the file cannot be read, or is not YAML (bprog's reader says where)
-        raise BehaviourError(exc.message, exc.source, exc.line) from None
+        raise BehaviourError(exc.message, exc.source or str(path), exc.line) from None
     return _read(doc, str(path), path.parent, files, allowed)
 
 
@@ -376,7 +376,7 @@ def _read(doc: Any, source: str, directory: Path, files: bprog.FilePolicy,
     rules = doc["goal"]
     if not isinstance(rules, list) or not rules:
         raise fail("goal must be a list of rules, each {when: ..., set: ...}", "goal")
-    parsed = tuple(_rule(rule, rules.line_of(i), params, source) for i, rule in enumerate(rules))
+    parsed = tuple(_rule(rule, _line(rules, i), params, source) for i, rule in enumerate(rules))
     map_path = files.reference(str(doc["map"]), directory, source, doc.line_of("map"), "map")
     return Behaviour(
         name=str(doc["behaviour"]), description=str(doc.get("description", "")),
@@ -397,19 +397,25 @@ def _sensors(doc: Any, fail) -> tuple[tuple[str, str], ...]:
     return tuple((str(k), str(v)) for k, v in raw.items())
 
 
+def _line(container: Any, key: Any) -> int:
+    """The line of ``container[key]``: each mapping and list bprog's YAML reader makes knows the lines of its
+    items (``LMap.line_of``)."""
+    return int(container.line_of(key))
+
+
 def _rule(raw: Any, line: int, params: list[str], source: str) -> Rule:
     if not isinstance(raw, dict) or "set" not in raw or set(raw) - {"when", "set"}:
         raise BehaviourError("a goal rule is {when: {...}, set: {...}} (when may be left out)", source, line)
     when = raw.get("when") or {}
     if not isinstance(when, dict):
         raise BehaviourError("when: expected a mapping of location variables to values", source, line)
-    conditions = tuple(Condition(str(k), _values(v, source, when.line_of(k))) for k, v in when.items())
+    conditions = tuple(Condition(str(k), _values(v, source, _line(when, k))) for k, v in when.items())
     setting = raw["set"]
     if not isinstance(setting, dict) or not setting:
         raise BehaviourError("set: expected a mapping of goal variables to values", source, line)
-    out = []
+    out: list[tuple[str, str, Any]] = []  # (goal variable, kind, argument), as Rule.set holds them
     for name, value in setting.items():
-        at = setting.line_of(name)
+        at = _line(setting, name)
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             out.append((str(name), "value", value))
         elif value == "free":

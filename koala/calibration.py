@@ -8,6 +8,7 @@ location instead.)
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
@@ -15,7 +16,7 @@ from koala.errors import PlacementError
 from koala.sim import DIR_VALUES, PROX_VALUES, Simulator
 
 
-def record_placement(sim: Simulator, direction: int, prox: int, samples: int = 50, **placement: float) -> np.ndarray:
+def record_placement(sim: Simulator, direction: int, prox: int, samples: int = 50, **placement: Any) -> np.ndarray:
     """Place the robot at (Dir, Prox) from wall 0 and take ``samples`` readings, 100 ms apart.
 
     ``placement`` goes to the simulator's ``place_at_location`` (``along``, ``bearing_offset``,

@@ -11,6 +11,7 @@ exactly as on the robot.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import partial
 
 import numpy as np
 
@@ -57,6 +58,11 @@ class RandomRotPolicy:
         self._step += 1
         left, right = wheel_speeds(self._rot, self.translation, self.rot_gain)
         return Action(left, right, {"rot": self._rot, "trans": self.translation})
+
+
+def _phase_columns(sim: Simulator, phase: int) -> dict[str, object]:
+    """The columns :func:`explore` adds to each record: the phase, then the ground truth."""
+    return {"phase": phase, **ground_truth_columns(sim)}
 
 
 def explore(
@@ -111,7 +117,7 @@ def explore(
             steps=steps,
             ambient=ambient,
             recorder=recorder,
-            observe=lambda sim=sim, phase=phase: {"phase": phase, **ground_truth_columns(sim)},
+            observe=partial(_phase_columns, sim, phase),
         )
         rows += steps
     return rows

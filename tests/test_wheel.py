@@ -137,6 +137,9 @@ def test_the_wheel_works_in_a_fresh_venv_out_of_the_checkout(tmp_path):
         list((SPECS / "examples").rglob("*.yaml"))) + 1
     run(venv, work, "koala", "reproduce", "--quick", "--quiet", "--out", "r", timeout=600)
     assert "Fig" in (work / "r" / "report.md").read_text() and (work / "r" / "results.json").is_file()
+    ran = run(venv, work, "koala", "run", "obstacle_avoidance", "--sim", "--steps", "30",
+              "--map", "r/learned/proximity_map.yaml")  # a shipped behaviour, by name, on the map just learned
+    assert ran.startswith("30 steps"), ran
     assert not log.exists(), f"the installed package read the checkout: {log.read_text()[:2000]}"
 
 

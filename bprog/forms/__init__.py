@@ -5,6 +5,7 @@ names are first asked for here (``bprog.forms.Gaussian``): a program of tables (
 network) imports no other family.
 """
 
+import types
 from typing import Any, Callable
 
 from .base import BuildContext, Form, FormRegistry, Scope
@@ -16,6 +17,7 @@ _LATER = {"Deterministic": "deterministic", "build_deterministic": "deterministi
 
 def __getattr__(name: str) -> Any:
     family = _LATER.get(name)
+    module: types.ModuleType
     if family == "deterministic":
         from . import deterministic as module
     elif family == "gaussian":

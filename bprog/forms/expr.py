@@ -29,7 +29,7 @@ import ast
 import math
 import operator
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, cast
 
 import numpy as np
 
@@ -167,7 +167,8 @@ def _binary(op: ast.operator, left: Any, right: Any, max_string: int) -> Any:
             raise ExpressionError("% takes numbers, not strings")
         if isinstance(op, ast.Mult) and isinstance(left, (str, int)) and isinstance(right, (str, int)):
             text, times = (left, right) if isinstance(left, str) else (right, left)
-            length = len(text) * times if isinstance(times, int) and not isinstance(times, bool) else 0
+            length = len(text) * times if isinstance(text, str) and isinstance(times, int) \
+                and not isinstance(times, bool) else 0
         elif isinstance(op, ast.Add) and isinstance(left, str) and isinstance(right, str):
             length = len(left) + len(right)
         else:
@@ -225,7 +226,7 @@ def _eval(node: ast.AST, env: Mapping[str, Any], max_string: int = DEFAULT_LIMIT
         return _eval(node.body, env, max_string) if _eval(node.test, env, max_string) \
             else _eval(node.orelse, env, max_string)
     if isinstance(node, ast.Call):
-        return _FUNCTIONS[node.func.id](*(_eval(a, env, max_string) for a in node.args))
+        return _FUNCTIONS[cast(ast.Name, node.func).id](*(_eval(a, env, max_string) for a in node.args))
     raise ExpressionError(f"cannot evaluate {type(node).__name__}")
 
 
@@ -306,7 +307,7 @@ def _assemble(count: int, parts: list[tuple[np.ndarray, np.ndarray]], cells: np.
     return out
 
 
-def _branches(node: ast.AST, env: Mapping[str, np.ndarray], cells: np.ndarray) -> np.ndarray:
+def _branches(node: ast.IfExp | ast.BoolOp, env: Mapping[str, np.ndarray], cells: np.ndarray) -> np.ndarray:
     """``a if c else b``, ``and``, ``or``: each operand evaluated only at the cells that reach it."""
     count = cells.size
     if isinstance(node, ast.IfExp):
@@ -375,14 +376,14 @@ def _cell_compare(node: ast.Compare, env: Mapping[str, np.ndarray], cells: np.nd
                 raise _fail("a label cannot be ordered with a number", cells)
             step = np.asarray(isinstance(op, ast.NotEq))
         else:
-            step = _COMPARE[type(op)](left, right)
+            step = np.asarray(_COMPARE[type(op)](left, right))
         result = result & step
         left = right
     return result
 
 
 def _cell_call(node: ast.Call, env: Mapping[str, np.ndarray], cells: np.ndarray) -> np.ndarray:
-    name = node.func.id
+    name = cast(ast.Name, node.func).id  # the checker lets only a function's name be called
     args = [_number(_cells(a, env, cells), name, cells) for a in node.args]
     if name == "round":
         if len(args) == 2 and (args[1].ndim or not float(args[1]).is_integer()):

@@ -78,7 +78,7 @@ def _read_level(
             container,
             key,
         )
-    parts = [None] * var.card
+    parts: list[Any] = [None] * var.card  # each filled: the items cover the domain
     for index, item_key in items:
         label = f"{var.name}={var.values[index]}"
         parts[index] = _read_level(

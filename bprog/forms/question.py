@@ -185,7 +185,7 @@ def sub_question_cases(scope: Scope, by: str, cases: Mapping[Value, tuple[Answer
     axis = len(scope.left) + by_axis
     values = np.stack(slices, axis=axis)
     values.setflags(write=False)
-    refs = tuple((value, None if cases.get(value) is None else cases[value][1]) for value in by_var.values)
+    refs = tuple((value, None if (case := cases.get(value)) is None else case[1]) for value in by_var.values)
     return SubQuestionCases(scope, values, by, refs, impossible)
 
 

@@ -109,7 +109,7 @@ def _from_expressions(scope: Scope, params: dict, ctx: BuildContext) -> Table:
     var = scope.left[0]
     if isinstance(value, dict):
         where = f"{what} p"
-        columns = [None] * var.card
+        columns: list[Any] = [None] * var.card  # each filled: the items cover the domain
         for index, key in mapping_items(value, var, ctx, where):
             columns[index] = evaluate_parameter(value[key], scope, ctx, f"{where} of {var.values[index]}", value, key)
         probs = np.stack(columns, axis=-1)

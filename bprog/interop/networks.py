@@ -116,7 +116,7 @@ def _rows_summing_to_one(probs: np.ndarray, scope: Scope, where: str) -> np.ndar
 
 
 def _check_acyclic(nodes: list[Node], source: str) -> None:
-    graph = nx.DiGraph()
+    graph: nx.DiGraph[str] = nx.DiGraph()
     graph.add_edges_from((parent, node.name) for node in nodes for parent in node.parents)
     try:
         cycle = nx.find_cycle(graph)

@@ -38,7 +38,7 @@ class Query:
 
 def sample_rows(program: Program, rows: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     """``rows`` joint draws from the program: {name: value indices}. Every term needs one Left variable."""
-    graph = nx.DiGraph()
+    graph: nx.DiGraph[str] = nx.DiGraph()
     term_of = {}
     for form in program.terms:
         if len(form.scope.left) != 1:

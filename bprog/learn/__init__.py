@@ -7,6 +7,8 @@ immutable form); :mod:`.program` learns the terms of a program;
 :mod:`.compare` scores learned programs on held-out data.
 """
 
+import types
+
 # Two modules share their name with a function of theirs: imported now, so bprog.learn.compare and
 # bprog.learn.lagged are the functions whichever module is imported first (as when this file imported all).
 from .compare import Comparison, Score, compare, parameter_count, score
@@ -28,6 +30,7 @@ def __getattr__(name: str):
     module = _HOME.get(name)
     if module is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    found: types.ModuleType
     if module == "config":
         from . import config as found
     elif module == "forms":

@@ -133,6 +133,9 @@ def learning(program: "Program", terms: Sequence[str] | None = None) -> Learning
     parts = []
     for index in chosen:
         config = config_of(program.terms[index])
+        if config is None:  # choose_terms picks learnable terms only
+            raise BprogError(f"{program.terms[index].scope.text()}: this form cannot be learned (a table or "
+                             "gaussian term can)")
         learner = learner_for(program.terms[index].scope, config)
         parts.append(TermLearning(index, learner, learner.empty()))
     return Learning(program, tuple(parts))

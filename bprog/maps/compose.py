@@ -95,7 +95,7 @@ def _operator(raw: Any, reader: "SpecReader", line: int) -> str:
 
 def _check_options(options: dict[str, Any], reader: "SpecReader", raw: Any) -> None:
     """The options' types (their values are checked by the operators)."""
-    expected = {"location": (str, "a variable name"), "action": (str, "a variable name"),
+    expected: dict[str, tuple[type | tuple[type, ...], str]] = {"location": (str, "a variable name"), "action": (str, "a variable name"),
                 "observe": (list, "a list of roles"), "prediction": (dict, "learn settings like {form: table}"),
                 "joint_prediction": ((dict, bool), "true, or learn settings like {form: table, data: FILE}"),
                 "behaviours": ((dict, list), "a mapping of names to {goal: {...}} (or a list of names)")}
@@ -121,6 +121,7 @@ def _abstraction_parts(raw: Any, reader: "SpecReader", ctx: BuildContext) -> tup
 
 def _part(entry: Any, container: Any, key: Any, reader: "SpecReader", ctx: BuildContext) -> Part:
     at = line_of(container, key, ctx.line)
+    rename: dict[str, str]
     if isinstance(entry, str):
         path, rename = entry, {}
     elif isinstance(entry, dict) and isinstance(entry.get("spec"), str) and set(entry) <= {"spec", "rename"}:

@@ -103,7 +103,7 @@ def make_roles(perception: Sequence[str], location: Sequence[str], next: Sequenc
         behaviours = tuple(_behaviour(name, raw) for name, raw in behaviours.items())
     elif not all(isinstance(b, Behaviour) for b in behaviours):
         raise MapError(f"map: behaviours is a mapping of names to {{goal: {{NEXT_VARIABLE: VALUE}}}}, got {behaviours!r}")
-    return Roles(*(tuple(parts[k]) for k in ROLE_KEYS), tuple(behaviours))
+    return Roles(tuple(perception), tuple(location), tuple(next), tuple(action), tuple(behaviours))
 
 
 def _behaviour(name: str, raw: Mapping[str, Any]) -> Behaviour:
@@ -273,4 +273,4 @@ def roles_of(program: Program) -> Roles:
     if raw is None:
         raise MapError(f"program {program.name!r} has no map roles; give its spec a section "
                        "map: {perception: [...], location: [...], next: [...], action: [...]}")
-    return make_roles(*(raw[k] for k in ROLE_KEYS), raw.get("behaviours") or {})
+    return make_roles(raw["perception"], raw["location"], raw["next"], raw["action"], raw.get("behaviours") or {})

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence, cast
 
 from ..errors import BprogError, SpecError
 from ..forms.base import BuildContext, Form, Scope
@@ -24,6 +24,9 @@ from ..spec import BASIC, load_file
 from .roles import question_text
 from ..syntax import parse_question
 from ..variables import Variable
+
+if TYPE_CHECKING:
+    from ..engine.tabulate import AnswerTable
 
 MAX_ANSWERS = SUB_QUESTION_ANSWERS  # Known configurations x searched configurations kept for one sub-question
 QUESTION_KEYS = ("spec", "ask", "rename", "impossible")
@@ -45,7 +48,7 @@ def answers_of(program: Program, search: Sequence[str], known: Sequence[str],
         raise SubQuestionError(f"{question_text(search, known)} of {program.name!r} has {size:.3g} answers to "
                                f"keep (at most {MAX_ANSWERS}); ask about fewer or smaller variables")
     q = program.question(search, known, tabulate=True)
-    table = q.answers
+    table = cast("AnswerTable", q.answers)  # tabulate=True: every answer is tabulated
     local = lambda vs: tuple(v.with_name(rename.get(v.name, v.name)) for v in vs)  # noqa: E731
     shape = tuple(v.card for v in q.known + q.search)
     return Answers(local(q.search), local(q.known), table.log_probs.reshape(shape),

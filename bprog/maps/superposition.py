@@ -132,7 +132,7 @@ def _split_terms(part: Part, left: Sequence[str], right: Sequence[str]) -> list[
 def _joint_prediction(parts: Sequence[Part], a_vars, settings: bool | Mapping[str, Any], ctx: BuildContext) -> Form:
     left = sum((p.variables(p.roles.next) for p in parts), ())
     right = a_vars + sum((p.variables(p.roles.location) for p in parts), ())
-    params = dict(DEFAULT_JOINT if settings is True else settings)
+    params = dict(DEFAULT_JOINT) if isinstance(settings, bool) else dict(settings)  # True: the defaults
     return build_learn(Scope(left, right), params, ctx)
 
 

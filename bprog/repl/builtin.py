@@ -77,10 +77,10 @@ def given(session: "Session", args: str) -> Reply:
     text = _SOFT.sub(" ", text)
     assignments = []
     for word in re.split(r"[\s,]+", text.strip()) if text.strip() else []:
-        match = _ASSIGNMENT.match(word)
-        if not match:
+        assigned = _ASSIGNMENT.match(word)
+        if not assigned:
             raise ReplError(f"expected NAME=VALUE or NAME~{{value: weight, ...}}, got {word!r}")
-        assignments.append((match["name"], match["value"]))
+        assignments.append((assigned["name"], assigned["value"]))
     if assignments or soft:
         session.give(assignments, soft)
     return Reply(evidence_text(session.evidence, session.soft))

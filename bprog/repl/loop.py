@@ -24,7 +24,7 @@ from ..limits import over
 from .builtin import Quit
 from .complete import DELIMITERS, ReadlineCompleter
 from .session import Session
-from .table import CommandTable, Reply, ReplError
+from .table import CommandTable, Reply, ReplCommand, ReplError
 
 PROMPT = "bprog> "
 HISTORY_ENV = "BPROG_HISTORY"
@@ -41,6 +41,7 @@ def execute(session: Session, table: CommandTable, line: str) -> Reply | None:
     line = _COMMENT.sub("", line).strip()
     if not line:
         return None
+    command: ReplCommand | None
     if _QUESTION.match(line):
         command, args = table.get("ask"), line
     else:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Sequence, cast
 
 import numpy as np
 
@@ -126,10 +126,11 @@ class Session:
             return {}
         return dict(self.soft_by_alias[self.current])
 
-    def give(self, assignments: list[tuple[str, str]], soft: list[tuple[str, dict[str, float]]] = ()) -> None:
+    def give(self, assignments: list[tuple[str, str]], soft: Sequence[tuple[str, dict[str, float]]] = ()) -> None:
         """Add evidence ``NAME=VALUE`` and soft evidence ``NAME~{value: weight, ...}`` (values as written);
         refuse it whole if impossible. A variable holds a value or a likelihood: the newer replaces the older."""
-        program = self.program
+        program = self.program  # raises if no program is loaded
+        current = cast(str, self.current)
         merged = dict(self.evidence)
         likelihood = dict(self.soft)
         for name, text in assignments:
@@ -142,8 +143,8 @@ class Session:
             likelihood[name] = parsed
             merged.pop(name, None)
         check_possible(program, merged, likelihood)
-        self.evidence_by_alias[self.current] = merged
-        self.soft_by_alias[self.current] = likelihood
+        self.evidence_by_alias[current] = merged
+        self.soft_by_alias[current] = likelihood
 
     def clear(self, names: list[str]) -> None:
         """Drop the named evidence, or all of it."""

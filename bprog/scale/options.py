@@ -8,7 +8,7 @@ import argparse
 CLUSTER_EXTRA = "bprog[cluster]"
 
 
-def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
+def add_executor_arguments(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
     """``--workers N | --scheduler ADDRESS`` (mutually exclusive)."""
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None, metavar="N",

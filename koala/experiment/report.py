@@ -282,12 +282,13 @@ def _estimator(r: ExperimentResults, main: str) -> list[str]:
 def _filtered(r: ExperimentResults, main: str) -> list[str]:
     """Section 4's turn to goal with filtered localisation, beside the instantaneous one, and what it changed."""
     tracks = r.turn_to_goal_localisation or {}
-    rows = [("the specs'", "as in the paper", r.turn_to_goal[main], r.turn_to_goal_filtered[main],
+    filtered, literal_filtered = r.turn_to_goal_filtered or {}, r.turn_to_goal_literal_filtered or {}
+    rows = [("the specs'", "as in the paper", r.turn_to_goal[main], filtered[main],
              tracks["specs"]["plain"]),
             ("the paper's literal", "as in the paper", r.turn_to_goal_literal["plain"],
-             r.turn_to_goal_literal_filtered["plain"], tracks["literal"]["plain"]),
+             literal_filtered["plain"], tracks["literal"]["plain"]),
             ("the paper's literal", "circular", r.turn_to_goal_literal["circular"],
-             r.turn_to_goal_literal_filtered["circular"], tracks["literal"]["circular"])]
+             literal_filtered["circular"], tracks["literal"]["circular"])]
     table = [f"| {who} | {kind} | {_pct(now.success)} | {_pct(later.success)} ({_ci(later)}) | "
              f"{_pct(t['instantaneous'].accuracy)} → {_pct(t['filtered'].accuracy)} | "
              f"{_pct(t['instantaneous'].seam_flip_rate)} → {_pct(t['filtered'].seam_flip_rate)} | "

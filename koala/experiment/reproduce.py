@@ -127,7 +127,7 @@ def _turn_to_goal(config: ExperimentConfig, learned: dict[str, dict[int, bprog.P
     then at the main dt with filtered localisation (:func:`_filtered_turn_to_goal`). The results' turn-to-goal fields.
     """
     turn = load_behaviour(config.behaviours / "turn_to_goal.yaml")
-    trial_seed = rng.integers(1 << 62)
+    trial_seed = int(rng.integers(1 << 62))
     main, main_seed = config.main_dt_ms, trial_seed + config.main_dt_ms
     literal = {kind: learn_prediction(paper_literal(sensed[kind]), records_for(series, config.lag_of(main)))
                for kind in learned}

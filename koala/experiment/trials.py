@@ -148,8 +148,10 @@ def localisation_track(runs: list[dict[str, np.ndarray]]) -> LocalisationTrack:
         est, truth = columns["est_dir"].astype(int), columns["dir"].astype(int)
         flips += int(np.sum(seam_crossings(est) & ~seam_crossings(truth)))
         pairs += max(len(est) - 1, 0)
-        est_dir.append(est), true_dir.append(truth)
-        est_prox.append(columns["est_prox"].astype(int)), true_prox.append(columns["prox"].astype(int))
+        est_dir.append(est)
+        true_dir.append(truth)
+        est_prox.append(columns["est_prox"].astype(int))
+        true_prox.append(columns["prox"].astype(int))
     d_hit = np.concatenate(est_dir) == np.concatenate(true_dir) if runs else np.zeros(0, bool)
     p_hit = np.concatenate(est_prox) == np.concatenate(true_prox) if runs else np.zeros(0, bool)
     steps = int(d_hit.size)
@@ -172,7 +174,7 @@ def goal_summary(outcomes: list[GoalOutcome], dt_ms: int | None = None) -> GoalS
     held = sum(o.held for o in outcomes)
     reached = sum(o.reached for o in outcomes)
     low, high = wilson(held, n)
-    times = [o.steps_to_reach for o in outcomes if o.reached]
+    times = [o.steps_to_reach for o in outcomes if o.reached and o.steps_to_reach is not None]
     by_prox = {str(p): [o.held for o in outcomes if o.prox == p] for p in sorted({o.prox for o in outcomes
                                                                                    if o.prox is not None})}
     return GoalSummary(dt_ms=dt_ms, success=held / n if n else 0.0, goals=n, ci95=(low, high),
@@ -214,6 +216,8 @@ def random_start(sim: Simulator, rng: np.random.Generator, margin: float = 0.45,
 def start_near_ball(sim: Simulator, rng: np.random.Generator, distance: float = 0.45, spread_deg: float = 60.0,
                     tries: int = 200) -> None:
     """Put the robot ``distance`` from the ball's centre, the ball within ``spread_deg`` of straight ahead."""
+    if sim.ball is None:
+        raise ArenaError("start_near_ball: this arena has no ball")
     bx, by = sim.ball
     for _ in range(tries):
         angle = rng.uniform(-math.pi, math.pi)
@@ -254,7 +258,9 @@ class BehaviourRun:
 
     @property
     def ball_pushed_m(self) -> float | None:
-        return None if self.ball_start is None else float(math.dist(self.ball_start, self.ball_end))
+        if self.ball_start is None or self.ball_end is None:
+            return None
+        return float(math.dist(self.ball_start, self.ball_end))
 
     def summary(self) -> BehaviourSummary:
         return BehaviourSummary(self.minutes, self.collisions, self.collisions_per_min, self.at_intended_location,

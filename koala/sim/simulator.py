@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from koala.errors import PlacementError
+from koala.errors import ArenaError, PlacementError
 from koala.sim import geometry as geo
 from koala.sim.arena import Arena
 from koala.sim.location import Location, LocationBins, bearing_of_dir, clockwise_bearing, dir_of_bearing, pose_facing_wall
@@ -217,7 +217,7 @@ class Simulator:
         seg = self.arena.segments
         near_ball = False
         if self._ball is not None:
-            near_ball = float(np.hypot(*(self._ball - centre))) - self.arena.ball.radius <= reach
+            near_ball = float(np.hypot(*(self._ball - centre))) - self._ball_radius <= reach
         if len(seg):
             dist, _ = geo.closest_points_on_segments(centre, seg.start, seg.end)
             self._nearby = np.flatnonzero(dist <= reach)
@@ -265,7 +265,7 @@ class Simulator:
         if self._hits_walls(pose, only_nearby=True):
             return False
         if self._ball is not None:
-            depth, normal = geo.circle_polygon_contact(self._ball, self.arena.ball.radius, geo.transform(self._body, *pose))
+            depth, normal = geo.circle_polygon_contact(self._ball, self._ball_radius, geo.transform(self._body, *pose))
             if depth > 0:
                 pushed = self._ball + normal * (depth + 1e-6)
                 if self._ball_wall_depth(pushed) > 0:
@@ -275,8 +275,17 @@ class Simulator:
         self._pose = pose
         return True
 
+    @property
+    def _ball_radius(self) -> float:
+        """The radius of the arena's ball (asked only where there is one)."""
+        if self.arena.ball is None:
+            raise ArenaError("this arena has no ball")
+        return self.arena.ball.radius
+
     def _roll_ball(self, dt: float) -> None:
         """Slide the ball with friction, bouncing off walls and the robot."""
+        if self._ball is None:
+            return
         speed = float(np.hypot(*self._ball_velocity))
         new_speed = max(0.0, speed - self.params.ball_friction * dt)
         if new_speed == 0.0:
@@ -284,7 +293,7 @@ class Simulator:
             return
         self._ball_velocity *= new_speed / speed
         position = self._ball + self._ball_velocity * dt
-        radius = self.arena.ball.radius
+        radius = self._ball_radius
         seg = self.arena.segments
         if len(seg):
             dist, closest = geo.closest_points_on_segments(position, seg.start, seg.end)
@@ -325,14 +334,14 @@ class Simulator:
     def _ball_depth(self, pose: Pose, ball: np.ndarray | None) -> float:
         if ball is None:
             return 0.0
-        return geo.circle_polygon_contact(ball, self.arena.ball.radius, geo.transform(self._body, *pose))[0]
+        return geo.circle_polygon_contact(ball, self._ball_radius, geo.transform(self._body, *pose))[0]
 
     def _ball_wall_depth(self, ball: np.ndarray) -> float:
         seg = self.arena.segments
         if not len(seg):
             return 0.0
         dist, _ = geo.closest_points_on_segments(ball, seg.start, seg.end)
-        return self.arena.ball.radius - float(dist.min())
+        return self._ball_radius - float(dist.min())
 
     def _nearest(self) -> tuple[float, np.ndarray | None]:
         centre = np.array(self._pose[:2])
@@ -345,7 +354,7 @@ class Simulator:
         if self._ball is not None:
             offset = self._ball - centre
             norm = float(np.hypot(*offset))
-            d_ball = norm - self.arena.ball.radius
+            d_ball = norm - self._ball_radius
             if d_ball < best and norm > 0:
                 best, point = d_ball, centre + offset / norm * d_ball
         return best, point

@@ -68,7 +68,7 @@ class PlaceLocaliser:
 
     def probs(self, sim: Simulator) -> np.ndarray:
         values = [*map(int, sim.read_proximity()), *map(int, sim.read_ambient())]
-        return self.question(**dict(zip(PERCEPTION, values))).probs
+        return self.question(None, **dict(zip(PERCEPTION, values))).probs
 
     def __call__(self, sim: Simulator) -> str:
         return PLACES[int(np.argmax(self.probs(sim)))]
@@ -141,7 +141,8 @@ def reach_place(program: bprog.Program, executor: Executor, localiser: PlaceLoca
     west_start(sim, start_rng)
     question = program.question(["Behaviour"], ["Place", "Place_next"])
     names = list(program.variable("Behaviour").values)
-    places, chosen, path = [localiser(sim)], [], [np.array([sim.pose[:2]])]
+    chosen: list[str] = []
+    places, path = [localiser(sim)], [np.array([sim.pose[:2]])]
     while places[-1] != target and len(chosen) < max_steps:
         if choose == "best":
             name = str(question(Place=places[-1], Place_next=target).best())

@@ -88,7 +88,7 @@ def _best_lag(used: int, agreement: Mapping[int, float | None]) -> str:
     better = {lag: a for lag, a in scored.items() if a > scored[used]}
     if not better:
         return f"No lag tried agrees more than the lag used ({used}: {_pct(scored[used])})."
-    best = max(better, key=better.get)
+    best = max(better, key=lambda lag: better[lag])
     return (f"Lag {best} agrees more ({_pct(better[best])}) than the lag used ({used}: {_pct(scored[used])}); "
             f"{len(better)} of the {len(scored)} lags scored do.")
 
