@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, Literal, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Literal, Mapping, Sequence, cast
 
 import numpy as np
 
@@ -61,11 +61,21 @@ class Question:
 
     def __init__(self, program: "Program", search: Sequence[str], known: Sequence[str],
                  tabulate: bool | None = None, log_space: bool = False, memory: int | str | None = None) -> None:
-        """``tabulate``: True tabulates every answer now, False never; None (default) tabulates now when the
-        Known variables have few configurations (see :mod:`bprog.engine.tabulate`).
-        ``log_space``: always execute in log space (by default a plan that cannot underflow runs in linear
-        space, one einsum per step). ``memory``: the budget (bytes, or ``"512M"``, ``"2G"``); default the
-        program's, 2 GiB unless loaded with another."""
+        """A compiled question; :meth:`Program.question` makes one (and keeps the most recent).
+
+        :param program: the program asked.
+        :param search: the searched variables' names (at least one).
+        :param known: the Known variables' names; their values arrive at each call.
+        :param tabulate: True tabulates every answer now, False never; None (default) tabulates now when the
+            Known variables have few configurations (see :mod:`bprog.engine.tabulate`).
+        :param log_space: always execute in log space (by default a plan that cannot underflow runs in linear
+            space, one einsum per step).
+        :param memory: the budget (bytes, or ``"512M"``, ``"2G"``); default the program's, 2 GiB unless
+            loaded with another.
+        :raises QuestionError: if nothing is searched, a name is not a variable of the program, or a variable
+            is named twice or both searched and known.
+        :raises LimitError: if a table the question needs cannot fit the budget.
+        """
         search, known = tuple(search), tuple(known)
         if not search:
             raise QuestionError("a question needs at least one searched variable")
@@ -84,7 +94,7 @@ class Question:
         self.memory = parse_memory(program.memory if memory is None else memory)
         self._log_space = log_space
         self._shape = tuple(v.card for v in self.search)
-        self._plans: dict[tuple[str, tuple[str, ...]], Plan] = {}  # by (mode, soft-evidence variables)
+        self._plans: dict[tuple[str, tuple[str, ...]] | str, Plan | None] = {}  # by (mode, soft-evidence variables)
         self._bound: dict[tuple[str, tuple[str, ...]], _Compiled] = {}
         # Compile the answers now when they fit the budget (so a term that cannot be used fails here);
         # otherwise answering is refused, while best() and sample() may still fit.
@@ -99,7 +109,7 @@ class Question:
         self._tabulate = bool(tabulate)
         self._answers: AnswerTable | None = None
         self._all_possible = False  # tabulated, and no Known configuration is impossible
-        self._tabulated: tuple | None = None  # (strides, possible, probs, log probs), shaped for lookups
+        self._tabulated: Any = None  # (strides, possible, probs, log probs), shaped for lookups; None: not tabulated
         self._label_rows: LabelRows | None = None  # tabulated, labelled Known variables: labels -> table rows
         if self._tabulate:
             check(f"{self.text}, tabulated for all {self.plan.configurations:,} Known configurations",
@@ -192,8 +202,8 @@ class Question:
                              positive=self.program.tables.positive, structure=self.program.structure)
                 if joint.cost < self._row_by_row_work:
                     found = joint
-            self._plans["joint"] = found  # type: ignore[assignment]
-        return self._plans["joint"]  # type: ignore[return-value]
+            self._plans["joint"] = found
+        return self._plans["joint"]
 
     @property
     def _row_by_row_work(self) -> int:
@@ -229,6 +239,7 @@ class Question:
 
     @property
     def text(self) -> str:
+        """The question as text: ``P(Rain | Wet)``."""
         s = " ".join(v.name for v in self.search)
         k = " ".join(v.name for v in self.known)
         return f"P({s} | {k})" if k else f"P({s})"
@@ -243,6 +254,11 @@ class Question:
         return text_html(self.text, self.explain())
 
     def explain(self) -> str:
+        """The plan, in words: what is searched, known and summed out, the pruned terms, the elimination order,
+        its cost, and how it executes (``bprog ask --explain`` prints it).
+
+        :returns: the explanation, one fact a line.
+        """
         strategy = ("answers tabulated for all Known configurations at compile time" if self._tabulate
                     else "answers computed per evidence row")
         if table_bytes(self.plan.largest) > self.memory:
@@ -264,13 +280,23 @@ class Question:
         return self._at(index)
 
     def index_of(self, **evidence: Value) -> tuple[int, ...]:
-        """The domain indices of the Known values, in the question's Known order (for :meth:`at`)."""
+        """The domain indices of the Known values, in the question's Known order (for :meth:`at`).
+
+        :returns: the indices.
+        :raises EvidenceError: if a Known value is missing, unknown, or not in its domain.
+        """
         return tuple(self._indices_of(evidence))
 
-    def at(self, index: Sequence[int]) -> Distribution:
+    def at(self, index: Sequence[int] | np.ndarray) -> Distribution:
         """The answer for evidence given as domain indices, one per Known variable in order (see :meth:`index_of`).
 
         The fast path for a caller that already holds indices: no label lookup, no dict per call.
+
+        :param index: one domain index per Known variable, in order (a list, tuple or intp array).
+        :returns: the answer.
+        :raises EvidenceError: if an index is out of its variable's range, or there are not as many as Known
+            variables.
+        :raises ImpossibleEvidence: if that evidence has probability zero.
         """
         return self._at(tuple(self._checked(index)))
 
@@ -323,7 +349,7 @@ class Question:
             raise ImpossibleEvidence(self._known_values(index))
         return row
 
-    def _checked(self, index: Sequence[int]) -> Sequence[int]:
+    def _checked(self, index: Sequence[int] | np.ndarray) -> Sequence[int]:
         """``index`` if it holds one domain index per Known variable, else the EvidenceError that says which not.
 
         An ``intp`` array is checked in one comparison: viewed as unsigned, a negative index is too large."""
@@ -331,14 +357,14 @@ class Question:
         if type(index) is np.ndarray and index.dtype == _INTP and index.shape == (len(known),):
             cards, unsigned = self._cards, index.view(_UINTP)
             if (_maximum(unsigned) < cards) if type(cards) is int else _all(unsigned < cards):
-                return index
+                return cast("Sequence[int]", index)  # an intp array indexes as a sequence of ints does
         if len(index) != len(known):
             raise EvidenceError(f"{self.text}: expected {len(known)} indices ({' '.join(v.name for v in known)}), "
                                 f"got {len(index)}")
         for var, i in zip(known, index):
             if not (type(i) is int or isinstance(i, np.integer)) or not 0 <= i < var.card:
                 raise EvidenceError(f"{self.text}: index {i!r} of {var.name} is not in 0..{var.card - 1}")
-        return index
+        return cast("Sequence[int]", index)
 
     @cached_property
     def _cards(self) -> int | np.ndarray:
@@ -373,11 +399,19 @@ class Question:
         return probs, (shifted, math.log(total))
 
     # -- one value of one answer (a control loop's step): no Distribution is built --------------
-    def draw_at(self, index: Sequence[int], rng: np.random.Generator) -> Value | tuple[Value, ...]:
+    def draw_at(self, index: Sequence[int] | np.ndarray, rng: np.random.Generator) -> Value | tuple[Value, ...]:
         """One value (a tuple for several searched variables) drawn from the answer for evidence indices
         (see :meth:`at`): the same value, from the same one uniform of ``rng``, as ``q.at(index).draw(rng)``.
 
         A tabulated question draws from each answer's cumulative distribution, computed once for all of them.
+
+        :param index: one domain index per Known variable, in order.
+        :param rng: the generator.
+        :returns: the value drawn.
+        :raises BprogError: if ``rng`` is not a numpy Generator.
+        :raises EvidenceError: if an index is out of its variable's range, or there are not as many as Known
+            variables.
+        :raises ImpossibleEvidence: if that evidence has probability zero.
         """
         if not isinstance(rng, np.random.Generator):
             raise BprogError("draw needs a numpy.random.Generator, e.g. numpy.random.default_rng(0)")
@@ -389,10 +423,17 @@ class Question:
             cdf = cumulative(self._probabilities(row_program(index), row_program.log, index)[0])
         return self._value_at(int(cdf.searchsorted(rng.random(), "right")))
 
-    def best_at(self, index: Sequence[int]) -> Value | tuple[Value, ...]:
+    def best_at(self, index: Sequence[int] | np.ndarray) -> Value | tuple[Value, ...]:
         """The most probable value of the answer for evidence indices, first on ties: ``q.at(index).best()``.
 
-        Not :meth:`best`, which maximises by max-product elimination and also gives the probability."""
+        Not :meth:`best`, which maximises by max-product elimination and also gives the probability.
+
+        :param index: one domain index per Known variable, in order.
+        :returns: the value.
+        :raises EvidenceError: if an index is out of its variable's range, or there are not as many as Known
+            variables.
+        :raises ImpossibleEvidence: if that evidence has probability zero.
+        """
         index = self._checked(index)
         if self._tabulated is not None:
             probs = self._tabulated[2][self._table_row(index)]
@@ -407,7 +448,7 @@ class Question:
         return listed[flat] if listed is not None else value_at(self.search, flat)
 
     @cached_property
-    def _listed(self) -> tuple | None:
+    def _listed(self) -> tuple[Any, ...] | None:
         size = math.prod(self._shape)
         return tuple(value_at(self.search, flat) for flat in range(size)) if size <= MAX_LISTED else None
 
@@ -418,11 +459,15 @@ class Question:
             return cumulative_rows(self._tabulated[2])
 
     def batch(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
-        """Answer N evidence rows at once: shape (N, |S1|*...*|Sk|), row-major over the searched domains.
+        """Answer N evidence rows at once: shape ``(N, |S1| * ... * |Sk|)``, row-major over the searched domains.
 
-        ``columns`` holds each Known variable's values (labels or numbers), converted here one column
-        at a time. ``likelihood`` gives soft evidence: per variable a weight vector for every row, or a
-        (N, card) array.
+        :param columns: each Known variable's values (labels or numbers), a column of N each, converted here
+            one column at a time.
+        :param likelihood: soft evidence: per variable a weight vector for every row, or an (N, card) array.
+        :returns: the answers, one row each.
+        :raises EvidenceError: if a column is missing, its values are not in the domain, or the columns'
+            lengths differ.
+        :raises ImpossibleEvidence: at the first row whose evidence has probability zero (the row named).
         """
         self._check_names(columns)
 
@@ -438,7 +483,14 @@ class Question:
 
     def batch_at(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
         """:meth:`batch` for evidence given as domain indices: an integer column per Known variable
-        (no label lookup; each column's range is checked)."""
+        (no label lookup; each column's range is checked).
+
+        :param columns: an integer column per Known variable.
+        :param likelihood: soft evidence, as for :meth:`batch`.
+        :returns: the answers, one row each.
+        :raises EvidenceError: if a column is not integers, or an index is out of range.
+        :raises ImpossibleEvidence: at the first row whose evidence has probability zero.
+        """
         self._check_names(columns)
         indices = {}
         for var in self.known:
@@ -456,7 +508,8 @@ class Question:
 
         return self._batch(indices, likelihood, evidence_of)
 
-    def _batch(self, indices: dict[str, np.ndarray], likelihood: Likelihood | None, evidence_of) -> np.ndarray:
+    def _batch(self, indices: dict[str, np.ndarray], likelihood: Likelihood | None,
+               evidence_of: Callable[[int], dict[str, Value]]) -> np.ndarray:
         """The answers for index columns (checked): a table lookup when tabulated, else the plan on all rows."""
         lengths = {len(ix) for ix in indices.values()}
         soft = self._soft(likelihood, None) if likelihood else None  # validated once; row counts checked here
@@ -471,9 +524,9 @@ class Question:
         with np.errstate(under="ignore"):
             return np.exp(log_probs).reshape(rows, -1)
 
-    def _looked_up(self, flat: np.ndarray, evidence_of) -> np.ndarray:
+    def _looked_up(self, flat: np.ndarray, evidence_of: Callable[[int], dict[str, Value]]) -> np.ndarray:
         """The tabulated answers of table rows ``flat``; raises on the first impossible one."""
-        answers = self._answers
+        answers = cast(AnswerTable, self._answers)  # tabulated: each caller made sure
         if not self._all_possible:
             impossible = np.flatnonzero(~answers.possible[flat])
             if impossible.size:
@@ -482,7 +535,12 @@ class Question:
         return answers.probs.take(flat, 0)  # take: a seventh of the time of fancy indexing rows
 
     def table(self, **bound: Value) -> ConditionalTable:
-        """P(search | given, bound) for every configuration of the unbound known variables."""
+        """P(search | given, bound) for every configuration of the unbound known variables.
+
+        :returns: the table.
+        :raises EvidenceError: if a bound name is not a Known variable, or its value is not in its domain.
+        :raises LimitError: if the table would not fit the budget.
+        """
         self._check_subset(bound)
         given = tuple(v for v in self.known if v.name not in bound)
         count = 1
@@ -509,6 +567,11 @@ class Question:
         Max-product elimination with the free variables summed out first (exact marginal MAP);
         the joint of the searched variables is never built. Ties go to the first configuration
         in the elimination's order.
+
+        :param likelihood: soft evidence, ``{"Var": {"label": weight}}``.
+        :returns: the configuration and its probability.
+        :raises EvidenceError: if a Known value is missing or not in its domain.
+        :raises ImpossibleEvidence: if the evidence has probability zero.
         """
         index = self._indices_of(evidence)
         known = {v.name: v.values[i] for v, i in zip(self.known, index)}
@@ -534,6 +597,14 @@ class Question:
 
         Forward filtering (sum-product over the plan, keeping each searched variable's table),
         then backward sampling; the joint of the searched variables is never built.
+
+        :param n: the number of draws.
+        :param rng: the generator.
+        :param likelihood: soft evidence, ``{"Var": {"label": weight}}``.
+        :returns: one array of ``n`` values per searched variable, by name.
+        :raises BprogError: if ``n`` is not a whole number within the limit, or ``rng`` is not a Generator.
+        :raises EvidenceError: if a Known value is missing or not in its domain.
+        :raises ImpossibleEvidence: if the evidence has probability zero.
         """
         n = draw_request(n, rng)
         index = self._indices_of(evidence)
@@ -555,7 +626,13 @@ class Question:
 
     def log_weights(self, indices: dict[str, np.ndarray], rows: int,
                     soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
-        """Unnormalised log-weights of the searched values for rows of evidence indices."""
+        """Unnormalised log-weights of the searched values for rows of evidence indices.
+
+        :param indices: an index column per Known variable (checked by the caller).
+        :param rows: the number of rows.
+        :param soft: soft-evidence weights per variable, (1 or rows, card) each.
+        :returns: the log-weights, shape (rows, searched configurations), in chunks within the budget.
+        """
         from .engine.execute import run
 
         names = tuple(sorted(soft)) if soft else ()
@@ -572,7 +649,8 @@ class Question:
             parts.append(compiled.bound.semiring.to_log(out))
         return np.concatenate(parts)
 
-    def _log_evidence(self, columns: dict[str, int], soft, names) -> float:
+    def _log_evidence(self, columns: dict[str, int], soft: Mapping[str, np.ndarray] | None,
+                      names: tuple[str, ...]) -> float:
         """log P(evidence): every other variable summed out (barren ones pruned away)."""
         from .engine.execute import run_one
 
@@ -580,7 +658,7 @@ class Question:
         log_z, _ = run_one(compiled.bound, columns, soft)
         return float(compiled.bound.semiring.to_log(log_z).reshape(-1)[0])
 
-    def _answer(self, indices: dict[str, np.ndarray], rows: int, evidence_of,
+    def _answer(self, indices: dict[str, np.ndarray], rows: int, evidence_of: Callable[[int], dict[str, Value]],
                 soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
         """Normalised log-probabilities (rows, *search cards); raises on impossible rows."""
         log_probs, possible = log_normalise(self.log_weights(indices, rows, soft))
@@ -608,7 +686,7 @@ class Question:
         index = [lookup(x) for lookup, x in zip(self._lookups, values)]
         if None in index or bool in map(type, values):  # a value to convert (or refuse), or True/False (not 1/0)
             return [v.index(x) for v, x in zip(self.known, values)]
-        return index
+        return cast("list[int]", index)  # no None in it
 
     def _soft(self, likelihood: Likelihood, rows: int | None) -> dict[str, np.ndarray]:
         """Soft evidence as weight rows (1 or ``rows``, card) per variable, validated."""
@@ -658,7 +736,7 @@ def soft_weights(var: Variable, weights: Any, rows: int | None = None) -> np.nda
     or (for a batch of ``rows``) an array (rows, card).
     """
     if isinstance(weights, Mapping):
-        arr = np.zeros(var.card)
+        arr: np.ndarray = np.zeros(var.card)
         for value, w in weights.items():
             arr[var.index(value)] = _weight(var, w)
         arr = arr[None, :]
@@ -688,7 +766,9 @@ def _weight(var: Variable, w: Any) -> float:
 
 
 def explain_plan(planned: Plan, program: "Program") -> str:
-    names = lambda vs: " ".join(vs) or "-"  # noqa: E731
+    def names(vs: Sequence[str]) -> str:
+        return " ".join(vs) or "-"
+
     pruned = ", ".join(program.terms[i].scope.text() for i in planned.pruned)
     return "\n".join([
         f"search: {names(planned.search)}",

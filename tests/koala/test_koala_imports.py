@@ -154,7 +154,7 @@ FLOORS = (
      "koala.experiment.summary_figures"),
     ("koala.experiment.reproduce", "koala.experiment"),
     ("koala.experiment.sweep",),
-    ("koala.cli", "koala.recordings_cli", "koala"),
+    ("koala.cli", "koala.recordings_cli", "koala", "koala.__main__"),
 )
 
 
