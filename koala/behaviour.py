@@ -183,7 +183,7 @@ class BehaviourPolicy:
         goal, question, index = self._step_from(location)
         action = question.draw_at(index, self.rng) if self.behaviour.choose == "draw" else question.best_at(index)
         self._done = {self.behaviour.action: action}
-        if self.explaining:
+        if self.explaining and self._explained is not None:
             self._explained["decision"] = {**posterior(question.at(index)), "chosen": _plain(action)}
         return {"location": location, "goal": dict(goal), "action": action}
 

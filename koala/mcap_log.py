@@ -25,7 +25,7 @@ import math
 import os
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import IO, Any, BinaryIO, cast
 
 import numpy as np
 
@@ -125,7 +125,8 @@ class Layout:
         if self.motors:
             yield fx.MOTORS, {"left": plain(record["left"]), "right": plain(record["right"])}
         if self.pose:
-            yield fx.POSE, fx.pose_in_frame(*(float(record[c]) for c in POSE_COLUMNS), ns)
+            x, y, heading = (float(record[c]) for c in POSE_COLUMNS)  # type: ignore[arg-type]
+            yield fx.POSE, fx.pose_in_frame(x, y, heading, ns)
         for kind in self.explained:
             if explained and explained.get(kind) is not None:
                 yield (fx.BELIEF if kind == "belief" else fx.DECISION), explained[kind]
@@ -179,7 +180,7 @@ class McapRecorder:
 
         self._file: Any = _StepFile(target) if isinstance(target, (str, Path)) else target
         self._owned = isinstance(target, (str, Path))
-        self._writer = Writer(self._file, chunk_size=2**62, compression=CompressionType.NONE)
+        self._writer = Writer(cast(IO[Any], self._file), chunk_size=2**62, compression=CompressionType.NONE)
         self._writer.start(profile="", library=LIBRARY)
         self._file.flush()
         self.arena, self.explain = arena, explain
@@ -191,14 +192,13 @@ class McapRecorder:
 
     def write(self, record: Mapping[str, object]) -> None:
         explained = self.explain() if self.explain is not None else None
-        if self._layout is None:
-            self._begin(tuple(record), explained)
-        elif set(record) != set(self._layout.columns):
-            raise LogError(f"record columns differ from the recording's: {sorted(set(record) ^ set(self._layout.columns))}")
+        layout = self._layout if self._layout is not None else self._begin(tuple(record), explained)
+        if set(record) != set(layout.columns):
+            raise LogError(f"record columns differ from the recording's: {sorted(set(record) ^ set(layout.columns))}")
         ns = self._clock.at(record["t"])
         if self.rows == 0 and self.arena is not None:
             self._add(fx.ARENA, ns, fx.scene_update(self.arena, ns))
-        for topic, payload in self._layout.messages(record, ns, explained):
+        for topic, payload in layout.messages(record, ns, explained):
             self._add(topic, ns, payload)
         self._writer.flush()  # the step's chunk, in one write
         self.rows += 1
@@ -207,14 +207,15 @@ class McapRecorder:
         self._writer.add_message(self._channels[topic], log_time=ns, data=encode(payload), publish_time=ns,
                                  sequence=self.rows)
 
-    def _begin(self, columns: tuple[str, ...], explained: Mapping[str, Any] | None) -> None:
-        self._layout = Layout(columns, explained)
-        topics = self._layout.topics() + ([fx.ARENA] if self.arena is not None else [])
+    def _begin(self, columns: tuple[str, ...], explained: Mapping[str, Any] | None) -> Layout:
+        layout = self._layout = Layout(columns, explained)
+        topics = layout.topics() + ([fx.ARENA] if self.arena is not None else [])
         for topic in topics:
             name, schema = fx.SCHEMAS[topic]
             schema_id = self._writer.register_schema(name, "jsonschema", encode({"title": name, **schema}))
             metadata = {"columns": json.dumps(list(columns))} if topic == fx.STEP else {}
             self._channels[topic] = self._writer.register_channel(topic, "json", schema_id, metadata)
+        return layout
 
     def close(self) -> None:
         """Write the summary (chunk index, statistics) and close the file."""

@@ -114,7 +114,7 @@ class McapContents:
 
             raw = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=size)
         elif chunk.compression == "lz4":
-            import lz4.frame
+            import lz4.frame  # type: ignore[import-untyped]
 
             raw = lz4.frame.LZ4FrameDecompressor().decompress(chunk.data, max_length=size)
         else:

@@ -61,7 +61,7 @@ def open_recorder(path: str, arena: Arena | None = None, policy: object = None):
 
     explain = getattr(policy, "explanation", None)
     if explain is not None:
-        policy.explaining = True  # type: ignore[union-attr]
+        policy.explaining = True  # type: ignore[attr-defined]
     return McapRecorder(path, arena, explain)
 
 

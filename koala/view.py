@@ -53,7 +53,8 @@ def page(run: Run, arena: Arena | None = None, params: KoalaParams | None = None
 
 def page_data(run: Run, arena: Arena | None, params: KoalaParams) -> dict[str, Any]:
     """What the page's script reads: the steps' readings, poses, columns, belief and decision, the arena."""
-    records, columns = run.records, run.columns
+    records: Sequence[Mapping[str, Any]] = run.records
+    columns = run.columns
     has = lambda names: all(c in columns for c in names)  # noqa: E731
     pose = [[float(r[c]) for c in POSE_COLUMNS] for r in records] if has(POSE_COLUMNS) else None
     shown = [c for c in columns if c not in set(PROXIMITY_COLUMNS) | set(LIGHT_COLUMNS)]
@@ -133,12 +134,12 @@ def _beliefs(beliefs: Sequence[Mapping[str, Any] | None] | None) -> dict[str, An
         table = np.asarray(belief["probabilities"], dtype=float).reshape([len(v) for v in belief["values"]])
         return table.sum(axis=tuple(range(2, table.ndim))).ravel().tolist() if table.ndim > 2 else table.ravel().tolist()
 
-    return {"variables": names, "values": values[:2], "p": [shown(b) for b in beliefs]}
+    return {"variables": names, "values": values[:2], "p": [shown(b) for b in beliefs or ()]}
 
 
 def _decisions(decisions: Sequence[Mapping[str, Any] | None] | None) -> dict[str, Any] | None:
     first = next((d for d in decisions or () if d is not None), None)
-    if first is None:
+    if first is None or decisions is None:
         return None
     return {"variable": first["variables"][0], "values": first["values"][0],
             "p": [None if d is None else list(d["probabilities"]) for d in decisions],

@@ -109,9 +109,9 @@ class ProgramCache:
             return None  # no entry (or none we may read): build
         try:
             entry = unpack(data)
-            reals = [_real_now(path, files) for path in entry.named]
-            digests = [] if None in reals else [_digest_now(dep, files) for dep in entry.files]
-            if None in reals or None in digests or \
+            reals = _all_or_none([_real_now(path, files) for path in entry.named])
+            digests = None if reals is None else _all_or_none([_digest_now(dep, files) for dep in entry.files])
+            if reals is None or digests is None or \
                     entry.key != entry_key(spec_key, entry.files, digests, entry.named, reals):
                 return None  # a file changed, re-pointed, refused or gone: the build says what a fresh load says
             program = verify_program(codec.decode(entry.tree, entry.arrays, text))
@@ -161,6 +161,11 @@ def _read_entry(path: Path, max_bytes: int) -> bytes | None:
     finally:
         if fd >= 0:
             os.close(fd)
+
+
+def _all_or_none(found: list[str | None]) -> list[str] | None:
+    """``found`` when none of it is None, else None (a file gone or refused)."""
+    return None if None in found else [f for f in found if f is not None]
 
 
 def _real_now(path: str, files: FilePolicy) -> str | None:

@@ -29,7 +29,7 @@ def verify_program(program: Program) -> Program:
         _verify_variable(name, var)
     parents = _verify_terms(program.terms, program.variables)
     _verify_acyclic(parents)
-    by_class: dict[type, list[Form]] = {}
+    by_class: dict[type[Form], list[Form]] = {}
     for term in program.terms:
         by_class.setdefault(type(term), []).append(term)
     try:
@@ -79,7 +79,7 @@ def _verify_terms(terms: tuple, variables: Mapping[str, Variable]) -> dict[str, 
         for var in scope.left + scope.right:
             name = getattr(var, "name", None)
             found = variables.get(name) if type(name) is str else None
-            if found is None or (found is not var and found != var) or name in names:
+            if found is None or name is None or (found is not var and found != var) or name in names:
                 raise BadEntry("a term over variables that are not the program's")
             names.add(name)
         right = tuple(v.name for v in scope.right)

@@ -94,11 +94,18 @@ class Form(ABC):
     def verify(self) -> None:
         """Raise ValueError unless the form's parameters are what its builder makes (the program cache checks
         a form it reads back so, never trusting the entry's word; see bprog.cache.verify). The cache checks the
-        scope; a form with parameters checks them, cheaply (never by computing its table)."""
+        scope; a form with parameters checks them, cheaply (never by computing its table).
+
+        :raises ValueError: a parameter is not what the builder makes.
+        """
 
     @classmethod
     def verify_all(cls, forms: Sequence["Form"]) -> None:
-        """:meth:`verify` each of ``forms`` (all of this class); a class of many small forms checks them at once."""
+        """:meth:`verify` each of ``forms`` (all of this class); a class of many small forms checks them at once.
+
+        :param forms: the forms to check, all of this class.
+        :raises ValueError: one of them is not what the builder makes.
+        """
         for form in forms:
             form.verify()
 
