@@ -44,6 +44,7 @@ _add, _maximum, _all = np.add.reduce, np.maximum.reduce, np.logical_and.reduce
 MAX_DRAWS = 10_000_000  # joint samples drawn in one call
 MAX_LISTED = 1 << 12  # answers up to this size list their values once (draw_at, best_at)
 _INTP, _UINTP = np.dtype(np.intp), np.dtype(np.uintp)
+_INT = {int}  # the one type of values that index_array subtracts in one step
 ADVICE = ("ask for the most probable values instead (best / --best), fewer or smaller search variables, "
           "an approximate method (method= / --method), or a larger memory budget (memory= / --memory)")
 
@@ -266,6 +267,37 @@ class Question:
     def index_of(self, **evidence: Value) -> tuple[int, ...]:
         """The domain indices of the Known values, in the question's Known order (for :meth:`at`)."""
         return tuple(self._indices_of(evidence))
+
+    def index_array(self, evidence: Mapping[str, Value]) -> np.ndarray:
+        """The domain indices of the Known values as one ``intp`` array, for :meth:`at`, :meth:`draw_at` and
+        :meth:`best_at`, which check an array in one comparison (a control loop's lookup).
+
+        When every Known variable is a range of consecutive integers and every value a Python int, each index is
+        the value less its range's lowest, in one vectorised step, and a value outside its domain is refused
+        where the index is used; otherwise the values are looked up and checked as :meth:`index_of` does."""
+        integers, lowest = self._integer_ranges
+        if integers and len(evidence) == len(self._names):
+            values = list(map(evidence.get, self._names))
+            if set(map(type, values)) == _INT:  # not a float, a label, True (not 1), None or missing
+                try:
+                    index = np.fromiter(values, np.intp, len(values))
+                except OverflowError:  # too large for an index: in no domain (the lookup below says so)
+                    pass
+                else:
+                    return index if lowest is None else index - lowest
+        return np.array(self._indices_of(evidence), dtype=np.intp)
+
+    @cached_property
+    def _integer_ranges(self) -> tuple[bool, np.ndarray | None]:
+        """Whether every Known variable is a range of consecutive integers, and then their lowest values (None
+        when all start at 0: the values are the indices)."""
+        lowest = []
+        for var in self.known:
+            values = var.values
+            if not all(type(v) is int for v in values) or values != tuple(range(values[0], values[0] + len(values))):
+                return False, None
+            lowest.append(values[0])
+        return True, np.array(lowest, dtype=np.intp) if any(lowest) else None
 
     def at(self, index: Sequence[int]) -> Distribution:
         """The answer for evidence given as domain indices, one per Known variable in order (see :meth:`index_of`).

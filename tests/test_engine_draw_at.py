@@ -1,4 +1,5 @@
-"""One value of one answer without its Distribution: Question.draw_at and Question.best_at.
+"""One value of one answer without its Distribution: Question.draw_at and Question.best_at (and index_array, the
+evidence indices a control loop hands them).
 
 Each must give exactly what ``q.at(index).draw(rng)`` and ``q.at(index).best()`` give (the same value from the
 same one uniform of the generator), tabulated or not, in linear and in log space, and refuse what ``at`` refuses
@@ -6,6 +7,8 @@ with the same message; the draw is the inverse of the oracle's cumulative distri
 """
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 import pytest
@@ -85,3 +88,29 @@ def test_the_cumulative_rows_are_each_rows_cumulative_bit_for_bit(probs):
     for row, cdf in zip(probs, stacked):
         assert np.array_equal(cdf, cumulative(row))
         assert cdf[-1] == 1.0
+
+
+DICE = "specs/examples/dice.yaml"  # A, B in 1..6, Sum in 2..12: integer ranges that do not start at 0; Double labels
+
+
+@pytest.mark.parametrize("known", [["Sum", "B"], ["Sum", "Double"]], ids=["integer ranges", "a labelled variable"])
+def test_index_array_is_index_of_as_an_intp_array(known):
+    program = bprog.load(DICE)
+    q = program.question(["A"], known)
+    for values in itertools.product(*(program.variable(name).values for name in known)):
+        evidence = dict(zip(known, values))
+        index = q.index_array(evidence)
+        assert index.dtype == np.intp and index.tolist() == list(q.index_of(**evidence))
+    converted = {"Sum": 4.0, known[1]: np.int64(2) if known[1] == "B" else "yes"}  # not Python ints: looked up
+    assert q.index_array(converted).tolist() == list(q.index_of(**converted)) == [2, 1]
+
+
+@pytest.mark.parametrize("evidence", [{"Sum": 13, "B": 1}, {"Sum": 1, "B": 1}, {"Sum": 4, "B": 0}, {"Sum": 4, "B": True},
+                                      {"Sum": 4.5, "B": 1}, {"Sum": 4, "B": 1 << 70}, {"Sum": 4, "B": None},
+                                      {"Sum": 4}, {"Sum": 4, "B": 1, "A": 2}])
+def test_a_value_index_of_refuses_is_refused_by_index_array_or_where_its_index_is_used(evidence):
+    q = bprog.load(DICE).question(["A"], ["Sum", "B"])
+    with pytest.raises(bprog.EvidenceError):
+        q.index_of(**evidence)
+    with pytest.raises(bprog.EvidenceError):
+        q.draw_at(q.index_array(evidence), np.random.default_rng(0))
