@@ -32,7 +32,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import bprog  # noqa: E402
-from koala.behaviour import load_behaviour  # noqa: E402
+from koala.behaviours.policy import BehaviourPolicy  # noqa: E402
+from koala.behaviours.spec import load_behaviour  # noqa: E402
 from koala.control import Readings  # noqa: E402
 
 
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.localise:
             behaviour = replace(behaviour, localise=args.localise)
         program = bprog.load(run / "learned" / "proximity_map.yaml")
-        policy = behaviour.policy(program, np.random.default_rng(0))
+        policy = BehaviourPolicy(behaviour, program, np.random.default_rng(0))
         rows = readings(run / "data" / f"{args.behaviour}.csv", args.steps)
         step = per_call(policy.decide, rows)
         loop = per_call(lambda r: policy(r, r.t), [Readings(0.0, np.array(list(r.values()))) for r in rows])

@@ -18,8 +18,10 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import dataclass, fields, replace
+from contextlib import nullcontext
+from dataclasses import replace
 from pathlib import Path
+from unittest.mock import patch
 
 import numpy as np
 
@@ -27,8 +29,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import bprog  # noqa: E402
-from koala.behaviour import Behaviour, BehaviourPolicy, load_behaviour  # noqa: E402
-from koala.motion import DEFAULT_ROT_GAIN  # noqa: E402
+from koala.behaviours.policy import BehaviourPolicy  # noqa: E402
+from koala.behaviours.spec import load_behaviour  # noqa: E402
+from koala.experiment import trials  # noqa: E402
 from koala.experiment.config import ExperimentConfig, quick  # noqa: E402
 from koala.experiment.exploration import learning_series, run_exploration  # noqa: E402
 from koala.experiment.prediction import learn_prediction, paper_literal, records_for, seam_toward_goal  # noqa: E402
@@ -47,14 +50,7 @@ class DrawnFilterPolicy(BehaviourPolicy):
     def _locate(self, perception):
         if self._done is not None:
             self._filter.predict(**self._done)
-        loc = self._filter.update(**perception).draw(self.rng)
-        return dict(zip(self.location_vars, loc))
-
-
-@dataclass(frozen=True)
-class DrawnFilter(Behaviour):
-    def policy(self, program, rng, params=None, rot_gain=DEFAULT_ROT_GAIN, filter_map=None):
-        return DrawnFilterPolicy(self, program, rng, dict(params or {}), rot_gain, filter_map)
+        return self._filter.update(**perception).draw(self.rng)  # the location's values (Dir, Prox)
 
 
 def one_seed(config: ExperimentConfig, names: set[str] | None = None) -> dict:
@@ -79,17 +75,18 @@ def one_seed(config: ExperimentConfig, names: set[str] | None = None) -> dict:
         "literal_circular_instantaneous": (literal["circular"]["main"], turn, None),
         "literal_circular_filtered": (literal["circular"]["main"], filtered, literal["circular"]["control"]),
         "literal_plain_specs_filter": (literal["plain"]["main"], filtered, specs["control"]),
-        "literal_plain_filter_draw": (literal["plain"]["main"], DrawnFilter(**{f.name: getattr(filtered, f.name)
-                                                                            for f in fields(filtered)}),
-                                      literal["plain"]["control"]),
+        "literal_plain_filter_draw": (literal["plain"]["main"], filtered, literal["plain"]["control"]),
     }
     out: dict = {"seam_toward_goal": {"specs": seam_toward_goal(specs["main"]),
                                       "literal": seam_toward_goal(literal["plain"]["main"])}}
     for name, (program, behaviour, filter_map) in runs.items():
         if names and name not in names:
             continue
-        outcomes, track = turn_to_goal_tracked(program, behaviour, config.goals_per_dt, config.goal_period_steps,
-                                               np.random.default_rng(seed), filter_map=filter_map)
+        # the trials build a BehaviourPolicy; this one run swaps in the diagnostic policy for it
+        drawn = patch.object(trials, "BehaviourPolicy", DrawnFilterPolicy) if name.endswith("_draw") else nullcontext()
+        with drawn:
+            outcomes, track = turn_to_goal_tracked(program, behaviour, config.goals_per_dt, config.goal_period_steps,
+                                                   np.random.default_rng(seed), filter_map=filter_map)
         out[name] = {"goals": goal_summary(outcomes).to_json(), "localisation": track.to_json()}
     return out
 

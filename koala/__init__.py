@@ -8,7 +8,7 @@ The public surface:
 * the simulator: :mod:`koala.sim` (:class:`~koala.sim.Simulator`,
   :class:`~koala.sim.Arena`, ...);
 * the control loop (:mod:`koala.control`): :func:`run_loop` with
-  :class:`RealClock` or :class:`SimulatedClock`, policies returning
+  :class:`RealClock` or :class:`SimulatedClock` (from :mod:`koala.sim`), policies returning
   :class:`Action`;
 * records (:mod:`koala.recording`): the :class:`Recorder` protocol,
   :class:`CsvRecorder`, :class:`MemoryRecorder`, :class:`TeeRecorder`,
@@ -20,11 +20,11 @@ The public surface:
 * motor variables: :func:`wheel_speeds` (Rot, Trans -> left, right);
 * errors: :class:`KoalaError` and its subclasses (:mod:`koala.errors`).
 
-Behaviours as specs (:mod:`koala.behaviour`) and the experiment
+Behaviours as specs (:mod:`koala.behaviours`) and the experiment
 (:mod:`koala.experiment`) build on bprog; nothing above does.
 """
 
-from koala.control import Action, Clock, LoopResult, Readings, RealClock, SimulatedClock, run_loop, stop_motors
+from koala.control import Action, Clock, LoopResult, Readings, RealClock, run_loop, stop_motors
 from koala.errors import (
     ArenaError,
     BehaviourError,
@@ -49,7 +49,7 @@ from koala.random_behaviour import RandomRotPolicy, explore
 from koala.recording import CsvRecorder, MemoryRecorder, Recorder, TeeRecorder, read_log
 from koala.replay import ReplayExhausted, ReplayRobot
 from koala.robot import KoalaRobot, Robot
-from koala.sim import ground_truth_columns
+from koala.sim import SimulatedClock, ground_truth_columns
 from koala.transport import SerialTransport, Transport
 
 __all__ = [

@@ -247,8 +247,10 @@ def _run(args: argparse.Namespace) -> int:
     if behaviour is None:
         policy = RandomRotPolicy(rng, translation=args.translation)
     else:
-        policy = behaviour.policy(_learned_map(args.map or _default_map(behaviour), args.allow_path, files), rng,
-                                  params)
+        from koala.behaviours.policy import BehaviourPolicy
+
+        policy = BehaviourPolicy(behaviour, _learned_map(args.map or _default_map(behaviour), args.allow_path, files),
+                                 rng, params)
     if args.sim:
         return _run_simulated(args, behaviour, policy, rng)
     robot = KoalaRobot(SerialTransport(args.port), timeout=args.timeout)
@@ -267,7 +269,7 @@ def _run(args: argparse.Namespace) -> int:
 def _behaviour(name: str, allow: Sequence[str] = ()):
     from pathlib import Path
 
-    from koala.behaviour import load_behaviour
+    from koala.behaviours.spec import load_behaviour
     from koala.experiment.config import SPECS
 
     path = Path(name)

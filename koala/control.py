@@ -3,7 +3,8 @@
 Every control period (100 ms) the loop reads the proximity sensors (``N``,
 and ``O`` when asked), hands the readings to a caller-supplied policy, sends
 the wheel speeds it returns (``D,l,r``) and records the step. The clock is
-real time on hardware and simulated time in the simulator.
+real time on hardware (:class:`RealClock`) and simulated time in the simulator
+(:class:`koala.sim.SimulatedClock`).
 
 On any fault (a protocol error, a dead link, an exception in the policy, an
 interrupt) the loop sends ``D,0,0`` before raising, so the robot never keeps
@@ -22,7 +23,6 @@ import numpy as np
 from koala.errors import KoalaError
 from koala.recording import Recorder
 from koala.robot import Robot
-from koala.sim import Simulator
 
 CONTROL_PERIOD = 0.1
 
@@ -50,22 +50,6 @@ class RealClock:
         delay = t - self.now()
         if delay > 0:
             time.sleep(delay)
-
-
-class SimulatedClock:
-    """Simulated time: waiting advances the simulator, in whole control periods."""
-
-    def __init__(self, simulator: Simulator) -> None:
-        self.simulator = simulator
-
-    def now(self) -> float:
-        return self.simulator.time
-
-    def wait_until(self, t: float) -> None:
-        period = self.simulator.params.control_period
-        missing = round((t - self.simulator.time) / period)
-        if missing > 0:
-            self.simulator.advance(missing)
 
 
 @dataclass(frozen=True)

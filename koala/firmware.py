@@ -4,7 +4,7 @@
 written to it are parsed line by line, as the robot's firmware would, and
 drive a :class:`~koala.sim.Simulator`; the replies wait in an output buffer
 for :meth:`read_line`. Time does not pass here: the caller's clock advances
-the simulator (see :class:`koala.control.SimulatedClock`).
+the simulator (see :class:`koala.sim.SimulatedClock`).
 """
 
 from __future__ import annotations

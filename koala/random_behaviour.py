@@ -14,12 +14,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from koala.control import Action, Readings, SimulatedClock, run_loop
+from koala.control import Action, Readings, run_loop
 from koala.firmware import SimulatedKoala
 from koala.motion import DEFAULT_ROT_GAIN, ROT_VALUES, wheel_speeds
 from koala.recording import Recorder
 from koala.robot import KoalaRobot
-from koala.sim import DIR_VALUES, PROX_VALUES, Arena, KoalaParams, LocationBins, Simulator, ground_truth_columns
+from koala.sim import (DIR_VALUES, PROX_VALUES, Arena, KoalaParams, LocationBins, SimulatedClock, Simulator,
+                       ground_truth_columns)
 
 
 class RandomRotPolicy:

@@ -376,7 +376,7 @@ def test_program_save_is_atomic(tmp_path, monkeypatch):
 
 
 def test_koala_behaviours_follow_the_policy(tmp_path):
-    from koala.behaviour import SHIPPED_SPECS, load_behaviour
+    from koala.behaviours.spec import SHIPPED_SPECS, load_behaviour
 
     text = (SHIPPED_SPECS / "behaviours" / "obstacle_avoidance.yaml").read_text()
     elsewhere = tmp_path / "maps"

@@ -24,7 +24,7 @@ import bprog
 from bprog.learn import find_term
 from bprog.progress import Progress
 
-from koala.behaviour import load_behaviour
+from koala.behaviours.spec import load_behaviour
 from koala.recording import CsvRecorder
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.exploration import coverage, learning_series, run_exploration

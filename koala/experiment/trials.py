@@ -15,13 +15,14 @@ import numpy as np
 
 import bprog
 
-from koala.control import Action, Readings, SimulatedClock, run_loop
-from koala.behaviour import Behaviour, BehaviourPolicy
+from koala.control import Action, Readings, run_loop
+from koala.behaviours.policy import BehaviourPolicy
+from koala.behaviours.spec import Behaviour
 from koala.errors import ArenaError, PlacementError
 from koala.firmware import SimulatedKoala
 from koala.recording import MemoryRecorder, Recorder, TeeRecorder
 from koala.robot import KoalaRobot
-from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator, ground_truth_columns
+from koala.sim import DIR_VALUES, PROX_VALUES, Arena, SimulatedClock, Simulator, ground_truth_columns
 from koala.experiment.results import BehaviourSummary, GoalSummary, LocalisationTrack
 
 ARENAS: dict[str, Callable[[], Arena]] = {
@@ -129,7 +130,7 @@ def _goals_at(program: bprog.Program, behaviour: Behaviour, prox: int, goals: in
     sim = Simulator(Arena.single_wall(), rng=rng.spawn(1)[0])
     sim.place_at_location(int(rng.choice(DIR_VALUES)), prox)
     schedule = [int(g) for g in rng.choice(DIR_VALUES, size=goals)]
-    policy = GoalSchedule(behaviour.policy(program, rng, {"goal": schedule[0]}, filter_map=filter_map), schedule,
+    policy = GoalSchedule(BehaviourPolicy(behaviour, program, rng, {"goal": schedule[0]}, filter_map=filter_map), schedule,
                           period)
     columns = run_policy(sim, policy, goals * period)
     dirs = columns["dir"].astype(int)
@@ -268,7 +269,7 @@ def run_behaviour(program: bprog.Program, behaviour: Behaviour, steps: int, rng:
     sim = Simulator(arena or arena_named(behaviour.arena), rng=rng.spawn(1)[0])
     (start or (lambda s: default_start(s, rng)))(sim)
     ball_start = sim.ball
-    columns = run_policy(sim, behaviour.policy(program, rng), steps, recorder)
+    columns = run_policy(sim, BehaviourPolicy(behaviour, program, rng), steps, recorder)
     minutes = steps * 0.1 / 60
     return BehaviourRun(minutes=minutes, collisions=int(sim.collisions),
                         collisions_per_min=sim.collisions / minutes if minutes else 0.0,

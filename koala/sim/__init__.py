@@ -1,6 +1,7 @@
 """The Koala simulator: arena, robot model, sensors and ground truth (numpy, seeded)."""
 
 from koala.sim.arena import Arena, Ball, Box, Light, Wall
+from koala.sim.clock import SimulatedClock
 from koala.sim.location import (
     DIR_VALUES,
     PROX_VALUES,
@@ -27,6 +28,7 @@ __all__ = [
     "LocationBins",
     "Pose",
     "SensorMount",
+    "SimulatedClock",
     "Simulator",
     "Wall",
     "bearing_of_dir",

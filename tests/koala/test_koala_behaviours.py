@@ -7,7 +7,8 @@ import pytest
 
 import bprog
 from conftest import SPECS
-from koala.behaviour import load_behaviour
+from koala.behaviours.policy import BehaviourPolicy
+from koala.behaviours.spec import load_behaviour
 from koala.errors import BehaviourError, KoalaError
 
 BEHAVIOURS = SPECS / "koala" / "behaviours"
@@ -22,7 +23,7 @@ def test_every_behaviour_loads_and_binds_to_the_map(name, learned_koala):
     assert behaviour.load_map().name == "koala_proximity_map"
     import numpy as np
 
-    policy = behaviour.policy(learned_koala["plain"], np.random.default_rng(0), {"goal": 0})
+    policy = BehaviourPolicy(behaviour, learned_koala["plain"], np.random.default_rng(0), {"goal": 0})
     assert policy.location_vars == ("Dir", "Prox")
     assert policy.goal_vars == ("Dir_next", "Prox_next")
 
@@ -95,7 +96,7 @@ def test_a_map_not_learned_yet_is_refused_clearly():
 
     behaviour = load_behaviour(BEHAVIOURS / "obstacle_avoidance.yaml")
     with pytest.raises(bprog.BprogError, match=r"P\(Px0 \| Dir Prox\) must be learned"):
-        behaviour.policy(behaviour.load_map(), np.random.default_rng(0))
+        BehaviourPolicy(behaviour, behaviour.load_map(), np.random.default_rng(0))
 
 
 def test_rules_must_set_exactly_the_goal_variables(tmp_path, learned_koala):
@@ -107,7 +108,7 @@ def test_rules_must_set_exactly_the_goal_variables(tmp_path, learned_koala):
     (tmp_path / "b.yaml").write_text(spec.replace("../proximity_map.yaml", str(path.parent.parent / "proximity_map.yaml")))
     behaviour = load_behaviour(tmp_path / "b.yaml")
     with pytest.raises(BehaviourError, match=r"'set' must give exactly Dir_next, Prox_next \(a value, or free\), not all free; got Dir_next"):
-        behaviour.policy(learned_koala["plain"], np.random.default_rng(0))
+        BehaviourPolicy(behaviour, learned_koala["plain"], np.random.default_rng(0))
 
 
 def test_a_free_goal_variable_is_summed_out(tmp_path, learned_koala):
@@ -119,7 +120,7 @@ def test_a_free_goal_variable_is_summed_out(tmp_path, learned_koala):
     (tmp_path / "b.yaml").write_text(spec)
     behaviour = load_behaviour(tmp_path / "b.yaml")
     assert behaviour.goal({"Dir": 3, "Prox": 1}) == {"Dir_next": 6}
-    policy = behaviour.policy(learned_koala["plain"], np.random.default_rng(0))
+    policy = BehaviourPolicy(behaviour, learned_koala["plain"], np.random.default_rng(0))
     program = learned_koala["plain"]
     readings = {f"Px{i}": 100 for i in range(16)}
     location = dict(zip(("Dir", "Prox"), program.question(["Dir", "Prox"], list(readings))(**readings).best()))
@@ -146,7 +147,7 @@ def test_a_filtered_policy_is_the_bayes_filter_fed_the_readings_and_the_actions_
 
     turn = replace(load_behaviour(learned_koala["config"].behaviours / "turn_to_goal.yaml"), localise="filter")
     program = learned_koala["plain"]
-    policy = turn.policy(program, np.random.default_rng(3), {"goal": 2})
+    policy = BehaviourPolicy(turn, program, np.random.default_rng(3), {"goal": 2})
     oracle = bprog.BayesFilter(program)
     rng = np.random.default_rng(11)
     perceptions = [{f"Px{i}": int(v) for i, v in enumerate(rng.integers(0, 400, 16))} for _ in range(6)]
@@ -156,8 +157,8 @@ def test_a_filtered_policy_is_the_bayes_filter_fed_the_readings_and_the_actions_
         belief = oracle.update(**perceived)
         if step == 0:
             assert np.allclose(belief.probs, located(**perceived).probs, atol=1e-12)
-        assert (decision["location"]["Dir"], decision["location"]["Prox"]) == belief.best()
-        oracle.predict(Rot=decision["action"])
+        assert (decision.location["Dir"], decision.location["Prox"]) == belief.best()
+        oracle.predict(Rot=decision.action)
     outcomes = turn_to_goal(program, turn, goals=3, period=20, rng=np.random.default_rng(5), filter_map=program)
     assert len(outcomes) == 3  # the trials run with it, through the control loop
 
@@ -168,4 +169,4 @@ def test_a_filter_needs_the_map_roles(learned_koala, tmp_path):
     turn = replace(load_behaviour(learned_koala["config"].behaviours / "turn_to_goal.yaml"), localise="filter")
     sprinkler = bprog.load("specs/examples/sprinkler.yaml")
     with pytest.raises(BehaviourError, match="localise: filter needs a map: program 'sprinkler' has no map roles"):
-        turn.policy(learned_koala["plain"], np.random.default_rng(0), {"goal": 0}, filter_map=sprinkler)
+        BehaviourPolicy(turn, learned_koala["plain"], np.random.default_rng(0), {"goal": 0}, filter_map=sprinkler)

@@ -7,12 +7,12 @@ import io
 import numpy as np
 import pytest
 
-from koala.control import Action, Readings, RealClock, SimulatedClock, run_loop, stop_motors
+from koala.control import Action, Readings, RealClock, run_loop, stop_motors
 from koala.errors import PartialReply, ProtocolError, ReplyTimeout
 from koala.firmware import SimulatedKoala
 from koala.recording import CsvRecorder, read_log
 from koala.robot import KoalaRobot
-from koala.sim import Arena, Simulator
+from koala.sim import Arena, SimulatedClock, Simulator
 
 
 class FailingLink(SimulatedKoala):

@@ -81,7 +81,7 @@ def test_coverage_by_hand():
 
 
 def test_turn_to_goal_shares_the_goals_over_one_placement_per_prox(learned_koala):
-    from koala.behaviour import load_behaviour
+    from koala.behaviours.spec import load_behaviour
     from koala.experiment.trials import turn_to_goal
 
     turn = load_behaviour(learned_koala["config"].behaviours / "turn_to_goal.yaml")

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import bprog
-from koala.behaviour import load_behaviour
+from koala.behaviours.spec import load_behaviour
 from koala.experiment.config import SPECS
 from koala.experiment.hierarchy import light as lt
 from koala.experiment.hierarchy.superposed import superpose_maps

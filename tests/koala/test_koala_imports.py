@@ -24,7 +24,7 @@ import koala
 
 KOALA = Path(koala.__file__).parent
 BPROG = Path(bprog.__file__).parent
-BUILT_ON_BPROG = ("behaviour.py", "cli.py", "experiment")  # koala modules that may import bprog
+BUILT_ON_BPROG = ("behaviours", "cli.py", "experiment")  # koala modules that may import bprog
 
 
 def _is_bprog(module: str | None) -> bool:
@@ -140,7 +140,8 @@ FLOORS = (
     ("koala.transport", "koala.firmware", "koala.robot", "koala.replay"),
     ("koala.control",),
     ("koala.random_behaviour", "koala.calibration"),
-    ("koala.behaviour",),
+    ("koala.behaviours.spec", "koala.behaviours"),  # floor 6 of docs/architecture.md: the spec, then its policy
+    ("koala.behaviours.policy",),
     ("koala.experiment.config", "koala.experiment.results"),
     ("koala.experiment.sensor", "koala.experiment.prediction"),
     ("koala.experiment.exploration", "koala.experiment.trials"),

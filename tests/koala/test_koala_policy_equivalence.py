@@ -1,7 +1,7 @@
 """The control step's fast path gives the decisions the plain question calls give, draw for draw.
 
-``BehaviourPolicy.decide`` localises with ``Question.draw_at`` / ``best_at`` on evidence indices read in one
-vectorised step, and keeps each (location, parameters)'s goal and action evidence. The reference below is the
+``BehaviourPolicy.decide`` localises with ``Question.draw_at`` / ``best_at`` on the indices ``Question.index_array``
+reads in one vectorised step, and keeps each (location, parameters)'s goal and action evidence. The reference below is the
 step as it was written before: ``q(**perception)``, ``Distribution.draw`` / ``best``, ``Behaviour.goal`` and
 ``q(**location, **goal)`` every time. On readings recorded by the exploration, with the same seed, both must
 give the same locations, goals and actions and leave the generator in the same state; bad perceptions must be
@@ -10,14 +10,15 @@ refused with the same message.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import FrozenInstanceError, replace
 
 import numpy as np
 import pytest
 
 import bprog
 from conftest import SPECS
-from koala.behaviour import load_behaviour
+from koala.behaviours.policy import BehaviourPolicy, Decision
+from koala.behaviours.spec import load_behaviour
 
 BEHAVIOURS = SPECS / "koala" / "behaviours"
 STEPS = 150
@@ -56,12 +57,12 @@ def reference_decisions(behaviour, program: bprog.Program, perceptions, rng, par
         answer = program.question(beh_text.search, known)(**location, **goal)
         action = answer.draw(rng) if behaviour.choose == "draw" else answer.best()
         done = {behaviour.action: action}
-        out.append({"location": location, "goal": goal, "action": action})
+        out.append(Decision(location, goal, action))
     return out
 
 
 def fast_decisions(behaviour, program, perceptions, rng, params=None, schedule=None):
-    policy = behaviour.policy(program, rng, params)
+    policy = BehaviourPolicy(behaviour, program, rng, params)
     out = []
     for step, perception in enumerate(perceptions):
         if schedule:
@@ -90,9 +91,9 @@ def test_the_fast_step_decides_as_the_plain_questions_on_recorded_readings(case,
     plain = reference_decisions(behaviour, program, perceptions, plain_rng, params, schedule)
     assert fast == plain
     assert fast_rng.bit_generator.state == plain_rng.bit_generator.state
-    assert len({tuple(d["location"].values()) for d in fast}) > 3  # the readings move the robot around
+    assert len({tuple(d.location.values()) for d in fast}) > 3  # the readings move the robot around
     if behaviour.choose == "draw":
-        assert len({d["action"] for d in fast}) > 1
+        assert len({d.action for d in fast}) > 1
 
 
 def test_a_rule_that_leaves_a_goal_variable_free_decides_as_before(learned_koala, tmp_path):
@@ -105,7 +106,20 @@ def test_a_rule_that_leaves_a_goal_variable_free_decides_as_before(learned_koala
     fast = fast_decisions(behaviour, program, perceptions, np.random.default_rng(4))
     plain = reference_decisions(behaviour, program, perceptions, np.random.default_rng(4))
     assert fast == plain
-    assert {tuple(d["goal"]) for d in fast} == {("Dir_next",), ("Dir_next", "Prox_next")}
+    assert {tuple(d.goal) for d in fast} == {("Dir_next",), ("Dir_next", "Prox_next")}
+
+
+def test_a_decision_is_frozen_and_cannot_change_the_location_and_goal_the_policy_keeps(learned_koala):
+    behaviour = load_behaviour(BEHAVIOURS / "obstacle_avoidance.yaml")
+    program, perception = learned_koala["plain"], recorded(learned_koala, 1)[0]
+    policy = BehaviourPolicy(behaviour, program, np.random.default_rng(2))
+    decision = policy.decide(perception)
+    with pytest.raises(FrozenInstanceError):
+        decision.action = 0
+    for kept, name in ((decision.location, "Dir"), (decision.goal, "Dir_next")):
+        with pytest.raises(TypeError):
+            kept[name] = 99
+    assert policy.decide(perception).goal == behaviour.goal(dict(decision.location))
 
 
 def test_values_that_are_not_plain_integers_are_read_as_the_question_reads_them(learned_koala):
@@ -125,7 +139,7 @@ def test_a_bad_perception_is_refused_as_the_question_refuses_it(change, learned_
     with pytest.raises(bprog.EvidenceError) as plain:
         reference_decisions(behaviour, program, [perception], np.random.default_rng(0))
     with pytest.raises(bprog.EvidenceError) as fast:
-        behaviour.policy(program, np.random.default_rng(0)).decide(perception)
+        BehaviourPolicy(behaviour, program, np.random.default_rng(0)).decide(perception)
     assert str(fast.value) == str(plain.value)
     assert next(iter(change)) in str(fast.value)
 
@@ -138,7 +152,7 @@ def test_missing_or_extra_perception_is_refused_as_the_question_refuses_it(perce
     with pytest.raises(bprog.EvidenceError) as plain:
         reference_decisions(behaviour, program, [perception], np.random.default_rng(0))
     with pytest.raises(bprog.EvidenceError) as fast:
-        behaviour.policy(program, np.random.default_rng(0)).decide(perception)
+        BehaviourPolicy(behaviour, program, np.random.default_rng(0)).decide(perception)
     assert str(fast.value) == str(plain.value)
 
 
@@ -150,13 +164,13 @@ def test_the_loop_step_reads_the_readings_as_before(dtype, learned_koala):
 
     behaviour = load_behaviour(BEHAVIOURS / "obstacle_avoidance.yaml")
     program, perceptions = learned_koala["plain"], recorded(learned_koala, 60)
-    policy = behaviour.policy(program, np.random.default_rng(9))
+    policy = BehaviourPolicy(behaviour, program, np.random.default_rng(9))
     plain = reference_decisions(behaviour, program, perceptions, np.random.default_rng(9))
     for perception, decision in zip(perceptions, plain):
         readings = Readings(0.0, np.array([perception[f"Px{i}"] for i in range(16)]).astype(dtype))
         action = policy(readings, 0.0)
-        rot = decision["action"]
+        rot = decision.action
         assert (action.left, action.right) == wheel_speeds(rot, behaviour.translation)
-        assert action.info == {"est_dir": decision["location"]["Dir"], "est_prox": decision["location"]["Prox"],
-                               "goal_dir_next": decision["goal"]["Dir_next"],
-                               "goal_prox_next": decision["goal"]["Prox_next"], "rot": rot, "trans": 20}
+        assert action.info == {"est_dir": decision.location["Dir"], "est_prox": decision.location["Prox"],
+                               "goal_dir_next": decision.goal["Dir_next"],
+                               "goal_prox_next": decision.goal["Prox_next"], "rot": rot, "trans": 20}

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 import koala
-from koala.control import SimulatedClock, run_loop
+from koala.control import run_loop
 from koala.random_behaviour import explore
 from koala.recording import CsvRecorder, read_log
 from koala.replay import ReplayExhausted, ReplayRobot
 from koala.robot import Robot
-from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator, pose_facing_wall
+from koala.sim import DIR_VALUES, PROX_VALUES, Arena, SimulatedClock, Simulator, pose_facing_wall
 
 MODULES = ["koala.protocol", "koala.motion", "koala.sim.location", "koala.sim.simulator"]
 

@@ -24,7 +24,8 @@ import bprog
 from bprog import Data, lagged, learn
 
 from koala.control import Action, Readings
-from koala.behaviour import Behaviour, BehaviourPolicy
+from koala.behaviours.policy import BehaviourPolicy
+from koala.behaviours.spec import Behaviour
 from koala.errors import ArenaError
 from koala.sim import Arena, Box, Light, Simulator
 from koala.sim.location import clockwise_bearing, dir_of_bearing
@@ -105,7 +106,7 @@ def gather_light_data(proximity: bprog.Program, avoidance: Behaviour, steps: int
     for run in range(runs):
         sim = Simulator(lamp_arena(lamps[run % len(lamps)]), rng=rng.spawn(1)[0])
         random_start(sim, rng)
-        policy = ReadingAmbient(avoidance.policy(proximity, rng))
+        policy = ReadingAmbient(BehaviourPolicy(avoidance, proximity, rng))
         columns = run_policy(sim, policy, steps, observe=observe_light)
         columns["run"] = np.full(steps, run)
         parts.append(columns)

@@ -24,7 +24,8 @@ import numpy as np
 import bprog
 from bprog import learn
 
-from koala.behaviour import Behaviour, load_behaviour
+from koala.behaviours.policy import BehaviourPolicy
+from koala.behaviours.spec import Behaviour, load_behaviour
 from koala.sim import Simulator
 from koala.experiment.config import SPECS, ExperimentConfig
 from koala.experiment.hierarchy.light import AMBIENT, UNDER_LAMP_M, ReadingAmbient, lamp_arena, lamp_distance, observe_light
@@ -93,7 +94,7 @@ class Executor:
 
     def run(self, sim: Simulator, name: str, rng: np.random.Generator) -> dict[str, np.ndarray]:
         behaviour, program = self.behaviours[name]
-        return run_policy(sim, ReadingAmbient(behaviour.policy(program, rng)), self.steps, observe=observe_light)
+        return run_policy(sim, ReadingAmbient(BehaviourPolicy(behaviour, program, rng)), self.steps, observe=observe_light)
 
 
 def explore_places(executor: Executor, localiser: PlaceLocaliser, runs: int, per_run: int,

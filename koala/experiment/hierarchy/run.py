@@ -9,7 +9,7 @@ import numpy as np
 
 import bprog
 
-from koala.behaviour import Behaviour, load_behaviour
+from koala.behaviours.spec import Behaviour, load_behaviour
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.hierarchy import light as lt
 from koala.experiment.hierarchy.places import PlaceTrial, run_abstraction

@@ -22,7 +22,8 @@ import numpy as np
 
 import bprog
 
-from koala.behaviour import Behaviour
+from koala.behaviours.policy import BehaviourPolicy
+from koala.behaviours.spec import Behaviour
 from koala.errors import PlacementError
 from koala.sim import Simulator
 from koala.experiment.hierarchy.light import ReadingAmbient, lamp_arena, lamp_distance, observe_light
@@ -63,7 +64,7 @@ def run_trial(contender: Contender, steps: int, seed: int, stop_within: float | 
     start_rng, run_rng = np.random.default_rng(seed).spawn(2)
     sim = Simulator(lamp_arena(), rng=np.random.default_rng(seed + 1))
     west_start(sim, start_rng)
-    policy = ReadingAmbient(contender.behaviour.policy(contender.program, run_rng))
+    policy = ReadingAmbient(BehaviourPolicy(contender.behaviour, contender.program, run_rng))
     if stop_within is None:
         columns = run_policy(sim, policy, steps, observe=observe_light)
     else:

@@ -1,0 +1,21 @@
+"""Simulated time for the control loop: a :class:`koala.control.Clock` whose waiting advances the simulator."""
+
+from __future__ import annotations
+
+from koala.sim.simulator import Simulator
+
+
+class SimulatedClock:
+    """Simulated time: waiting advances the simulator, in whole control periods."""
+
+    def __init__(self, simulator: Simulator) -> None:
+        self.simulator = simulator
+
+    def now(self) -> float:
+        return self.simulator.time
+
+    def wait_until(self, t: float) -> None:
+        period = self.simulator.params.control_period
+        missing = round((t - self.simulator.time) / period)
+        if missing > 0:
+            self.simulator.advance(missing)
