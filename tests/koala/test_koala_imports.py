@@ -48,15 +48,28 @@ def _listed(module: str, name: str) -> str | None:
 
 def bprog_import_faults(source: str) -> list[str]:
     """Every place where ``source`` takes a bprog name that bprog does not export, as ``line: what (why)``."""
-    tree = ast.parse(source)
     faults: list[str] = []
-    aliases: set[str] = set()  # local names bound to the bprog package itself
 
     def check(line: int, module: str, name: str) -> None:
         why = _listed(module, name)
         if why is not None:
             faults.append(f"{line}: {module}.{name} ({why})")
 
+    _visit_bprog_names(ast.parse(source), check, faults)
+    return faults
+
+
+def bprog_names(source: str) -> set[tuple[str, str]]:
+    """The (bprog module, name) pairs ``source`` takes from bprog."""
+    found: set[tuple[str, str]] = set()
+    _visit_bprog_names(ast.parse(source), lambda line, module, name: found.add((module, name)), [])
+    return found
+
+
+def _visit_bprog_names(tree: ast.AST, check, faults: list[str]) -> None:
+    """Call ``check(line, module, name)`` for every bprog name ``tree`` takes; an import through a string is a
+    fault at once."""
+    aliases: set[str] = set()  # local names bound to the bprog package itself
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and node.level == 0 and _is_bprog(node.module):
             for alias in node.names:
@@ -76,7 +89,6 @@ def bprog_import_faults(source: str) -> list[str]:
     for node in ast.walk(tree):
         if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in aliases:
             check(node.lineno, "bprog", node.attr)
-    return faults
 
 
 def imported_modules(source: str) -> set[str]:
@@ -125,6 +137,16 @@ def test_the_robot_layer_never_imports_bprog():
 def test_the_check_finds_each_kind_of_reach_into_bprog(source, fault):
     faults = bprog_import_faults(source)
     assert len(faults) == 1 and fault in faults[0], faults
+
+
+def test_the_architecture_doc_lists_the_bprog_names_koala_takes():
+    import re
+
+    text = (KOALA.parent / "docs" / "architecture.md").read_text(encoding="utf-8")
+    listed = text[text.index("names a bprog module lists in its"):text.index("## bprog")]
+    documented = {name for name in re.findall(r"`([\w.]+)`", listed) if name != "__all__"}
+    taken = set().union(*(bprog_names(path.read_text(encoding="utf-8")) for path in koala_modules()))
+    assert documented == {module for module, _ in taken} | {name for _, name in taken}
 
 
 def test_the_check_accepts_the_public_api():
