@@ -105,9 +105,9 @@ def test_index_array_is_index_of_as_an_intp_array(known):
     assert q.index_array(converted).tolist() == list(q.index_of(**converted)) == [2, 1]
 
 
-@pytest.mark.parametrize("evidence", [{"Sum": 13, "B": 1}, {"Sum": 1, "B": 1}, {"Sum": 4, "B": 0}, {"Sum": 4, "B": True},
-                                      {"Sum": 4.5, "B": 1}, {"Sum": 4, "B": 1 << 70}, {"Sum": 4, "B": None},
-                                      {"Sum": 4}, {"Sum": 4, "B": 1, "A": 2}])
+@pytest.mark.parametrize("evidence", [{"Sum": 13, "B": 1}, {"Sum": 1, "B": 1}, {"Sum": 4, "B": 0},
+                                      {"Sum": 4, "B": True}, {"Sum": 4.5, "B": 1}, {"Sum": 4, "B": 1 << 70},
+                                      {"Sum": 4, "B": None}, {"Sum": 4}, {"Sum": 4, "B": 1, "A": 2}])
 def test_a_value_index_of_refuses_is_refused_by_index_array_or_where_its_index_is_used(evidence):
     q = bprog.load(DICE).question(["A"], ["Sum", "B"])
     with pytest.raises(bprog.EvidenceError):

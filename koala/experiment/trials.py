@@ -130,8 +130,8 @@ def _goals_at(program: bprog.Program, behaviour: Behaviour, prox: int, goals: in
     sim = Simulator(Arena.single_wall(), rng=rng.spawn(1)[0])
     sim.place_at_location(int(rng.choice(DIR_VALUES)), prox)
     schedule = [int(g) for g in rng.choice(DIR_VALUES, size=goals)]
-    policy = GoalSchedule(BehaviourPolicy(behaviour, program, rng, {"goal": schedule[0]}, filter_map=filter_map), schedule,
-                          period)
+    policy = GoalSchedule(BehaviourPolicy(behaviour, program, rng, {"goal": schedule[0]}, filter_map=filter_map),
+                          schedule, period)
     columns = run_policy(sim, policy, goals * period)
     dirs = columns["dir"].astype(int)
     return ([replace(judge_window(dirs[k * period:(k + 1) * period], schedule[k]), prox=prox) for k in range(goals)],

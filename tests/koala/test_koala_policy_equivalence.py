@@ -1,8 +1,8 @@
 """The control step's fast path gives the decisions the plain question calls give, draw for draw.
 
 ``BehaviourPolicy.decide`` localises with ``Question.draw_at`` / ``best_at`` on the indices ``Question.index_array``
-reads in one vectorised step, and keeps each (location, parameters)'s goal and action evidence. The reference below is the
-step as it was written before: ``q(**perception)``, ``Distribution.draw`` / ``best``, ``Behaviour.goal`` and
+reads in one vectorised step, and keeps each (location, parameters)'s goal and action evidence. The reference below
+is the step as it was written before: ``q(**perception)``, ``Distribution.draw`` / ``best``, ``Behaviour.goal`` and
 ``q(**location, **goal)`` every time. On readings recorded by the exploration, with the same seed, both must
 give the same locations, goals and actions and leave the generator in the same state; bad perceptions must be
 refused with the same message.
