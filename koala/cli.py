@@ -254,11 +254,14 @@ def _run(args: argparse.Namespace) -> int:
     params = _params(args.param)
     files = file_policy(args)  # --allow-path and --max, checked before any work
     behaviour = None if args.behaviour == "random" else _behaviour(args.behaviour, args.allow_path)
+    from koala.behaviours.policy import BehaviourPolicy
+
+    policy: RandomRotPolicy | BehaviourPolicy
     if behaviour is None:
         policy = RandomRotPolicy(rng, translation=args.translation)
     else:
-        policy = behaviour.policy(_learned_map(args.map or _default_map(behaviour), args.allow_path, files), rng,
-                                  params)
+        policy = BehaviourPolicy(behaviour, _learned_map(args.map or _default_map(behaviour), args.allow_path, files),
+                                 rng, params)
     if args.sim:
         return _run_simulated(args, behaviour, policy, rng)
     robot = KoalaRobot(SerialTransport(args.port), timeout=args.timeout)
@@ -277,7 +280,7 @@ def _run(args: argparse.Namespace) -> int:
 def _behaviour(name: str, allow: Sequence[str] = ()):
     from pathlib import Path
 
-    from koala.behaviour import load_behaviour
+    from koala.behaviours.spec import load_behaviour
     from koala.experiment.config import SPECS
 
     path = Path(name)

@@ -170,7 +170,7 @@ class McapRecorder:
     """A :class:`~koala.recording.Recorder` writing an MCAP recording, each step flushed as it is written.
 
     ``arena``: drawn once as ``/koala/arena``. ``explain``: called after each step's decision for the
-    behaviour's ``belief`` and ``decision`` payloads (:meth:`koala.behaviour.BehaviourPolicy.explanation`).
+    behaviour's ``belief`` and ``decision`` payloads (:meth:`koala.behaviours.policy.BehaviourPolicy.explanation`).
     """
 
     def __init__(self, target: str | Path | BinaryIO, arena: Arena | None = None, explain: Explain | None = None

@@ -15,7 +15,7 @@ from conftest import ROOT, SPECS
 
 
 def test_in_a_checkout_the_shipped_folders_are_the_repositorys():
-    from koala.behaviour import SHIPPED_SPECS
+    from koala.behaviours.spec import SHIPPED_SPECS
 
     assert EXAMPLES.folder() == SPECS / "examples"
     assert NOTEBOOKS.folder() == ROOT / "docs" / "notebooks"
