@@ -15,26 +15,23 @@ regular file (never a FIFO, a device, a folder or a file under ``/proc`` or
 that stops at its limit. Text must be UTF-8 (a byte-order mark is dropped);
 an undecodable byte is reported with its line and column.
 
-Results are written by :func:`atomic_write`: a temporary file in the same
-folder, flushed, synced and renamed over the target, so a failure at any point
-leaves the old file as it was and no temporary behind.
+Results are written by :mod:`bprog.outputs` (:func:`atomic_write`, re-exported
+here): a regular file atomically, a device or a FIFO in place, never replaced.
 """
 
 from __future__ import annotations
 
 import errno
 import os
-from contextlib import contextmanager
-from collections.abc import Iterator
 import stat
 import zlib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TextIO
 from typing import BinaryIO, Iterable
 
 from .errors import FileError
 from .limits import DEFAULT_LIMITS, Limits, over
+from .outputs import atomic_write, atomic_writer  # noqa: F401 - the writers' historical home
 
 try:  # CPython's own SHA-256: importing it costs nothing, where hashlib starts OpenSSL (a few ms at every start)
     from _sha2 import sha256 as _builtin_sha256  # CPython 3.12 and later
@@ -280,109 +277,6 @@ def decode_utf8(data: bytes, source: str, first_line: int = 1) -> str:
         column = len(data[start:exc.start].decode("utf-8", "replace")) + 1
         raise FileError(f"byte 0x{data[exc.start]:02x} is not UTF-8 text (save the file as UTF-8)",
                         source, line, column) from None
-
-
-def atomic_write(path: str | os.PathLike[str], content: str | bytes) -> None:
-    """Write ``content`` to ``path`` atomically: all of it, or (on any failure) the old file untouched.
-
-    A temporary file in the same folder is written, flushed, synced and renamed
-    over ``path``; it keeps an existing file's permissions. Failures are a
-    :class:`~bprog.errors.FileError` naming the path, and leave no temporary file.
-    """
-    target = Path(path)
-    data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
-    folder = target.parent
-    if target.is_dir():
-        raise FileError("is a folder; give the name of a file to write", str(target))
-    if not folder.is_dir():
-        raise FileError(f"cannot write: the folder {folder} does not exist", str(target))
-    try:
-        mode = stat.S_IMODE(os.stat(target).st_mode)
-    except OSError:
-        mode = None
-    temp, fd = _create_temporary(target)
-    try:
-        try:
-            if mode is not None:
-                os.fchmod(fd, mode)
-            view = memoryview(data)
-            while view:
-                view = view[os.write(fd, view):]
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-        os.replace(temp, target)
-    except BaseException as exc:
-        _remove(temp)
-        if isinstance(exc, OSError):
-            raise FileError(f"cannot write: {exc.strerror or exc} (the old file, if any, is unchanged)",
-                            str(target)) from None
-        raise
-    _sync_folder(folder)
-
-
-def _create_temporary(target: Path) -> tuple[Path, int]:
-    for _ in range(100):
-        temp = target.parent / f".{target.name}.{os.urandom(4).hex()}.tmp"  # as secrets.token_hex(4)
-        try:
-            return temp, os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
-        except FileExistsError:
-            continue
-        except OSError as exc:
-            raise FileError(f"cannot write in {target.parent}: {exc.strerror or exc}", str(target)) from None
-    raise FileError(f"cannot create a temporary file in {target.parent}", str(target))
-
-
-def _remove(path: Path) -> None:
-    try:
-        os.unlink(path)
-    except OSError:
-        pass
-
-
-def _sync_folder(folder: Path) -> None:
-    """Make the rename durable (best effort: some file systems cannot sync a folder)."""
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-@contextmanager
-def atomic_writer(path: str | Path, newline: str | None = "") -> Iterator[TextIO]:
-    """``with atomic_writer(path) as out: out.write(...)``: ``path`` appears complete, or is left as it was.
-
-    The text goes to a temporary file beside ``path`` (so the rename stays on one
-    file system); on leaving the block it is flushed, fsynced and renamed over
-    ``path``. If the block raises, the temporary file is removed.
-    """
-    import tempfile  # imports shutil, lzma, bz2: only for writers that stream
-
-    target = Path(path)
-    handle = tempfile.NamedTemporaryFile("w", dir=target.parent, prefix=f".{target.name}.", suffix=".tmp",
-                                         delete=False, newline=newline, encoding="utf-8")
-    try:
-        os.chmod(handle.name, 0o666 & ~_umask())  # as open() would create it, not the temporary file's 0600
-        with handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(handle.name, target)
-    except BaseException:
-        Path(handle.name).unlink(missing_ok=True)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def sha256(data: bytes | memoryview = b"", streamed: bool = True):

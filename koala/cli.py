@@ -26,6 +26,7 @@ from typing import NoReturn
 
 from bprog import BprogError, FilePolicy
 from bprog.cli import add_file_options, file_policy
+from bprog.outputs import open_stream
 from bprog.progress import Progress
 from bprog.scale import add_executor_arguments, executor_from_args
 
@@ -194,7 +195,7 @@ def _say(command: str, message: str) -> None:
 def _sim(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     total = args.steps * len(args.prox)
-    with CsvRecorder(args.out) as recorder, Progress("koala sim", total, unit="steps",
+    with CsvRecorder(args.out, opener=open_stream) as recorder, Progress("koala sim", total, unit="steps",
                                                      enabled=_progress(args)) as bar:
         rows = explore(
             args.steps,
@@ -214,7 +215,7 @@ def _sim(args: argparse.Namespace) -> int:
 def _calibrate(args: argparse.Namespace) -> int:
     sim = Simulator(Arena.single_wall(), rng=args.seed)
     data = record_placements(sim, samples=args.samples)
-    with CsvRecorder(args.out) as recorder:
+    with CsvRecorder(args.out, opener=open_stream) as recorder:
         for (direction, prox), readings in data.items():
             for k, row in enumerate(readings):
                 recorder.write({"dir": direction, "prox": prox, "sample": k, **{f"px{i}": int(v) for i, v in enumerate(row)}})
@@ -254,7 +255,7 @@ def _run(args: argparse.Namespace) -> int:
     robot = KoalaRobot(SerialTransport(args.port), timeout=args.timeout)
     try:  # the loop reads the ambient sensors too when the behaviour perceives light
         if args.out:
-            with CsvRecorder(args.out) as recorder:
+            with CsvRecorder(args.out, opener=open_stream) as recorder:
                 result = run_loop(robot, policy, RealClock(), steps=args.steps, recorder=recorder)
         else:
             result = run_loop(robot, policy, RealClock(), steps=args.steps)
@@ -316,7 +317,7 @@ def _run_simulated(args: argparse.Namespace, behaviour, policy, rng) -> int:
         sim.place_at_location(0, 1)
     else:
         default_start(sim, rng)
-    recorder = CsvRecorder(args.out) if args.out else None
+    recorder = CsvRecorder(args.out, opener=open_stream) if args.out else None
     try:
         run_policy(sim, policy, args.steps, recorder)
     finally:

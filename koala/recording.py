@@ -15,7 +15,7 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Protocol
 
@@ -60,9 +60,13 @@ class TeeRecorder:
 class CsvRecorder:
     """Write records (mappings of column name to value) to a CSV file, flushing each."""
 
-    def __init__(self, target: str | Path | IO[str], fieldnames: Sequence[str] | None = None) -> None:
+    def __init__(self, target: str | Path | IO[str], fieldnames: Sequence[str] | None = None,
+                 opener: Callable[[str | Path], IO[str]] | None = None) -> None:
+        """``opener`` opens a path given as ``target`` (the builtin ``open`` for writing if None); a caller
+        that may import bprog passes ``bprog.outputs.open_stream``, which never replaces a device by a file."""
         if isinstance(target, (str, Path)):
-            self._file: IO[str] = open(target, "w", newline="", encoding="utf-8")  # noqa: SIM115 - closed in close()
+            self._file: IO[str] = opener(target) if opener is not None else \
+                open(target, "w", newline="", encoding="utf-8")  # noqa: SIM115 - closed in close()
             self._owned = True
         else:
             self._file = target

@@ -60,7 +60,7 @@ def test_draw_replaces_an_existing_file_keeping_its_mode(tmp_path):
 @pytest.mark.parametrize("target, message", [
     ("pic.jpg", "pic.jpg: unknown picture format '.jpg'; valid: .svg, .png"),
     ("pic", "pic: unknown picture format '(none)'; valid: .svg, .png"),
-    ("missing/pic.svg", "missing/pic.svg: no such folder 'missing'"),
+    ("missing/pic.svg", "missing/pic.svg: cannot write: the folder missing does not exist"),
 ])
 def test_draw_refuses_a_bad_output_before_loading(tmp_path, monkeypatch, capsys, target, message):
     monkeypatch.chdir(tmp_path)

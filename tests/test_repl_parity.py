@@ -136,7 +136,7 @@ def test_plot_writes_an_answer_with_the_standing_evidence(maps):
 @pytest.mark.parametrize("line,message", [
     ("plot P(Rot) flee.png", "expected: plot P(Search | Known) > FILE.png"),
     ("plot P(Rot) > flee.gif", "unknown picture format '.gif'"),
-    ("plot P(Rot) > nofolder/flee.png", "no such folder"),
+    ("plot P(Rot) > nofolder/flee.png", "the folder nofolder does not exist"),
     ("plot P(Rot) > ../flee.png", "outside the working folder"),
     ("plot P(Rot Obs IrL) > three.png", "plot draws one or two searched variables"),
     ("plot P(Rot | Obs) > table.png", "plot needs a value for every Known variable"),

@@ -161,7 +161,7 @@ def test_memory_is_bounded_by_the_window_and_chunk_size_not_the_file_length(tmp_
     (("--workers", "2"), "--out, --keep-columns, --quiet, --workers and --scheduler go with --batch EVIDENCE.csv"),
     (("--batch", "ev.csv", "--out", "o.csv", "--best"), "--batch answers exactly"),
     (("--batch", "missing.csv", "--out", "o.csv"), "missing.csv: no such file"),
-    (("--batch", "ev.csv", "--out", "nofolder/o.csv"), "cannot write the answers: no folder nofolder"),
+    (("--batch", "ev.csv", "--out", "nofolder/o.csv"), "nofolder/o.csv: cannot write: the folder nofolder does not exist"),
 ])
 def test_batch_argument_errors_are_one_line(tmp_path, args, message):
     write_evidence(tmp_path / "ev.csv", evidence_rows(3))

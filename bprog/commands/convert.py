@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import BprogError
-from ..files import atomic_write
+from ..outputs import atomic_write, output_target
 from . import Command
 
 
@@ -21,6 +21,8 @@ def run(args: argparse.Namespace) -> int:
     from ..api import load_any  # when the command runs, not when the parser is built
     from ..writing import dump_spec
 
+    if args.out is not None:
+        output_target(args.out)  # a target that may not be written is refused before any work
     program = load_any(args.network, args.files, cache=args.cache)
     from ..interop.networks import invalid_names  # after loading: the interop layer is needed anyway
 

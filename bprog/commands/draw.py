@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import BprogError
-from ..files import atomic_write
+from ..outputs import atomic_write, output_target
 from ..plot import require_matplotlib
 from . import Command
 
@@ -22,12 +22,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def picture_format(path: str, what: str, png_needs_matplotlib: bool = True) -> str:
     """The suffix of a picture to write (.svg or .png), checked before any work: format, folder, extra."""
-    out = Path(path)
-    suffix = out.suffix.lower()
+    output_target(path)  # a folder, a missing folder, a file under /proc: refused here
+    suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
         raise BprogError(f"{path}: unknown picture format {suffix or '(none)'!r}; valid: {', '.join(FORMATS)}")
-    if not out.parent.is_dir():
-        raise BprogError(f"{path}: no such folder {str(out.parent)!r}")
     if suffix == ".png" and png_needs_matplotlib:
         require_matplotlib(f"{what} FILE.png")
     return suffix

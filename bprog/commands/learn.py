@@ -10,7 +10,8 @@ from typing import Sequence
 from typing import TYPE_CHECKING
 
 from ..errors import DataError
-from ..files import FilePolicy, atomic_write
+from ..files import FilePolicy
+from ..outputs import atomic_write, output_target
 from ..scale.commands import add_parallel_arguments
 from . import Command
 
@@ -67,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
     from ..scale.commands import learn_data
     from ..roundtrip import spec_text
 
+    if args.out is not None:
+        output_target(args.out)  # a target that may not be written is refused before any work
     program = load_any(args.spec, args.files, cache=args.cache)
     session = learning(program, args.term)
     lag = lag_from_args(args, args.lag)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from ..commands.draw import picture_format
 from ..drawing import program_picture
-from ..files import atomic_write
+from ..outputs import atomic_write
 from ..html import answer_title
 from ..plot import plot_answer, require_matplotlib
 from .complete import complete_question, path_candidates

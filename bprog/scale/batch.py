@@ -8,7 +8,8 @@ in input order. At most ``window`` chunks are in flight, and a chunk holds at
 most :data:`CHUNK_VALUES` answer values, so memory does not grow with the
 file's length. Answers are written exactly (the shortest text that reads back
 as the same float). The output goes to a temporary file renamed over
-``ANSWERS.csv`` at the end: a bad row leaves no partial output.
+``ANSWERS.csv`` at the end: a bad row leaves no partial output (a device or a
+FIFO, such as ``/dev/null``, is written in place: see :mod:`bprog.outputs`).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import numpy as np
 from ..data import Data, iter_csv, to_indices
 from ..errors import BprogError, DataError, EvidenceError, ImpossibleEvidence, QuestionError
 from ..api import load_any
-from ..files import atomic_writer
+from ..outputs import atomic_writer
 from ..progress import Progress
 
 CHUNK_VALUES = 1 << 21  # answer values per chunk at most (16 MiB of float64)
@@ -76,9 +77,6 @@ def chunk_rows_for(program, task: BatchTask) -> int:
 def answer_file(program, task: BatchTask, evidence: str | Path, out: str | Path, executor: Executor,
                 window: int = 4, chunk_rows: int | None = None, progress: Progress | None = None) -> int:
     """Answer every row of ``evidence`` into ``out``; returns the number of rows (``progress`` counts them)."""
-    out = Path(out)
-    if not out.parent.is_dir():
-        raise DataError(f"{out}: cannot write the answers: no folder {out.parent}")
     chunks = iter_csv(evidence, task.known, chunk_lines=chunk_rows or chunk_rows_for(program, task),
                       purpose=f"the Known variables of P({' '.join(task.search)} | {' '.join(task.known)})")
     rows = 0

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 
 from ..engine.budget import parse_memory
 from ..errors import BprogError
+from ..outputs import output_target
 from .options import add_executor_arguments
 
 if TYPE_CHECKING:
@@ -39,6 +40,7 @@ def ask_batch(args: argparse.Namespace) -> int | None:
         raise BprogError("--batch answers exactly, one row of probabilities per evidence row: "
                          "it takes no --best, --method or --json")
     memory = parse_memory(args.memory) if args.memory is not None else None
+    output_target(args.out)  # a target that may not be written is refused before any work
     from ..api import asked_text, load_any  # when the command runs, not when the parser is built
     from ..progress import Progress
     from .batch import answer_file, batch_task

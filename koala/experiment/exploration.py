@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 import bprog
+from bprog.outputs import open_stream
 
 from koala.random_behaviour import explore
 from koala.recording import CsvRecorder, MemoryRecorder, TeeRecorder
@@ -29,7 +30,7 @@ def run_exploration(config: ExperimentConfig, rng: np.random.Generator, log: Pat
     memory = MemoryRecorder()
     if log is not None:
         log.parent.mkdir(parents=True, exist_ok=True)
-        with CsvRecorder(log) as csv:
+        with CsvRecorder(log, opener=open_stream) as csv:
             explore(config.exploration_steps, rng=rng, recorder=TeeRecorder(memory, csv),
                     hold_steps=config.hold_steps)
     else:

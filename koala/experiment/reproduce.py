@@ -22,6 +22,7 @@ import numpy as np
 
 import bprog
 from bprog.learn import find_term
+from bprog.outputs import open_stream
 from bprog.progress import Progress
 
 from koala.behaviour import load_behaviour
@@ -200,7 +201,7 @@ def _behaviours(config: ExperimentConfig, main: Maps, rng: np.random.Generator, 
             behaviour = load_behaviour(config.behaviours / f"{name}.yaml")
             steps = config.ball_steps if name.startswith("ball") else config.behaviour_steps
             seed = rng.integers(1 << 62)
-            with CsvRecorder(out / "data" / f"{name}.csv") as csv:
+            with CsvRecorder(out / "data" / f"{name}.csv", opener=open_stream) as csv:
                 run = run_behaviour(main["plain"], behaviour, steps, np.random.default_rng(seed), recorder=csv)
             runs[name] = run
             summaries["plain"][name] = run.summary()
@@ -248,7 +249,7 @@ def _save_maps(main: dict[str, bprog.Program], folder: Path, config: ExperimentC
 
 def _write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
     names = list(columns)
-    with CsvRecorder(path, names) as csv:
+    with CsvRecorder(path, names, opener=open_stream) as csv:
         for row in zip(*(columns[n].tolist() for n in names)):
             csv.write(dict(zip(names, row)))
 

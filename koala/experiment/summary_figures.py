@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import io
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
+
+from bprog.outputs import atomic_write
 
 
 def draw_summary_figures(folder: Path, summary: Mapping[str, Any], main_dt: int) -> dict[str, str]:
@@ -39,7 +42,9 @@ def draw_summary_figures(folder: Path, summary: Mapping[str, Any], main_dt: int)
         ax.set_ylim(0, 1.02)
         ax.set_title(f"mean over {n} seeds; band: the 95% interval of the mean", fontsize=9)
         ax.legend(fontsize=8)
-        fig.savefig(folder / f"{name}.png", dpi=90, bbox_inches="tight")
+        image = io.BytesIO()
+        fig.savefig(image, format="png", dpi=90, bbox_inches="tight")
+        atomic_write(folder / f"{name}.png", image.getvalue())
         plt.close(fig)
         written[name] = f"figures/{name}.png"
     return written
