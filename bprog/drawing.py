@@ -12,8 +12,9 @@ from __future__ import annotations
 import io
 import math
 from typing import TYPE_CHECKING, Any
-from xml.sax.saxutils import escape, quoteattr
+from xml.sax.saxutils import escape as _xml_escape, quoteattr as _xml_quoteattr
 
+from .errors import printable, printable_lines
 from .graph import (ARROW, COUNT_W, LEGEND_H, LEGEND_TEXT, NODE_H, PAD, PLAIN_FILL, ROLE_FILL, STACK, STROKE, SWATCH,
                     Arrow, Layout, Node, layout, legend_positions, structure_of)
 from .html import section_html, table_html
@@ -28,6 +29,18 @@ RADIUS = 6.0
 INLINE_NODES = 400  # a notebook shows the graph of programs with at most this many variables
 ROWS_LISTED = 60  # variables listed at most in a program's HTML
 MAX_PNG_SIDE = 12_000  # pixels (matplotlib refuses images over 2**16; SVG suits huge graphs better)
+
+
+def escape(text: str) -> str:
+    """Text for an XML element: control characters (which XML 1.0 forbids, even as references) shown as
+    escapes (:func:`bprog.errors.printable`), but the line ends of a tooltip; then ``& < >`` as entities: the
+    SVG is always well-formed."""
+    return _xml_escape(printable_lines(text))
+
+
+def quoteattr(text: str) -> str:
+    """A quoted XML attribute value, as :func:`escape`."""
+    return _xml_quoteattr(printable(text))
 
 
 def arrow_head(points: tuple[tuple[float, float], ...]) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:

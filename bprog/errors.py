@@ -13,6 +13,10 @@ from __future__ import annotations
 
 import re
 
+__all__ = ["MESSAGE_CHARS", "SHOWN_CHARS", "SOURCE_CHARS", "BprogError", "DataError", "EvidenceError", "FileError",
+           "ImpossibleEvidence", "LimitError", "QuestionError", "SpecError", "excerpt", "located", "one_line",
+           "printable", "printable_lines", "redacted", "shown", "shown_name"]
+
 MESSAGE_CHARS = 500  # an error message is cut here (with "...")
 SHOWN_CHARS = 60  # a value quoted in a message is cut here
 SOURCE_CHARS = 200  # the file named in front of a message is cut here
@@ -94,11 +98,33 @@ def one_line(text: str, limit: int = MESSAGE_CHARS) -> str:
     if len(text) > 4 * limit:
         text = text[: 4 * limit]  # escaping can only lengthen it: never work on more than is shown
     if not text.isprintable():
-        text = "".join(c if c.isprintable() else (" " if c in "\n\r\t" else _escape(c)) for c in text)
+        text = printable(text.translate(_BREAKS_AS_SPACES))
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+_BREAKS_AS_SPACES = str.maketrans("\n\r\t", "   ")
+_NAMED_ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def printable(text: str) -> str:
+    """``text`` with every character that is not printable shown as an escape (``\\x1b``, ``\\n``, ``\\u200b``).
+
+    The one escaper of text that reaches a terminal or a document: labels and names in tables, errors,
+    drawings. A label's ESC cannot recolour the terminal, its CR or newline cannot forge a row.
+    """
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else _escape(c) for c in text)
+
+
+def printable_lines(text: str) -> str:
+    """``text`` as :func:`printable`, but its line ends kept (a block of lines shown as lines: a tooltip, a plan)."""
+    return "\n".join(printable(line) for line in text.split("\n"))
+
+
 def _escape(char: str) -> str:
+    if char in _NAMED_ESCAPES:
+        return _NAMED_ESCAPES[char]
     code = ord(char)
     return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"
 
@@ -115,6 +141,19 @@ def shown(value: object, limit: int = SHOWN_CHARS) -> str:
     if cut or len(text) > limit:
         return text[: limit - 3] + "..."
     return text
+
+
+_WORD = re.compile(r"[^\s\"'`<>()\[\]{},;:=]{3,}")
+
+
+def redacted(text: str, content: bytes) -> str:
+    """``text`` (a library's complaint about a file it could not parse) without the words it quotes from the
+    file's ``content``: each word of three characters or more found in the file is shown as ``<...>``.
+
+    A file that did not parse is not known to be what it was named as (a key, a token): nothing of it is shown.
+    """
+    return _WORD.sub(lambda word: "<...>" if word.group().encode("utf-8", "replace") in content else word.group(),
+                     text)
 
 
 _NAME_LIKE = re.compile(r"^[\w .'()\[\]|-]{1,40}$")

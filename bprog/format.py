@@ -1,10 +1,16 @@
-"""Text rendering of answers: aligned tables with bars, shared by the CLI and the REPL."""
+"""Text rendering of answers: aligned tables with bars, shared by the CLI and the REPL.
+
+Every cell and header goes through :func:`bprog.errors.printable`: a label
+with ESC, BEL, CR or a newline is shown escaped, so it can neither drive the
+terminal nor forge a row.
+"""
 
 from __future__ import annotations
 
 from typing import Any, Sequence
 
 from .distribution import ConditionalTable, Distribution
+from .errors import printable
 from .html import kept_rows
 
 BAR_WIDTH = 20
@@ -22,7 +28,8 @@ def render_rows(header: list[str], rows: list[tuple[list[Any], float]], limit: i
     """Columns of values, then P with three decimals and a bar; most probable rows kept if ``limit``."""
     shown = [rows[i] for i in kept_rows([p for _, p in rows], limit)]
     hidden = len(rows) - len(shown)
-    cells = [[str(v) for v in values] for values, _ in shown]
+    header = [printable(str(h)) for h in header]
+    cells = [[printable(str(v)) for v in values] for values, _ in shown]
     widths = [max([len(h)] + [len(c[i]) for c in cells]) for i, h in enumerate(header)]
     lines = ["   ".join(h.ljust(w) for h, w in zip(header, widths)) + "   P"]
     for (values, p), c in zip(shown, cells):
@@ -43,8 +50,8 @@ def render(answer: Distribution | ConditionalTable, limit: int | None = 40) -> s
 
 def columns(rows: Sequence[Sequence[str]], header: Sequence[str] | None = None) -> str:
     """Left-aligned columns three spaces apart, trailing spaces trimmed."""
-    table = [list(header)] if header else []
-    table += [list(map(str, row)) for row in rows]
+    table = [[printable(str(h)) for h in header]] if header else []
+    table += [[printable(str(cell)) for cell in row] for row in rows]
     if not table:
         return ""
     widths = [max(len(row[i]) for row in table if i < len(row)) for i in range(max(map(len, table)))]

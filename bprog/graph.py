@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 
-from .errors import BprogError
+from .errors import BprogError, printable
 from .variables import Variable
 
 if TYPE_CHECKING:
@@ -156,7 +156,7 @@ def _node_detail(s: Structure, members: tuple[str, ...], base: str | None) -> tu
     else:
         terms = " ".join(dict.fromkeys(t.text() for t in owners))
     what = f" ({role})" if role else ""
-    return label, f"{names}{what}: {var.describe()}\n{terms}, {owners[0].kind}"
+    return label, f"{names}{what}: {printable(var.describe())}\n{terms}, {owners[0].kind}"  # one line per part
 
 
 # -- layering and ordering ---------------------------------------------------

@@ -10,14 +10,17 @@ from __future__ import annotations
 
 from typing import Any, Iterable, Mapping, Sequence
 
+from .errors import printable_lines
+
 
 def escape(text: str) -> str:
-    """``&``, ``<`` and ``>`` as entities (quotes are left: cells are element text, not attributes)."""
+    """``&``, ``<`` and ``>`` as entities (quotes are left: cells are element text, not attributes), after
+    control characters but line ends are shown as escapes (:func:`bprog.errors.printable_lines`)."""
     # the standard library's (xml.sax.saxutils pulls in urllib, http, email), imported when a page is drawn:
     # the html package loads its entity table (bprog ask prints text and needs only kept_rows from here)
     from html import escape as standard_escape
 
-    return standard_escape(text, quote=False)
+    return standard_escape(printable_lines(text), quote=False)
 
 BAR_PX = 160  # the width of a bar of probability 1
 ROWS_SHOWN = 40  # rows of an answer shown at most (the most probable), as the CLI's default --limit

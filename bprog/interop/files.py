@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import SpecError, excerpt
+from ..errors import SpecError, excerpt, redacted
 from ..files import FilePolicy
 from ..program import Program
 from . import libraries
@@ -104,11 +104,11 @@ def _from_bytes(data: bytes, file_name: str, name: str, source: str) -> Program:
     with tempfile.TemporaryDirectory(prefix="bprog-") as folder:
         plain = Path(folder) / file_name
         plain.write_bytes(data)  # pyAgrum's readers take a file name, not text
-        nodes = _read(plain, READERS[plain.suffix.lower()], source)
+        nodes = _read(plain, READERS[plain.suffix.lower()], source, data)
     return program_from_nodes(name, nodes, source)
 
 
-def _read(path: Path, readers: tuple[Reader, ...], source: str) -> list[Node]:
+def _read(path: Path, readers: tuple[Reader, ...], source: str, content: bytes) -> list[Node]:
     reasons: list[str] = []
     missing: list[MissingExtra] = []
     for reader in readers:
@@ -119,7 +119,7 @@ def _read(path: Path, readers: tuple[Reader, ...], source: str) -> list[Node]:
             reasons.append(f"{exc.library} is not installed ({libraries.INSTALL_HINT})")
             continue
         except Exception as exc:  # noqa: BLE001 - each library fails in its own way on a file it rejects
-            reasons.append(f"{reader.name}: {_one_line(exc).replace(str(path), source)}")
+            reasons.append(f"{reader.name}: {_one_line(exc, content).replace(str(path), source)}")
             continue
         if not reader.exact:
             warnings.warn(f"{source}: read by {reader.name}, which rounds probabilities to about 7 digits"
@@ -143,6 +143,6 @@ def load_compressed(path: str | Path, *, files: FilePolicy | None = None,
     return _from_bytes(data, inner.name, inner.stem, str(path))
 
 
-def _one_line(exc: Any) -> str:
-    """A reader's complaint, short: it may quote the file."""
-    return excerpt(" ".join(str(exc).split()), 200) or type(exc).__name__
+def _one_line(exc: Any, content: bytes) -> str:
+    """A reader's complaint, short, without what it quotes of the file (which did not parse)."""
+    return excerpt(" ".join(redacted(str(exc), content).split()), 200) or type(exc).__name__

@@ -20,6 +20,9 @@ from typing import Any
 
 from scipy import stats
 
+from bprog.errors import printable
+
+FLOAT_MAX = 2 ** 1023  # an integer of a results file beyond it has no float (an edited file): no value
 NOT_MEASURED = ("config", "seconds", "figures")  # the settings, and the run's wall-clock time
 # Measurements that are shares of something (a success rate, the share of cells covered, of data unchanged,
 # of steps at a location): their mean lies in [0, 1], so the interval of the mean is cut at 0 and 1.
@@ -107,7 +110,7 @@ def leaves(tree: Any, prefix: str = "") -> Iterator[tuple[str, float | None]]:
         for k, value in enumerate(tree):
             yield from leaves(value, f"{prefix}[{k}]")
     elif tree is None or (isinstance(tree, (int, float)) and not isinstance(tree, bool)):
-        yield prefix, tree
+        yield prefix, None if isinstance(tree, int) and abs(tree) > FLOAT_MAX else tree  # no float holds it
 
 
 def measurements(results: Mapping[str, Any]) -> dict[str, float | None]:
@@ -126,6 +129,23 @@ def summarize(seeds: Sequence[int], results: Sequence[Mapping[str, Any]], main_d
 
 
 # -- summary.md ------------------------------------------------------------------------------------------------------
+
+_PLAIN_KEY = re.compile(r"^[A-Za-z0-9_.\[\]'-]{1,200}$")  # what koala reproduce writes as keys
+_MARKDOWN_SIGNS = re.compile(r"([\\`*_{}\[\]()#+!|~])")
+
+
+def markdown_text(text: object) -> str:
+    """Text read from a results file, for a cell of a Markdown table: control characters and line ends shown as
+    escapes (:func:`bprog.errors.printable`: no line can end the table or start a heading), ``& < >`` as entities
+    (no HTML), and every sign Markdown reads (`` ` * _ # | [ ] ... ``) backslash-escaped."""
+    text = printable(str(text)).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+    return _MARKDOWN_SIGNS.sub(r"\\\1", text)
+
+
+def markdown_key(key: str) -> str:
+    """A measurement's key: as code when it is a key koala writes, else as escaped text."""
+    return f"`{key}`" if _PLAIN_KEY.match(key) else markdown_text(key)
+
 
 def _pct(x: float | None) -> str:
     return "n/a" if x is None else f"{100 * x:.1f}%"
@@ -199,7 +219,7 @@ def headline_rows(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[tupl
         if key.startswith("behaviours.") and key.endswith(".collisions_per_min"):
             name = key.split(".")[1]
             words = "long runs without collision" if name.startswith(("obstacle", "wall")) else "(not given)"
-            rows.append((f"{name.replace('_', ' ')}: collisions per minute", key, words, False))
+            rows.append((f"{markdown_text(name.replace('_', ' '))}: collisions per minute", key, words, False))
     return [row for row in rows if row[1] in m]
 
 
@@ -251,7 +271,7 @@ def _figure_lines(figures: Mapping[str, str]) -> list[str]:
 
 def _all_measurements(m: Mapping[str, Mapping[str, Any]]) -> list[str]:
     """The measurements outside lists (lists: matrices, per-trial records, are in summary.json)."""
-    rows = [f"| `{key}` | {_num(e['mean'])} | {_interval(e, _num)} | {_num(e['min'])} | {_num(e['max'])} |"
+    rows = [f"| {markdown_key(key)} | {_num(e['mean'])} | {_interval(e, _num)} | {_num(e['min'])} | {_num(e['max'])} |"
             for key, e in m.items() if "[" not in key]
     return ["## Every measurement", "", "| measurement | mean | 95% interval | min | max |", "|---|---:|---|---:|---:|",
             *rows]

@@ -24,7 +24,7 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any, TextIO
 
-from bprog import atomic_write
+from bprog import BprogError, FilePolicy, atomic_write
 from bprog.progress import Progress
 from bprog.scale import WorkerLost
 
@@ -124,7 +124,8 @@ def sweep(template: ExperimentConfig, seeds: Sequence[int], out: Path, executor:
 
 def write_summary(out: Path, seeds: Sequence[int], template: ExperimentConfig) -> dict[str, Any]:
     """summary.json, summary.md and the figures across seeds, from the seeds' results.json."""
-    results = [json.loads((seed_folder(out, s) / "results.json").read_text()) for s in seeds]
+    results = [json_object(seed_folder(out, s) / "results.json", "a finished seed's results",
+                           f"remove {seed_folder(out, s)} to run seed {s} again") for s in seeds]
     summary = summarize(seeds, results, template.main_dt_ms)
     figures: dict[str, str] = {}
     if template.figures:
@@ -150,13 +151,31 @@ def _claim(out: Path, template: ExperimentConfig) -> None:
     path = out / "sweep.json"
     settings = json.loads(json.dumps(_settings(template)))  # tuples as lists, as read back
     if path.exists():
-        before = json.loads(path.read_text())
+        before = json_object(path, "the sweep's settings", "give another --out")
         changed = sorted(k for k in set(before) | set(settings) if before.get(k) != settings.get(k))
         if changed:
             raise SweepError(f"{out} holds a sweep with other settings ({', '.join(changed)}); "
                              "give another --out, or the same settings to go on with it")
         return
     atomic_write(path, json.dumps(settings, indent=2) + "\n")
+
+
+def json_object(path: Path, what: str, remedy: str) -> dict[str, Any]:
+    """The JSON object in ``path`` (a file of the sweep's folder, which may have been edited or cut short);
+    anything else is one located SweepError that says what to do (``remedy``)."""
+    try:
+        text = FilePolicy().read_text(path, "data_bytes", what)  # a regular file, within a size limit
+    except BprogError as exc:
+        raise SweepError(f"{exc}; {remedy}") from None
+    try:
+        tree = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SweepError(f"{path}:{exc.lineno}:{exc.colno}: {what} is not JSON ({exc.msg}); {remedy}") from None
+    except (ValueError, RecursionError) as exc:  # a number of thousands of digits, nesting deeper than Python's stack
+        raise SweepError(f"{path}: {what} is not JSON koala reads ({type(exc).__name__}); {remedy}") from None
+    if not isinstance(tree, dict):
+        raise SweepError(f"{path}: {what} is not a JSON object (it holds {type(tree).__name__}); {remedy}")
+    return tree
 
 
 def _remove_partials(out: Path) -> None:
