@@ -14,7 +14,7 @@ import math
 from typing import TYPE_CHECKING, Any
 from xml.sax.saxutils import escape as _xml_escape, quoteattr as _xml_quoteattr
 
-from .errors import printable, printable_lines
+from .errors import BprogError, printable, printable_lines
 from .graph import (ARROW, COUNT_W, LEGEND_H, LEGEND_TEXT, NODE_H, PAD, PLAIN_FILL, ROLE_FILL, STACK, STROKE, SWATCH,
                     Arrow, Layout, Node, layout, legend_positions, structure_of)
 from .html import section_html, table_html
@@ -28,6 +28,8 @@ DASH = (5.0, 3.0)
 RADIUS = 6.0
 INLINE_NODES = 400  # a notebook shows the graph of programs with at most this many variables
 ROWS_LISTED = 60  # variables listed at most in a program's HTML
+MAX_PNG_NODES = 500  # nodes a PNG draws at most (see to_png); an SVG draws up to graph.MAX_NODES
+MAX_PNG_PIXELS = 24_000_000  # pixels in all (about 96 MB as matplotlib draws them)
 MAX_PNG_SIDE = 12_000  # pixels (matplotlib refuses images over 2**16; SVG suits huge graphs better)
 
 
@@ -136,18 +138,27 @@ def to_svg(lay: Layout) -> str:
 
 # -- PNG ---------------------------------------------------------------------
 def png_scale(lay: Layout, scale: float = 2.0) -> float:
-    """``scale``, reduced so that neither side of the PNG exceeds :data:`MAX_PNG_SIDE` pixels."""
-    return min(scale, MAX_PNG_SIDE / max(lay.width, lay.height))
+    """``scale``, reduced so that neither side of the PNG exceeds :data:`MAX_PNG_SIDE` pixels, nor its area
+    :data:`MAX_PNG_PIXELS` (matplotlib holds 4 bytes a pixel: 12,000 x 12,000 took 580 MB)."""
+    return min(scale, MAX_PNG_SIDE / max(lay.width, lay.height), math.sqrt(MAX_PNG_PIXELS / (lay.width * lay.height)))
 
 
 def to_png(lay: Layout, scale: float = 2.0) -> bytes:
     """The layout as PNG bytes, ``scale`` pixels per layout pixel (less for a huge graph; see :func:`png_scale`).
 
-    Drawn by matplotlib (the extra ``figures``) on a figure of its own: no pyplot, no global state.
+    Drawn by matplotlib (the extra ``figures``) on a figure of its own: no pyplot, no global state. Patches and
+    lines are added as plain artists (the limits are set: add_patch's and plot's updates of them cost half the
+    time). A graph of
+    more than :data:`MAX_PNG_NODES` nodes is refused: it would not be legible, and matplotlib draws each of its
+    artists one by one (3000 nodes took 10 s); the SVG has no such limit.
     """
+    if len(lay.nodes) > MAX_PNG_NODES:
+        raise BprogError(f"{lay.name}: {len(lay.nodes):,} nodes to draw; a PNG shows at most {MAX_PNG_NODES:,} "
+                         "(draw it as FILE.svg: any size, in about a second for thousands of nodes)")
     require_matplotlib("a PNG drawing")
     scale = png_scale(lay, scale)
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
     from matplotlib.patches import FancyBboxPatch, Polygon
 
     dpi = 100.0
@@ -160,7 +171,7 @@ def to_png(lay: Layout, scale: float = 2.0) -> bytes:
 
     def box(x: float, y: float, w: float, h: float, fill: str, dashed: bool = False, width: float = 1.2,
             radius: float = RADIUS) -> None:
-        ax.add_patch(FancyBboxPatch((x, y), w, h, boxstyle=f"round,pad=0,rounding_size={radius}", facecolor=fill,
+        ax.add_artist(FancyBboxPatch((x, y), w, h, boxstyle=f"round,pad=0,rounding_size={radius}", facecolor=fill,
                                     edgecolor=STROKE, linewidth=width * pt,
                                     linestyle=(0, (DASH[0] / width, DASH[1] / width)) if dashed else "solid"))
 
@@ -168,8 +179,9 @@ def to_png(lay: Layout, scale: float = 2.0) -> bytes:
         line, head = arrow_head(arrow.points)
         width = 1.8 if arrow.mark == "deterministic" else 1.1
         style = (0, (DASH[0] / width, DASH[1] / width)) if arrow.mark == "question" else "solid"
-        ax.plot([p[0] for p in line], [p[1] for p in line], color=ARROW, linewidth=width * pt, linestyle=style)
-        ax.add_patch(Polygon(head, closed=True, facecolor=ARROW, edgecolor="none"))
+        ax.add_artist(Line2D([p[0] for p in line], [p[1] for p in line], color=ARROW, linewidth=width * pt,
+                             linestyle=style))
+        ax.add_artist(Polygon(head, closed=True, facecolor=ARROW, edgecolor="none"))
     for node in lay.nodes:
         x, y, w, h = _box(node)
         if node.family:

@@ -41,6 +41,7 @@ CHAR_W, PAD, MIN_W = 7.0, 12.0, 44.0  # label width estimate for 12 px sans-seri
 STACK = 6.0  # how far a family's cards stand out behind it
 COUNT_W = 4 * CHAR_W  # room for a family's count
 SWEEPS = 8
+TRANSPOSE_WORK = 400_000  # node and arrow pairs the passes of neighbour swaps may compare in all (see _transpose)
 MAX_NODES = 5_000  # variables drawn at most (a larger network is refused before laying it out)
 _INDEXED = re.compile(r"^(.*?)(\d+)$")
 
@@ -183,16 +184,32 @@ def _layers(count: int, edges: Sequence[tuple[int, int]]) -> list[int]:
 
 
 def _crossings(order: list[list[int]], down: list[list[int]]) -> int:
+    """The arrows that cross between adjacent layers: pairs (u, w), (u', w') with u left of u' and w right of w'."""
     total = 0
     for upper, lower in zip(order, order[1:]):
-        pos_u = {v: i for i, v in enumerate(upper)}
         pos_l = {v: i for i, v in enumerate(lower)}
-        pairs = np.array([(pos_u[v], pos_l[w]) for v in upper for w in down[v] if w in pos_l], dtype=float)
-        if len(pairs) > 1:
-            da = pairs[:, 0][:, None] - pairs[:, 0][None, :]
-            db = pairs[:, 1][:, None] - pairs[:, 1][None, :]
-            total += int((da * db < 0).sum()) // 2
+        # arrows in the upper layer's order, each node's sorted by their lower end: a crossing is an inversion
+        ends = [end for v in upper for end in sorted(pos_l[w] for w in down[v] if w in pos_l)]
+        total += _inversions(ends, len(lower))
     return total
+
+
+def _inversions(values: list[int], size: int) -> int:
+    """Pairs i < j with values[i] > values[j] (values in 0..size-1), in O(n log size): a Fenwick tree of the
+    values seen so far. (Comparing every pair of arrows cost n**2 in time and memory: 216 MB for a star of 3000.)"""
+    tree = [0] * (size + 1)
+    inversions = 0
+    for seen, value in enumerate(values):
+        at, not_above = value + 1, 0
+        while at > 0:  # how many values seen so far are <= value
+            not_above += tree[at]
+            at -= at & -at
+        inversions += seen - not_above
+        at = value + 1
+        while at <= size:
+            tree[at] += 1
+            at += at & -at
+    return inversions
 
 
 def _sweep(order: list[list[int]], neighbours: list[list[int]], rows: range) -> None:
@@ -211,9 +228,12 @@ def _pair_crossings(a: int, b: int, neighbours: list[list[int]], where: dict[int
     return sum(1 for u in neighbours[a] if u in where for w in neighbours[b] if w in where and where[u] > where[w])
 
 
-def _transpose(order: list[list[int]], down: list[list[int]], up: list[list[int]]) -> None:
-    """Swap neighbours in a layer while that removes crossings (the adjacent-exchange step of dot)."""
-    for _ in range(SWEEPS):
+def _transpose(order: list[list[int]], down: list[list[int]], up: list[list[int]], passes: int = SWEEPS) -> None:
+    """Swap neighbours in a layer while that removes crossings (the adjacent-exchange step of dot).
+
+    At most ``passes`` passes (see :func:`_ordered`).
+    """
+    for _ in range(passes):
         improved = False
         for i, row in enumerate(order):
             sides = [(up, {v: k for k, v in enumerate(order[i - 1])} if i else {}),
@@ -229,18 +249,27 @@ def _transpose(order: list[list[int]], down: list[list[int]], up: list[list[int]
             return
 
 
+def _transpose_work(order: list[list[int]], down: list[list[int]], up: list[list[int]]) -> int:
+    degree = [len(d) + len(u) for d, u in zip(down, up)]
+    return 1 + sum(1 + degree[a] * degree[b] for row in order for a, b in zip(row, row[1:]))
+
+
 def _ordered(layer_of: list[int], down: list[list[int]], up: list[list[int]]) -> list[list[int]]:
     """Nodes per layer, in an order found by barycentre sweeps (the one with the fewest crossings)."""
     order: list[list[int]] = [[] for _ in range(max(layer_of) + 1)]
     for v, layer in enumerate(layer_of):
         order[layer].append(v)
     best, fewest = [list(r) for r in order], _crossings(order, down)
+    # A pass of neighbour swaps compares each pair of adjacent nodes, at the product of their arrow counts: in
+    # all, at most TRANSPOSE_WORK such comparisons, so none for thousands of nodes with long arrows (which keep
+    # the barycentre order alone: a 3000-variable network laid out in seconds, where it took 15).
+    passes = min(SWEEPS, TRANSPOSE_WORK // (SWEEPS * _transpose_work(order, down, up)))
     for _ in range(SWEEPS):
         if fewest == 0:
             break
         _sweep(order, up, range(1, len(order)))
         _sweep(order, down, range(len(order) - 2, -1, -1))
-        _transpose(order, down, up)
+        _transpose(order, down, up, passes)
         count = _crossings(order, down)
         if count < fewest:
             best, fewest = [list(r) for r in order], count
