@@ -4,15 +4,17 @@ documented size with a message suggesting the SVG, and the crossing count the la
 from __future__ import annotations
 
 import itertools
+import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
 
+from bprog import drawing, graph
 from bprog.drawing import MAX_PNG_NODES
 from bprog.graph import _crossings
 
-from conftest import run_cli
+from conftest import ROOT, run_cli
 
 SVG = "{http://www.w3.org/2000/svg}"
 
@@ -63,3 +65,10 @@ def test_a_3000_variable_chain_draws_as_svg_and_its_png_is_refused_suggesting_th
     assert err == (f"bprog: chain: 3,000 nodes to draw; a PNG shows at most {MAX_PNG_NODES:,} "
                    "(draw it as FILE.svg: any size, in about a second for thousands of nodes)\n")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["chain.svg", "chain.yaml"]
+
+
+def test_the_drawing_budgets_in_docs_security_are_the_code_s():
+    rows = dict(re.findall(r"^\| `([\w.]+)` \| ([^|]+) \|", (ROOT / "docs" / "security.md").read_text(), re.M))
+    for module, name in ((graph, "MAX_NODES"), (graph, "TRANSPOSE_WORK"), (drawing, "MAX_PNG_NODES"),
+                         (drawing, "MAX_PNG_PIXELS")):
+        assert rows[f"{module.__name__}.{name}"].strip() == f"{getattr(module, name):,}", name
