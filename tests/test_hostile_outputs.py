@@ -217,3 +217,16 @@ def test_koala_logs_go_through_the_writer(work):
         CsvRecorder(work, opener=open_stream)
     atomic_write(work / "log.csv", "into the device\n")
     assert stat.S_ISCHR(os.lstat(device).st_mode)
+
+
+def test_koala_sim_writes_its_log_into_a_device_and_refuses_what_may_not_be_written(work, capsys):
+    from koala.cli import main
+
+    device = null_copy(work / "null")
+    assert main(["sim", "--steps", "5", "--prox", "0", "--out", str(device), "--quiet"]) == 0
+    assert stat.S_ISCHR(os.lstat(device).st_mode)
+    capsys.readouterr()
+    for target, says in (("", "'' is not a file name"), ("/proc/self/x.csv", "it is under /proc")):
+        assert main(["sim", "--steps", "5", "--prox", "0", "--out", target, "--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("koala sim: ") and says in err and err.count("\n") == 1, err
