@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import csv
 import itertools
-import re
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,10 +25,11 @@ from typing import Any, BinaryIO, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from .errors import BprogError, DataError, EvidenceError, LimitError, shown, shown_name
+from .errors import DataError, EvidenceError, LimitError, shown, shown_name
 from .files import BOM, FilePolicy, decode_utf8
+from .headers import column_shown, columns_text, header_fits
 from .limits import Limits, over
-from .syntax import NAME, repeated
+from .syntax import repeated
 from .variables import Variable
 
 CHUNK_LINES = 1 << 18
@@ -198,7 +198,7 @@ def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines
         header, header_line = _read_header(lines, name)
         if rename:
             header = [rename.get(c, c) for c in header]
-        wanted = _wanted_columns(header, columns, name, purpose, lambda: _header_fits(header, lines))
+        wanted = _wanted_columns(header, columns, name, purpose, lambda: header_fits(header, lines.next))
         rows = 0
         while True:
             first = lines.number + 1
@@ -292,41 +292,6 @@ def _check_fields(cells: Sequence[str], name: str, line: int, limits: Limits) ->
                                   limits.csv_field_chars), name, line)
 
 
-_COLUMN_NAME = re.compile(rf"^{NAME}(\[\d+\])*$")  # as a variable (or a family's member) is named
-COLUMN_NAME_CHARS = 40
-
-
-def columns_text(names: Sequence[str], most: int = 12, fits: bool = True) -> str:
-    """Column names as a message lists them: the first few, and only names that are names.
-
-    ``fits``: whether the names are a CSV header that fits the data rules (a
-    data row with as many cells follows it). A first line that is not (a token
-    file, a passphrase) is not shown at all; in a header, a cell that is not a
-    variable's name (a password, an environment's line) shows as its length.
-    """
-    if not fits:
-        return (f"not shown (the first line has {len(names)} cell{'s' if len(names) != 1 else ''} and no data row "
-                "of as many follows it: the file may not be a CSV file)")
-    shown_names = ", ".join(n if _is_column_name(n) else f"<{len(n)} characters>" for n in names[:most])
-    return (shown_names + (f" and {len(names) - most} more" if len(names) > most else "")) or "(none)"
-
-
-def _is_column_name(text: object) -> bool:
-    return isinstance(text, str) and len(text) <= COLUMN_NAME_CHARS and _COLUMN_NAME.match(text) is not None
-
-
-def _header_fits(header: list[str], lines: "_Lines") -> bool:
-    """Whether the line after ``header`` (blank lines skipped) is a row of as many cells: only then is the
-    file taken for a CSV file, whose header a message may quote."""
-    try:
-        while (text := lines.next()) is not None:
-            if text.strip():
-                return len(next(csv.reader([text]))) == len(header)
-    except (BprogError, csv.Error):
-        return False
-    return False
-
-
 def _rename_hint(missing: str, header: list[str]) -> str:
     """A hint when the file names the column in another case (a koala log writes dir, the map says Dir)."""
     for column in header:
@@ -339,8 +304,7 @@ def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str,
                     fits: Callable[[], bool] = lambda: True) -> dict[str, int]:
     twice = repeated(header)
     if twice:
-        twice_shown = shown(twice[0]) if _is_column_name(twice[0]) else f"<{len(twice[0])} characters>"
-        raise DataError(f"column {twice_shown} appears twice in the header", name, 1)
+        raise DataError(f"column {column_shown(twice[0])} appears twice in the header", name, 1)
     if columns is None:
         return {c: i for i, c in enumerate(header)}
     position = {c: i for i, c in enumerate(header)}
