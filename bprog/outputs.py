@@ -15,6 +15,9 @@
   file under ``/proc`` or ``/sys`` (the kernel's state), a block device, a
   socket. A folder that cannot be written, or a full disk, is one located line
   when the write fails, and leaves no temporary file.
+* A file of bprog's own (``own_file``: a cache entry) is always replaced by
+  rename, whatever is in its place but a folder: a FIFO or a link put there
+  is neither written into nor followed.
 
 :func:`output_target` is the decision alone (the commands call it before they
 load anything); :func:`open_output` opens the target, :func:`atomic_write`
@@ -61,11 +64,17 @@ class Target:
     own_fd: int | None = None
 
 
-def output_target(path: str | os.PathLike[str]) -> Target:
-    """What writing ``path`` means (see the module's rules); a FileError for a target that may not be written."""
+def output_target(path: str | os.PathLike[str], own_file: bool = False) -> Target:
+    """What writing ``path`` means (see the module's rules); a FileError for a target that may not be written.
+
+    ``own_file``: ``path`` is a file of bprog's own (a cache entry), never a user's device: whatever is in its
+    place but a folder (a FIFO, a link, even to a file elsewhere) is replaced by the new file, never written into.
+    """
     named = os.fspath(path)
     if not isinstance(named, str) or not named.strip() or "\x00" in named:
         raise FileError(f"{named!r} is not a file name; give the name of a file to write")
+    if own_file:
+        return _own_target(named)
     try:
         info = os.stat(named)  # links followed by the kernel, which also resolves /proc's open-file links
     except FileNotFoundError:
@@ -94,6 +103,15 @@ def output_target(path: str | os.PathLike[str]) -> Target:
     if not stat.S_ISDIR(folder_info.st_mode):
         raise FileError(f"cannot write: {_shown_folder(named)} is not a folder", named)
     return Target(named, real, False)
+
+
+def _own_target(named: str) -> Target:
+    path = Path(os.path.realpath(os.path.dirname(os.path.abspath(named)))) / os.path.basename(named)
+    if path.is_dir() and not path.is_symlink():
+        raise FileError("is a folder; give the name of a file to write", named)
+    if not path.parent.is_dir():
+        raise FileError(f"cannot write: the folder {_shown_folder(named)} does not exist", named)
+    return Target(named, path, False)
 
 
 def _resolved(named: str) -> tuple[Path, int | None]:
@@ -207,10 +225,11 @@ class Output:
         return FileError(f"cannot write: {exc.strerror or exc}{self._failed}", self.target.named)
 
 
-def open_output(path: str | os.PathLike[str], in_place: bool = False) -> Output:
+def open_output(path: str | os.PathLike[str], in_place: bool = False, own_file: bool = False) -> Output:
     """``path`` opened for writing by the module's rules. ``in_place``: a regular file is truncated and
-    written where it is (a stream flushed as written, that a crash must not lose), not atomically."""
-    target = output_target(path)
+    written where it is (a stream flushed as written, that a crash must not lose), not atomically.
+    ``own_file``: see :func:`output_target`."""
+    target = output_target(path, own_file)
     flags = os.O_WRONLY | os.O_NOCTTY | getattr(os, "O_CLOEXEC", 0)
     if target.own_fd is not None and target.own_fd >= 0:
         return Output(target, _copy_of(target), None)
@@ -264,10 +283,11 @@ def _truncating(target: Target) -> int:
     return os.O_TRUNC
 
 
-def atomic_write(path: str | os.PathLike[str], content: str | bytes) -> None:
+def atomic_write(path: str | os.PathLike[str], content: str | bytes, own_file: bool = False) -> None:
     """Write ``content`` to ``path`` by the module's rules: a file all at once or (on any failure) untouched;
-    a device or a FIFO in place. Failures are a :class:`~bprog.errors.FileError` naming the path."""
-    output = open_output(path)
+    a device or a FIFO in place (unless ``path`` is bprog's ``own_file``: see :func:`output_target`).
+    Failures are a :class:`~bprog.errors.FileError` naming the path."""
+    output = open_output(path, own_file=own_file)
     try:
         output.write(content)
     except BaseException:

@@ -230,3 +230,18 @@ def test_koala_sim_writes_its_log_into_a_device_and_refuses_what_may_not_be_writ
         assert main(["sim", "--steps", "5", "--prox", "0", "--out", target, "--quiet"]) == 2
         err = capsys.readouterr().err
         assert err.startswith("koala sim: ") and says in err and err.count("\n") == 1, err
+
+
+def test_bprog_s_own_file_replaces_a_fifo_or_a_link_in_its_place_never_writing_into_them(tmp_path):
+    fifo, link, elsewhere = tmp_path / "entry.bpc", tmp_path / "linked.bpc", tmp_path / "bashrc"
+    os.mkfifo(fifo)
+    elsewhere.write_text("the user's file\n")
+    link.symlink_to(elsewhere)
+    code = ("import sys; from bprog.outputs import atomic_write; "
+            "[atomic_write(p, 'entry', own_file=True) for p in sys.argv[1:]]")
+    done = subprocess.run([sys.executable, "-c", code, str(fifo), str(link)], capture_output=True, text=True,
+                          timeout=30)  # a FIFO opened for writing would block: the timeout would say so
+    assert done.returncode == 0, done.stderr
+    assert fifo.read_text() == "entry" and link.read_text() == "entry" and not link.is_symlink()
+    assert elsewhere.read_text() == "the user's file\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bashrc", "entry.bpc", "linked.bpc"]

@@ -113,7 +113,7 @@ class ProgramCache:
         files = tuple(Dependency(f.path, f.limit, f.size, f.digest or "") for f in log.files)
         try:
             self.folder.mkdir(parents=True, exist_ok=True, mode=0o700)
-            atomic_write(entry_path, pack(Entry(key, files, tree, arrays)))
+            atomic_write(entry_path, pack(Entry(key, files, tree, arrays)), own_file=True)  # never into a FIFO
         except (OSError, BprogError):
             return  # a cache that cannot be written is no cache, not an error
         prune(self.folder, self.max_bytes, self.max_age)
