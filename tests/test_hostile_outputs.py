@@ -222,11 +222,14 @@ def test_koala_logs_go_through_the_writer(work):
 def test_koala_sim_writes_its_log_into_a_device_and_refuses_what_may_not_be_written(work, capsys):
     from koala.cli import main
 
-    device = null_copy(work / "null")
-    assert main(["sim", "--steps", "5", "--prox", "0", "--out", str(device), "--quiet"]) == 0
-    assert stat.S_ISCHR(os.lstat(device).st_mode)
+    for name in ("null", "null.mcap"):  # a CSV log and an MCAP recording
+        device = null_copy(work / name)
+        assert main(["sim", "--steps", "5", "--prox", "0", "--out", str(device), "--quiet"]) == 0
+        assert stat.S_ISCHR(os.lstat(device).st_mode)
     capsys.readouterr()
-    for target, says in (("", "'' is not a file name"), ("/proc/self/x.csv", "it is under /proc")):
+    (work / "folder.mcap").mkdir()
+    for target, says in (("", "'' is not a file name"), ("/proc/self/x.csv", "it is under /proc"),
+                         (str(work / "folder.mcap"), "is a folder")):
         assert main(["sim", "--steps", "5", "--prox", "0", "--out", target, "--quiet"]) == 2
         err = capsys.readouterr().err
         assert err.startswith("koala sim: ") and says in err and err.count("\n") == 1, err
