@@ -16,7 +16,7 @@ from .engine.budget import parse_memory
 from .engine.structure import Decomposition, TermShape, shapes_of
 from .engine.tables import TermTables
 from .errors import QuestionError
-from .files import atomic_write
+from .outputs import atomic_write
 from .forms import Form
 from .limits import DEFAULT_LIMITS
 from .question import Question, draw_request

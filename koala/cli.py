@@ -28,6 +28,7 @@ from typing import NoReturn
 
 from bprog import BprogError, FilePolicy
 from bprog.cli import Version, add_file_options, file_policy
+from bprog.outputs import open_stream
 from bprog.progress import Progress
 from bprog.scale import add_executor_arguments, executor_from_args
 
@@ -223,7 +224,7 @@ def _sim(args: argparse.Namespace) -> int:
 def _calibrate(args: argparse.Namespace) -> int:
     sim = Simulator(Arena.single_wall(), rng=args.seed)
     data = record_placements(sim, samples=args.samples)
-    with CsvRecorder(args.out) as recorder:
+    with CsvRecorder(args.out, opener=open_stream) as recorder:
         for (direction, prox), readings in data.items():
             for k, row in enumerate(readings):
                 recorder.write({"dir": direction, "prox": prox, "sample": k, **{f"px{i}": int(v) for i, v in enumerate(row)}})
