@@ -28,7 +28,7 @@ BUG_STATUS = 70  # EX_SOFTWARE: an internal error, not the user's
 BUG_REPORT = "this is a bug in bprog; please report it with the command that caused it"
 
 
-COMMAND_NAMES = ("ask", "check", "compare", "convert", "draw", "learn", "map", "repl")  # and a branch in command()
+COMMAND_NAMES = ("ask", "check", "compare", "convert", "draw", "learn", "map", "repl", "structure")  # and a branch in command()
 
 
 def command(name: str) -> commands.Command:
@@ -50,6 +50,8 @@ def command(name: str) -> commands.Command:
         from .commands import map as module
     elif name == "repl":
         from .commands import repl as module
+    elif name == "structure":
+        from .commands import structure as module
     else:
         raise KeyError(name)
     return module.COMMAND
