@@ -27,6 +27,7 @@ __all__ = [
     "default_registry", "load", "load_any", "read_spec",
     "Comparison", "Data", "Lag", "Learning", "NotLearnedError", "Score", "as_data", "compare", "iter_csv", "lagged",
     "learn", "learning", "BayesFilter", "BayesianMap", "abstract", "superpose", "read_csv", "score", "LMap", "load_yaml",
+    "StructureConfig", "learn_structure", "structure_score",
     *_INTEROP,
 ]
 _API = frozenset(__all__) - set(_INTEROP) - {"learn"}

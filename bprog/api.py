@@ -33,7 +33,7 @@ from .variables import Variable
 # package -> its names here.
 LAZY = {
     "learn": ("Comparison", "Lag", "Learning", "NotLearnedError", "Score", "compare", "lagged", "learn", "learning",
-              "score"),
+              "score", "StructureConfig", "learn_structure", "structure_score"),
     "maps": ("BayesFilter", "BayesianMap", "abstract", "superpose"),
     "data": ("Data", "as_data", "iter_csv", "read_csv"),
     "yamlsrc": ("LMap", "load_yaml"),

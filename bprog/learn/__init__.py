@@ -4,7 +4,7 @@ One learner family per module (:mod:`.table`, :mod:`.gaussian`), each as
 ``accumulate`` (sufficient statistics of a batch) and ``finalize`` (a new
 immutable form); :mod:`.program` learns the terms of a program;
 :mod:`.lagged` builds (L_t, A, L_{t+lag}) records from a time series;
-:mod:`.compare` scores learned programs on held-out data.
+:mod:`.compare` scores learned programs on held-out data; :mod:`.structure` learns a network's structure.
 """
 
 # Two modules share their name with a function of theirs: imported now, so bprog.learn.compare and
@@ -19,6 +19,7 @@ _HOMES = {
     "forms": ("LearnedGaussian", "LearnedTable", "NotLearnedError", "Provenance", "Unlearned"),
     "gaussian": ("GaussianLearner", "GaussianStats"),
     "program": ("Learning", "choose_terms", "find_term", "learn", "learning"),
+    "structure": ("Structure", "StructureConfig", "learn_structure", "structure_score"),
     "table": ("TableLearner", "TableStats"),
 }
 _HOME = {name: module for module, names in _HOMES.items() for name in names}
@@ -36,6 +37,8 @@ def __getattr__(name: str):
         from . import gaussian as found
     elif module == "program":
         from . import program as found
+    elif module == "structure":
+        from . import structure as found
     else:
         from . import table as found
     value = getattr(found, name)
@@ -46,7 +49,7 @@ def __getattr__(name: str):
 __all__ = [
     "Comparison", "Score", "compare", "parameter_count", "score", "GaussianLearner", "GaussianStats", "Lag", "LearnConfig", "LearnedGaussian", "LearnedTable", "Learning",
     "NotLearnedError", "Provenance", "TableLearner", "TableStats", "Unlearned", "choose_terms", "find_term",
-    "lagged", "learn", "learning",
+    "lagged", "learn", "learning", "Structure", "StructureConfig", "learn_structure", "structure_score",
 ]
 
 

@@ -82,10 +82,7 @@ class Comparison:
     def table(self) -> str:
         rows = [[s.name, str(s.records), f"{s.loglik:.3f}", f"{s.mean_loglik:.4f}", str(s.params), f"{s.bic:.3f}"]
                 for s in self.scores]
-        widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(self.columns)]
-        lines = ["  ".join(h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in enumerate(zip(self.columns, widths)))]
-        for r in rows:
-            lines.append("  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths))))
+        lines = aligned([list(self.columns), *rows])
         lines.append(f"best by log-likelihood per record: {self.best_loglik.name}")
         lines.append(f"best by BIC: {self.best_bic.name}")
         lines += [f"note ({s.name}): {n}" for s in self.scores for n in s.notes]
@@ -94,6 +91,13 @@ class Comparison:
     def to_json(self) -> dict[str, Any]:
         return {"scores": [s.to_json() for s in self.scores], "best_loglik": self.best_loglik.name,
                 "best_bic": self.best_bic.name}
+
+
+def aligned(rows: Sequence[Sequence[str]]) -> list[str]:
+    """Rows of cells as lines of a table: the first column left-aligned, the others right-aligned."""
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    return ["  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths)))
+            for row in rows]
 
 
 def compare(programs: Mapping[str, "Program"], data: DataLike, question: str | None = None) -> Comparison:
