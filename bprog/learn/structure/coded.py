@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -62,7 +63,7 @@ class Coded:
     def names(self) -> tuple[str, ...]:
         return tuple(v.name for v in self.variables)
 
-    @property
+    @cached_property
     def cards(self) -> tuple[int, ...]:
         return tuple(v.card for v in self.variables)
 
@@ -76,21 +77,26 @@ class Coded:
     def key(self, columns: Sequence[int]) -> tuple[np.ndarray, int]:
         """Each row's configuration of ``columns`` as one integer, and how many values the key can take
         (the product of the cards, or fewer once the key has been renumbered densely)."""
-        key = np.zeros(self.rows, dtype=np.int64)
-        radix = 1
+        key, radix = np.zeros(self.rows, dtype=np.int64), 1
         for column in columns:
-            card = self.variables[column].card
-            if radix * card > COMPACT_AT:
-                key, radix = _renumbered(key)
-            key = key * card + self.codes[column]
-            radix *= card
+            key, radix = self.extended(key, radix, column)
         return key, radix
+
+    def extended(self, key: np.ndarray, radix: int, column: int) -> tuple[np.ndarray, int]:
+        """A key of some columns with one more column appended."""
+        card = self.cards[column]
+        if radix * card > COMPACT_AT:
+            key, radix = _renumbered(key)
+        return key * card + self.codes[column], radix * card
 
     def family(self, child: Sequence[int], parents: Sequence[int]) -> FamilyCounts:
         """The counts of ``child`` (one column, or several counted as one joint variable) given ``parents``."""
-        child_key, r = self.key(child)
-        parent_key, q = self.key(parents)
-        configurations = _product(self.variables[p].card for p in parents)
+        return self.counted(self.key(child), self.key(parents), _product(self.variables[p].card for p in parents))
+
+    def counted(self, child: tuple[np.ndarray, int], parents: tuple[np.ndarray, int],
+                configurations: int) -> FamilyCounts:
+        """The counts of a child key given a parent key (each with its radix) of ``configurations`` values."""
+        (child_key, r), (parent_key, q) = child, parents
         observed_only = q < configurations  # the key was renumbered on the way
         if not observed_only and q * r > max(DENSE_ROWS_FACTOR * self.rows, 1 << 12):
             (parent_key, q), observed_only = _renumbered(parent_key), True

@@ -29,7 +29,6 @@ from ...variables import Variable
 from ..config import LearnConfig
 from ..table import TableLearner, TableStats
 from .coded import Coded, code
-from .pc import TESTS, Independence, orient, skeleton
 from .scores import FamilyScores, NetworkScore, Scoring, network_score
 from .search import Constraints, Moves, restarted
 
@@ -37,6 +36,7 @@ if TYPE_CHECKING:
     from ...progress import Progress
 
 METHODS = ("hill", "tabu", "pc")
+TESTS = ("g", "chi2")  # PC's statistics (bprog.learn.structure.pc)
 PRIORS = ("laplace", "none", "bdeu")
 _ARC = re.compile(r"^\s*([^\s<>-]+)\s*->\s*([^\s<>-]+)\s*$")
 
@@ -131,6 +131,8 @@ def learn_structure(data: DataLike, config: StructureConfig = StructureConfig(),
     rng = np.random.default_rng(config.seed)
     families = 0
     if config.method == "pc":
+        from .pc import Independence, orient, skeleton  # scipy.stats: imported for the tests only
+
         found = skeleton(Independence(coded, config.test), constraints, config.alpha, config.max_parents, progress)
         parents, steps = orient(len(coded.variables), found, constraints), found.tests
     else:

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import stats
+from scipy.stats import chi2
 
 from ...errors import LimitError
 from .coded import Coded
@@ -38,7 +38,6 @@ from .search import Constraints, path_exists
 if TYPE_CHECKING:
     from ...progress import Progress
 
-TESTS = ("g", "chi2")
 MAX_TESTS = 500_000  # independence tests one search may run
 
 
@@ -62,7 +61,7 @@ class Independence:
         else:
             positive = expected > 0
             statistic = float(((n[positive] - expected[positive]) ** 2 / expected[positive]).sum())
-        return float(stats.chi2.sf(statistic, dof))
+        return float(chi2.sf(statistic, dof))
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from .scores import SCORES, NetworkScore, network_score
 if TYPE_CHECKING:
     from ...program import Program
 
+TIE = 1e-9
 COLUMNS = ("candidate", "records", "params", "log-lik", "BIC", "AIC", "BDeu")
 
 
@@ -48,7 +49,10 @@ class Ranking:
 
     @property
     def best(self) -> str:
-        return max(self.scores, key=lambda name: self.scores[name].value(self.by))
+        """The best by ``by``; of candidates within a relative 1e-9 of it (equivalent structures, whose scores
+        differ by rounding only), the first."""
+        top = max(s.value(self.by) for s in self.scores.values())
+        return next(n for n, s in self.scores.items() if s.value(self.by) >= top - TIE * max(1.0, abs(top)))
 
     def table(self) -> str:
         rows = [[name, str(s.rows), str(s.params), *(f"{v:.3f}" for v in (s.loglik, s.bic, s.aic, s.bdeu))]

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import numpy as np
-from scipy.special import gammaln
 
 from ...errors import DataError
 from .coded import Coded, FamilyCounts
@@ -71,6 +70,14 @@ def bdeu(counts: FamilyCounts, ess: float) -> float:
     return float((gammaln(a_j) - gammaln(a_j + cells)).sum() + (gammaln(a_jk + seen) - gammaln(a_jk)).sum())
 
 
+_LGAMMA = np.frompyfunc(math.lgamma, 1, 1)
+
+
+def gammaln(x: np.ndarray | float) -> np.ndarray:
+    """ln Gamma, elementwise (math.lgamma: scipy.special costs a quarter of a second to import)."""
+    return np.asarray(_LGAMMA(x), dtype=float)
+
+
 def _xlogx(n: np.ndarray) -> float:
     seen = n[n > 0].astype(float)
     return float((seen * np.log(seen)).sum())
@@ -95,6 +102,23 @@ class FamilyScores:
             counts = self.coded.family((child,), sorted(key[1]))
             found = self._known[key] = self.scoring.family(counts, self.coded.rows)
         return found
+
+    def with_each(self, child: int, parents: frozenset[int], extra: Iterable[int]) -> list[float]:
+        """The score of ``child`` given ``parents`` and each one of ``extra`` more; the key of ``parents`` is
+        computed once, when the first family not counted yet needs it."""
+        coded, out, base = self.coded, [], None
+        configurations = math.prod(coded.cards[p] for p in parents)
+        for u in extra:
+            key = (child, parents | {u})
+            found = self._known.get(key)
+            if found is None:
+                if base is None:
+                    base = coded.key(sorted(parents))
+                counts = coded.counted((coded.codes[child], coded.cards[child]), coded.extended(*base, u),
+                                       configurations * coded.cards[u])
+                found = self._known[key] = self.scoring.family(counts, coded.rows)
+            out.append(found)
+        return out
 
 
 @dataclass(frozen=True)

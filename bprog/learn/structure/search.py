@@ -96,12 +96,24 @@ class _Graph:
 
     def _rescore(self, v: int) -> None:
         """The gains of every move that changes the parents of ``v``."""
-        here = self.parents[v]
+        here = frozenset(self.parents[v])
         self.base[v] = self.scores(v, here)
-        for u in range(self.n):
-            self.add[u, v] = self.scores(v, here | {u}) - self.base[v] if self._allowed_parent(u, v) else -np.inf
-            kept = u in here and (u, v) not in self.constraints.required
-            self.remove[u, v] = self.scores(v, here - {u}) - self.base[v] if kept else -np.inf
+        self.add[:, v] = -np.inf
+        self.remove[:, v] = -np.inf
+        added = [u for u in range(self.n) if self._allowed_parent(u, v)]
+        self.add[added, v] = np.array(self.scores.with_each(v, here, added)) - self.base[v]
+        for u in here:
+            if (u, v) not in self.constraints.required:
+                self.remove[u, v] = self.scores(v, here - {u}) - self.base[v]
+
+    def clone(self) -> "_Graph":
+        """An independent copy (the family scores shared)."""
+        twin = object.__new__(_Graph)
+        twin.__dict__.update(self.__dict__)
+        twin.parents = [set(p) for p in self.parents]
+        twin.base, twin.add, twin.remove, twin.reach = (a.copy() for a in (self.base, self.add, self.remove,
+                                                                            self.reach))
+        return twin
 
     def gains(self) -> np.ndarray:
         """Every move's gain, shape (3, n, n); a move that would close a cycle by adding an arc is -inf."""
@@ -169,7 +181,10 @@ def _closure(arcs: np.ndarray) -> np.ndarray:
 def search(scores: FamilyScores, constraints: Constraints, start: list[set[int]], rng: np.random.Generator,
            moves: Moves = Moves(), progress: Progress | None = None) -> Climb:
     """The best DAG found from ``start`` (which must hold the required arcs and no cycle)."""
-    graph = _Graph(scores, constraints, start)
+    return _search(_Graph(scores, constraints, start), rng, moves, progress)
+
+
+def _search(graph: _Graph, rng: np.random.Generator, moves: Moves, progress: Progress | None) -> Climb:
     order = rng.permutation(3 * graph.n * graph.n).reshape(3, graph.n, graph.n)
     tabu: deque[tuple[int, int, int]] = deque(maxlen=moves.tabu_length or None)
     best, best_score, since, steps = graph.frozen(), graph.total, 0, 0
@@ -197,8 +212,9 @@ def restarted(scores: FamilyScores, constraints: Constraints, start: list[set[in
     """The best of a search from ``start`` and ``restarts`` more from it, each breaking ties in its own random
     order; the family scores are shared, so a restart counts only the families it has not met."""
     best, steps = None, 0
+    first = _Graph(scores, constraints, start)
     for _ in range(restarts + 1):
-        found = search(scores, constraints, start, rng, moves, progress)
+        found = _search(first.clone(), rng, moves, progress)
         steps += found.steps
         if best is None or found.score > best.score + TIE * max(1.0, abs(best.score)):
             best = found
