@@ -321,3 +321,14 @@ def test_bad_data_is_one_located_line(text, message, tmp_path, capsys):
 def test_structure_score_names_a_missing_column():
     with pytest.raises(bprog.DataError, match="missing column 'Wet'"):
         structure_score(SPRINKLER, Data({n: sprinkler_rows(50, 0)[n] for n in NAMES[:3]}))
+
+
+def test_the_committed_sprinkler_rows_are_what_the_script_makes(tmp_path):
+    import importlib.util
+
+    found = importlib.util.spec_from_file_location("make_sprinkler_data",
+                                                   ROOT / "specs/examples/data/make_sprinkler_data.py")
+    module = importlib.util.module_from_spec(found)
+    found.loader.exec_module(module)
+    module.main(tmp_path)
+    assert (tmp_path / "sprinkler.csv").read_bytes() == (ROOT / "specs/examples/data/sprinkler.csv").read_bytes()
