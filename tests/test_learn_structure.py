@@ -332,3 +332,44 @@ def test_the_committed_sprinkler_rows_are_what_the_script_makes(tmp_path):
     found.loader.exec_module(module)
     module.main(tmp_path)
     assert (tmp_path / "sprinkler.csv").read_bytes() == (ROOT / "specs/examples/data/sprinkler.csv").read_bytes()
+
+
+def test_a_search_over_too_many_variables_is_refused_before_it_starts():
+    wide = Data({f"V{i}": np.zeros(3, dtype=int) for i in range(201)}, "wide.csv")
+    with pytest.raises(bprog.LimitError, match="wide.csv: 201 variables, more than the 200"):
+        learn_structure(wide)
+
+
+def hamming(found: dict[str, tuple[str, ...]], truth: dict[str, tuple[str, ...]]) -> int:
+    """Pairs of variables whose arc differs: missing, extra or reversed."""
+    arcs = [{(p, c) for c, ps in g.items() for p in ps} for g in (found, truth)]
+    pairs = {frozenset(a) for a in arcs[0] | arcs[1]}
+    return sum(1 for pair in pairs if {a for a in arcs[0] if set(a) == pair} != {a for a in arcs[1] if set(a) == pair})
+
+
+@pytest.mark.slow
+def test_on_alarm_the_learned_dag_scores_at_least_pyagrums_and_is_no_farther_from_alarm(tmp_path):
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", r"builtin type \w+ has no __module__", DeprecationWarning)
+        gum = pytest.importorskip("pyagrum", reason="needs the optional extra: pip install 'bprog[interop]'")
+    from bprog.api import load_any
+    from bprog.interop import example_network
+
+    network = load_any(example_network("alarm"))
+    drawn = network.sample(5000, np.random.default_rng(1))
+    names = list(network.variables)
+    path = tmp_path / "alarm.csv"
+    path.write_text(",".join(names) + "\n" + "".join(",".join(r) + "\n" for r in zip(*(drawn[n] for n in names))))
+    learner = gum.BNLearner(str(path))
+    learner.useGreedyHillClimbing()
+    learner.useScoreBIC()
+    learner.useNoPrior()
+    dag = learner.learnDAG()
+    theirs = {learner.nameFromId(c): tuple(learner.nameFromId(p) for p in dag.parents(c)) for c in dag.nodes()}
+    coded = code(bprog.read_csv(path))
+    their_bic = network_score(coded, [((coded.position(c),), [coded.position(p) for p in ps])
+                                      for c, ps in theirs.items()]).bic
+    ours = learn_structure(bprog.read_csv(path), StructureConfig(method="tabu"))
+    truth = {t.scope.left[0].name: tuple(v.name for v in t.scope.right) for t in network.terms}
+    assert ours.score.bic >= their_bic
+    assert hamming(ours.parents, truth) <= hamming(theirs, truth) + 5

@@ -2,8 +2,8 @@
 
 The structure search counts thousands of families (a child and a candidate
 parent set) over the same rows. :func:`code` turns each column into its
-domain indices once (int64, so mixed-radix keys never overflow below
-:data:`COMPACT_AT`); :meth:`Coded.family` then counts a family as one
+domain indices once (int32; a mixed-radix key is widened to int64
+only when its values could pass 2**31); :meth:`Coded.family` then counts a family as one
 ``bincount`` of the key ``parents * r + child``, and never loops over rows in
 Python. A parent key whose radix would pass :data:`COMPACT_AT` is first made
 dense (``np.unique``: at most one code per row), so no key space larger than
@@ -28,8 +28,11 @@ from ...syntax import NAME
 from ...variables import Variable
 
 COMPACT_AT = 1 << 31  # a key radix above this is renumbered densely first (the key stays far from 2**63)
+INT32_BOUND = 1 << 31  # keys below it are computed in int32 (half the memory traffic of int64)
 MAX_VALUES = 1000  # distinct values of a column read as a discrete variable
-DENSE_ROWS_FACTOR = 8  # bincount over a key space up to this many times the rows; beyond, over observed keys only
+NLOGN_ROWS = 1 << 22  # up to this many rows, n ln n is looked up in a table of rows + 1 entries
+DENSE_ROWS_FACTOR = 8
+BATCH_CELLS = 1 << 22  # cells one bincount may count for several families at once  # bincount over a key space up to this many times the rows; beyond, over observed keys only
 _NAME = re.compile(rf"^{NAME}$")
 
 
@@ -41,6 +44,14 @@ class FamilyCounts:
     counts: np.ndarray
     configurations: int
     observed_only: bool = False
+    nlogn: np.ndarray | None = None  # n ln n for n = 0..rows, to look the log-likelihood's terms up
+
+    def sum_nlogn(self, counts: np.ndarray) -> float:
+        """sum n ln n over ``counts`` (0 ln 0 = 0)."""
+        if self.nlogn is not None:
+            return float(self.nlogn[counts].sum())
+        seen = counts[counts > 0].astype(float)
+        return float((seen * np.log(seen)).sum())
 
     @property
     def child_values(self) -> int:
@@ -49,7 +60,7 @@ class FamilyCounts:
 
 @dataclass(frozen=True, eq=False)
 class Coded:
-    """``codes[i]`` is ``variables[i]``'s column as domain indices (int64); ``source`` names the data."""
+    """``codes[i]`` is ``variables[i]``'s column as domain indices (int32); ``source`` names the data."""
 
     variables: tuple[Variable, ...]
     codes: tuple[np.ndarray, ...]
@@ -77,7 +88,7 @@ class Coded:
     def key(self, columns: Sequence[int]) -> tuple[np.ndarray, int]:
         """Each row's configuration of ``columns`` as one integer, and how many values the key can take
         (the product of the cards, or fewer once the key has been renumbered densely)."""
-        key, radix = np.zeros(self.rows, dtype=np.int64), 1
+        key, radix = np.zeros(self.rows, dtype=np.int32), 1
         for column in columns:
             key, radix = self.extended(key, radix, column)
         return key, radix
@@ -87,7 +98,7 @@ class Coded:
         card = self.cards[column]
         if radix * card > COMPACT_AT:
             key, radix = _renumbered(key)
-        return key * card + self.codes[column], radix * card
+        return _wide_enough(key, radix * card) * card + self.codes[column], radix * card
 
     def family(self, child: Sequence[int], parents: Sequence[int]) -> FamilyCounts:
         """The counts of ``child`` (one column, or several counted as one joint variable) given ``parents``."""
@@ -100,8 +111,44 @@ class Coded:
         observed_only = q < configurations  # the key was renumbered on the way
         if not observed_only and q * r > max(DENSE_ROWS_FACTOR * self.rows, 1 << 12):
             (parent_key, q), observed_only = _renumbered(parent_key), True
-        counts = np.bincount(parent_key * r + child_key, minlength=q * r).reshape(q, r)
-        return FamilyCounts(counts, configurations, observed_only)
+        flat = _wide_enough(parent_key, q * r) * r + child_key
+        counts = np.bincount(flat, minlength=q * r).reshape(q, r)
+        return FamilyCounts(counts, configurations, observed_only, self.nlogn)
+
+    def logliks_with_each(self, child: int, base: tuple[np.ndarray, int], configurations: int,
+                          extra: Sequence[int]) -> np.ndarray | None:
+        """The maximum-likelihood log-likelihood of ``child`` given the parents whose key is ``base`` and each
+        one of ``extra`` more, all counted by one ``bincount`` (each family's cells offset past the previous
+        ones'); None when a key was renumbered, a family would be counted sparsely or all would hold more than
+        :data:`BATCH_CELLS` cells: count those one by one."""
+        key, q = base
+        r = self.cards[child]
+        cards = np.array([self.cards[u] for u in extra], dtype=np.int64)
+        sizes = q * cards * r  # in int64; the keys below stay int32, as their sum is at most BATCH_CELLS
+        if q < configurations or self.nlogn is None or not len(extra) or sizes.sum() > BATCH_CELLS \
+                or sizes.max() > max(DENSE_ROWS_FACTOR * self.rows, 1 << 12):
+            return None
+        starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+        flat = key[None, :] * cards[:, None].astype(np.int32) + self.matrix[list(extra)]
+        flat *= r
+        flat += self.codes[child]
+        flat += starts[:, None].astype(np.int32)
+        counts = np.bincount(flat.reshape(-1), minlength=int(sizes.sum()))
+        cells = counts.reshape(-1, r).sum(axis=1)
+        return np.add.reduceat(self.nlogn[counts], starts) - np.add.reduceat(self.nlogn[cells], starts // r)
+
+    @cached_property
+    def matrix(self) -> np.ndarray:
+        """The codes as one array, a row per variable."""
+        return np.stack(self.codes) if self.codes else np.zeros((0, 0), dtype=np.int32)
+
+    @cached_property
+    def nlogn(self) -> np.ndarray | None:
+        """n ln n for every count a family can hold (None past ``NLOGN_ROWS`` rows: computed then)."""
+        if self.rows > NLOGN_ROWS:
+            return None
+        n = np.arange(self.rows + 1, dtype=float)
+        return n * np.log(np.maximum(n, 1.0))
 
     def table_counts(self, child: int, parents: Sequence[int]) -> np.ndarray:
         """Counts with axes parents..., child (a table's ``right..., left`` order), every configuration."""
@@ -112,7 +159,12 @@ class Coded:
 
 def _renumbered(key: np.ndarray) -> tuple[np.ndarray, int]:
     values, dense = np.unique(key, return_inverse=True)
-    return dense.reshape(-1).astype(np.int64), max(len(values), 1)
+    return dense.reshape(-1).astype(np.int32), max(len(values), 1)  # at most one value per row
+
+
+def _wide_enough(key: np.ndarray, bound: int) -> np.ndarray:
+    """``key`` as int64 when values up to ``bound`` would overflow its int32 (numpy would wrap silently)."""
+    return key.astype(np.int64) if bound >= INT32_BOUND and key.dtype != np.int64 else key
 
 
 def _product(cards) -> int:
@@ -131,7 +183,7 @@ def code(data: Data, variables: Mapping[str, Variable] | None = None) -> Coded:
         chosen = list(variables.values())
         data.require([v.name for v in chosen], "the variables of --variables")
         indices = to_indices(data, chosen)
-        return Coded(tuple(chosen), tuple(indices[v.name].astype(np.int64) for v in chosen), data.source)
+        return Coded(tuple(chosen), tuple(indices[v.name].astype(np.int32) for v in chosen), data.source)
     found = [_coded_column(data, name) for name in data.names]
     return Coded(tuple(v for v, _ in found), tuple(c for _, c in found), data.source)
 
@@ -155,7 +207,7 @@ def _coded_column(data: Data, name: str) -> tuple[Variable, np.ndarray]:
         raise DataError(f"{data.source}: column {name} has {len(values)} distinct values, more than the "
                         f"{MAX_VALUES} a discrete variable read from data may have; bin it first, or declare its "
                         "domain with --variables")
-    return Variable(name, _domain(values)), codes.reshape(-1).astype(np.int64)
+    return Variable(name, _domain(values)), codes.reshape(-1).astype(np.int32)
 
 
 def _domain(values: np.ndarray) -> tuple:

@@ -38,6 +38,7 @@ if TYPE_CHECKING:
 METHODS = ("hill", "tabu", "pc")
 TESTS = ("g", "chi2")  # PC's statistics (bprog.learn.structure.pc)
 PRIORS = ("laplace", "none", "bdeu")
+MAX_VARIABLES = 200  # a search's first sweep scores variables**2 families
 _ARC = re.compile(r"^\s*([^\s<>-]+)\s*->\s*([^\s<>-]+)\s*$")
 
 
@@ -126,7 +127,12 @@ def learn_structure(data: DataLike, config: StructureConfig = StructureConfig(),
                     variables: Mapping[str, Variable] | None = None, progress: Progress | None = None,
                     name: str | None = None) -> Structure:
     """Learn a DAG and its tables from ``data`` (every column, or the ``variables`` given, domains included)."""
-    coded = code(as_data(data), variables)
+    records = as_data(data)
+    count = len(variables) if variables is not None else len(records.names)
+    if count > MAX_VARIABLES:
+        raise LimitError(f"{records.source}: {count} variables, more than the {MAX_VARIABLES} a structure search "
+                         "takes; choose some with --variables SPEC.yaml (bprog.learn_structure(..., variables=))")
+    coded = code(records, variables)
     constraints = _constraints(coded, config)
     rng = np.random.default_rng(config.seed)
     families = 0

@@ -78,29 +78,40 @@ def skeleton(independence: Independence, constraints: Constraints, alpha: float,
     edges = {frozenset((a, b)) for a, b in itertools.combinations(range(n), 2)
              if not ((a, b) in constraints.forbidden and (b, a) in constraints.forbidden)}
     separated: dict[frozenset[int], tuple[int, ...]] = {}
-    tests, size = 0, 0
+    tests, size = [0], 0
     while max_condition is None or size <= max_condition:
         neighbours = {v: {u for e in edges if v in e for u in e if u != v} for v in range(n)}
         if all(len(neighbours[v]) - 1 < size for v in range(n)):
             break
         for edge in sorted(edges - required, key=sorted):
-            x, y = sorted(edge)
-            for a, b in ((x, y), (y, x)):
-                for given in itertools.combinations(sorted(neighbours[a] - {b}), size):
-                    tests += 1
-                    if tests > MAX_TESTS:
-                        raise LimitError(f"the PC search needs more than {MAX_TESTS} independence tests; bound the "
-                                         "conditioning sets with --max-parents K, or use --method hill")
-                    if independence.p_value(x, y, given) > alpha:
-                        edges.discard(edge)
-                        separated[edge] = given
-                        break
-                if edge not in edges:
-                    break
+            given = _separating_set(independence, edge, neighbours, size, alpha, tests)
+            if given is not None:
+                edges.discard(edge)
+                separated[edge] = given
         if progress is not None:
-            progress.advance(1, note=f"conditioning sets of {size}, {len(edges)} edges, {tests} tests")
+            progress.advance(1, note=f"conditioning sets of {size}, {len(edges)} edges, {tests[0]} tests")
         size += 1
-    return Skeleton(frozenset(edges), separated, tests)
+    return Skeleton(frozenset(edges), separated, tests[0])
+
+
+def _separating_set(independence: Independence, edge: frozenset[int], neighbours: dict[int, set[int]], size: int,
+                    alpha: float, tests: list[int]) -> tuple[int, ...] | None:
+    """The first set of ``size`` neighbours of either end given which the ends test independent; ``tests[0]``
+    counts the tests run."""
+    x, y = sorted(edge)
+    seen: set[tuple[int, ...]] = set()
+    for given in itertools.chain(itertools.combinations(sorted(neighbours[x] - {y}), size),
+                                 itertools.combinations(sorted(neighbours[y] - {x}), size)):
+        if given in seen:
+            continue
+        seen.add(given)
+        tests[0] += 1
+        if tests[0] > MAX_TESTS:
+            raise LimitError(f"the PC search needs more than {MAX_TESTS} independence tests; bound the "
+                             "conditioning sets with --max-parents K, or use --method hill")
+        if independence.p_value(x, y, given) > alpha:
+            return given
+    return None
 
 
 class _Pattern:

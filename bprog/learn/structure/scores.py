@@ -45,15 +45,17 @@ class Scoring:
     def family(self, counts: FamilyCounts, rows: int) -> float:
         if self.name == "bdeu":
             return bdeu(counts, self.ess)
-        fit = loglik(counts)
+        return self.penalised(loglik(counts), params(counts), rows)
+
+    def penalised(self, fit: float, free: int, rows: int) -> float:
+        """The score of a family of log-likelihood ``fit`` with ``free`` parameters (not BDeu)."""
         if self.name == "loglik":
-            return fit
-        return fit - params(counts) * (math.log(rows) / 2 if self.name == "bic" else 1.0)
+            return float(fit)
+        return float(fit - free * (math.log(rows) / 2 if self.name == "bic" else 1.0))
 
 
 def loglik(counts: FamilyCounts) -> float:
-    n = counts.counts
-    return _xlogx(n) - _xlogx(n.sum(axis=1))
+    return counts.sum_nlogn(counts.counts) - counts.sum_nlogn(counts.counts.sum(axis=1))
 
 
 def params(counts: FamilyCounts) -> int:
@@ -78,11 +80,6 @@ def gammaln(x: np.ndarray | float) -> np.ndarray:
     return np.asarray(_LGAMMA(x), dtype=float)
 
 
-def _xlogx(n: np.ndarray) -> float:
-    seen = n[n > 0].astype(float)
-    return float((seen * np.log(seen)).sum())
-
-
 class FamilyScores:
     """The score of each family of one coded data set, computed once: (child, parent set) -> score."""
 
@@ -103,22 +100,25 @@ class FamilyScores:
             found = self._known[key] = self.scoring.family(counts, self.coded.rows)
         return found
 
-    def with_each(self, child: int, parents: frozenset[int], extra: Iterable[int]) -> list[float]:
-        """The score of ``child`` given ``parents`` and each one of ``extra`` more; the key of ``parents`` is
-        computed once, when the first family not counted yet needs it."""
-        coded, out, base = self.coded, [], None
-        configurations = math.prod(coded.cards[p] for p in parents)
-        for u in extra:
-            key = (child, parents | {u})
-            found = self._known.get(key)
-            if found is None:
-                if base is None:
-                    base = coded.key(sorted(parents))
-                counts = coded.counted((coded.codes[child], coded.cards[child]), coded.extended(*base, u),
-                                       configurations * coded.cards[u])
-                found = self._known[key] = self.scoring.family(counts, coded.rows)
-            out.append(found)
-        return out
+    def with_each(self, child: int, parents: frozenset[int], extra: Sequence[int]) -> list[float]:
+        """The score of ``child`` given ``parents`` and each one of ``extra`` more: the families not met yet are
+        counted together from the key of ``parents`` (BDeu's, one by one from it)."""
+        coded, known = self.coded, self._known
+        missing = [u for u in extra if (child, parents | {u}) not in known]
+        if missing:
+            base = coded.key(sorted(parents))
+            configurations = math.prod(coded.cards[p] for p in parents)
+            fits = None if self.scoring.name == "bdeu" else coded.logliks_with_each(child, base, configurations,
+                                                                                    missing)
+            for i, u in enumerate(missing):
+                size = configurations * coded.cards[u]
+                if fits is None:
+                    counts = coded.counted((coded.codes[child], coded.cards[child]), coded.extended(*base, u), size)
+                    found = self.scoring.family(counts, coded.rows)
+                else:
+                    found = self.scoring.penalised(fits[i], (coded.cards[child] - 1) * size, coded.rows)
+                known[child, parents | {u}] = found
+        return [known[child, parents | {u}] for u in extra]
 
 
 @dataclass(frozen=True)
