@@ -153,6 +153,20 @@ def test_the_bic_is_pyagrums_times_ln_2(tmp_path):
         assert ours == pytest.approx(learner.score(child, list(parents)) * math.log(2), rel=1e-10)
 
 
+def test_the_bic_is_pgmpys(tmp_path):
+    pytest.importorskip("pgmpy", reason="needs the optional extra: pip install 'bprog[interop]'")
+    pandas = pytest.importorskip("pandas")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)  # pgmpy.estimators warns of its own renamings
+        from pgmpy.estimators import BIC
+    data = sprinkler_rows(500, 3)
+    coded = code(Data(data))
+    theirs = BIC(pandas.DataFrame({n: data[n].astype(str) for n in NAMES}))
+    for child, parents in [("Wet", ("Rain", "Sprinkler")), ("Rain", ()), ("Cloudy", ("Wet",))]:
+        ours = network_score(coded, [((coded.position(child),), [coded.position(p) for p in parents])]).bic
+        assert ours == pytest.approx(theirs.local_score(child, list(parents)), rel=1e-10)
+
+
 # -- counts ----------------------------------------------------------------
 @pytest.mark.parametrize("compact_at", [coded_module.COMPACT_AT, 4])
 def test_family_counts_equal_a_plain_count(compact_at, monkeypatch):

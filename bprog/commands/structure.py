@@ -14,8 +14,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("data", metavar="DATA.csv", help="complete discrete data: a CSV file with a header")
     parser.add_argument("--out", required=True, metavar="SPEC.yaml", help="write the learned spec here")
     parser.add_argument("--score", choices=SCORE_CHOICES, default="bic", help="the score searched (default bic)")
-    parser.add_argument("--method", choices=("hill", "tabu", "pc"), default="hill",
-                        help="hill climbing, tabu search, or the PC algorithm's independence tests (default hill)")
+    parser.add_argument("--method", choices=("hill", "tabu", "pc"), default="tabu",
+                        help="hill climbing, tabu search (which goes on from hill climbing's optimum), or the PC "
+                             "algorithm's independence tests (default tabu)")
     parser.add_argument("--max-parents", type=int, metavar="K",
                         help="at most K parents per variable (pc: conditioning sets of at most K variables)")
     parser.add_argument("--require", action="append", default=[], metavar="'A->B'", help="an arc the network must "

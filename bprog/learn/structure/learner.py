@@ -50,7 +50,7 @@ class StructureConfig:
     with its own random order of breaking ties, the best kept."""
 
     score: str = "bic"
-    method: str = "hill"
+    method: str = "tabu"
     max_parents: int | None = None
     require: tuple[tuple[str, str], ...] = ()
     forbid: tuple[tuple[str, str], ...] = ()
