@@ -387,3 +387,19 @@ def test_on_alarm_the_learned_dag_scores_at_least_pyagrums_and_is_no_farther_fro
     truth = {t.scope.left[0].name: tuple(v.name for v in t.scope.right) for t in network.terms}
     assert ours.score.bic >= their_bic
     assert hamming(ours.parents, truth) <= hamming(theirs, truth) + 5
+
+
+def test_pc_orients_a_collider_and_what_meeks_first_rule_implies():
+    from bprog.learn.structure.pc import Skeleton, orient
+    from bprog.learn.structure.search import Constraints
+
+    x, y, z, w, v = range(5)  # skeleton x - z - y, z - w, w - v; x and y apart given nothing, the rest given z, w
+    edges = frozenset(map(frozenset, [(x, z), (y, z), (z, w), (w, v)]))
+    separated = {frozenset((x, y)): (), frozenset((x, w)): (z,), frozenset((y, w)): (z,),
+                 frozenset((z, v)): (w,), frozenset((x, v)): (w,), frozenset((y, v)): (w,)}
+    parents = orient(5, Skeleton(edges, separated, 0), Constraints())
+    assert parents == [set(), set(), {x, y}, {z}, {w}]  # x -> z <- y, then z -> w and w -> v by rule 1
+    # without the collider (z separates x and y) nothing is implied: a DAG of the class, with no new collider
+    separated[frozenset((x, y))] = (z,)
+    parents = orient(5, Skeleton(edges, separated, 0), Constraints())
+    assert all(len(ps) <= 1 for ps in parents) and sum(map(len, parents)) == 4
