@@ -147,7 +147,7 @@ def in_process(args, data: Path) -> dict[str, list[tuple[float, float]]]:
 
     contenders = {
         "bprog hill, one climb (--restarts 0)": StructureConfig(restarts=0),
-        "bprog hill, 8 climbs (the default)": StructureConfig(),
+        "bprog hill, 8 climbs (--method hill)": StructureConfig(),
         "bprog tabu, 8 searches (the default)": StructureConfig(method="tabu"),
     }
     runs = {name: (lambda c=config: learn_structure(bprog.read_csv(data), c)) for name, config in contenders.items()}
