@@ -9,6 +9,7 @@ from conftest import ROOT
 from docrunner import run_doc
 
 from bprog import errors, limits
+from bprog.learn.structure import coded, learner, pc, search
 from koala import protocol
 
 DOC = ROOT / "docs" / "security.md"
@@ -38,7 +39,12 @@ def test_every_fixed_budget_is_in_the_table_with_its_value():
                "bprog.limits.TRIM_STATISTICS": f"{limits.TRIM_STATISTICS:,}",
                "bprog.errors.MESSAGE_CHARS": str(errors.MESSAGE_CHARS),
                "bprog.errors.SHOWN_CHARS": str(errors.SHOWN_CHARS),
-               "koala.protocol.SHOWN_BYTES": str(protocol.SHOWN_BYTES)}
+               "koala.protocol.SHOWN_BYTES": str(protocol.SHOWN_BYTES),
+               "bprog.learn.structure.learner.MAX_VARIABLES": str(learner.MAX_VARIABLES),
+               "bprog.learn.structure.coded.MAX_VALUES": f"{coded.MAX_VALUES:,}",
+               "bprog.learn.structure.search.MAX_FAMILY_TABLE": "2^20",
+               "bprog.learn.structure.pc.MAX_TESTS": f"{pc.MAX_TESTS:,}"}
+    assert search.MAX_FAMILY_TABLE == 2 ** 20
     assert limits.TABLE_ENTRIES == 2 ** 24 and limits.SUB_QUESTION_ANSWERS == 2 ** 22
     for name, value in budgets.items():
         assert rows.get(name, "").strip() == value, name

@@ -35,6 +35,7 @@ ADD, REMOVE, REVERSE = 0, 1, 2
 MOVE_NAMES = ("add", "remove", "reverse")
 TIE = 1e-9  # gains closer than this (relative to the score) are ties
 MAX_STEPS = 100_000
+MAX_FAMILY_TABLE = 1 << 20  # entries (parent configurations x child values) of a table a move may make
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,7 @@ class Constraints:
     required: frozenset[tuple[int, int]] = frozenset()
     forbidden: frozenset[tuple[int, int]] = frozenset()
     max_parents: int | None = None
-    max_table: int = 1 << 20
+    max_table: int = MAX_FAMILY_TABLE
 
 
 @dataclass(frozen=True)
