@@ -249,13 +249,14 @@ def write_rows(path: Path, data: dict[str, np.ndarray]) -> Path:
     return path
 
 
-def test_the_learned_spec_answers_as_the_tables_its_counts_give(tmp_path, capsys):
+@pytest.mark.parametrize("method, how", [("tabu", "tabu, bic"), ("pc", "pc, g tests at alpha 0.05")])
+def test_the_learned_spec_answers_as_the_tables_its_counts_give(method, how, tmp_path, capsys):
     data = sprinkler_rows(2000, 5)
     csv = write_rows(tmp_path / "rows.csv", data)
     out = tmp_path / "learned.yaml"
-    assert main(["structure", str(csv), "--out", str(out), "--method", "tabu", "--quiet"]) == 0
+    assert main(["structure", str(csv), "--out", str(out), "--method", method, "--quiet"]) == 0
     printed = capsys.readouterr().out.splitlines()
-    assert printed[0].startswith("learned 4 arcs (tabu, bic) from 2000 rows; bic -") and printed[1] == f"wrote {out}"
+    assert printed[0].startswith(f"learned 4 arcs ({how}) from 2000 rows; bic -") and printed[1] == f"wrote {out}"
     learned = bprog.load(out)
     parents = {t.scope.left[0].name: tuple(v.name for v in t.scope.right) for t in learned.terms}
     values = {n: learned.variables[n].values for n in NAMES}
