@@ -202,7 +202,8 @@ def _search(graph: _Graph, rng: np.random.Generator, moves: Moves, progress: Pro
         else:
             since += 1
         if progress is not None:
-            progress.advance(1, note=f"{MOVE_NAMES[move]} {u}->{v}, score {best_score:.1f}")
+            names = graph.scores.coded.names
+            progress.advance(1, note=f"{MOVE_NAMES[move]} {names[u]}->{names[v]}, best score {best_score:.1f}")
         if moves.tabu_length and since > moves.patience:
             break
     return Climb(best, best_score, steps)
