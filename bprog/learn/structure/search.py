@@ -20,6 +20,7 @@ improved on it.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Iterable
@@ -73,6 +74,10 @@ class _Graph:
         self.cards = scores.coded.cards
         self.n = n = len(self.cards)
         self.parents = [set(p) for p in start]
+        self._card_array = np.array(self.cards, dtype=np.int64)
+        self._forbidden = np.zeros((n, n), dtype=bool)
+        for u, v in constraints.forbidden:
+            self._forbidden[u, v] = True
         self.base = np.zeros(n)
         self.add = np.full((n, n), -np.inf)
         self.remove = np.full((n, n), -np.inf)
@@ -90,10 +95,19 @@ class _Graph:
             arcs[list(parents), v] = True
         return arcs
 
-    def _allowed_parent(self, u: int, v: int) -> bool:
-        if u == v or u in self.parents[v] or (u, v) in self.constraints.forbidden:
-            return False
-        return self._room_for(v, u)
+    def _allowed_parents(self, v: int) -> list[int]:
+        """The variables that may become a parent of ``v`` (acyclicity aside): not one yet, not forbidden, and
+        within --max-parents and the largest family table."""
+        c, here = self.constraints, self.parents[v]
+        if c.max_parents is not None and len(here) >= c.max_parents:
+            return []
+        size = self.cards[v] * math.prod(self.cards[p] for p in here)
+        if size > c.max_table:  # required arcs may have made it so: then no more parents
+            return []
+        allowed = (self._card_array * size <= c.max_table) & ~self._forbidden[:, v]
+        allowed[v] = False
+        allowed[list(here)] = False
+        return np.flatnonzero(allowed).tolist()
 
     def _rescore(self, v: int) -> None:
         """The gains of every move that changes the parents of ``v``."""
@@ -101,7 +115,7 @@ class _Graph:
         self.base[v] = self.scores(v, here)
         self.add[:, v] = -np.inf
         self.remove[:, v] = -np.inf
-        added = [u for u in range(self.n) if self._allowed_parent(u, v)]
+        added = self._allowed_parents(v)
         self.add[added, v] = np.array(self.scores.with_each(v, here, added)) - self.base[v]
         for u in here:
             if (u, v) not in self.constraints.required:
@@ -120,15 +134,6 @@ class _Graph:
         """Every move's gain, shape (3, n, n); a move that would close a cycle by adding an arc is -inf."""
         add = np.where(self.reach.T, -np.inf, self.add)  # u -> v closes a cycle when v reaches u
         return np.stack([add, self.remove, self.remove + self.add.T])
-
-    def _room_for(self, child: int, parent: int) -> bool:
-        c = self.constraints
-        if c.max_parents is not None and len(self.parents[child]) >= c.max_parents:
-            return False
-        size = self.cards[child] * self.cards[parent]
-        for p in self.parents[child]:
-            size *= self.cards[p]
-        return size <= c.max_table
 
     def reversible(self, u: int, v: int) -> bool:
         """Whether u -> v can turn into v -> u: no other path from u to v."""
