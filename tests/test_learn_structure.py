@@ -168,9 +168,10 @@ def test_the_bic_is_pgmpys(tmp_path):
 
 
 # -- counts ----------------------------------------------------------------
-@pytest.mark.parametrize("compact_at", [coded_module.COMPACT_AT, 4])
-def test_family_counts_equal_a_plain_count(compact_at, monkeypatch):
+@pytest.mark.parametrize("compact_at, int32_bound", [(coded_module.COMPACT_AT, coded_module.INT32_BOUND), (4, 8)])
+def test_family_counts_equal_a_plain_count(compact_at, int32_bound, monkeypatch):
     monkeypatch.setattr(coded_module, "COMPACT_AT", compact_at)  # 4: every key is renumbered on the way
+    monkeypatch.setattr(coded_module, "INT32_BOUND", int32_bound)  # 8: and widened to int64
     rng = np.random.default_rng(0)
     columns = {"X": rng.integers(0, 3, 300), "Y": rng.integers(0, 5, 300), "Z": rng.integers(0, 2, 300),
                "W": rng.integers(0, 200, 300)}
@@ -184,6 +185,19 @@ def test_family_counts_equal_a_plain_count(compact_at, monkeypatch):
         assert family.counts.sum(axis=1).max() == max(Counter(tuple(r[p] for p in parents) for r in plain).values())
     assert coded.family((0,), (3, 1, 2)).observed_only  # 200 x 5 x 2 x 3 cells over 300 rows: only those seen
     assert coded.variables[1].values == (0, 1, 2, 3, 4)
+
+
+@pytest.mark.parametrize("score", ["bic", "aic", "loglik", "bdeu"])
+def test_candidates_counted_together_score_as_each_counted_alone(score):
+    from bprog.learn.structure.scores import FamilyScores, Scoring
+
+    rng = np.random.default_rng(1)
+    coded = code(Data({f"V{i}": rng.integers(0, 2 + i % 3, 400) for i in range(6)}))
+    together, alone = FamilyScores(coded, Scoring(score)), FamilyScores(coded, Scoring(score))
+    for child, parents in [(0, frozenset()), (1, frozenset({0, 2})), (5, frozenset({3}))]:
+        extra = [u for u in range(6) if u != child and u not in parents]
+        expected = [alone(child, parents | {u}) for u in extra]
+        assert together.with_each(child, parents, extra) == pytest.approx(expected, rel=1e-12, abs=1e-9)
 
 
 # -- searches --------------------------------------------------------------
