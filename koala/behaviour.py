@@ -49,6 +49,7 @@ import numpy as np
 
 import bprog
 from bprog import LMap, SpecError, load_yaml
+from bprog.shipped import Shipped
 
 from koala.control import Action, Readings
 from koala.errors import BehaviourError
@@ -60,7 +61,9 @@ READINGS = ("proximity", "ambient")
 DEFAULT_SENSORS = (("Px", "proximity"), ("Amb", "ambient"))
 CHOICES = ("draw", "best")  # how the action is chosen (``choose``)
 LOCALISE = ("draw", "best", "filter")  # how the location is taken (``localise``): from P(L | P) now, or a filter
-SHIPPED_SPECS = Path(__file__).resolve().parent.parent / "specs" / "koala"  # the maps koala ships, always allowed
+# The maps and behaviours koala ships, always allowed: package data in a wheel (koala/_specs/), the repository's
+# specs/koala/ in a checkout (bprog.shipped).
+SHIPPED_SPECS = Shipped("koala", "_specs", "specs/koala").folder()
 MAX_REMEMBERED = 4096  # (location, parameters) whose goal and action evidence a policy keeps
 
 
@@ -160,6 +163,8 @@ class BehaviourPolicy:
         self._done: dict[str, Any] | None = None  # the action of the last step, which the filter predicts with
         self._evidence = _PerceptionIndices(self.localisation)
         self._steps: dict[tuple, tuple[dict[str, Any], bprog.Question, tuple[int, ...]]] = {}
+        self.explaining = False  # keep each step's belief and decision (for a recording): see explanation()
+        self._explained: dict[str, dict[str, Any]] | None = None
 
     @property
     def needs_ambient(self) -> bool:
@@ -178,7 +183,15 @@ class BehaviourPolicy:
         goal, question, index = self._step_from(location)
         action = question.draw_at(index, self.rng) if self.behaviour.choose == "draw" else question.best_at(index)
         self._done = {self.behaviour.action: action}
+        if self.explaining:
+            self._explained["decision"] = {**posterior(question.at(index)), "chosen": _plain(action)}
         return {"location": location, "goal": dict(goal), "action": action}
+
+    def explanation(self) -> dict[str, dict[str, Any]] | None:
+        """The last step's ``belief`` (the location posterior it localised from: P(L | P), or the filter's) and
+        ``decision`` (P(action | location, goal), and the action chosen), when :attr:`explaining`; the
+        answers are asked only then, and draw nothing, so a run explained is the run unexplained."""
+        return self._explained
 
     def _step_from(self, location: dict[str, Any]) -> tuple[dict[str, Any], bprog.Question, tuple[int, ...]]:
         """The goal for ``location``, the behaviour question for it and its evidence indices (the location and
@@ -204,10 +217,15 @@ class BehaviourPolicy:
             except bprog.EvidenceError:  # an index outside its domain: said again in terms of the values given
                 where.index_of(**perception)
                 raise
+            if self.explaining:
+                self._explained = {"belief": posterior(where.at(index))}
         else:
             if self._done is not None:
                 self._filter.predict(**self._done)
-            loc = self._filter.update(**perception).best()
+            belief = self._filter.update(**perception)
+            loc = belief.best()
+            if self.explaining:
+                self._explained = {"belief": posterior(belief)}
         return dict(zip(self.location_vars, loc if isinstance(loc, tuple) else (loc,)))
 
     def _perceive(self, readings: Readings) -> dict[str, int]:
@@ -229,6 +247,17 @@ class BehaviourPolicy:
         info.update({keys[k]: v for k, v in decision["goal"].items()})
         info.update({"rot": rot, "trans": self.behaviour.translation})
         return Action(left, right, info)
+
+
+def posterior(answer: bprog.Distribution) -> dict[str, Any]:
+    """An answer as JSON: its variables, their values and the probabilities over them, row-major."""
+    return {"variables": [v.name for v in answer.variables],
+            "values": [[_plain(x) for x in v.values] for v in answer.variables],
+            "probabilities": [float(p) for p in np.asarray(answer.probs).ravel()]}
+
+
+def _plain(value: Any) -> Any:
+    return value.item() if isinstance(value, np.generic) else value
 
 
 class _PerceptionIndices:
@@ -331,7 +360,7 @@ def load_behaviour(path: str | Path, allow_paths: tuple[str | Path, ...] = ()) -
     try:
         doc, path, files, allowed = _document(path, allow_paths)
     except SpecError as exc:  # the file cannot be read, or is not YAML (bprog's reader says where)
-        raise BehaviourError(exc.message, exc.source, exc.line) from None
+        raise BehaviourError(exc.message, exc.source or str(path), exc.line) from None
     return _read(doc, str(path), path.parent, files, allowed)
 
 
@@ -373,7 +402,7 @@ def _read(doc: Any, source: str, directory: Path, files: bprog.FilePolicy,
     rules = doc["goal"]
     if not isinstance(rules, list) or not rules:
         raise fail("goal must be a list of rules, each {when: ..., set: ...}", "goal")
-    parsed = tuple(_rule(rule, rules.line_of(i), params, source) for i, rule in enumerate(rules))
+    parsed = tuple(_rule(rule, _line(rules, i), params, source) for i, rule in enumerate(rules))
     map_path = files.reference(str(doc["map"]), directory, source, doc.line_of("map"), "map")
     return Behaviour(
         name=str(doc["behaviour"]), description=str(doc.get("description", "")),
@@ -394,19 +423,25 @@ def _sensors(doc: Any, fail) -> tuple[tuple[str, str], ...]:
     return tuple((str(k), str(v)) for k, v in raw.items())
 
 
+def _line(container: Any, key: Any) -> int:
+    """The line of ``container[key]``: each mapping and list bprog's YAML reader makes knows the lines of its
+    items (``LMap.line_of``)."""
+    return int(container.line_of(key))
+
+
 def _rule(raw: Any, line: int, params: list[str], source: str) -> Rule:
     if not isinstance(raw, dict) or "set" not in raw or set(raw) - {"when", "set"}:
         raise BehaviourError("a goal rule is {when: {...}, set: {...}} (when may be left out)", source, line)
     when = raw.get("when") or {}
     if not isinstance(when, dict):
         raise BehaviourError("when: expected a mapping of location variables to values", source, line)
-    conditions = tuple(Condition(str(k), _values(v, source, when.line_of(k))) for k, v in when.items())
+    conditions = tuple(Condition(str(k), _values(v, source, _line(when, k))) for k, v in when.items())
     setting = raw["set"]
     if not isinstance(setting, dict) or not setting:
         raise BehaviourError("set: expected a mapping of goal variables to values", source, line)
-    out = []
+    out: list[tuple[str, str, Any]] = []  # (goal variable, kind, argument), as Rule.set holds them
     for name, value in setting.items():
-        at = setting.line_of(name)
+        at = _line(setting, name)
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             out.append((str(name), "value", value))
         elif value == "free":

@@ -6,6 +6,7 @@
   silently changes shape. :func:`read_log` reads it back as columns.
 * :class:`MemoryRecorder`: keeps the records, as numpy columns on demand.
 * :class:`TeeRecorder`: writes each record to several recorders at once.
+* :class:`Run`: a recorded run read back whole (from a CSV log or an MCAP recording), for converting and viewing.
 
 The control loop takes any :class:`Recorder`.
 """
@@ -16,6 +17,7 @@ import csv
 import io
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Protocol
 
@@ -27,7 +29,11 @@ from koala.errors import LogError
 class Recorder(Protocol):
     """Where the control loop writes each step's record."""
 
-    def write(self, record: Mapping[str, object]) -> None: ...
+    def write(self, record: Mapping[str, object]) -> None:
+        """Take one step's record.
+
+        :param record: column name -> value for one step.
+        """
 
 
 class MemoryRecorder:
@@ -37,9 +43,17 @@ class MemoryRecorder:
         self.records: list[dict[str, object]] = []
 
     def write(self, record: Mapping[str, object]) -> None:
+        """Keep a copy of the record.
+
+        :param record: column name -> value for one step.
+        """
         self.records.append(dict(record))
 
     def columns(self) -> dict[str, np.ndarray]:
+        """The records as columns, named as the first record's keys (empty for no records).
+
+        :returns: one numpy array per column.
+        """
         if not self.records:
             return {}
         names = list(self.records[0])
@@ -53,12 +67,21 @@ class TeeRecorder:
         self.recorders = [r for r in recorders if r is not None]
 
     def write(self, record: Mapping[str, object]) -> None:
+        """Write the record to each recorder, in order.
+
+        :param record: column name -> value for one step.
+        """
         for recorder in self.recorders:
             recorder.write(record)
 
 
 class CsvRecorder:
-    """Write records (mappings of column name to value) to a CSV file, flushing each."""
+    """Write records (mappings of column name to value) to a CSV file, flushing each.
+
+    :param target: a file path (opened, and closed by :meth:`close`) or an open text file (left open).
+    :param fieldnames: the columns, in order (default: the first record's keys).
+    :raises OSError: if the path cannot be opened for writing.
+    """
 
     def __init__(self, target: str | Path | IO[str], fieldnames: Sequence[str] | None = None) -> None:
         if isinstance(target, (str, Path)):
@@ -72,7 +95,11 @@ class CsvRecorder:
         self.rows = 0
 
     def write(self, record: Mapping[str, object]) -> None:
-        """Append one row and flush it to the file."""
+        """Append one row and flush it to the file.
+
+        :param record: column name -> value for one step.
+        :raises ValueError: if the record's columns differ from the log's.
+        """
         if self.fieldnames is None:
             self.fieldnames = tuple(record)
         if self._writer is None:
@@ -87,6 +114,7 @@ class CsvRecorder:
         self.rows += 1
 
     def close(self) -> None:
+        """Close the file, if this recorder opened it."""
         if self._owned and not self._file.closed:
             self._file.close()
 
@@ -108,6 +136,26 @@ def _format(value: object) -> str:
     return str(value)
 
 
+@dataclass(frozen=True)
+class Run:
+    """A recorded run: its log's columns in order and one record per step (as the CSV log holds them), and what
+    only an MCAP recording holds: each step's log time (ns), belief and decision (JSON payloads, or None) and the
+    arena (a ``foxglove.SceneUpdate`` payload). ``closed``: the recording was finished (an MCAP file stopped by a
+    crash has its complete steps but no summary)."""
+
+    source: str
+    columns: tuple[str, ...]
+    records: tuple[Mapping[str, object], ...]
+    log_times: tuple[int, ...] | None = None
+    beliefs: tuple[Mapping[str, object] | None, ...] | None = None
+    decisions: tuple[Mapping[str, object] | None, ...] | None = None
+    arena: Mapping[str, object] | None = None
+    closed: bool = True
+
+    def __len__(self) -> int:
+        return len(self.records)
+
+
 class TextFiles(Protocol):
     """What reads a user's file as text: ``bprog.FilePolicy`` (regular files only, within their size limit).
 
@@ -120,25 +168,40 @@ class TextFiles(Protocol):
 def read_log(source: str | Path | IO[str], files: TextFiles | None = None) -> dict[str, np.ndarray]:
     """Read a CSV log back as columns: integer, float or string arrays by content.
 
-    ``files``: the file policy a path is read through (``bprog.FilePolicy.make(allow, limits)``; its
-    ``data_bytes`` limit applies, and only a regular file is read). Without one, a path is read as given.
+    :param source: a CSV file's path, or an open text file.
+    :param files: the file policy a path is read through (``bprog.FilePolicy.make(allow, limits)``; its
+        ``data_bytes`` limit applies, and only a regular file is read). Without one, a path is read as given.
+    :returns: the columns by name.
+    :raises LogError: if the log has no header or a row has the wrong number of fields.
+    :raises OSError: if the file cannot be read (``bprog.FileError`` through a file policy).
     """
     if isinstance(source, (str, Path)):
         text = files.read_text(source, "data_bytes", "log") if files is not None \
             else Path(source).read_text(encoding="utf-8")
     else:
         text = source.read()
+    header, rows = csv_rows(text)
+    columns = list(zip(*rows)) if rows else [()] * len(header)
+    return {name: _column(values) for name, values in zip(header, columns)}
+
+
+def csv_rows(text: str, source: str | None = None) -> tuple[list[str], list[list[str]]]:
+    """The header and the rows of a CSV log, each row as long as the header (else a located LogError).
+
+    ``source``: the file's name, which the errors start with (without it they say "log")."""
+    empty, line = ("empty log", "log line") if source is None else (f"{source}: empty file", f"{source} line")
     reader = csv.reader(io.StringIO(text))
     try:
         header = next(reader)
+        rows = list(reader)
     except StopIteration:
-        raise LogError("empty log: no header row") from None
-    rows = list(reader)
+        raise LogError(f"{empty}: no header row") from None
+    except csv.Error as exc:
+        raise LogError(f"{line} {reader.line_num}: {exc}") from None
     for number, row in enumerate(rows, start=2):
         if len(row) != len(header):
-            raise LogError(f"log line {number}: {len(row)} fields, header has {len(header)}")
-    columns = list(zip(*rows)) if rows else [()] * len(header)
-    return {name: _column(values) for name, values in zip(header, columns)}
+            raise LogError(f"{line} {number}: {len(row)} fields, header has {len(header)}")
+    return header, rows
 
 
 def _column(values: Sequence[str]) -> np.ndarray:

@@ -31,8 +31,8 @@ COMPACT_AT = 1 << 31  # a key radix above this is renumbered densely first (the 
 INT32_BOUND = 1 << 31  # keys below it are computed in int32 (half the memory traffic of int64)
 MAX_VALUES = 1000  # distinct values of a column read as a discrete variable
 NLOGN_ROWS = 1 << 22  # up to this many rows, n ln n is looked up in a table of rows + 1 entries
-DENSE_ROWS_FACTOR = 8
-BATCH_CELLS = 1 << 22  # cells one bincount may count for several families at once  # bincount over a key space up to this many times the rows; beyond, over observed keys only
+DENSE_ROWS_FACTOR = 8  # bincount over a key space up to this many times the rows; beyond, over observed keys only
+BATCH_CELLS = 1 << 22  # cells one bincount may count for several families at once
 _NAME = re.compile(rf"^{NAME}$")
 
 

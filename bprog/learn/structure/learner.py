@@ -44,24 +44,38 @@ _ARC = re.compile(r"^\s*([^\s<>-]+)\s*->\s*([^\s<>-]+)\s*$")
 
 @dataclass(frozen=True)
 class StructureConfig:
-    """How to learn a structure. ``max_parents`` None: no bound (for ``pc``: the largest conditioning set);
-    ``prior`` None: ``bdeu`` under the BDeu score, ``laplace`` otherwise; ``alpha`` and ``test`` are PC's;
-    ``tabu_length`` and ``patience`` tabu search's; ``restarts``: more searches from the start (hill, tabu), each
-    with its own random order of breaking ties, the best kept."""
+    """How to learn a structure; every field is checked when the configuration is made.
+
+    :raises DataError: for an unknown score, method, test or prior, a negative ``max_parents`` or ``restarts``,
+        an ``alpha`` outside (0, 1), ``ess`` not positive, or an arc both required and forbidden.
+    """
 
     score: str = "bic"
+    """What the search maximises: ``bic``, ``bdeu``, ``aic`` or ``loglik`` (bprog.learn.structure.scores)."""
     method: str = "tabu"
+    """``hill`` (greedy hill climbing), ``tabu`` (tabu search) or ``pc`` (the PC algorithm's tests)."""
     max_parents: int | None = None
+    """At most this many parents per variable (``pc``: conditioning sets of at most this many); None: no bound."""
     require: tuple[tuple[str, str], ...] = ()
+    """Arcs (parent, child) the network must have."""
     forbid: tuple[tuple[str, str], ...] = ()
+    """Arcs (parent, child) it must not have."""
     seed: int = 0
+    """The seed of the random orders in which the searches break ties."""
     ess: float = 1.0
+    """BDeu's equivalent sample size (its score and its tables' pseudo-counts)."""
     prior: str | None = None
+    """The tables' prior: ``laplace``, ``none`` or ``bdeu``; None: ``bdeu`` under the BDeu score, else ``laplace``."""
     alpha: float = 0.05
+    """PC: the significance level of its independence tests."""
     test: str = "g"
+    """PC: the statistic, ``g`` (G test) or ``chi2`` (Pearson's)."""
     tabu_length: int = 10
+    """Tabu search: the inverse of each of its last this many moves is tabu."""
     patience: int = 10
+    """Tabu search: it stops after this many moves without a better network."""
     restarts: int = 7
+    """Hill and tabu: more searches from the start, each breaking ties in its own order; the best is kept."""
 
     def __post_init__(self) -> None:
         Scoring(self.score, self.ess)
@@ -85,6 +99,7 @@ class StructureConfig:
 
     @property
     def table_prior(self) -> str:
+        """The prior the tables are learned with (``prior``, or the default it stands for)."""
         return self.prior or ("bdeu" if self.score == "bdeu" else "laplace")
 
 
@@ -126,7 +141,21 @@ class Structure:
 def learn_structure(data: DataLike, config: StructureConfig = StructureConfig(),
                     variables: Mapping[str, Variable] | None = None, progress: Progress | None = None,
                     name: str | None = None) -> Structure:
-    """Learn a DAG and its tables from ``data`` (every column, or the ``variables`` given, domains included)."""
+    """Learn a DAG and its tables from complete discrete data.
+
+    :param data: the records: a CSV path, a :class:`~bprog.Data`, or a mapping of column names to arrays.
+    :param config: how to search (default: tabu search under BIC, tables with Laplace's prior).
+    :param variables: the variables to learn over, by name, with their domains (each must be a column; the
+        other columns are left out); None: every column, its domain its distinct values, sorted.
+    :param progress: counts the moves (or PC's rounds of tests) as the search makes them.
+    :param name: the learned program's name (default: the data file's stem).
+    :returns: the arcs, every score of the DAG on the data, and the program (one learned table per variable).
+    :raises DataError: for an arc naming an unknown variable, required arcs that make a cycle or give a
+        variable more parents than ``max_parents``, an empty cell, a column that is not a valid name, or a value
+        outside a given domain.
+    :raises LimitError: past a fixed budget: more than 200 variables, a column of more than 1,000 values, PC
+        needing more than 500,000 tests, or a learned table of more than 2**24 entries.
+    """
     records = as_data(data)
     count = len(variables) if variables is not None else len(records.names)
     if count > MAX_VARIABLES:

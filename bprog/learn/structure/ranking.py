@@ -25,7 +25,16 @@ COLUMNS = ("candidate", "records", "params", "log-lik", "BIC", "AIC", "BDeu")
 
 
 def structure_score(program: "Program", data: DataLike, ess: float = 1.0) -> NetworkScore:
-    """Every score of ``program``'s decomposition on ``data`` (a column for each of its variables)."""
+    """Every score of ``program``'s decomposition on ``data``, whatever the numbers of its forms: a term
+    P(L | R) is one family, its Left variables counted as one child.
+
+    :param program: the structure to score.
+    :param data: the records: a CSV path, a :class:`~bprog.Data`, or a mapping of column names to arrays, with a
+        column for each of the program's variables.
+    :param ess: BDeu's equivalent sample size.
+    :returns: the log-likelihood of the maximum-likelihood tables, the free parameters, BIC, AIC and BDeu.
+    :raises DataError: if a variable has no column, a value is outside its domain, or ``ess`` is not positive.
+    """
     records = as_data(data)
     records.require(list(program.variables), "the structure's score")
     coded = code(records, program.variables)

@@ -126,8 +126,8 @@ class _Graph:
         twin = object.__new__(_Graph)
         twin.__dict__.update(self.__dict__)
         twin.parents = [set(p) for p in self.parents]
-        twin.base, twin.add, twin.remove, twin.reach = (a.copy() for a in (self.base, self.add, self.remove,
-                                                                            self.reach))
+        twin.base, twin.add, twin.remove = self.base.copy(), self.add.copy(), self.remove.copy()
+        twin.reach = self.reach.copy()
         return twin
 
     def gains(self) -> np.ndarray:
@@ -218,12 +218,13 @@ def restarted(scores: FamilyScores, constraints: Constraints, start: list[set[in
               moves: Moves = Moves(), restarts: int = 0, progress: Progress | None = None) -> Climb:
     """The best of a search from ``start`` and ``restarts`` more from it, each breaking ties in its own random
     order; the family scores are shared, so a restart counts only the families it has not met."""
-    best, steps = None, 0
     first = _Graph(scores, constraints, start)
-    for _ in range(restarts + 1):
+    best = _search(first.clone(), rng, moves, progress)
+    steps = best.steps
+    for _ in range(restarts):
         found = _search(first.clone(), rng, moves, progress)
         steps += found.steps
-        if best is None or found.score > best.score + TIE * max(1.0, abs(best.score)):
+        if found.score > best.score + TIE * max(1.0, abs(best.score)):
             best = found
     return Climb(best.parents, best.score, steps)
 
