@@ -16,7 +16,7 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -25,6 +25,7 @@ from ...errors import DataError, LimitError, shown
 from ...forms.base import Scope
 from ...limits import TABLE_ENTRIES
 from ...program import Program
+from ...progress import Progress  # at run time: the reference manual resolves the signature's names
 from ...variables import Variable
 from ..config import LearnConfig
 from ..table import TableLearner, TableStats
@@ -32,8 +33,6 @@ from .coded import Coded, code
 from .scores import FamilyScores, NetworkScore, Scoring, network_score
 from .search import Constraints, Moves, restarted
 
-if TYPE_CHECKING:
-    from ...progress import Progress
 
 METHODS = ("hill", "tabu", "pc")
 TESTS = ("g", "chi2")  # PC's statistics (bprog.learn.structure.pc)

@@ -9,22 +9,21 @@ and BDeu with equivalent sample size ``ess``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any, Mapping
 
 from ...data import DataLike, as_data
 from ...errors import DataError
+from ...program import Program  # at run time: the reference manual resolves the signature's names
 from ..compare import aligned
 from .coded import code
 from .scores import SCORES, NetworkScore, network_score
 
-if TYPE_CHECKING:
-    from ...program import Program
 
 TIE = 1e-9
 COLUMNS = ("candidate", "records", "params", "log-lik", "BIC", "AIC", "BDeu")
 
 
-def structure_score(program: "Program", data: DataLike, ess: float = 1.0) -> NetworkScore:
+def structure_score(program: Program, data: DataLike, ess: float = 1.0) -> NetworkScore:
     """Every score of ``program``'s decomposition on ``data``, whatever the numbers of its forms: a term
     P(L | R) is one family, its Left variables counted as one child.
 
@@ -74,6 +73,6 @@ class Ranking:
         return {"scores": {name: s.to_json() for name, s in self.scores.items()}, "by": self.by, "best": self.best}
 
 
-def rank(programs: Mapping[str, "Program"], data: DataLike, by: str = "bic", ess: float = 1.0) -> Ranking:
+def rank(programs: Mapping[str, Program], data: DataLike, by: str = "bic", ess: float = 1.0) -> Ranking:
     records = as_data(data)
     return Ranking({name: structure_score(p, records, ess) for name, p in programs.items()}, by)
