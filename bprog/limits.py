@@ -26,6 +26,10 @@ KiB, MiB, GiB = 1 << 10, 1 << 20, 1 << 30
 SUB_QUESTION_ANSWERS = 1 << 22  # Known x searched configurations kept for one sub-question
 TRIM_STATISTICS = 20_000_000  # cells x values of the trimmed variables of a trimmed gaussian
 TABLE_ENTRIES = 1 << 24  # entries of one term's table when it is computed (128 MB of float64)
+# What evaluating an expression at one cell costs besides its operations (the cell's values looked up, the
+# result checked), in operations: about 2 us against 0.25 us an operation, in one Python evaluation a cell
+CELL_STEPS = 8
+VECTORISED_SHARE = 64  # a parameter is evaluated by numpy over all cells at once: about 5 ns an operation and cell
 
 
 @dataclass(frozen=True)
@@ -52,6 +56,13 @@ class Limits:
     """Characters of a string an expression computes."""
     expression_cells: int = 200_000
     """Configurations of the Right variables at which one expression is evaluated."""
+    expression_steps: int = 5_000_000
+    """Work of every expression of a program together: a deterministic form's (operations + 8) x cells, a
+    parameter's operations x cells / 64."""
+    program_variables: int = 20_000
+    """Variables of a program, families and time templates unrolled (so also its terms: each has one)."""
+    program_entries: int = 1 << 24
+    """Entries of every term's table of a program together, families and time templates unrolled."""
     data_bytes: int = 4 * GiB
     """Size of a CSV data file."""
     csv_line_bytes: int = 1 * MiB
@@ -62,6 +73,15 @@ class Limits:
     """Size of a network file (.bif, .xmlbif, ...) as its reader sees it: after inflating a .gz."""
     repl_line_chars: int = 100_000
     """Characters of one REPL line."""
+
+    def __post_init__(self) -> None:
+        for name in NAMES:
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise LimitError(f"limit {name}: expected a positive whole number, got {value!r}")
+            if value > MAXIMA[name]:
+                raise LimitError(f"limit {name}: {value:,} is more than its maximum, {MAXIMA[name]:,} "
+                                 f"(see docs/security.md)")
 
     def check(self, name: str, value: int, what: str, source: str | None = None, line: int | None = None) -> None:
         """Refuse ``value`` (of ``what``) if it is over the limit ``name``."""
@@ -78,10 +98,26 @@ class Limits:
             if name not in NAMES:
                 raise LimitError(f"--max {text}: unknown limit {name!r}; limits: {', '.join(NAMES)}")
             changes[name] = parse_size(value, f"--max {name}")
+            if changes[name] > MAXIMA[name]:
+                raise LimitError(f"--max {text}: {changes[name]:,} is more than the maximum of {name}, "
+                                 f"{MAXIMA[name]:,} (see docs/security.md)")
         return replace(self, **changes)
 
 
 NAMES = tuple(f.name for f in fields(Limits))
+# The largest value each limit takes: past these the work no longer fits a machine, or Python refuses it first.
+MAXIMA = {
+    "spec_bytes": 1 * GiB, "yaml_nodes": 100_000_000,
+    "yaml_depth": 200,  # the reader's tree is walked recursively in places: well within Python's 1,000 frames
+    "int_digits": 4_000,  # Python converts at most 4,300 digits between text and integers
+    "domain_values": TABLE_ENTRIES,  # a variable's values are a table's entries at least
+    "family_count": 1_000_000, "expression_chars": 100_000,
+    "expression_depth": 200,  # an expression is evaluated recursively (and Python's parser nests 200 parentheses)
+    "expression_string": 64 * MiB, "expression_cells": TABLE_ENTRIES, "expression_steps": 1 << 40,
+    "program_variables": 1_000_000, "program_entries": 1 << 36,
+    "data_bytes": 1 << 40, "csv_line_bytes": 1 * GiB, "csv_field_chars": 1 * GiB, "network_bytes": 1 * GiB,
+    "repl_line_chars": 1 * GiB,
+}
 DEFAULT_LIMITS = Limits()
 _SIZE = re.compile(r"^\s*(\d{1,15})\s*([KMG]?)(i?B)?\s*$", re.I)
 
@@ -98,3 +134,35 @@ def over(what: str, value: int | None, name: str, limit: int) -> str:
     """The one-line message for ``value`` (None: not known, only that it is too many) over the limit ``name``."""
     amount = f"{value:,} is more" if value is not None else "more"
     return f"{what}: {amount} than the limit {name} = {limit:,} (see docs/security.md; raise it with --max {name}=N)"
+
+
+class ProgramBudget:
+    """What one load of a spec has used of the whole-program limits: its variables, its terms' table entries
+    (their variables' values counted first: each variable heads a term, whose table holds them all) and its
+    expressions' steps. Every charge is made, and refused in one line, before the work it stands for; the specs
+    a load reads in turn (``question`` forms, compose parts) charge the same budget."""
+
+    def __init__(self, limits: Limits) -> None:
+        self.limits = limits
+        self.variables = self.values = self.entries = self.steps = 0
+
+    def charge_variables(self, count: int, card: int, what: str, source: str | None, line: int | None) -> None:
+        """``count`` variables of ``card`` values each, about to be made."""
+        self.variables += count
+        self.limits.check("program_variables", self.variables, f"{what}: variables of the program (families and "
+                          "time steps unrolled)", source, line)
+        self.values += count * card
+        self.limits.check("program_entries", self.values, f"{what}: values of the program's variables together "
+                          "(each heads a term whose table holds them)", source, line)
+
+    def charge_entries(self, entries: int, what: str, source: str | None, line: int | None) -> None:
+        """A term's table of ``entries``, before any form is built."""
+        self.entries += entries
+        self.limits.check("program_entries", self.entries, f"{what}: entries of the program's tables together "
+                          "(families and time steps unrolled)", source, line)
+
+    def charge_steps(self, steps: int, what: str, source: str | None, line: int | None) -> None:
+        """An expression about to be evaluated: its operations times its cells."""
+        self.steps += steps
+        self.limits.check("expression_steps", self.steps, f"{what}: steps of the program's expressions together "
+                          "(operations x cells)", source, line)

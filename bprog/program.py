@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -12,8 +13,8 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 import numpy as np
 
 from .distribution import ConditionalTable, Distribution
-from .engine.budget import parse_memory
-from .engine.structure import Decomposition, TermShape, shapes_of
+from .engine.budget import check_tables, parse_memory, table_bytes
+from .engine.structure import Decomposition, TermShape, bits, shapes_of
 from .engine.tables import TermTables
 from .errors import QuestionError
 from .files import atomic_write
@@ -110,6 +111,23 @@ class Program:
         return TermTables(lambda i: self.terms[i].log_table)
 
     @cached_property
+    def table_entries(self) -> tuple[int, ...]:
+        """The entries of each term's table (the tables themselves are built when a question first needs them)."""
+        return tuple(math.prod(t.scope.shape) for t in self.terms)
+
+    @cached_property
+    def all_entries(self) -> int:
+        return sum(self.table_entries)
+
+    def check_tables(self, what: str, asked: Sequence[str], memory: int) -> None:
+        """Refuse, before any is built, the tables a question on ``asked`` reads when they do not fit ``memory``
+        together (those of ``asked`` and of the terms above them)."""
+        if table_bytes(self.all_entries) <= memory:  # every program of a sane size: nothing to walk
+            return
+        kept = bits(self.structure.kept(asked))
+        check_tables(what, len(kept), sum(self.table_entries[i] for i in kept), memory)
+
+    @cached_property
     def term_shapes(self) -> tuple[TermShape, ...]:
         """The decomposition's structure, as planning sees it (names only)."""
         return shapes_of(self.terms)
@@ -191,6 +209,7 @@ class Program:
         """``n`` joint draws of every variable from the program (ancestral sampling): name -> array."""
         from .engine.ancestral import ancestral_sample  # sampling: imported when a program first samples
 
+        self.check_tables(f"{n:,} draws of the program", tuple(self.variables), parse_memory(self.memory))
         drawn = ancestral_sample(self.term_shapes, [t.log_table for t in self.terms], draw_request(n, rng), rng)
         return {name: np.asarray(var.values, dtype=None if var.numeric else object)[drawn[name]]
                 for name, var in self.variables.items()}

@@ -82,6 +82,7 @@ class Question:
         self._name_set = frozenset(self._names)
         self._lookups = tuple(v._index.get for v in self.known)  # value -> index, None if it needs converting
         self.memory = parse_memory(program.memory if memory is None else memory)
+        program.check_tables(self.text, search + known, self.memory)  # before planning reads any table
         self._log_space = log_space
         self._shape = tuple(v.card for v in self.search)
         self._plans: dict[tuple[str, tuple[str, ...]], Plan] = {}  # by (mode, soft-evidence variables)

@@ -6,6 +6,7 @@ and line (``sprinkler.yaml:14: decomposition[2]: unknown variable 'Wett'``).
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from contextlib import contextmanager
@@ -21,7 +22,7 @@ from .files import FilePolicy, text_digest
 from .formkeys import Member, choose_forms, reordered_notes
 from .forms import BuildContext, Form, Scope
 from .indexing import Families, evaluate, parse_index, read_entry, template
-from .limits import Limits, over
+from .limits import TABLE_ENTRIES, Limits, ProgramBudget, over
 from .program import Program, unknown_name_message, with_memory
 from .layout import with_layout
 from .syntax import NAME, parse_question, parse_term, repeated
@@ -49,6 +50,8 @@ class SpecReader:
         self.shared = {} if shared is None else shared  # work form builders share within one load
         self.files = (files or FilePolicy()).rooted(directory)  # the files this spec may name
         self.limits: Limits = self.files.limits
+        # the whole-program limits, shared with the specs this one reads in turn
+        self.budget: ProgramBudget = self.shared.setdefault("budget", ProgramBudget(self.limits))
         self.notes: list[str] = []  # what the reader did that ``bprog check`` reports (reordered keys, unrolling)
         self.families: dict[tuple, list[int]] = {}  # a family term's signature -> its members' positions
         self.form_keys: tuple[str, ...] | None = None  # the forms key of each term, once read (for saving)
@@ -143,7 +146,7 @@ class SpecReader:
         """One entry of ``variables:`` (``steps``: a time variable, one copy a step)."""
         if isinstance(spec, list):
             values = self.read_values(spec, name, at, labels=None, where=where)
-            return [Variable(name, values)] if steps is None else [Variable(f"{name}{i}", values) for i in range(steps)]
+            return self.made(name, values, False, steps, at, where)
         if not isinstance(spec, dict):
             raise self.fail(f"{where}: {name}: expected a list of values or a mapping with one of "
                             "range, values, labels, like", at)
@@ -179,13 +182,21 @@ class SpecReader:
             if "count" in spec:
                 raise self.fail(f"{where}: {name}: a time variable has one value a step: its count is time: steps",
                                 spec.line_of("count"))
-            return [Variable(f"{name}{i}", values, circular) for i in range(steps)]
+            return self.made(name, values, circular, steps, at, where)
         if "count" not in spec:
-            return [Variable(name, values, circular)]
+            return self.made(name, values, circular, None, at, where)
         count = self.integer(spec["count"], f"{where}: {name}: count", spec.line_of("count"), constants)
         if count < 1:
             raise self.fail(f"{where}: {name}: count must be a positive integer, got {count}", spec.line_of("count"))
         self.check_limit("family_count", count, f"{where}: {name}: count", spec.line_of("count"))
+        return self.made(name, values, circular, count, spec.line_of("count"), where)
+
+    def made(self, name: str, values: tuple[Any, ...], circular: bool, count: int | None, at: int,
+             where: str) -> list[Variable]:
+        """The variable ``name`` (or the family of ``count``, NAME0 ...), charged to the program's budget first."""
+        self.budget.charge_variables(count or 1, len(values), f"{where}: {name}", self.source, at)
+        if count is None:
+            return [Variable(name, values, circular)]
         return [Variable(f"{name}{i}", values, circular) for i in range(count)]
 
     def check_limit(self, name: str, value: int, what: str, line: int | None) -> None:
@@ -271,6 +282,7 @@ class SpecReader:
                         raise self.fail(f"{where}: {var.name} is on a left side twice "
                                         f"(first at line {owner[var.name]})", at)
                     owner[var.name] = at
+                self.charge_table(scope, where, at)
                 members.append(Member(scope, at, value))
                 if signature is not None:
                     self.families[signature].append(len(members) - 1)
@@ -280,6 +292,15 @@ class SpecReader:
                             "(every variable must stand on a left side exactly once)", line)
         self.check_acyclic(members)
         return members
+
+    def charge_table(self, scope: Scope, where: str, at: int) -> None:
+        """A term's table, counted against one table's size and the program's, before any form is built."""
+        entries = math.prod(v.card for v in scope.variables)
+        if entries > TABLE_ENTRIES:
+            raise LimitError(f"{where}: the table of {scope.text()} would hold {entries:,} entries, more than the "
+                             f"{TABLE_ENTRIES:,} a term's table may hold (use fewer or smaller variables)",
+                             self.source, at)
+        self.budget.charge_entries(entries, f"{where}: {scope.text()}", self.source, at)
 
     @contextmanager
     def located(self, where: str, at: int | None) -> Iterator[None]:

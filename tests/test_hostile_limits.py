@@ -163,7 +163,7 @@ EXPRESSION = ("variables:\n  X: [0, 1]\n  Y: [0, 1, x, y]\ndecomposition: [P(X),
      "'round(X * 1e308 * 10)'"),
     ("'x' < X", (), "deterministic P(Y | X) at X=0: '<' not supported between instances of 'str' and 'int'"),
     ("(X + 1)" + " * 99999999999999999999" * 17 + " * 0.5", (),
-     "deterministic P(Y | X) at X=0: int too large to convert to float in"),
+     "deterministic P(Y | X) at X=0: the expression makes a whole number of 1,064 bits, more than 1024"),
 ])
 def test_expressions_are_bounded_before_they_run(write_spec, capsys, expression, extra, message):
     spec = write_spec(EXPRESSION.replace("EXPR", expression))

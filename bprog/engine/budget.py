@@ -71,6 +71,17 @@ def check(what: str, entries: int, memory: int, advice: str) -> None:
             f"over the memory budget of {show_bytes(memory)}; {advice}")
 
 
+def check_tables(what: str, count: int, entries: int, memory: int) -> None:
+    """Refuse, in one line and before any is built, ``count`` term tables of ``entries`` in all that do not fit
+    ``memory`` together (building a table holds its working copies too)."""
+    need = table_bytes(entries)
+    if need > memory:
+        raise MemoryBudgetError(
+            f"{what} reads {count:,} term tables of {show_count(entries)} entries together ({show_bytes(need)} to "
+            f"build them, with working copies), over the memory budget of {show_bytes(memory)}; ask about "
+            "variables that need fewer terms, or give a larger memory budget (memory= / --memory)")
+
+
 def rows_per_chunk(entries: int, memory: int) -> int:
     """How many evidence rows fit the budget at once for tables of ``entries`` per row."""
     return max(1, memory // max(table_bytes(entries), 1))

@@ -65,7 +65,7 @@ def _from_expression(scope: Scope, text: str, ctx: BuildContext) -> Deterministi
     left = scope.left[0]
     what = f"deterministic {scope.text()}"
     expression = parse_parameter(text, scope, ctx, what, None, None)
-    check_cells(scope, ctx, what)  # each cell is one evaluation in Python: refuse before the first
+    check_cells(scope, ctx, what, expression, False)  # each cell is one evaluation in Python: refuse before the first
     constants = {name: ctx.constants[name] for name in expression.names if name in ctx.constants}
     index = np.zeros(tuple(v.card for v in scope.right), dtype=np.intp)
     for combo in itertools.product(*(range(v.card) for v in scope.right)):

@@ -59,7 +59,8 @@ _FUNCTIONS: dict[str, Callable[..., Any]] = {
 _ARITY: dict[str, tuple[int, int]] = {  # (fewest, most) arguments of each function
     "min": (2, 1_000), "max": (2, 1_000), "abs": (1, 1), "round": (1, 2), "exp": (1, 1), "log": (1, 1),
 }
-POWER_BITS = 1024  # a whole number to a whole power may have this many bits (about a float's range)
+POWER_BITS = 1024  # a whole number an expression computes may have this many bits (about a float's range)
+ROUND_DIGITS = 400  # round(x, n) takes |n| up to this: past a float's 324 decimals (and 1,024 bits) it changes nothing
 
 
 class ExpressionError(ValueError):
@@ -74,6 +75,7 @@ class Expression:
     tree: ast.Expression
     names: frozenset[str]
     max_string: int = DEFAULT_LIMITS.expression_string
+    operations: int = 1  # its numbers, names, operations and calls: the work of evaluating it at one cell
 
     def __call__(self, env: Mapping[str, Any]) -> Any:
         try:
@@ -113,11 +115,13 @@ def parse_expression(text: str, limits: Limits = DEFAULT_LIMITS) -> Expression:
     if depth > limits.expression_depth:
         raise ExpressionError(over(f"nesting of {_quoted(text)}", depth, "expression_depth", limits.expression_depth))
     names: set[str] = set()
+    operations = 0
     for node in ast.walk(tree):
         _check_node(node, text)
+        operations += isinstance(node, ast.expr)
         if isinstance(node, ast.Name) and node.id not in _FUNCTIONS:
             names.add(node.id)
-    return Expression(text, tree, frozenset(names), limits.expression_string)
+    return Expression(text, tree, frozenset(names), limits.expression_string, operations)
 
 
 def _depth(tree: ast.AST) -> int:
@@ -149,6 +153,8 @@ def _check_node(node: ast.AST, text: str) -> None:
             raise ExpressionError(f"constant {excerpt(repr(node.value))} is not allowed in expression {_quoted(text)}")
         if isinstance(node.value, float) and not math.isfinite(node.value):
             raise ExpressionError(f"a number in {_quoted(text)} is too large (it reads as {node.value})")
+        if type(node.value) is int and node.value.bit_length() > POWER_BITS:
+            raise ExpressionError(f"a whole number in {_quoted(text)} has more than {POWER_BITS} bits")
     if isinstance(node, ast.Call):
         if not isinstance(node.func, ast.Name) or node.func.id not in _FUNCTIONS or node.keywords:
             raise ExpressionError(f"only {', '.join(list(_FUNCTIONS)[:-1])} and {list(_FUNCTIONS)[-1]} may be called "
@@ -177,7 +183,28 @@ def _binary(op: ast.operator, left: Any, right: Any, max_string: int) -> Any:
                                        "expression_string", max_string))
     if isinstance(op, ast.Pow):
         return _power(left, right)
-    return _BINARY[type(op)](left, right)
+    return _whole(_BINARY[type(op)](left, right))
+
+
+def _whole(result: Any) -> Any:
+    """``result``, refused when it is a whole number of more than POWER_BITS bits (each operation's inputs are
+    bounded so, so one operation can make at most twice as many before it is refused)."""
+    if type(result) is int and result.bit_length() > POWER_BITS:
+        raise ExpressionError(f"the expression makes a whole number of {result.bit_length():,} bits, more than "
+                              f"{POWER_BITS}")
+    return result
+
+
+def _call(name: str, args: list[Any]) -> Any:
+    """A function of the whitelist on evaluated arguments, each bounded before the call."""
+    if name == "round" and len(args) == 2:
+        digits = args[1]
+        if not isinstance(digits, int) or isinstance(digits, bool):
+            raise ExpressionError(f"round(x, n) needs a whole number n, got {excerpt(repr(digits))}")
+        if abs(digits) > ROUND_DIGITS:
+            raise ExpressionError(f"round(x, n) takes n from -{ROUND_DIGITS} to {ROUND_DIGITS}, got "
+                                  f"{excerpt(str(digits))}")
+    return _whole(_FUNCTIONS[name](*args))
 
 
 def _power(base: Any, exponent: Any) -> Any:
@@ -225,7 +252,7 @@ def _eval(node: ast.AST, env: Mapping[str, Any], max_string: int = DEFAULT_LIMIT
         return _eval(node.body, env, max_string) if _eval(node.test, env, max_string) \
             else _eval(node.orelse, env, max_string)
     if isinstance(node, ast.Call):
-        return _FUNCTIONS[node.func.id](*(_eval(a, env, max_string) for a in node.args))
+        return _call(node.func.id, [_eval(a, env, max_string) for a in node.args])
     raise ExpressionError(f"cannot evaluate {type(node).__name__}")
 
 
@@ -387,6 +414,8 @@ def _cell_call(node: ast.Call, env: Mapping[str, np.ndarray], cells: np.ndarray)
     if name == "round":
         if len(args) == 2 and (args[1].ndim or not float(args[1]).is_integer()):
             raise _fail("round(x, n) needs n to be one whole number at every cell", cells)
+        if len(args) == 2 and abs(float(args[1])) > ROUND_DIGITS:
+            raise _fail(f"round(x, n) takes n from -{ROUND_DIGITS} to {ROUND_DIGITS}, got {float(args[1]):g}", cells)
         return np.round(args[0], int(args[1]) if len(args) == 2 else 0)
     if name == "log":
         bad = np.broadcast_to(args[0] <= 0, cells.shape)

@@ -18,7 +18,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import LimitError, excerpt
-from ..limits import over
+from ..limits import CELL_STEPS, VECTORISED_SHARE, over
 from .base import BuildContext, Scope
 from .expr import CellError, Expression, ExpressionError, parse_expression
 from .params import read_number
@@ -73,13 +73,22 @@ def cell_suffix(scope: Scope, cell: int) -> str:
     return f" at {cell_text(scope, cell)}" if scope.right else ""
 
 
-def check_cells(scope: Scope, ctx: BuildContext, what: str) -> int:
-    """The number of Right configurations an expression is evaluated at, refused over ``expression_cells``."""
+def check_cells(scope: Scope, ctx: BuildContext, what: str, expression: Expression, vectorised: bool) -> int:
+    """The number of Right configurations ``expression`` is evaluated at, refused over ``expression_cells``,
+    and its work charged to the program's ``expression_steps``, before it is evaluated: (operations +
+    CELL_STEPS) a cell evaluated in Python, operations / VECTORISED_SHARE a cell evaluated by numpy over all."""
     cells = math.prod(v.card for v in scope.right)
     if cells > ctx.limits.expression_cells:
         names = " ".join(v.name for v in scope.right)
         raise LimitError(over(f"{what}: configurations of {names} to evaluate the expression at",
                               cells, "expression_cells", ctx.limits.expression_cells), ctx.source, ctx.line)
+    steps = -(-cells * expression.operations // VECTORISED_SHARE) if vectorised else \
+        cells * (expression.operations + CELL_STEPS)
+    budget = ctx.options.get("budget")  # a spec's load (a program built in Python has no whole-program budget)
+    if budget is None:
+        ctx.limits.check("expression_steps", steps, f"{what}: steps of the expression", ctx.source, ctx.line)
+    else:
+        budget.charge_steps(steps, what, ctx.source, ctx.line)
     return cells
 
 
@@ -123,7 +132,7 @@ def evaluate_parameter(value: Any, scope: Scope, ctx: BuildContext, what: str, c
     if not isinstance(value, str):
         return np.full(shape, read_number(value, ctx, what, container, key))
     expression = parse_parameter(value, scope, ctx, what, container, key)
-    cells, shown = check_cells(scope, ctx, what), excerpt(repr(value))
+    cells, shown = check_cells(scope, ctx, what, expression, True), excerpt(repr(value))
     try:
         result = expression.over_cells(grid_values(scope, ctx, expression.names), cells)
     except CellError as exc:

@@ -107,7 +107,14 @@ def build_gaussian(scope: Scope, params: Any, ctx: BuildContext) -> Gaussian:
             cell = int(bad[0])
             raise ctx.error(f"{what}: sd must be positive, got {flat[cell][flat[cell] <= 0][0]:g}"
                             f"{_where(scope, flat, cell)}", params, "sd")
-        cov = np.einsum("...k,kl->...kl", sd**2, np.eye(k))
+        with np.errstate(over="ignore"):  # an overflow is refused below, by its value
+            variance = sd**2
+        huge = np.flatnonzero(~np.isfinite(variance.reshape(-1, k)).all(axis=1))
+        if huge.size:
+            cell = int(huge[0])
+            raise ctx.error(f"{what}: sd {flat[cell].max():g} is too large for floats (its square overflows)"
+                            f"{_where(scope, flat, cell)}", params, "sd")
+        cov = np.einsum("...k,kl->...kl", variance, np.eye(k))
     else:
         if k == 1:
             raise ctx.error(f"{what}: a 1-D gaussian takes 'sd', not 'cov'", params, "cov")
