@@ -158,7 +158,8 @@ def test_memory_is_bounded_by_the_window_and_chunk_size_not_the_file_length(tmp_
 
 @pytest.mark.parametrize("args,message", [
     (("--batch", "ev.csv"), "--batch needs --out ANSWERS.csv"),
-    (("--workers", "2"), "--out, --keep-columns, --quiet, --workers and --scheduler go with --batch EVIDENCE.csv"),
+    (("--workers", "2"), "--out, --keep-columns, --quiet, --workers, --scheduler and --connect-timeout go with "
+                         "--batch EVIDENCE.csv"),
     (("--batch", "ev.csv", "--out", "o.csv", "--best"), "--batch answers exactly"),
     (("--batch", "missing.csv", "--out", "o.csv"), "missing.csv: no such file"),
     (("--batch", "ev.csv", "--out", "nofolder/o.csv"), "cannot write the answers: no folder nofolder"),

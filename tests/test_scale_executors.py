@@ -28,7 +28,7 @@ def test_choosing_where_to_run():
     assert isinstance(executor(workers=1), SerialExecutor)
     with pytest.raises(BprogError, match="give --workers or --scheduler, not both"):
         executor(workers=2, scheduler="tcp://127.0.0.1:8786")
-    with pytest.raises(BprogError, match="--workers must be at least 1, got 0"):
+    with pytest.raises(BprogError, match=r"^--workers 0: expected a whole number from 1 to \d+ \(4 x the \d+ CPUs\)$"):
         executor(workers=0)
     with pytest.raises(ClusterError, match=r"--scheduler '127.0.0.1': expected a scheduler address tcp://HOST:PORT"):
         executor(scheduler="127.0.0.1")

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 from ..engine.budget import parse_memory
 from ..errors import BprogError
-from .options import add_executor_arguments
+from .options import add_executor_arguments, where_from_args
 
 if TYPE_CHECKING:
     from ..learn import Lag, Learning
@@ -30,8 +30,10 @@ def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
 def ask_batch(args: argparse.Namespace) -> int | None:
     """Run ``bprog ask ... --batch``; None when the command was not given ``--batch``."""
     if args.batch is None:
-        if args.out or args.keep_columns or args.quiet or args.workers is not None or args.scheduler is not None:
-            raise BprogError("--out, --keep-columns, --quiet, --workers and --scheduler go with --batch EVIDENCE.csv")
+        if args.out or args.keep_columns or args.quiet or args.workers is not None or args.scheduler is not None \
+                or args.connect_timeout is not None:
+            raise BprogError("--out, --keep-columns, --quiet, --workers, --scheduler and --connect-timeout go with "
+                             "--batch EVIDENCE.csv")
         return None
     if args.out is None:
         raise BprogError("--batch needs --out ANSWERS.csv")
@@ -39,6 +41,7 @@ def ask_batch(args: argparse.Namespace) -> int | None:
         raise BprogError("--batch answers exactly, one row of probabilities per evidence row: "
                          "it takes no --best, --method or --json")
     memory = parse_memory(args.memory) if args.memory is not None else None
+    where_from_args(args)  # checked before the spec is read and anything starts
     from ..api import asked_text, load_any  # when the command runs, not when the parser is built
     from ..progress import Progress
     from .batch import answer_file, batch_task
@@ -69,7 +72,8 @@ def learn_data(session: Learning, args: argparse.Namespace, lag: Lag | None, rea
     from .learn import expand_data, learn_files
 
     files = expand_data(args.data)
-    if args.scheduler is None and (args.workers == 1 or (args.workers is None and len(files) == 1)):
+    where = where_from_args(args)
+    if where.scheduler is None and (where.workers == 1 or (where.workers is None and len(files) == 1)):
         for path in files:
             session = read(session, path, lag, progress=progress)
         return session

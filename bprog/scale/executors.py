@@ -26,13 +26,11 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable
 
-from ..errors import BprogError
+from ..errors import BprogError, excerpt
 
-from .options import CLUSTER_EXTRA, add_executor_arguments  # noqa: F401  (here too, as before)
-
-
-class ClusterError(BprogError):
-    """The cluster cannot be used: the extra is not installed, or the scheduler cannot be reached."""
+from .options import (CLUSTER_EXTRA, CONNECT_TIMEOUT, ClusterError, add_executor_arguments,  # noqa: F401
+                      max_workers, parse_scheduler, parse_workers, where_from_args)
+from .probe import probe
 
 
 class WorkerLost(BprogError):
@@ -56,8 +54,8 @@ class LocalExecutor(Executor):
     """``workers`` local processes (started with ``spawn``), each fed from one shared queue of tasks."""
 
     def __init__(self, workers: int, start_method: str = "spawn") -> None:
-        if workers < 1:
-            raise BprogError(f"--workers must be at least 1, got {workers}")
+        if not 1 <= workers <= max_workers():  # each is a thread and, once it has work, a process
+            raise BprogError(f"--workers: expected a whole number from 1 to {max_workers()}, got {workers}")
         self.workers = workers
         self._context = multiprocessing.get_context(start_method)
         self._tasks: queue.SimpleQueue = queue.SimpleQueue()
@@ -128,37 +126,40 @@ class DaskExecutor(Executor):
         self.client.close()
 
 
-def cluster_executor(address: str, timeout: float = 20.0) -> DaskExecutor:
-    """An executor on the dask.distributed scheduler at ``address`` (``tcp://HOST:PORT``)."""
-    if "://" not in address or not address.rpartition(":")[2].isdigit():
-        raise ClusterError(f"--scheduler {address!r}: expected a scheduler address tcp://HOST:PORT")
+def cluster_executor(address: str, timeout: float = CONNECT_TIMEOUT) -> DaskExecutor:
+    """An executor on the dask.distributed scheduler at ``address`` (``tcp://HOST:PORT``): the address checked,
+    then probed (:mod:`.probe`), then connected to, each within ``timeout`` seconds and in one line if it fails."""
+    scheduler = parse_scheduler(address)
     try:
         from distributed import Client
     except ImportError:
         raise ClusterError(f"--scheduler needs dask.distributed: install the extra, pip install '{CLUSTER_EXTRA}'"
                            ) from None
+    probe(scheduler.host, scheduler.port, scheduler.text, timeout)
     try:
-        client = Client(address, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError) as exc:
-        raise ClusterError(f"cannot reach the dask scheduler at {address}: {' '.join(str(exc).split())}") from None
+        client = Client(scheduler.text, timeout=timeout, set_as_default=False)
+    except Exception as exc:  # noqa: BLE001 - dask's errors (OSError, TimeoutError, its own) as one line
+        detail = " ".join(str(exc).split()) or type(exc).__name__
+        raise ClusterError(f"cannot use the dask scheduler at {scheduler.text}: {excerpt(detail)}") from None
     return DaskExecutor(client)
 
 
-def executor(workers: int | None = None, scheduler: str | None = None) -> Executor:
+def executor(workers: int | None = None, scheduler: str | None = None,
+             connect_timeout: float = CONNECT_TIMEOUT) -> Executor:
     """Where to run: a dask cluster if ``scheduler`` is given, else ``workers`` local processes
-    (default: the CPU count; 1 runs serially, in this process)."""
+    (default: the CPU count; 1 runs serially, in this process), 1 to :func:`max_workers`."""
     if scheduler is not None:
         if workers is not None:
             raise BprogError("give --workers or --scheduler, not both")
-        return cluster_executor(scheduler)
-    count = (os.cpu_count() or 1) if workers is None else workers
-    if count < 1:
-        raise BprogError(f"--workers must be at least 1, got {count}")
+        return cluster_executor(scheduler, connect_timeout)
+    count = (os.cpu_count() or 1) if workers is None else parse_workers(str(workers))
     return SerialExecutor() if count == 1 else LocalExecutor(count)
 
 
 def executor_from_args(args: argparse.Namespace) -> Executor:
-    return executor(args.workers, args.scheduler)
+    where = where_from_args(args)
+    scheduler = None if where.scheduler is None else where.scheduler.text
+    return executor(where.workers, scheduler, where.connect_timeout)
 
 
 def _name(fn: Callable[..., Any]) -> str:
