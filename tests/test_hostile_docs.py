@@ -18,17 +18,24 @@ def test_the_examples_run(tmp_path):
     assert run_doc(DOC, tmp_path) >= 4
 
 
-def size(value: int) -> str:
-    for unit, name in ((limits.GiB, "GiB"), (limits.MiB, "MiB"), (limits.KiB, "KiB")):
-        if value >= unit and value % unit == 0:
-            return f"{value // unit} {name}"
+def size(name: str, value: int) -> str:
+    """A limit as the tables write it: bytes and characters in binary units, large powers of two as 2^k."""
+    if name.endswith(("_bytes", "_chars", "_string")):
+        for unit, shown in ((1 << 40, "TiB"), (limits.GiB, "GiB"), (limits.MiB, "MiB"), (limits.KiB, "KiB")):
+            if value >= unit and value % unit == 0:
+                return f"{value // unit} {shown}"
+    elif value >= 1 << 16 and value & (value - 1) == 0:
+        return f"2^{value.bit_length() - 1}"
     return f"{value:,}"
 
 
-def test_every_limit_is_in_the_table_with_its_default():
-    rows = dict(re.findall(r"^\| `(\w+)` \| ([^|]+) \|", DOC.read_text(), re.M))
+def test_every_limit_is_in_the_table_with_its_default_and_maximum():
+    rows = {name: (default, maximum) for name, default, maximum in
+            re.findall(r"^\| `(\w+)` \| ([^|]+) \| ([^|]+) \|", DOC.read_text(), re.M)}
     for field in fields(limits.Limits):
-        assert rows.get(field.name, "").strip() == size(field.default), field.name
+        default, maximum = rows.get(field.name, ("", ""))
+        assert default.strip() == size(field.name, field.default), field.name
+        assert maximum.strip() == size(field.name, limits.MAXIMA[field.name]), field.name
     assert set(rows) == {f.name for f in fields(limits.Limits)}
 
 

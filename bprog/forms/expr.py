@@ -408,6 +408,16 @@ def _cell_compare(node: ast.Compare, env: Mapping[str, np.ndarray], cells: np.nd
     return result
 
 
+def _round_cells(value: np.ndarray, digits: int) -> np.ndarray:
+    """``round(value, digits)`` as Python rounds floats, where numpy's scaling by 10**digits would overflow: past
+    308 digits to the left every float rounds to 0, and a float too large to scale has no digit that far right."""
+    if digits < -308:
+        return value * 0.0
+    with np.errstate(all="ignore"):
+        rounded = np.round(value, digits)
+    return np.where(np.isfinite(rounded), rounded, value) if digits > 0 else rounded
+
+
 def _cell_call(node: ast.Call, env: Mapping[str, np.ndarray], cells: np.ndarray) -> np.ndarray:
     name = node.func.id
     args = [_number(_cells(a, env, cells), name, cells) for a in node.args]
@@ -416,7 +426,7 @@ def _cell_call(node: ast.Call, env: Mapping[str, np.ndarray], cells: np.ndarray)
             raise _fail("round(x, n) needs n to be one whole number at every cell", cells)
         if len(args) == 2 and abs(float(args[1])) > ROUND_DIGITS:
             raise _fail(f"round(x, n) takes n from -{ROUND_DIGITS} to {ROUND_DIGITS}, got {float(args[1]):g}", cells)
-        return np.round(args[0], int(args[1]) if len(args) == 2 else 0)
+        return _round_cells(args[0], int(args[1]) if len(args) == 2 else 0)
     if name == "log":
         bad = np.broadcast_to(args[0] <= 0, cells.shape)
         if bad.any():
