@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 import numpy as np
 
 from .distribution import Distribution
+from .engine.budget import parse_memory
 from .errors import ImpossibleEvidence
 from .question import soft_weights
 
@@ -29,6 +30,9 @@ def ask_approximately(program: "Program", search: Sequence[str], bound: Mapping[
     evidence = {n: program.variable(n).index(v) for n, v in bound.items()}
     soft = {n: soft_weights(program.variable(n), w)[0] for n, w in (likelihood or {}).items()}
     known = {n: program.variable(n).values[i] for n, i in evidence.items()}
+    asked = (*search, *evidence, *soft)
+    program.check_tables(f"P({' '.join(search)} | {' '.join(known)}) by {method}", asked,
+                         parse_memory(program.memory))  # before any table is built
     try:
         result = approximate(program.variables, program.terms, search, evidence, soft, method=method,
                              samples=samples, rng=rng)

@@ -173,6 +173,8 @@ def test_a_question_whose_tables_do_not_fit_the_memory_together_is_refused_befor
         program.question(["V0"], ["V2"])
     with pytest.raises(MemoryBudgetError, match=r"^10 draws of the program reads 3 term tables of 524,800 entries"):
         program.sample(10, np.random.default_rng(0))
+    with pytest.raises(MemoryBudgetError, match=r"^P\(V0 \| V2\) by lbp reads 3 term tables of 524,800 entries"):
+        program.ask("P(V0 | V2=5)", method="lbp")
     assert program.tables._encoded == {} and program.tables._positive == {}  # nothing was built
     # P(V0 | V1) reads 2 tables (6.0 MiB): answered, as the discretised gaussian says by hand
     answer = program.question(["V0"], ["V1"])(V1=5)
