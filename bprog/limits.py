@@ -130,6 +130,12 @@ def parse_size(text: str, what: str) -> int:
     return int(match[1]) * {"": 1, "K": KiB, "M": MiB, "G": GiB}[match[2].upper()]
 
 
+def table_too_large(term: str, entries: int) -> str:
+    """The message for a term whose table would pass TABLE_ENTRIES."""
+    return (f"the table of {term} would hold {entries:,} entries, more than the {TABLE_ENTRIES:,} a term's table "
+            "may hold (use fewer or smaller variables)")
+
+
 def over(what: str, value: int | None, name: str, limit: int) -> str:
     """The one-line message for ``value`` (None: not known, only that it is too many) over the limit ``name``."""
     amount = f"{value:,} is more" if value is not None else "more"

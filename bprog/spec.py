@@ -22,7 +22,7 @@ from .files import FilePolicy, text_digest
 from .formkeys import Member, choose_forms, reordered_notes
 from .forms import BuildContext, Form, Scope
 from .indexing import Families, evaluate, parse_index, read_entry, template
-from .limits import TABLE_ENTRIES, Limits, ProgramBudget, over
+from .limits import TABLE_ENTRIES, Limits, ProgramBudget, over, table_too_large
 from .program import Program, unknown_name_message, with_memory
 from .layout import with_layout
 from .syntax import NAME, parse_question, parse_term, repeated
@@ -297,9 +297,7 @@ class SpecReader:
         """A term's table, counted against one table's size and the program's, before any form is built."""
         entries = math.prod(v.card for v in scope.variables)
         if entries > TABLE_ENTRIES:
-            raise LimitError(f"{where}: the table of {scope.text()} would hold {entries:,} entries, more than the "
-                             f"{TABLE_ENTRIES:,} a term's table may hold (use fewer or smaller variables)",
-                             self.source, at)
+            raise LimitError(f"{where}: {table_too_large(scope.text(), entries)}", self.source, at)
         self.budget.charge_entries(entries, f"{where}: {scope.text()}", self.source, at)
 
     @contextmanager

@@ -6,7 +6,8 @@ time limit. Both children run under ``RLIMIT_AS`` = :data:`MEMORY` (1 GiB of
 address space: a stricter bound than 1 GiB of resident memory, and enough
 for numpy, scipy and pgmpy, whose imports reserve about 350 MB) and an
 ``RLIMIT_CPU``; the peak resident memory is measured by the child itself
-(``ru_maxrss``) and returned.
+(``VmHWM`` of /proc/self/status: ``ru_maxrss`` would keep the resident size
+of the test process it was forked from, 750 MB late in the suite) and returned.
 
 Run as a script, this file is the child: ``sandbox.py REPORT one ARGV...`` or
 ``sandbox.py REPORT batch CASES.json``.
@@ -39,7 +40,7 @@ class Run:
     status: int
     out: str
     err: str
-    peak_kb: int  # peak resident memory of the child (its ru_maxrss)
+    peak_kb: int  # peak resident memory of the child (its VmHWM)
     seconds: float  # wall time of the command (or of the case, in a batch)
 
 
@@ -111,6 +112,14 @@ def _run_one(argv: list[str], stdin: str) -> dict:
     return {"status": status, "out": out.getvalue(), "err": err.getvalue(), "seconds": time.perf_counter() - started}
 
 
+def _peak_kb() -> int:
+    """This process's peak resident memory since it started its program (its own, not its parent's)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1])
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
 def _child_main(report: str, mode: str, rest: list[str]) -> int:
     if mode == "one":
         started = time.perf_counter()
@@ -119,13 +128,11 @@ def _child_main(report: str, mode: str, rest: list[str]) -> int:
         try:
             status = main(rest)
         finally:
-            peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-            Path(report).write_text(json.dumps({"peak_kb": peak, "seconds": time.perf_counter() - started}))
+            Path(report).write_text(json.dumps({"peak_kb": _peak_kb(), "seconds": time.perf_counter() - started}))
         return status
     cases = json.loads(Path(rest[0]).read_text())
     runs = [_run_one(argv, stdin) for argv, stdin in cases]
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    Path(report).write_text(json.dumps({"runs": runs, "peak_kb": peak}))
+    Path(report).write_text(json.dumps({"runs": runs, "peak_kb": _peak_kb()}))
     return 0
 
 

@@ -356,9 +356,10 @@ forms:
   P(B): uniform
   P(X Y | B): {learn: {form: gaussian, trim: TRIM}}
 """
-    # per cell (2) and per value of X and Y (5001 each): 50,020,002 statistics
-    with pytest.raises(bprog.SpecError, match=r"<string>:6: learn P\(X Y \| B\): trim keeps statistics per cell and "
-                                              r"per value of X, Y \(the trimmed and circular Left variables\): "
-                                              r"50,020,002 of them, more than 20,000,000; trim fewer variables"):
+    # per cell (2) and per value of X and Y (5001 each): 50,020,002 statistics, as many as the term's table has
+    # entries: since the tables are counted when the spec is read (issue 24), the table's limit refuses it first
+    with pytest.raises(bprog.LimitError, match=r"<string>:3: decomposition\[1\]: the table of P\(X Y \| B\) would "
+                                               r"hold 50,020,002 entries, more than the 16,777,216"):
         bprog.read_spec(spec.replace("TRIM", "3"))
-    assert bprog.read_spec(spec.replace("TRIM", "{X: 3}")).terms[1].config.trim == {"X": 3.0}  # 10,002: fine
+    smaller = spec.replace("5000", "2000")  # 8,008,002 entries
+    assert bprog.read_spec(smaller.replace("TRIM", "{X: 3}")).terms[1].config.trim == {"X": 3.0}  # 4,002: fine

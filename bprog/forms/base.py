@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import LimitError, SpecError
 from ..files import FilePolicy
-from ..limits import TABLE_ENTRIES, Limits
+from ..limits import TABLE_ENTRIES, Limits, table_too_large
 from ..variables import Variable
 
 
@@ -62,8 +62,7 @@ class Form(ABC):
     def log_table(self) -> np.ndarray:
         entries = math.prod(self.scope.shape)
         if entries > TABLE_ENTRIES:  # refused before the work: a huge table would exhaust the memory
-            raise LimitError(f"the table of {self.scope.text()} would hold {entries:,} entries, more than the "
-                             f"{TABLE_ENTRIES:,} a term's table may hold (use fewer or smaller variables)")
+            raise LimitError(table_too_large(self.scope.text(), entries))
         table = np.asarray(self.compute_log_table(), dtype=float)
         if table.shape != self.scope.shape:
             raise RuntimeError(f"{self.kind} form gave shape {table.shape}, expected {self.scope.shape}")
