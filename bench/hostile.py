@@ -1,7 +1,7 @@
 """Peak memory and time of the worst hostile inputs (issue 12), each in its own limited child process.
 
 Run by hand: ``.venv/bin/python bench/hostile.py``. The inputs are those of
-``tests/hostile_corpus.py`` at bprog's default limits (a few megabytes each at
+``tests/hostile_corpus.py`` and ``tests/hostile_budget_corpus.py`` (issue 24) at bprog's default limits (a few megabytes each at
 most); each runs as ``bprog ...`` in a child under a 1 GiB address-space limit
 (``tests/sandbox.py``), which reports its own peak resident memory
 (``ru_maxrss``) and wall time. The acceptance of issue 12: every one answers
@@ -17,13 +17,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
+import hostile_budget_corpus  # noqa: E402
 import hostile_corpus  # noqa: E402
 from sandbox import run_limited  # noqa: E402
 
 
 def main() -> int:
     with tempfile.TemporaryDirectory(prefix="bprog-hostile-") as folder:
-        cases = hostile_corpus.build(Path(folder))
+        cases = hostile_corpus.build(Path(folder)) + hostile_budget_corpus.build(Path(folder) / "budgets")
         print(f"{'input':<48} {'status':>6} {'peak MB':>8} {'seconds':>8}  message")
         worst_mb = worst_s = 0.0
         for case in cases:
