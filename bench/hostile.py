@@ -1,10 +1,11 @@
 """Peak memory and time of the worst hostile inputs (issue 12), each in its own limited child process.
 
 Run by hand: ``.venv/bin/python bench/hostile.py``. The inputs are those of
-``tests/hostile_corpus.py`` and ``tests/hostile_budget_corpus.py`` (issue 24) at bprog's default limits (a few megabytes each at
-most); each runs as ``bprog ...`` in a child under a 1 GiB address-space limit
-(``tests/sandbox.py``), which reports its own peak resident memory
-(``ru_maxrss``) and wall time. The acceptance of issue 12: every one answers
+``tests/hostile_corpus.py`` and ``tests/hostile_budget_corpus.py`` (issue 24)
+at bprog's default limits (a few megabytes each at most); each runs as
+``bprog ...`` in a child under a 1 GiB address-space limit
+(``tests/sandbox.py``), which reports its own peak resident memory (its
+``VmHWM``) and wall time. The acceptance of issue 12: every one answers
 or refuses within 1 GB and 10 s.
 """
 
