@@ -7,7 +7,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Callable, ClassVar, Mapping
+from typing import Any, Callable, ClassVar, Mapping, Sequence
 
 import numpy as np
 
@@ -19,24 +19,35 @@ from ..variables import Variable
 
 @dataclass(frozen=True)
 class Scope:
-    """The variables of a term P(left | right); a form's table axes are left + right."""
+    """The variables of a term P(left | right); a form's table axes are left + right.
+
+    :param left: the variables the term gives a distribution over.
+    :param right: the variables it is conditioned on (none for a prior).
+    """
 
     left: tuple[Variable, ...]
     right: tuple[Variable, ...] = ()
 
     @property
     def variables(self) -> tuple[Variable, ...]:
+        """Left then right: the table's axes in order."""
         return self.left + self.right
 
     @property
     def names(self) -> tuple[str, ...]:
+        """The names of :attr:`variables`, in order."""
         return tuple(v.name for v in self.variables)
 
     @property
     def shape(self) -> tuple[int, ...]:
+        """The table's shape: each variable's number of values, left then right."""
         return tuple(v.card for v in self.variables)
 
     def text(self) -> str:
+        """The term as a spec writes it: ``P(A B | C)``.
+
+        :returns: the text.
+        """
         left = " ".join(v.name for v in self.left)
         if not self.right:
             return f"P({left})"
@@ -56,7 +67,10 @@ class Form(ABC):
 
     @abstractmethod
     def compute_log_table(self) -> np.ndarray:
-        """Compute the full log table (called once, then cached)."""
+        """Compute the full log table (called once, then cached).
+
+        :returns: the log-probabilities, shaped as :attr:`Scope.shape` (left axes, then right).
+        """
 
     @cached_property
     def log_table(self) -> np.ndarray:
@@ -71,7 +85,36 @@ class Form(ABC):
 
     @abstractmethod
     def to_spec(self) -> Any:
-        """The form written as a spec value (``{kind: params}`` or a bare kind)."""
+        """The form written as a spec value (``{kind: params}`` or a bare kind).
+
+        :returns: the value, ready for YAML.
+        """
+
+    def verify(self) -> None:
+        """Raise ValueError unless the form's parameters are what its builder makes (the program cache checks
+        a form it reads back so, never trusting the entry's word; see bprog.cache.verify). The cache checks the
+        scope; a form with parameters checks them, cheaply (never by computing its table).
+
+        :raises ValueError: a parameter is not what the builder makes.
+        """
+
+    @classmethod
+    def verify_all(cls, forms: Sequence["Form"]) -> None:
+        """:meth:`verify` each of ``forms`` (all of this class); a class of many small forms checks them at once.
+
+        :param forms: the forms to check, all of this class.
+        :raises ValueError: one of them is not what the builder makes.
+        """
+        for form in forms:
+            form.verify()
+
+
+def check_array(array: Any, shape: tuple[int, ...], kinds: str, what: str) -> np.ndarray:
+    """``array`` if it is an array of ``shape`` whose dtype kind is one of ``kinds``, else ValueError."""
+    if not isinstance(array, np.ndarray) or array.dtype.kind not in kinds or array.shape != shape:
+        got = f"{array.dtype} {array.shape}" if isinstance(array, np.ndarray) else type(array).__name__
+        raise ValueError(f"{what}: expected an array of shape {shape}, got {got}")
+    return array
 
 
 @dataclass
@@ -129,19 +172,42 @@ class FormRegistry:
         self._builders: dict[str, FormBuilder] = {}
 
     def register(self, kind: str, builder: FormBuilder) -> None:
+        """Add a form kind.
+
+        :param kind: its name, as a spec's ``form:`` writes it.
+        :param builder: ``builder(scope, params, ctx)`` makes the form.
+        :raises ValueError: if the kind is registered already.
+        """
         if kind in self._builders:
             raise ValueError(f"form kind {kind!r} is already registered")
         self._builders[kind] = builder
 
     def kinds(self) -> tuple[str, ...]:
+        """The kinds registered, sorted.
+
+        :returns: their names.
+        """
         return tuple(sorted(self._builders))
 
     def copy(self) -> "FormRegistry":
+        """A new registry with the same kinds (adding to it leaves this one unchanged).
+
+        :returns: the copy.
+        """
         new = FormRegistry()
         new._builders = dict(self._builders)
         return new
 
     def build(self, kind: str, scope: Scope, params: Any, ctx: BuildContext) -> Form:
+        """The form of kind ``kind`` for a term.
+
+        :param kind: the form's kind.
+        :param scope: the term's variables.
+        :param params: the form's parameters, as the spec gives them.
+        :param ctx: where the term is (file, line) and the files it may read.
+        :returns: the form.
+        :raises SpecError: if the kind is unknown (the valid kinds are listed) or the parameters are wrong.
+        """
         try:
             builder = self._builders[kind]
         except KeyError:

@@ -72,8 +72,8 @@ def learn_data(session: Learning, args: argparse.Namespace, lag: Lag | None, rea
     from .learn import expand_data, learn_files
 
     files = expand_data(args.data)
-    where = where_from_args(args)
-    if where.scheduler is None and (where.workers == 1 or (where.workers is None and len(files) == 1)):
+    asked = where_from_args(args)
+    if asked.scheduler is None and (asked.workers == 1 or (asked.workers is None and len(files) == 1)):
         for path in files:
             session = read(session, path, lag, progress=progress)
         return session

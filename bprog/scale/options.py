@@ -56,7 +56,7 @@ class Where:
     connect_timeout: float = CONNECT_TIMEOUT
 
 
-def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
+def add_executor_arguments(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
     """``--workers N | --scheduler ADDRESS`` (mutually exclusive), and ``--connect-timeout SECONDS``."""
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", default=None, metavar="N",

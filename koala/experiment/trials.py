@@ -15,13 +15,14 @@ import numpy as np
 
 import bprog
 
-from koala.control import Action, Readings, SimulatedClock, run_loop
-from koala.behaviour import Behaviour, BehaviourPolicy
+from koala.control import Action, Readings, run_loop
+from koala.behaviours.policy import BehaviourPolicy
+from koala.behaviours.spec import Behaviour
 from koala.errors import ArenaError, PlacementError
 from koala.firmware import SimulatedKoala
 from koala.recording import MemoryRecorder, Recorder, TeeRecorder
 from koala.robot import KoalaRobot
-from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator, ground_truth_columns
+from koala.sim import DIR_VALUES, PROX_VALUES, Arena, SimulatedClock, Simulator, ground_truth_columns
 from koala.experiment.results import BehaviourSummary, GoalSummary, LocalisationTrack
 
 ARENAS: dict[str, Callable[[], Arena]] = {
@@ -129,8 +130,8 @@ def _goals_at(program: bprog.Program, behaviour: Behaviour, prox: int, goals: in
     sim = Simulator(Arena.single_wall(), rng=rng.spawn(1)[0])
     sim.place_at_location(int(rng.choice(DIR_VALUES)), prox)
     schedule = [int(g) for g in rng.choice(DIR_VALUES, size=goals)]
-    policy = GoalSchedule(behaviour.policy(program, rng, {"goal": schedule[0]}, filter_map=filter_map), schedule,
-                          period)
+    policy = GoalSchedule(BehaviourPolicy(behaviour, program, rng, {"goal": schedule[0]}, filter_map=filter_map),
+                          schedule, period)
     columns = run_policy(sim, policy, goals * period)
     dirs = columns["dir"].astype(int)
     return ([replace(judge_window(dirs[k * period:(k + 1) * period], schedule[k]), prox=prox) for k in range(goals)],
@@ -148,8 +149,10 @@ def localisation_track(runs: list[dict[str, np.ndarray]]) -> LocalisationTrack:
         est, truth = columns["est_dir"].astype(int), columns["dir"].astype(int)
         flips += int(np.sum(seam_crossings(est) & ~seam_crossings(truth)))
         pairs += max(len(est) - 1, 0)
-        est_dir.append(est), true_dir.append(truth)
-        est_prox.append(columns["est_prox"].astype(int)), true_prox.append(columns["prox"].astype(int))
+        est_dir.append(est)
+        true_dir.append(truth)
+        est_prox.append(columns["est_prox"].astype(int))
+        true_prox.append(columns["prox"].astype(int))
     d_hit = np.concatenate(est_dir) == np.concatenate(true_dir) if runs else np.zeros(0, bool)
     p_hit = np.concatenate(est_prox) == np.concatenate(true_prox) if runs else np.zeros(0, bool)
     steps = int(d_hit.size)
@@ -172,7 +175,7 @@ def goal_summary(outcomes: list[GoalOutcome], dt_ms: int | None = None) -> GoalS
     held = sum(o.held for o in outcomes)
     reached = sum(o.reached for o in outcomes)
     low, high = wilson(held, n)
-    times = [o.steps_to_reach for o in outcomes if o.reached]
+    times = [o.steps_to_reach for o in outcomes if o.reached and o.steps_to_reach is not None]
     by_prox = {str(p): [o.held for o in outcomes if o.prox == p] for p in sorted({o.prox for o in outcomes
                                                                                    if o.prox is not None})}
     return GoalSummary(dt_ms=dt_ms, success=held / n if n else 0.0, goals=n, ci95=(low, high),
@@ -214,6 +217,8 @@ def random_start(sim: Simulator, rng: np.random.Generator, margin: float = 0.45,
 def start_near_ball(sim: Simulator, rng: np.random.Generator, distance: float = 0.45, spread_deg: float = 60.0,
                     tries: int = 200) -> None:
     """Put the robot ``distance`` from the ball's centre, the ball within ``spread_deg`` of straight ahead."""
+    if sim.ball is None:
+        raise ArenaError("start_near_ball: this arena has no ball")
     bx, by = sim.ball
     for _ in range(tries):
         angle = rng.uniform(-math.pi, math.pi)
@@ -254,7 +259,9 @@ class BehaviourRun:
 
     @property
     def ball_pushed_m(self) -> float | None:
-        return None if self.ball_start is None else float(math.dist(self.ball_start, self.ball_end))
+        if self.ball_start is None or self.ball_end is None:
+            return None
+        return float(math.dist(self.ball_start, self.ball_end))
 
     def summary(self) -> BehaviourSummary:
         return BehaviourSummary(self.minutes, self.collisions, self.collisions_per_min, self.at_intended_location,
@@ -268,7 +275,7 @@ def run_behaviour(program: bprog.Program, behaviour: Behaviour, steps: int, rng:
     sim = Simulator(arena or arena_named(behaviour.arena), rng=rng.spawn(1)[0])
     (start or (lambda s: default_start(s, rng)))(sim)
     ball_start = sim.ball
-    columns = run_policy(sim, behaviour.policy(program, rng), steps, recorder)
+    columns = run_policy(sim, BehaviourPolicy(behaviour, program, rng), steps, recorder)
     minutes = steps * 0.1 / 60
     return BehaviourRun(minutes=minutes, collisions=int(sim.collisions),
                         collisions_per_min=sim.collisions / minutes if minutes else 0.0,
