@@ -36,6 +36,7 @@ from koala.random_behaviour import RandomRotPolicy, explore
 from koala.recording import CsvRecorder
 from koala.robot import KoalaRobot
 from koala.sim import Arena, Simulator
+from koala.sim.profile import DEFAULT_PROFILE, profile_named
 from koala.transport import SerialTransport
 
 
@@ -85,6 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--translation", type=int, default=0, help="translation speed units (paper: 0)")
     sim.add_argument("--hold", type=_positive_int, default=10, help="steps each random Rot is held (paper: 10 = 1 s)")
     sim.add_argument("--ambient", action="store_true", help="also record the ambient-light sensors")
+    _add_profile(sim)
     _add_quiet(sim)
 
     cal = sub.add_parser("calibrate", help="supervised sensor placements: readings per (Dir, Prox)")
@@ -112,6 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=_nonneg_int, default=0)
     run.add_argument("--translation", type=int, default=0, help="for the random behaviour")
     run.add_argument("--timeout", type=_positive_float, default=0.5)
+    _add_profile(run, " (with --sim)")
     add_file_options(run, debug=False)
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's experiment in the simulator, with a report")
@@ -119,6 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--seed", type=_nonneg_int, default=0)
     rep.add_argument("--quick", action="store_true", help="shorter phases (about a minute)")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    _add_profile(rep)
     _add_quiet(rep)
 
     swp = sub.add_parser("sweep", help="koala reproduce for many seeds, then the statistics across seeds")
@@ -128,9 +132,24 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--dt", type=_positive_int, nargs="+", metavar="MS",
                      help="the dt values (ms) to learn and test, e.g. 100 300 900 (the main dt is always included)")
     swp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    _add_profile(swp)
     _add_quiet(swp)
     add_executor_arguments(swp)
     return parser
+
+
+def _sim_profile(text: str) -> str:
+    try:
+        profile_named(text)
+    except CommandLineError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
+def _add_profile(parser: argparse.ArgumentParser, where: str = "") -> None:
+    parser.add_argument("--sim-profile", type=_sim_profile, default=DEFAULT_PROFILE, metavar="PROFILE",
+                        help=f"the simulated robot{where}: realistic (default) or ideal, or ideal+FACTOR "
+                             "(docs/koala.md, Simulation profiles)")
 
 
 def _add_quiet(parser: argparse.ArgumentParser) -> None:
@@ -204,6 +223,7 @@ def _sim(args: argparse.Namespace) -> int:
             hold_steps=args.hold,
             translation=args.translation,
             ambient=args.ambient,
+            profile=profile_named(args.sim_profile),
         )
     elapsed = time.perf_counter() - started
     simulated = rows * 0.1
@@ -311,7 +331,8 @@ def _params(items: list[str]) -> dict[str, int]:
 def _run_simulated(args: argparse.Namespace, behaviour, policy, rng) -> int:
     from koala.experiment.trials import arena_named, default_start, run_policy
 
-    sim = Simulator(arena_named(behaviour.arena if behaviour else "single_wall"), rng=rng.spawn(1)[0])
+    profile = profile_named(args.sim_profile)
+    sim = profile.simulator(arena_named(behaviour.arena if behaviour else "single_wall"), rng=rng.spawn(1)[0])
     if behaviour is None or behaviour.arena == "single_wall":
         sim.place_at_location(0, 1)
     else:
@@ -335,7 +356,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     from koala.experiment.config import ExperimentConfig, quick
     from koala.experiment.reproduce import reproduce
 
-    config = ExperimentConfig(seed=args.seed, figures=not args.no_figures)
+    config = ExperimentConfig(seed=args.seed, figures=not args.no_figures, sim_profile=args.sim_profile)
     if args.quick:
         config = quick(config)
     out = Path(args.out)
@@ -356,7 +377,7 @@ def _sweep(args: argparse.Namespace) -> int:
     from koala.experiment.sweep import parse_seeds, sweep
 
     seeds = parse_seeds(args.seeds)
-    config = ExperimentConfig(figures=not args.no_figures)
+    config = ExperimentConfig(figures=not args.no_figures, sim_profile=args.sim_profile)
     config = quick(config) if args.quick else config
     if args.dt:
         config = replace(config, dts_ms=tuple(sorted(set(args.dt) | {config.main_dt_ms})))

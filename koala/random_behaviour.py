@@ -20,6 +20,7 @@ from koala.motion import DEFAULT_ROT_GAIN, ROT_VALUES, wheel_speeds
 from koala.recording import Recorder
 from koala.robot import KoalaRobot
 from koala.sim import DIR_VALUES, PROX_VALUES, Arena, KoalaParams, LocationBins, Simulator, ground_truth_columns
+from koala.sim.profile import SimProfile
 
 
 class RandomRotPolicy:
@@ -62,13 +63,15 @@ def explore(
     translation: int = 0,
     ambient: bool = False,
     rot_gain: int = DEFAULT_ROT_GAIN,
+    profile: SimProfile | None = None,
 ) -> int:
     """Run one random-exploration phase of ``steps`` control steps per Prox value; return rows recorded.
 
     Each phase starts with the wall in a random Dir sector at the phase's
     nominal distance. Records hold ``phase, t, rot, trans, left, right,
     px0..px15`` and the ground truth ``dir, prox, distance, bearing, x, y,
-    heading, collisions`` at the time of the readings.
+    heading, collisions`` at the time of the readings. ``profile``: the simulated robot and its wall's material
+    (koala.sim.profile; it replaces ``params``); None: ``params``, or the ideal robot.
     """
     generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     for prox in prox_values:
@@ -77,7 +80,8 @@ def explore(
     rows = 0
     for phase, prox in enumerate(prox_values):
         sim_rng, policy_rng = generator.spawn(2)
-        sim = Simulator(Arena.single_wall(), rng=sim_rng, params=params, bins=bins)
+        sim = (profile.simulator(Arena.single_wall(), rng=sim_rng, bins=bins) if profile is not None
+               else Simulator(Arena.single_wall(), rng=sim_rng, params=params, bins=bins))
         sim.place_at_location(int(policy_rng.choice(DIR_VALUES)), prox)
         policy = RandomRotPolicy(policy_rng, hold_steps=hold_steps, translation=translation, rot_gain=rot_gain)
         robot = KoalaRobot(SimulatedKoala(sim))

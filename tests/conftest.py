@@ -79,7 +79,9 @@ def learned_koala():
     from koala.experiment.prediction import learn_prediction, records_for
     from koala.experiment.sensor import learn_sensor_model, record_sensor_data
 
-    config = quick(ExperimentConfig(seed=7))
+    # The ideal robot: the tests that use this map run it in the simulator's default (ideal) world and check its
+    # figures; the realistic profile has tests of its own (tests/koala/test_koala_sim_profile.py).
+    config = quick(ExperimentConfig(seed=7, sim_profile="ideal"))
     rng = np.random.default_rng(config.seed)
     sensor_data = record_sensor_data(config, rng)
     log = run_exploration(config, rng)

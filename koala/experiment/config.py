@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from koala.sim.profile import SimProfile, profile_named
+
 SPECS = Path(__file__).resolve().parent.parent.parent / "specs" / "koala"
 PAPER_DTS_MS = tuple(range(100, 1001, 100))
 
@@ -36,6 +38,7 @@ class ExperimentConfig:
     ball_steps: int = 1200  # 2 minutes for the ball behaviours
     coverage_steps: int = 3000  # the paper's 5-minute obstacle-avoidance phase
     localise: str = "draw"  # the paper draws (Dir, Prox) from P(Dir Prox | Px) at every step
+    sim_profile: str = "realistic"  # the simulated robot (koala.sim.profile): realistic, ideal, or ideal+FACTOR
     figures: bool = True
     # Phase 5, the hierarchy (Section V-B; koala.experiment.hierarchy): light map, superposition, abstraction.
     hierarchy: bool = True
@@ -53,6 +56,10 @@ class ExperimentConfig:
     place_run_steps: int = 100  # the fixed duration of one abstract step, 10 s
     abstract_trials: int = 20
     abstract_steps: int = 12  # abstract steps allowed to reach the target place
+
+    @property
+    def profile(self) -> SimProfile:
+        return profile_named(self.sim_profile)
 
     def lag_of(self, dt_ms: int) -> int:
         return int(round(dt_ms / 100))

@@ -10,6 +10,7 @@ the report.
 
 from __future__ import annotations
 
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -31,9 +32,10 @@ def run_exploration(config: ExperimentConfig, rng: np.random.Generator, log: Pat
         log.parent.mkdir(parents=True, exist_ok=True)
         with CsvRecorder(log) as csv:
             explore(config.exploration_steps, rng=rng, recorder=TeeRecorder(memory, csv),
-                    hold_steps=config.hold_steps)
+                    hold_steps=config.hold_steps, profile=config.profile)
     else:
-        explore(config.exploration_steps, rng=rng, recorder=memory, hold_steps=config.hold_steps)
+        explore(config.exploration_steps, rng=rng, recorder=memory, hold_steps=config.hold_steps,
+                profile=config.profile)
     return memory.columns()
 
 
@@ -49,7 +51,10 @@ def learning_series(program: bprog.Program, columns: dict[str, np.ndarray], rng:
     return series, confusion(columns["dir"], columns["prox"], est_dir, est_prox)
 
 
-def coverage(dirs: np.ndarray, proxs: np.ndarray, rots: np.ndarray) -> float:
-    """The fraction of the 12 x 3 x 3 (Dir, Prox, Rot) cells visited at least once."""
-    cells = set(zip(np.asarray(dirs).tolist(), np.asarray(proxs).tolist(), np.asarray(rots).tolist()))
-    return len(cells) / (12 * 3 * 3)
+MIN_VISITS = 5  # a cell counts as covered from this many visits (one stray localisation draw is not a visit)
+
+
+def coverage(dirs: np.ndarray, proxs: np.ndarray, rots: np.ndarray, min_visits: int = 1) -> float:
+    """The fraction of the 12 x 3 x 3 (Dir, Prox, Rot) cells visited at least ``min_visits`` times."""
+    cells = Counter(zip(np.asarray(dirs).tolist(), np.asarray(proxs).tolist(), np.asarray(rots).tolist()))
+    return sum(count >= min_visits for count in cells.values()) / (12 * 3 * 3)

@@ -45,7 +45,7 @@ def _saver(plt, folder: Path, written: dict[str, str]):
 
 def draw_figures(folder: Path, maps: dict[str, bprog.Program], results: ExperimentResults,
                  runs: dict[str, BehaviourRun], hierarchy_runs: HierarchyRuns | None,
-                 config: ExperimentConfig) -> dict[str, str]:
+                 config: ExperimentConfig, failure_runs: dict[str, BehaviourRun] | None = None) -> dict[str, str]:
     """Write every figure (the hierarchy's too, given its runs); returns {name: file relative to the report}.
 
     Empty without matplotlib.
@@ -64,6 +64,10 @@ def draw_figures(folder: Path, maps: dict[str, bprog.Program], results: Experime
     save(_confusion(plt, results.localisation), "localisation_confusion")
     for name, run in runs.items():
         save(_trajectory(plt, name, run), f"trajectory_{name}")
+    for figure, run in (failure_runs or {}).items():
+        kind, name = figure.removeprefix("failure_").split("_", 1)
+        kinds = ", ".join(f.kind for f in results.failures if f.figure == figure)
+        save(_trajectory(plt, name, run, f"{name.replace('_', ' ')}, Dir {kind}: {kinds}"), figure)
     if hierarchy_runs is not None and results.hierarchy is not None:
         from koala.experiment.hierarchy.figures import draw
 
@@ -142,7 +146,7 @@ def _confusion(plt, confusion: Localisation):
     return fig
 
 
-def _trajectory(plt, name: str, run: BehaviourRun):
+def _trajectory(plt, name: str, run: BehaviourRun, title: str | None = None):
     behaviour_arena = arena_named("ball_room" if name.startswith("ball") else "box_room")
     fig, ax = plt.subplots(figsize=(5, 3.6))
     segments = behaviour_arena.segments
@@ -155,6 +159,6 @@ def _trajectory(plt, name: str, run: BehaviourRun):
         ax.add_patch(plt.Circle(run.ball_start, 0.1, fill=False, ls="--", color="gray"))
         ax.add_patch(plt.Circle(run.ball_end, 0.1, color="tab:orange", alpha=0.7))
     ax.set_aspect("equal")
-    ax.set_title(f"{name.replace('_', ' ')}: {run.minutes:.1f} min, {run.collisions} collisions", fontsize=9)
+    ax.set_title(f"{title or name.replace('_', ' ')}: {run.minutes:.1f} min, {run.collisions} collisions", fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
     return fig

@@ -70,9 +70,14 @@ def seam_toward_goal(program: bprog.Program) -> float:
     Over every Prox and every goal Dir' off the seam whose shorter turn is not half-way round. Rot = +1 turns the
     robot right, so the obstacle's Dir falls: toward a goal the shorter way up in Dir is Rot = -1, down is Rot = +1.
     """
+    return seam_rot_shares(program)["toward"]
+
+
+def seam_rot_shares(program: bprog.Program) -> dict[str, float]:
+    """At the seam cells, as :func:`seam_toward_goal`: the mean P(Rot) toward the goal, still (Rot = 0), away."""
     q = program.question(["Rot"], ["Dir", "Prox", "Dir_next", "Prox_next"])
     rot = program.variables["Rot"]
-    shares = []
+    shares: dict[str, list[float]] = {"toward": [], "still": [], "away": []}
     for direction in (-5, 6):
         for prox in program.variables["Prox"].values:
             for goal in range(-4, 6):
@@ -80,5 +85,18 @@ def seam_toward_goal(program: bprog.Program) -> float:
                 if abs(move) == 6:
                     continue
                 answer = q(Dir=direction, Prox=prox, Dir_next=goal, Prox_next=prox)
-                shares.append(float(answer.probs[rot.index(-1 if move > 0 else 1)]))
-    return float(np.mean(shares))
+                toward = -1 if move > 0 else 1
+                shares["toward"].append(float(answer.probs[rot.index(toward)]))
+                shares["still"].append(float(answer.probs[rot.index(0)]))
+                shares["away"].append(float(answer.probs[rot.index(-toward)]))
+    return {name: float(np.mean(values)) for name, values in shares.items()}
+
+
+def most_probable_next(program: bprog.Program, direction: int = 0, prox: int = 1) -> dict[str, tuple[int, int]]:
+    """For each Rot, the most probable (Dir', Prox') from (``direction``, ``prox``): Fig. 4's reading."""
+    q = program.question(["Dir_next", "Prox_next"], ["Dir", "Prox", "Rot"])
+    out = {}
+    for rot in program.variables["Rot"].values:
+        best = q(Dir=direction, Prox=prox, Rot=rot).best()
+        out[str(rot)] = (int(best[0]), int(best[1]))
+    return out

@@ -15,7 +15,11 @@ import bprog
 
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.hierarchy.report import hierarchy_sections
+from koala.experiment.exploration import MIN_VISITS
 from koala.experiment.results import ExperimentResults, GoalSummary, PredictionSettings
+from koala.experiment.failures import LOST_SHARE, SPINNING_PATCH_M, SPINNING_SHARE, STUCK_RADIUS_M, STUCK_SECONDS
+from koala.experiment.failures import sentence as failure_sentence
+from koala.experiment.wording import CELL_THRESHOLD, change, points, share_versus, step_samples, threshold_versus
 
 Figure = Callable[[str, str], str]  # (figure name, alt text) -> the Markdown line that shows it
 PAPER_COLLISION_FREE = ("obstacle_avoidance", "wall_following_right", "wall_following_left")
@@ -30,7 +34,7 @@ def report_lines(r: ExperimentResults, config: ExperimentConfig) -> list[str]:
     fig = figure_line(r.figures)
     sections = [
         _title(r, config), _summary(r, config), _sensor_model(r, config, fig), _prediction_term(r, config, fig),
-        _fig7(r, fig), _turn_to_goal(r, config, fig), _behaviours(r, fig), _coverage(r),
+        _fig7(r, fig), _turn_to_goal(r, config, fig), _behaviours(r, fig), _coverage(r), _failures(r, fig),
         *(hierarchy_sections(r.hierarchy, fig) if r.hierarchy is not None else []), _rerunning(),
     ]
     return joined(sections)
@@ -61,13 +65,9 @@ def _ci(summary: GoalSummary) -> str:
     return f"{_pct(summary.ci95[0])}–{_pct(summary.ci95[1])}"
 
 
-def _versus(paper: float, ours: float) -> str:
-    return "above" if paper > ours else "below" if paper < ours else "equal to"
-
-
-def _compared(a: float, b: float, higher: str = "higher than", lower: str = "lower than") -> str:
-    """``a`` against ``b`` in words: higher than, lower than, or the same as."""
-    return higher if a > b else lower if a < b else "the same as"
+def _versus(paper: float, ours: GoalSummary) -> str:
+    """The paper's single run against ours, in words (the paper's run counted as one of the same size)."""
+    return share_versus(paper, ours.goals, ours.success, ours.goals, "above", "below", "within the noise of")
 
 
 def falls_with_dt(by_dt: Mapping[str, float]) -> str:
@@ -146,10 +146,11 @@ def _summary(r: ExperimentResults, config: ExperimentConfig) -> list[str]:
         f"(95% CI {_pct(tgc.ci95[0])}–{_pct(tgc.ci95[1])}) |",
         f"| turn to a goal, the paper's literal estimator (a covariance per cell, nothing trimmed) | roughly 90% | "
         f"{_pct(lit['plain'].success)} (circular Dir {_pct(lit['circular'].success)}) |",
-        f"| coverage of (Dir, Prox, Rot) by obstacle avoidance | 18.8% in 5 min | "
-        f"{_pct(r.coverage.obstacle_avoidance)} in {r.coverage.minutes:.1f} min |",
-        f"| coverage by one random-exploration phase | (not given) | {_pct(r.coverage.random)} in "
-        f"{config.exploration_steps * 0.1 / 60:.1f} min |",
+        f"| coverage of (Dir, Prox, Rot) by obstacle avoidance, localised cells visited >= 5 times | "
+        f"18.8% in 5 min | {_pct(r.coverage.localised_cells)} in {r.coverage.minutes:.1f} min (true cells "
+        f"{_pct(r.coverage.true_cells)}) |",
+        f"| the same by one random-exploration phase | (not given) | {_pct(r.coverage.baseline.localised_cells)} "
+        f"in {r.coverage.baseline.minutes:.1f} min (true cells {_pct(r.coverage.baseline.true_cells)}) |",
         f"| localisation accuracy (Dir and Prox) during exploration | \"precise enough\" | "
         f"{_pct(r.localisation.accuracy)} |",
     ]
@@ -193,11 +194,21 @@ def _prediction_term(r: ExperimentResults, config: ExperimentConfig, fig: Figure
         "",
         fig("fig4_prediction", "Fig. 4"),
         "",
-        "Paper: from Dir = 0, Prox = 1, turning left (Rot = −1) makes Dir' = 1 most probable (the wall moves to the "
-        "robot's right front).",
+        _fig4_sentence(r.fig4_most_probable),
         "",
         fig("fig5_behaviour", "Fig. 5"),
     ]
+
+
+def _fig4_sentence(best: Mapping[str, tuple[int, int]] | None) -> str:
+    """The paper's reading of Fig. 4 against this run's learned term."""
+    paper = "Paper: from Dir = 0, Prox = 1, turning left (Rot = −1) makes Dir' = 1, Prox' = 1 most probable."
+    if not best or "-1" not in best:
+        return paper
+    d, p = best["-1"]
+    agrees = "as in the paper" if (d, p) == (1, 1) else "unlike the paper"
+    rest = "; ".join(f"Rot = {rot}: Dir' = {v[0]}, Prox' = {v[1]}" for rot, v in best.items() if rot != "-1")
+    return f"{paper} Here the most probable is Dir' = {d}, Prox' = {p}, {agrees} ({rest})."
 
 
 def _fig7(r: ExperimentResults, fig: Figure) -> list[str]:
@@ -212,7 +223,9 @@ def _fig7(r: ExperimentResults, fig: Figure) -> list[str]:
         fig("fig7_unchanged", "Fig. 7"),
         "",
         f"The paper reports about 70% at 100 ms, falling with dt. Here the fraction {falls_with_dt(r.fig7)}; "
-        + (f"at 100 ms it is {_pct(r.fig7['100'])}, {_compared(r.fig7['100'], 0.7)} the paper's."
+        + (f"at 100 ms it is {_pct(r.fig7['100'])}, "
+           f"{share_versus(r.fig7['100'], r.records['100'], 0.7, r.records['100'])} the paper's (its noise counted "
+           "as that of as many records as this run's)."
            if "100" in r.fig7 else "this run has no dt = 100 ms to compare with the paper's 70%."),
     ]
 
@@ -223,8 +236,10 @@ def _turn_to_goal(r: ExperimentResults, config: ExperimentConfig, fig: Figure) -
     rows = [f"| {dt} | {_pct(tg[dt].success)} | {_ci(tg[dt])} | {_pct(tgc[dt].success)} | {_ci(tgc[dt])} | "
             f"{tg[dt].goals} |" for dt in sorted(tg, key=int)]
     by_prox = lambda s: ", ".join(f"Prox {p}: {_pct(v)}" for p, v in s.success_by_prox.items())  # noqa: E731
-    gain = tgc[main].success - tg[main].success
     least = min(tg, key=int)
+    smaller = share_versus(tg[least].success, tg[least].goals, tg[main].success, tg[main].goals)
+    finding = {"lower than": "as the paper finds", "higher than": "the reverse of the paper's finding"}.get(
+        smaller, "no measurable difference, where the paper finds one")
     return [
         "## 4. Turn to a goal (Section IV-A)",
         "",
@@ -239,11 +254,12 @@ def _turn_to_goal(r: ExperimentResults, config: ExperimentConfig, fig: Figure) -
         "",
         fig("turn_to_goal", "turn to goal"),
         "",
-        f"At dt = {main} ms, declaring Dir circular changes the success rate by {100 * gain:+.1f} points "
+        f"At dt = {main} ms, declaring Dir circular changes the success rate by "
+        f"{points(tg[main].success, tg[main].goals, tgc[main].success, tgc[main].goals)} "
         f"(by placement, Dir as in the paper {by_prox(tg[main])}; circular {by_prox(tgc[main])}); "
         f"{_overlap(tg[main], tgc[main])}. The paper finds smaller dt work worse, because too many records show no "
         f"change: here the smallest dt, {least} ms, reaches {_pct(tg[least].success)} with Dir as in the paper, "
-        f"{_compared(tg[least].success, tg[main].success)} the {_pct(tg[main].success)} at {main} ms (circular: "
+        f"{smaller} the {_pct(tg[main].success)} at {main} ms ({finding}; circular: "
         f"{_pct(tgc[least].success)} against {_pct(tgc[main].success)}), and {_pct(r.fig7[least])} of its records "
         "show no change.",
         "",
@@ -258,13 +274,11 @@ def _estimator(r: ExperimentResults, main: str) -> list[str]:
     settings = r.prediction_trimmed["plain"].settings
     return [
         "**The estimator.** The paper computes each (Dir, Prox, Rot) cell's mean and deviation from that cell's "
-        "records alone. Far from their means, Gaussians compare by distance to the goal only if they are equally "
-        "wide: a cell a little wider than the others wins the comparison for every distant goal, and a few records "
-        "make a cell wide. With Dir as in the paper a turn across the −5/6 seam (or a localisation draw on its other "
-        "side) lies 11 units from its cell's other records: such records give the cell a displaced mean and a large "
-        "deviation, and with them the win for every distant goal; the paper names this weakness (Dir is an angle). "
+        "records alone, and names a weakness of it: Dir is an angle, and a Gaussian along Dir does not know that "
+        "−5 and 6 are neighbours (a record across the seam lies 11 units from its cell's others). Far from their "
+        "means, Gaussians of unequal width do not compare by distance to the goal alone. "
         f"The specs learn it as {settings}. Both estimators, on the same records and the same goals at "
-        f"dt = {main} ms:",
+        f"dt = {main} ms (whether the difference is measurable is in the sentence after the table):",
         "",
         "| prediction term learned with | Dir as in the paper | 95% CI | Dir circular | 95% CI |",
         "|---|---:|---|---:|---|",
@@ -272,8 +286,10 @@ def _estimator(r: ExperimentResults, main: str) -> list[str]:
         f"| the paper: a covariance per cell, no trim | {_pct(lit['plain'].success)} | {_ci(lit['plain'])} | "
         f"{_pct(lit['circular'].success)} | {_ci(lit['circular'])} |",
         "",
-        f"With Dir as in the paper, the paper's roughly 90% is {_versus(0.9, lit['plain'].success)} the literal "
-        f"estimator's rate here and {_versus(0.9, tg.success)} the specs'. Of the goals not held with Dir as in the "
+        f"With Dir as in the paper, the paper's roughly 90% is {_versus(0.9, lit['plain'])} the literal "
+        f"estimator's rate here and {_versus(0.9, tg)} the specs'; the literal estimator's rate is "
+        f"{share_versus(lit['plain'].success, lit['plain'].goals, tg.success, tg.goals)} the specs'. "
+        "Of the goals not held with Dir as in the "
         f"paper, the shorter turn from the start to the goal crosses the −5/6 seam in {seam_failures(lit['plain'])} "
         f"for the literal estimator, and in {seam_failures(tg)} for the specs'.",
     ]
@@ -308,24 +324,41 @@ def _filtered(r: ExperimentResults, main: str) -> list[str]:
         "|---|---|---:|---:|---:|---:|---:|",
         *table,
         "",
-        f"The filter changes the success rate by {100 * (rows[0][3].success - rows[0][2].success):+.1f} points with "
-        f"the specs' estimator and by {100 * (lit_later.success - lit_now.success):+.1f} with the literal one (Dir "
+        f"The filter changes the success rate by {_goal_points(rows[0][2], rows[0][3])} with "
+        f"the specs' estimator and by {_goal_points(lit_now, lit_later)} with the literal one (Dir "
         f"as in the paper); with the literal one it {_moves(lit_track, 'accuracy', 'the localisation accuracy')} "
         f"and {_moves(lit_track, 'seam_flip_rate', 'the seam flip rate')}. {_why_flips(lit_track)} "
-        f"With Dir as in the paper, the paper's roughly 90% is {_versus(0.9, lit_later.success)} the literal "
-        f"estimator's filtered rate. {_why_stuck(lit_later, lit_track, r.turn_to_goal_seam_toward_goal)}",
+        f"With Dir as in the paper, the paper's roughly 90% is {_versus(0.9, lit_later)} the literal "
+        f"estimator's filtered rate. {_why_stuck(lit_later, lit_track, _seam(r))}",
     ]
 
 
+def _goal_points(before: GoalSummary, after: GoalSummary) -> str:
+    return points(before.success, before.goals, after.success, after.goals)
+
+
+def _seam(r: ExperimentResults) -> Mapping[str, Mapping[str, float]] | None:
+    """The seam shares by estimator: toward, still, away (None for results without them)."""
+    if r.turn_to_goal_seam_toward_goal is None:
+        return None
+    parts = {"toward": r.turn_to_goal_seam_toward_goal, "still": r.turn_to_goal_seam_still,
+             "away": r.turn_to_goal_seam_away}
+    return {who: {part: (v or {}).get(who) for part, v in parts.items()} for who in ("literal", "specs")}
+
+
 def _moves(track: Mapping[str, Any], name: str, noun: str) -> str:
-    """How the filter moved one measure of the localisation track, in words."""
-    before, after = getattr(track["instantaneous"], name), getattr(track["filtered"], name)
-    moved = f"raises {noun}" if after > before else f"lowers {noun}" if after < before else f"leaves {noun} unchanged"
-    return f"{moved} ({_pct(before)} → {_pct(after)})"
+    """How the filter moved one measure of the localisation track, in words (within the noise: no change)."""
+    before, after = track["instantaneous"], track["filtered"]
+    return change(getattr(before, name), step_samples(before.steps), getattr(after, name), step_samples(after.steps),
+                  noun)
 
 
 def _why_flips(track: Mapping[str, Any]) -> str:
-    before, after = track["instantaneous"].seam_flip_rate, track["filtered"].seam_flip_rate
+    now, later = track["instantaneous"], track["filtered"]
+    before, after = now.seam_flip_rate, later.seam_flip_rate
+    if "no measurable" in change(before, step_samples(now.steps), after, step_samples(later.steps), ""):
+        return ("The seam flip rate is within this run's noise of what it was, so this run cannot say the filter "
+                "changed it.")
     if after < before:
         return ("The belief carries the previous steps' evidence, so one ambiguous reading no longer moves the "
                 "location across the seam.")
@@ -335,18 +368,24 @@ def _why_flips(track: Mapping[str, Any]) -> str:
     return "Seam flips were as rare with the filter as without."
 
 
-def _why_stuck(filtered: GoalSummary, track: Mapping[str, Any], toward: Mapping[str, float] | None) -> str:
+def _why_stuck(filtered: GoalSummary, track: Mapping[str, Any], seam: Mapping[str, Mapping[str, float]] | None
+               ) -> str:
     missed = round((1 - filtered.success) * filtered.goals)
     stuck = track["filtered"].stuck_at_seam
     head = (f"Of its {missed} goals not held, {stuck} ended with the robot at the seam." if missed
             else "No goal was missed with the filter.")
-    if toward is None:
+    if seam is None:
         return head
-    lit, specs = toward["literal"], toward["specs"]
+    lit, specs = seam["literal"], seam["specs"]
+    if lit["away"] is None:  # results from before the still/away shares were kept
+        return (f"{head} At the seam cells (Dir −5 or 6) the literal estimator's P(Rot | Dir Prox Dir' Prox') gives "
+                f"the turn toward a goal off the seam {_pct(lit['toward'])} on average (the specs': "
+                f"{_pct(specs['toward'])}).")
     return (f"{head} At the seam cells (Dir −5 or 6) the literal estimator's P(Rot | Dir Prox Dir' Prox') gives the "
-            f"turn toward a goal off the seam {_pct(lit)} on average (the specs': {_pct(specs)}): the other "
-            f"{_pct(1 - lit)} of its draws there turn the robot away from its goal when it is localised right, so a "
-            "better location cannot remove them.")
+            f"turn toward a goal off the seam {_pct(lit['toward'])} on average, Rot = 0 {_pct(lit['still'])} and the "
+            f"turn away {_pct(lit['away'])} (the specs': {_pct(specs['toward'])}, {_pct(specs['still'])}, "
+            f"{_pct(specs['away'])}): those draws do not turn the robot toward its goal even when it is localised "
+            "right, so a better location cannot remove them.")
 
 
 def _behaviours(r: ExperimentResults, fig: Figure) -> list[str]:
@@ -384,21 +423,61 @@ def _sides(r: ExperimentResults) -> list[str]:
     return [
         "Left and right wall following are mirror images, but the Dir domain is not: its −5/6 seam lies at the "
         f"robot's rear left (−165°). Here left wall following is at its intended location {_pct(left.at_intended_location)} "
-        f"of the steps, {_compared(left.at_intended_location, right.at_intended_location)} right wall following's "
+        f"of the steps, {_steps_versus(left, right)} right wall following's "
         f"{_pct(right.at_intended_location)}, with {left.collisions} collisions against {right.collisions}.",
     ]
 
 
+def _steps_versus(a: Any, b: Any) -> str:
+    """Two behaviours' shares of steps at the intended location in words (steps from minutes, 10 a second)."""
+    return share_versus(a.at_intended_location, step_samples(round(a.minutes * 600)), b.at_intended_location,
+                        step_samples(round(b.minutes * 600)))
+
+
+def _failures(r: ExperimentResults, fig: Figure) -> list[str]:
+    """Each flagged failure: a sentence with its numbers, and the run's trace."""
+    lines = [
+        "## Failures",
+        "",
+        f"A run is flagged *stuck* when its centre stays within {100 * STUCK_RADIUS_M:.0f} cm for "
+        f"{STUCK_SECONDS:.0f} s, *spinning* when it turns the same way on {100 * SPINNING_SHARE:.0f}% of its steps or "
+        f"more inside a {SPINNING_PATCH_M:g} m square, *collisions* when obstacle avoidance or wall following (which "
+        f"the paper ran without collision) collides, and *lost* when a behaviour that holds a location (wall "
+        f"following, ball pushing and orbiting) is at its intended location under {100 * LOST_SHARE:.0f}% of the "
+        "time (docs/koala-experiment.md, Failures).",
+    ]
+    if not r.failures:
+        return [*lines, "", "No behaviour run of this report was flagged."]
+    for figure in dict.fromkeys(f.figure for f in r.failures):
+        flagged = [f for f in r.failures if f.figure == figure]
+        run = r.failure_columns.get(figure)
+        columns = None if run is None else run.columns
+        said = " ".join(failure_sentence(f, columns) for f in flagged) if columns is not None else \
+            " ".join(f"{f.behaviour} ({f.map}): {f.kind} ({f.value:g} against {f.threshold:g})." for f in flagged)
+        lines += ["", said, "", fig(figure, f"failure: {flagged[0].behaviour}")]
+    return lines
+
+
 def _coverage(r: ExperimentResults) -> list[str]:
-    c = r.coverage
+    c, base = r.coverage, r.coverage.baseline
+    words = lambda a, b: threshold_versus(a, b, CELL_THRESHOLD, "more than", "less than",  # noqa: E731
+                                          "no measurably different share from")
     return [
         "## 6. Coverage of the sensorimotor space (Section V-A)",
         "",
-        f"Cells (Dir, Prox, Rot) visited, of 108: random exploration {_pct(c.random)} in one phase "
-        f"({_pct(c.random_all_phases)} over the three), obstacle avoidance "
-        f"{_pct(c.obstacle_avoidance)} (paper: 18.8% for 5 minutes). The paper calls obstacle avoidance a poor "
-        "initial behaviour for learning because it covers little of the space; here it covers "
-        f"{_compared(c.obstacle_avoidance, c.random, 'more than', 'less than')} one random-exploration phase.",
+        f"Cells (Dir, Prox, Rot) of 108 visited at least {MIN_VISITS} times in the same {c.minutes:.1f}-minute "
+        f"window (the paper's is 5 minutes{'' if abs(c.minutes - 5) < 1e-9 else '; this run is shorter'}), by the "
+        "true location and by the robot's localised one (a mislocalised step adds a cell the robot never was in):",
+        "",
+        "| behaviour | true cells | localised cells |",
+        "|---|---:|---:|",
+        f"| obstacle avoidance | {_pct(c.true_cells)} | {_pct(c.localised_cells)} (paper: 18.8%) |",
+        f"| one random-exploration phase | {_pct(base.true_cells)} | {_pct(base.localised_cells)} |",
+        "",
+        "The paper calls obstacle avoidance a poor initial behaviour for learning because it covers little of the "
+        f"space. Here, by true cells, it covers {words(c.true_cells, base.true_cells)} one random-exploration phase; "
+        f"by localised cells, {words(c.localised_cells, base.localised_cells)} it (a difference under "
+        f"{round(CELL_THRESHOLD * 108)} cells is no measurable difference).",
     ]
 
 

@@ -27,13 +27,14 @@ from bprog.progress import Progress
 from koala.behaviour import load_behaviour
 from koala.recording import CsvRecorder
 from koala.experiment.config import ExperimentConfig
-from koala.experiment.exploration import coverage, learning_series, run_exploration
+from koala.experiment.exploration import MIN_VISITS, coverage, learning_series, run_exploration
+from koala.experiment.failures import Failure, failures_of
 from koala.experiment.hierarchy import run_hierarchy
-from koala.experiment.prediction import (learn_prediction, paper_literal, records_for, seam_toward_goal,
-                                         unchanged_fraction)
+from koala.experiment.prediction import (learn_prediction, most_probable_next, paper_literal, records_for,
+                                         seam_rot_shares, unchanged_fraction)
 from koala.experiment.report import write_report
-from koala.experiment.results import (BehaviourSummary, Coverage, ExperimentResults, GoalSummary, Localisation,
-                                      LocalisationTrack, PredictionSettings)
+from koala.experiment.results import (BehaviourSummary, Coverage, CoverageWindow, ExperimentResults, GoalSummary,
+                                      Localisation, LocalisationTrack, PredictionSettings)
 from koala.experiment.sensor import learn_sensor_model, record_sensor_data
 from koala.experiment.trials import BehaviourRun, goal_summary, run_behaviour, turn_to_goal_tracked
 
@@ -55,12 +56,13 @@ def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None)
     started = time.perf_counter()
     bar: Bar = lambda label, total: Progress(label, total, enabled=progress)  # noqa: E731
     sensed = _sensor_model(config, rng, out, bar)
-    series, localisation = _exploration(config, sensed, rng, out, bar)
+    series, localisation, log = _exploration(config, sensed, rng, out, bar)
     learned, fig7, records = _prediction_terms(config, series, sensed, bar)
     main = {kind: learned[kind][config.main_dt_ms] for kind in KINDS}
     _save_maps(main, out / "learned", config)
     turns = _turn_to_goal(config, learned, sensed, series, rng, bar)
-    behaviours, behaviours_circular, runs = _behaviours(config, main, rng, out, bar)
+    behaviours, behaviours_circular, runs, runs_circular = _behaviours(config, main, rng, out, bar)
+    failures, failure_runs = _failures({"plain": runs, "circular": runs_circular})
     hierarchy, hierarchy_runs = None, None
     if config.hierarchy:  # 5. The hierarchy (Section V-B): light map, superposition, abstraction.
         with bar("hierarchy of maps", 1):
@@ -70,14 +72,15 @@ def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None)
         prediction_trimmed={kind: _prediction_settings(program) for kind, program in main.items()},
         **turns,
         behaviours=behaviours, behaviours_circular=behaviours_circular,
-        coverage=_coverage(config, series, runs["obstacle_avoidance"]), hierarchy=hierarchy,
-        seconds=time.perf_counter() - started)
+        coverage=_coverage(config, series, log, runs["obstacle_avoidance"]), hierarchy=hierarchy,
+        seconds=time.perf_counter() - started, failures=failures, failure_columns=failure_runs,
+        fig4_most_probable=most_probable_next(main["plain"]))
     if config.figures:
         from koala.experiment.figures import draw_figures
 
         with bar("figures", 1):
             results = replace(results, figures=draw_figures(out / "figures", main, results, runs, hierarchy_runs,
-                                                            config))
+                                                            config, failure_runs))
     _write_results(out, config, results)
     write_report(out / "report.md", results, config)
     return results
@@ -94,13 +97,14 @@ def _sensor_model(config: ExperimentConfig, rng: np.random.Generator, out: Path,
 
 
 def _exploration(config: ExperimentConfig, sensed: Maps, rng: np.random.Generator, out: Path, bar: Bar
-                 ) -> tuple[dict[str, np.ndarray], Localisation]:
-    """2. Random exploration, localised as the robot does: the series learned from, and how well it localised."""
+                 ) -> tuple[dict[str, np.ndarray], Localisation, dict[str, np.ndarray]]:
+    """2. Random exploration, localised as the robot does: the series learned from, how well it localised, and the
+    log (readings and ground truth)."""
     with bar("random exploration", 1):
         log = run_exploration(config, rng, out / "data" / "exploration.csv")
         series, confusion = learning_series(sensed["plain"], log, rng, config.localise)
         _write_csv(out / "data" / "exploration_series.csv", series)
-    return series, confusion
+    return series, confusion, log
 
 
 def _prediction_terms(config: ExperimentConfig, series: dict[str, np.ndarray], sensed: Maps, bar: Bar
@@ -139,14 +143,15 @@ def _turn_to_goal(config: ExperimentConfig, learned: dict[str, dict[int, bprog.P
             for kind in KINDS:
                 outcomes, track = turn_to_goal_tracked(learned[kind][dt], turn, config.goals_per_dt,
                                                        config.goal_period_steps,
-                                                       np.random.default_rng(trial_seed + dt))  # same goals for both maps
+                                                       np.random.default_rng(trial_seed + dt),  # same goals for both
+                                                       profile=config.profile)
                 by_dt[kind][str(dt)] = goal_summary(outcomes)
                 if dt == main and kind == "plain":
                     tracks["specs"]["plain"]["instantaneous"] = track
                 b.advance()
         for kind, program in literal.items():
             outcomes, track = turn_to_goal_tracked(program, turn, config.goals_per_dt, config.goal_period_steps,
-                                                   np.random.default_rng(main_seed))
+                                                   np.random.default_rng(main_seed), profile=config.profile)
             by_kind[kind] = goal_summary(outcomes, dt_ms=main)
             tracks["literal"][kind] = {"instantaneous": track}
             b.advance()
@@ -155,8 +160,16 @@ def _turn_to_goal(config: ExperimentConfig, learned: dict[str, dict[int, bprog.P
     return {"turn_to_goal": by_dt["plain"], "turn_to_goal_circular": by_dt["circular"],
             "turn_to_goal_literal": by_kind, "turn_to_goal_filtered": filtered,
             "turn_to_goal_literal_filtered": literal_filtered, "turn_to_goal_localisation": tracks,
-            "turn_to_goal_seam_toward_goal": {"specs": seam_toward_goal(learned["plain"][main]),
-                                              "literal": seam_toward_goal(literal["plain"])}}
+            **_seam_shares(learned["plain"][main], literal["plain"])}
+
+
+def _seam_shares(specs: bprog.Program, literal: bprog.Program) -> dict[str, dict[str, float]]:
+    """The behaviour question's mean P(Rot) toward the goal, still and away at the seam, by estimator."""
+    shares = {"specs": seam_rot_shares(specs), "literal": seam_rot_shares(literal)}
+    for s in shares.values():
+        s["toward_goal"] = s.pop("toward")
+    return {f"turn_to_goal_seam_{part}": {who: s[part] for who, s in shares.items()}
+            for part in ("toward_goal", "still", "away")}
 
 
 def _filtered_turn_to_goal(config: ExperimentConfig, learned: dict[str, dict[int, bprog.Program]], literal: Maps,
@@ -178,7 +191,8 @@ def _filtered_turn_to_goal(config: ExperimentConfig, learned: dict[str, dict[int
     with bar("turn to goal, filtered", len(runs)) as b:
         for (estimator, kind), (program, filter_map) in runs.items():
             outcomes, track = turn_to_goal_tracked(program, turn, config.goals_per_dt, config.goal_period_steps,
-                                                   np.random.default_rng(seed), filter_map=filter_map)
+                                                   np.random.default_rng(seed), filter_map=filter_map,
+                                                   profile=config.profile)
             summaries[estimator, kind] = goal_summary(outcomes, dt_ms=None if estimator == "specs" else
                                                       config.main_dt_ms)
             tracks[estimator][kind]["filtered"] = track
@@ -188,40 +202,66 @@ def _filtered_turn_to_goal(config: ExperimentConfig, learned: dict[str, dict[int
 
 
 def _behaviours(config: ExperimentConfig, main: Maps, rng: np.random.Generator, out: Path, bar: Bar
-                ) -> tuple[dict[str, BehaviourSummary], dict[str, BehaviourSummary], dict[str, BehaviourRun]]:
+                ) -> tuple[dict[str, BehaviourSummary], dict[str, BehaviourSummary], dict[str, BehaviourRun],
+                           dict[str, BehaviourRun]]:
     """4b. Behaviours with translation, on the maps learned at the main dt (same start and seed for both kinds).
 
-    Returns the summaries with Dir as in the paper and circular, and the plain map's runs (logged to ``data/``).
+    Returns the summaries with Dir as in the paper and circular, and the runs of both (the plain map's are logged
+    to ``data/``).
     """
     summaries: dict[str, dict[str, BehaviourSummary]] = {kind: {} for kind in KINDS}
     runs: dict[str, BehaviourRun] = {}
+    runs_circular: dict[str, BehaviourRun] = {}
     with bar("behaviours", 2 * len(BEHAVIOURS)) as b:
         for name in BEHAVIOURS:
             behaviour = load_behaviour(config.behaviours / f"{name}.yaml")
             steps = config.ball_steps if name.startswith("ball") else config.behaviour_steps
             seed = rng.integers(1 << 62)
             with CsvRecorder(out / "data" / f"{name}.csv") as csv:
-                run = run_behaviour(main["plain"], behaviour, steps, np.random.default_rng(seed), recorder=csv)
+                run = run_behaviour(main["plain"], behaviour, steps, np.random.default_rng(seed), recorder=csv,
+                                    profile=config.profile)
             runs[name] = run
             summaries["plain"][name] = run.summary()
             b.advance()
-            circular = run_behaviour(main["circular"], behaviour, steps, np.random.default_rng(seed))
+            circular = run_behaviour(main["circular"], behaviour, steps, np.random.default_rng(seed),
+                                     profile=config.profile)
             summaries["circular"][name] = circular.summary()
+            runs_circular[name] = circular
             b.advance()
-    return summaries["plain"], summaries["circular"], runs
+    return summaries["plain"], summaries["circular"], runs, runs_circular
 
 
-def _coverage(config: ExperimentConfig, series: dict[str, np.ndarray], avoidance: BehaviourRun) -> Coverage:
-    """4c. Coverage of the sensorimotor space: random exploration vs obstacle avoidance."""
+def _failures(runs: dict[str, dict[str, BehaviourRun]]) -> tuple[tuple[Failure, ...], dict[str, BehaviourRun]]:
+    """4d. The failures every behaviour run shows (koala.experiment.failures), each naming its trace figure; and
+    the flagged runs by figure name."""
+    found: list[Failure] = []
+    flagged: dict[str, BehaviourRun] = {}
+    for kind, by_name in runs.items():
+        for name, run in by_name.items():
+            figure = f"failure_{kind}_{name}"
+            these = failures_of(name, kind, run.columns, run.collisions, run.at_intended_location)
+            found += [replace(f, figure=figure) for f in these]
+            if these:
+                flagged[figure] = run
+    return tuple(found), flagged
+
+
+def _coverage(config: ExperimentConfig, series: dict[str, np.ndarray], log: dict[str, np.ndarray],
+              avoidance: BehaviourRun) -> Coverage:
+    """4c. Coverage of the sensorimotor space, obstacle avoidance against one random-exploration phase (the
+    first), in the same window: the shortest of ``coverage_steps``, the avoidance run and the phase."""
     oa = avoidance.columns
-    steps = min(config.coverage_steps, len(oa["rot"]))
-    phase0 = series["phase"] == 0
-    return Coverage(
-        random=coverage(series["Dir"][phase0], series["Prox"][phase0], series["Rot"][phase0]),
-        random_all_phases=coverage(series["Dir"], series["Prox"], series["Rot"]),
-        obstacle_avoidance=coverage(oa["est_dir"][:steps], oa["est_prox"][:steps], oa["rot"][:steps]),
-        minutes=steps * 0.1 / 60,
-    )
+    phase0 = np.flatnonzero(series["phase"] == 0)
+    steps = min(config.coverage_steps, len(oa["rot"]), len(phase0))
+    window = phase0[:steps]
+    cells = lambda d, p, r: coverage(d, p, r, MIN_VISITS)  # noqa: E731
+    baseline = CoverageWindow(true_cells=cells(log["dir"][window], log["prox"][window], series["Rot"][window]),
+                              localised_cells=cells(series["Dir"][window], series["Prox"][window],
+                                                    series["Rot"][window]),
+                              minutes=steps * 0.1 / 60)
+    return Coverage(true_cells=cells(oa["dir"][:steps], oa["prox"][:steps], oa["rot"][:steps]),
+                    localised_cells=cells(oa["est_dir"][:steps], oa["est_prox"][:steps], oa["rot"][:steps]),
+                    minutes=steps * 0.1 / 60, baseline=baseline)
 
 
 def _prediction_settings(program: bprog.Program) -> PredictionSettings:

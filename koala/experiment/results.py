@@ -104,13 +104,20 @@ class BehaviourSummary(Part):
 
 
 @dataclass(frozen=True)
-class Coverage(Part):
-    """The share of the 108 (Dir, Prox, Rot) cells visited."""
+class CoverageWindow(Part):
+    """The share of the 108 (Dir, Prox, Rot) cells visited at least 5 times in a window of ``minutes``: by the
+    true (Dir, Prox) and by the localised one (mislocalisation adds cells the robot never was in)."""
 
-    random: float  # one random-exploration phase
-    random_all_phases: float
-    obstacle_avoidance: float
-    minutes: float  # of obstacle avoidance
+    true_cells: float
+    localised_cells: float
+    minutes: float
+
+
+@dataclass(frozen=True)
+class Coverage(CoverageWindow):
+    """Obstacle avoidance's coverage, and the baseline's (one random-exploration phase) in the same window."""
+
+    baseline: CoverageWindow
 
 
 # -- phase 5: the hierarchy of maps ----------------------------------------------------------------------------------
@@ -250,6 +257,12 @@ class ExperimentResults:
     turn_to_goal_localisation: Mapping[str, Mapping[str, Mapping[str, LocalisationTrack]]] | None = None
     # specs, literal: the mean P(Rot toward the goal) of the main dt's behaviour question at the seam, plain Dir
     turn_to_goal_seam_toward_goal: Mapping[str, float] | None = None
+    # specs, literal: the mean P(Rot = 0) and P(Rot away from the goal) there, beside the above
+    turn_to_goal_seam_still: Mapping[str, float] | None = None
+    turn_to_goal_seam_away: Mapping[str, float] | None = None
+    failures: tuple[Any, ...] = ()  # koala.experiment.failures.Failure, in run order
+    failure_columns: Mapping[str, Any] = field(default_factory=dict)  # figure name -> the flagged run (not saved)
+    fig4_most_probable: Mapping[str, tuple[int, int]] | None = None  # Rot -> most probable (Dir', Prox') from (0, 1)
 
     def to_json(self, config: Mapping[str, Any]) -> dict[str, Any]:
         """results.json: the config, then every part; the hierarchy's two parts sit at the top level."""
@@ -261,9 +274,11 @@ class ExperimentResults:
         if self.hierarchy is not None:
             out.update(self.hierarchy.to_json())
         for name in ("turn_to_goal_filtered", "turn_to_goal_literal_filtered", "turn_to_goal_localisation",
-                     "turn_to_goal_seam_toward_goal"):
+                     "turn_to_goal_seam_toward_goal", "turn_to_goal_seam_still", "turn_to_goal_seam_away",
+                     "fig4_most_probable"):
             if getattr(self, name) is not None:
                 out[name] = _json(getattr(self, name))
+        out["failures"] = [f.to_json() for f in self.failures]
         out["seconds"] = self.seconds
         out["figures"] = dict(self.figures)
         return out

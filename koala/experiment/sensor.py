@@ -16,7 +16,7 @@ import bprog
 from bprog import learn
 
 from koala.errors import PlacementError
-from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator
+from koala.sim import DIR_VALUES, PROX_VALUES, Arena
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.results import Localisation
 
@@ -26,7 +26,7 @@ LOCATIONS = tuple((d, p) for d in DIR_VALUES for p in PROX_VALUES)  # row-major 
 
 def record_sensor_data(config: ExperimentConfig, rng: np.random.Generator) -> dict[str, np.ndarray]:
     """Columns Dir, Prox, Px0..Px15: ``samples_per_placement`` readings for every location."""
-    sim = Simulator(Arena.single_wall(), rng=rng.spawn(1)[0])
+    sim = config.profile.simulator(Arena.single_wall(), rng=rng.spawn(1)[0])
     rows: list[list[int]] = []
     for prox in PROX_VALUES:
         for direction in DIR_VALUES:

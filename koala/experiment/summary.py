@@ -3,9 +3,13 @@
 :func:`measurements` flattens each seed's results.json into numeric leaves
 (``turn_to_goal.900.success``; list items by position, ``localisation.dir_matrix[0][3]``), leaving out the config and the wall-clock time. :func:`summarize`
 gives, for each leaf, the per-seed values (``None`` where a seed has none),
-their mean, min and max, and the 95% confidence interval of the mean
-(Student's t with n - 1 degrees of freedom; ``None`` below two values),
-beside the paper's value where the paper gives one. :func:`summary_lines` is
+their mean, min and max, the 95% confidence interval of the mean
+(Student's t with n - 1 degrees of freedom; ``None`` below two values), the
+95% prediction interval of one new seed's value (``prediction95``: mean ±
+t(0.975, n - 1) · sd · sqrt(1 + 1/n)) and the ``range`` [min, max] (both
+``None`` below two values), beside the paper's value where the paper gives
+one. A claim about the mean uses the interval of the mean; the paper's single
+run is compared with the prediction interval. :func:`summary_lines` is
 summary.md; every sentence in it that says something about the runs is
 computed from these numbers.
 """
@@ -25,7 +29,7 @@ NOT_MEASURED = ("config", "seconds", "figures")  # the settings, and the run's w
 # of steps at a location): their mean lies in [0, 1], so the interval of the mean is cut at 0 and 1.
 SHARES = re.compile(r"(^|\.)(success|reached|accuracy|dir_accuracy|prox_accuracy|within_one|dir_within_one|"
                     r"at_intended_location|phototaxis_agreement|transition_localisation_agreement|near_wall|"
-                    r"light_left|near_wall_light_left|localisation_accuracy)$|^coverage\.(?!minutes)|^fig7\.|"
+                    r"light_left|near_wall_light_left|localisation_accuracy)$|^coverage\.(?!(baseline\.)?minutes$)|^fig7\.|"
                     r"\.success_by_prox\.")
 
 
@@ -53,7 +57,7 @@ def paper_values(main_dt: int) -> dict[str, float]:
         f"turn_to_goal.{main_dt}.success": 0.90,  # "roughly 90%" at 900 ms
         "turn_to_goal_literal.plain.success": 0.90,
         "turn_to_goal_literal_filtered.plain.success": 0.90,  # the same test; the paper's location is drawn
-        "coverage.obstacle_avoidance": 0.188,  # 18.8% in 5 minutes
+        "coverage.localised_cells": 0.188,  # 18.8% in 5 minutes, of the robot's own (localised) cells
     }
 
 
@@ -75,26 +79,44 @@ class Measurement:
 
     @property
     def ci95(self) -> tuple[float, float] | None:
-        found = mean_interval(self.present)
+        return self._bounded(mean_interval(self.present))
+
+    @property
+    def prediction95(self) -> tuple[float, float] | None:
+        """Where one new seed's value falls with 95% probability (cut as :attr:`ci95` is)."""
+        return self._bounded(prediction_interval(self.present))
+
+    def _bounded(self, found: tuple[float, float] | None) -> tuple[float, float] | None:
         if found is None or not (self.share or self.non_negative):
             return found
         return max(0.0, found[0]), (min(1.0, found[1]) if self.share else found[1])
 
     def to_json(self) -> dict[str, Any]:
         xs = self.present
-        ci = self.ci95
+        ci, pi = self.ci95, self.prediction95
         return {"values": list(self.values), "mean": self.mean, "min": min(xs) if xs else None,
-                "max": max(xs) if xs else None, "ci95": list(ci) if ci else None, "paper": self.paper}
+                "max": max(xs) if xs else None, "ci95": list(ci) if ci else None,
+                "prediction95": list(pi) if pi else None, "range": [min(xs), max(xs)] if len(xs) >= 2 else None,
+                "paper": self.paper}
 
 
 def mean_interval(xs: Sequence[float], level: float = 0.95) -> tuple[float, float] | None:
     """The t interval of the mean of ``xs`` (None for fewer than two values)."""
+    return _t_interval(xs, level, lambda n: 1 / math.sqrt(n))
+
+
+def prediction_interval(xs: Sequence[float], level: float = 0.95) -> tuple[float, float] | None:
+    """The t prediction interval of one more draw like ``xs``: mean ± t · sd · sqrt(1 + 1/n) (None below two)."""
+    return _t_interval(xs, level, lambda n: math.sqrt(1 + 1 / n))
+
+
+def _t_interval(xs: Sequence[float], level: float, scale) -> tuple[float, float] | None:
     n = len(xs)
     if n < 2:
         return None
     mean = math.fsum(xs) / n
     sd = math.sqrt(math.fsum((x - mean) ** 2 for x in xs) / (n - 1))
-    half = float(stats.t.ppf(0.5 + level / 2, n - 1)) * sd / math.sqrt(n)
+    half = float(stats.t.ppf(0.5 + level / 2, n - 1)) * sd * scale(n)
     return mean - half, mean + half
 
 
@@ -135,15 +157,15 @@ def _num(x: float | None) -> str:
     return "n/a" if x is None else f"{x:.2f}"
 
 
-def _interval(entry: Mapping[str, Any], fmt=_pct) -> str:
-    ci = entry["ci95"]
+def _interval(entry: Mapping[str, Any], fmt=_pct, key: str = "ci95") -> str:
+    ci = entry.get(key)
     return "n/a (one seed)" if ci is None else f"{fmt(ci[0])}–{fmt(ci[1])}"
 
 
 def against_paper(entry: Mapping[str, Any], fmt=_pct, counted: str | None = None) -> str:
-    """Where the paper's value lies against the 95% interval of the mean, in words; or, for a claim without a
-    number about a count (``counted``: collisions), in how many seeds there were any."""
-    paper, ci = entry["paper"], entry["ci95"]
+    """Where the paper's value (one run) lies against the 95% prediction interval of one seed, in words; or, for
+    a claim without a number about a count (``counted``: collisions), in how many seeds there were any."""
+    paper, ci = entry["paper"], entry.get("prediction95")
     if paper is None and counted is not None:
         present = [v for v in entry["values"] if v is not None]
         some = sum(1 for v in present if v > 0)
@@ -154,10 +176,10 @@ def against_paper(entry: Mapping[str, Any], fmt=_pct, counted: str | None = None
     if ci is None:
         return f"one seed cannot place the paper's {fmt(paper)}"
     if paper < ci[0]:
-        return f"the paper's {fmt(paper)} is below the interval"
+        return f"the paper's {fmt(paper)} is below the prediction interval"
     if paper > ci[1]:
-        return f"the paper's {fmt(paper)} is above the interval"
-    return f"the paper's {fmt(paper)} is inside the interval"
+        return f"the paper's {fmt(paper)} is above the prediction interval"
+    return f"the paper's {fmt(paper)} is inside the prediction interval: an ordinary single run here"
 
 
 def paired_difference(a: Mapping[str, Any], b: Mapping[str, Any]) -> tuple[float, tuple[float, float] | None] | None:
@@ -176,7 +198,7 @@ def difference_sentence(what: str, a: Mapping[str, Any], b: Mapping[str, Any]) -
     if ci is None:
         return f"{what}: {100 * mean:+.1f} points (one seed: no interval)."
     verdict = ("the interval excludes 0, so the seeds show a difference" if ci[0] > 0 or ci[1] < 0
-               else "the interval includes 0, so these seeds do not establish a difference")
+               else "the interval includes 0: no measurable change over these seeds")
     return f"{what}: {100 * mean:+.1f} points on average (95% interval {100 * ci[0]:+.1f} to {100 * ci[1]:+.1f}); {verdict}."
 
 
@@ -192,8 +214,12 @@ def headline_rows(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[tupl
          True),
         ("the same, literal estimator", "turn_to_goal_literal_filtered.plain.success", "roughly 90%", True),
         ("Fig. 7: data unchanged at dt = 100 ms", "fig7.100", "about 70%", True),
-        ("coverage by obstacle avoidance", "coverage.obstacle_avoidance", "18.8% in 5 min", True),
-        ("coverage by one random-exploration phase", "coverage.random", "(not given)", True),
+        (f"coverage by obstacle avoidance, localised cells (>= 5 visits, {_minutes(m)})", "coverage.localised_cells",
+         "18.8% in 5 min", True),
+        (f"the same, true cells ({_minutes(m)})", "coverage.true_cells", "—", True),
+        (f"coverage by one random-exploration phase, localised cells ({_minutes(m)})",
+         "coverage.baseline.localised_cells", "(not given)", True),
+        (f"the same, true cells ({_minutes(m)})", "coverage.baseline.true_cells", "(not given)", True),
     ]
     for key in m:
         if key.startswith("behaviours.") and key.endswith(".collisions_per_min"):
@@ -201,6 +227,12 @@ def headline_rows(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[tupl
             words = "long runs without collision" if name.startswith(("obstacle", "wall")) else "(not given)"
             rows.append((f"{name.replace('_', ' ')}: collisions per minute", key, words, False))
     return [row for row in rows if row[1] in m]
+
+
+def _minutes(m: Mapping[str, Mapping[str, Any]]) -> str:
+    """The coverage window, in minutes, as the seeds ran it."""
+    entry = m.get("coverage.minutes")
+    return "window n/a" if entry is None or entry["mean"] is None else f"in {entry['mean']:.1f} min"
 
 
 def summary_lines(summary: Mapping[str, Any], main_dt: int, figures: Mapping[str, str]) -> list[str]:
@@ -212,18 +244,23 @@ def summary_lines(summary: Mapping[str, Any], main_dt: int, figures: Mapping[str
         "",
         f"`koala sweep` ran `koala reproduce` for {len(seeds)} seeds ({_seed_list(seeds)}); each seed's report is in "
         "`seed-S/`. Each row: the mean over the seeds, the 95% confidence interval of that mean (Student's t), the "
-        "lowest and highest seed, and the paper's value (intervals of shares are cut at 0% and 100%, of counts and rates at 0). Every number of "
-        "results.json is in summary.json.",
+        "95% prediction interval of one new seed (mean ± t·sd·√(1 + 1/n): where a single run falls), the lowest and "
+        "highest seed, and the paper's value (intervals of shares are cut at 0% and 100%, of counts and rates at 0). "
+        "The paper reports single runs, so its numbers are set against the prediction interval, not the interval of "
+        "the mean; the interval of the mean is for claims about means. Every number of results.json is in "
+        "summary.json.",
         "",
-        "| measurement | paper | mean | 95% interval | min | max | the paper against the interval |",
-        "|---|---|---:|---|---:|---:|---|",
+        "| measurement | paper | mean | 95% interval of the mean | 95% prediction interval | min | max | "
+        "the paper against the prediction interval |",
+        "|---|---|---:|---|---|---:|---:|---|",
     ]
     for label, key, words, pct in headline_rows(m, main_dt):
         fmt = _pct if pct else _num
         e = m[key]
         counted = "collisions" if key.endswith(".collisions_per_min") else None
-        lines.append(f"| {label} | {words} | {fmt(e['mean'])} | {_interval(e, fmt)} | {fmt(e['min'])} | "
-                     f"{fmt(e['max'])} | {against_paper(e, fmt, counted)} |")
+        lines.append(f"| {label} | {words} | {fmt(e['mean'])} | {_interval(e, fmt)} | "
+                     f"{_interval(e, fmt, 'prediction95')} | {fmt(e['min'])} | {fmt(e['max'])} | "
+                     f"{against_paper(e, fmt, counted)} |")
     lines += ["", *_comparisons(m, main_dt), *_figure_lines(figures), "", *_all_measurements(m)]
     return lines
 

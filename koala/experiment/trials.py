@@ -22,6 +22,7 @@ from koala.firmware import SimulatedKoala
 from koala.recording import MemoryRecorder, Recorder, TeeRecorder
 from koala.robot import KoalaRobot
 from koala.sim import DIR_VALUES, PROX_VALUES, Arena, Simulator, ground_truth_columns
+from koala.sim.profile import IDEAL, SimProfile
 from koala.experiment.results import BehaviourSummary, GoalSummary, LocalisationTrack
 
 ARENAS: dict[str, Callable[[], Arena]] = {
@@ -90,27 +91,28 @@ def judge_window(dirs: np.ndarray, goal: int) -> GoalOutcome:
 
 
 def turn_to_goal(program: bprog.Program, behaviour: Behaviour, goals: int, period: int,
-                 rng: np.random.Generator, filter_map: bprog.Program | None = None) -> list[GoalOutcome]:
+                 rng: np.random.Generator, filter_map: bprog.Program | None = None,
+                 profile: SimProfile = IDEAL) -> list[GoalOutcome]:
     """Random goals every ``period`` steps for a robot turning in place in front of a wall.
 
     The goals are shared out over three placements, one at each Prox value
     (the robot turns in place, so Prox stays what it was placed at), each
     starting at a random Dir; the outcomes come in placement order.
-    ``filter_map``: the map a ``localise: filter`` behaviour predicts with.
+    ``filter_map``: the map a ``localise: filter`` behaviour predicts with; ``profile``: the simulated robot.
     """
-    return turn_to_goal_tracked(program, behaviour, goals, period, rng, filter_map)[0]
+    return turn_to_goal_tracked(program, behaviour, goals, period, rng, filter_map, profile)[0]
 
 
 def turn_to_goal_tracked(program: bprog.Program, behaviour: Behaviour, goals: int, period: int,
-                         rng: np.random.Generator, filter_map: bprog.Program | None = None
-                         ) -> tuple[list[GoalOutcome], LocalisationTrack]:
+                         rng: np.random.Generator, filter_map: bprog.Program | None = None,
+                         profile: SimProfile = IDEAL) -> tuple[list[GoalOutcome], LocalisationTrack]:
     """:func:`turn_to_goal`, and how well the robot localised itself over the same steps."""
     outcomes: list[GoalOutcome] = []
     runs: list[dict[str, np.ndarray]] = []
     stuck = 0
     for prox, count in enumerate(np.diff(np.linspace(0, goals, len(PROX_VALUES) + 1).round().astype(int))):
         if count:
-            found, columns = _goals_at(program, behaviour, int(prox), int(count), period, rng, filter_map)
+            found, columns = _goals_at(program, behaviour, int(prox), int(count), period, rng, filter_map, profile)
             outcomes += found
             runs.append(columns)
             stuck += stuck_at_seam(found, columns["dir"].astype(int), period)
@@ -124,9 +126,9 @@ def stuck_at_seam(outcomes: list[GoalOutcome], dirs: np.ndarray, period: int) ->
 
 
 def _goals_at(program: bprog.Program, behaviour: Behaviour, prox: int, goals: int, period: int,
-              rng: np.random.Generator, filter_map: bprog.Program | None
+              rng: np.random.Generator, filter_map: bprog.Program | None, profile: SimProfile
               ) -> tuple[list[GoalOutcome], dict[str, np.ndarray]]:
-    sim = Simulator(Arena.single_wall(), rng=rng.spawn(1)[0])
+    sim = profile.simulator(Arena.single_wall(), rng=rng.spawn(1)[0])
     sim.place_at_location(int(rng.choice(DIR_VALUES)), prox)
     schedule = [int(g) for g in rng.choice(DIR_VALUES, size=goals)]
     policy = GoalSchedule(behaviour.policy(program, rng, {"goal": schedule[0]}, filter_map=filter_map), schedule,
@@ -263,9 +265,9 @@ class BehaviourRun:
 
 def run_behaviour(program: bprog.Program, behaviour: Behaviour, steps: int, rng: np.random.Generator,
                   arena: Arena | None = None, start: Callable[[Simulator], None] | None = None,
-                  recorder: Recorder | None = None) -> BehaviourRun:
+                  recorder: Recorder | None = None, profile: SimProfile = IDEAL) -> BehaviourRun:
     """Run a behaviour and measure it: collisions per minute, time at the intended location, trajectory."""
-    sim = Simulator(arena or arena_named(behaviour.arena), rng=rng.spawn(1)[0])
+    sim = profile.simulator(arena or arena_named(behaviour.arena), rng=rng.spawn(1)[0])
     (start or (lambda s: default_start(s, rng)))(sim)
     ball_start = sim.ball
     columns = run_policy(sim, behaviour.policy(program, rng), steps, recorder)

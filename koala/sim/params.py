@@ -81,10 +81,21 @@ class IRParams:
     multiplicative_noise: float = 0.03
     additive_noise: float = 5.0
     gains: tuple[float, ...] = field(default_factory=_default_gains)
+    # The realistic profile's effects (koala.sim.profile; docs/koala.md, "Sim profiles"); these defaults are the
+    # ideal robot, which reads exactly as it did before they existed.
+    offsets: tuple[float, ...] | None = None  # per-sensor dark reading; None: ``offset`` for all 16
+    crosstalk: float = 0.0  # share of each ring neighbour's echo a receiver also sees
+    ambient_saturation: float = math.inf  # ambient light (lamp units) at which the echo's gain halves
+    ambient_leak: float = 0.0  # reading units added per unit of ambient light (the lit/unlit difference leaks)
+    ambient_noise: float = 0.0  # extra noise (reading units, sd) per unit of ambient light
 
     def __post_init__(self) -> None:
         if len(self.gains) != 16:
             raise ValueError(f"IRParams.gains needs 16 values, got {len(self.gains)}")
+        if self.offsets is not None and len(self.offsets) != 16:
+            raise ValueError(f"IRParams.offsets needs 16 values, got {len(self.offsets)}")
+        if self.crosstalk < 0 or self.ambient_saturation <= 0 or self.ambient_noise < 0:
+            raise ValueError("IRParams: crosstalk >= 0, ambient_saturation > 0 and ambient_noise >= 0 are required")
         if self.n_rays < 1 or self.half_distance <= 0 or self.max_range <= 0:
             raise ValueError("IRParams: n_rays >= 1, half_distance > 0 and max_range > 0 are required")
 
@@ -97,6 +108,40 @@ class AmbientParams:
     scale: float = 60.0
     half_aperture: float = math.radians(90.0)
     noise: float = 3.0
+    # The hall's own light (lamp units), drawn once per simulator uniformly in this range (the day's light differs
+    # from one session to the next); (0, 0): a dark hall, the ideal robot.
+    hall: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def lit_hall(self) -> bool:
+        return self.hall != (0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """How the wheels follow a speed command; the defaults are the ideal robot (instant, exact turns).
+
+    ``acceleration``: the most a wheel's speed changes per second (m/s²); ``latency``: seconds from the readings to
+    the command taking effect (the previous command holds meanwhile); the turn rate loses the share
+    ``turn_slip + turn_slip_per_rad * |omega|`` to skid-steer slip, give or take ``turn_slip_noise`` (sd, drawn
+    per control period).
+    """
+
+    acceleration: float = math.inf
+    latency: float = 0.0
+    turn_slip: float = 0.0
+    turn_slip_per_rad: float = 0.0
+    turn_slip_noise: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.acceleration <= 0 or self.latency < 0 or self.turn_slip_noise < 0:
+            raise ValueError("MotorParams: acceleration > 0, latency >= 0 and turn_slip_noise >= 0 are required")
+        if not 0 <= self.turn_slip < 1 or self.turn_slip_per_rad < 0:
+            raise ValueError("MotorParams: 0 <= turn_slip < 1 and turn_slip_per_rad >= 0 are required")
+
+    @property
+    def ideal(self) -> bool:
+        return self == MotorParams()
 
 
 @dataclass(frozen=True)
@@ -118,6 +163,7 @@ class KoalaParams:
     sensors: tuple[SensorMount, ...] = field(default_factory=_mounts)
     ir: IRParams = field(default_factory=IRParams)
     ambient: AmbientParams = field(default_factory=AmbientParams)
+    motor: MotorParams = field(default_factory=MotorParams)
     ball_friction: float = 0.3
     ball_restitution: float = 0.5
 
@@ -157,6 +203,7 @@ class KoalaParams:
         return replace(
             self,
             wheel_noise=0.0,
-            ir=replace(self.ir, multiplicative_noise=0.0, additive_noise=0.0),
+            ir=replace(self.ir, multiplicative_noise=0.0, additive_noise=0.0, ambient_noise=0.0),
             ambient=replace(self.ambient, noise=0.0),
+            motor=replace(self.motor, turn_slip_noise=0.0),
         )

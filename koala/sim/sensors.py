@@ -78,27 +78,44 @@ def proximity_echo(
     return echo.reshape(-1, len(weights)) @ weights
 
 
-def proximity_readings(echo: np.ndarray, params: IRParams, rng: np.random.Generator | None) -> np.ndarray:
-    """Turn echoes into 0..1023 integer readings: gain, offset, noise, rounding, clipping."""
-    value = params.offset + params.max_value * np.asarray(params.gains) * echo
+# The sensors in order round the body (0..7 down the left from the nose, then 15..8 back up the right): each one's
+# neighbours on the ring are the two whose emitters' light it can catch (crosstalk).
+_RING = (*range(8), *range(15, 7, -1))
+RING_NEIGHBOURS = tuple(
+    (_RING[(k - 1) % 16], _RING[(k + 1) % 16]) for k in sorted(range(16), key=lambda k: _RING[k])
+)
+
+
+def with_crosstalk(echo: np.ndarray, crosstalk: float) -> np.ndarray:
+    """Each sensor's echo plus ``crosstalk`` times each ring neighbour's (its emitter's light reaching them)."""
+    neighbours = np.asarray(RING_NEIGHBOURS)
+    return echo + crosstalk * (echo[neighbours[:, 0]] + echo[neighbours[:, 1]])
+
+
+def proximity_readings(echo: np.ndarray, params: IRParams, rng: np.random.Generator | None,
+                       light: np.ndarray | None = None) -> np.ndarray:
+    """Turn echoes into 0..1023 integer readings: gain, offset, noise, rounding, clipping.
+
+    ``light``: the ambient light at each sensor (lamp units), for a realistic robot: it lowers the echo's gain
+    (the receiver nears saturation), leaks into the reading and adds noise. None: the ideal robot's readings.
+    """
+    if light is not None:
+        echo = echo / (1.0 + light / params.ambient_saturation)
+    offset = params.offset if params.offsets is None else np.asarray(params.offsets)
+    value = offset + params.max_value * np.asarray(params.gains) * echo
+    if light is not None:
+        value = value + params.ambient_leak * light
     if rng is not None:
         value = value * (1.0 + params.multiplicative_noise * rng.standard_normal(len(value)))
         value = value + params.additive_noise * rng.standard_normal(len(value))
+        if light is not None and params.ambient_noise:
+            value = value + params.ambient_noise * light * rng.standard_normal(len(value))
     return np.clip(np.rint(value), 0, params.max_value).astype(np.int64)
 
 
-def ambient_readings(
-    positions: np.ndarray,
-    directions: np.ndarray,
-    arena: Arena,
-    params: AmbientParams,
-    rng: np.random.Generator | None,
-) -> np.ndarray:
-    """The 16 ambient-light readings: ``dark`` in the dark, falling as light rises.
-
-    Each lamp adds ``intensity * cos(incidence) / d**2`` (zero when behind the
-    sensor's field of view or hidden by a wall).
-    """
+def ambient_light(positions: np.ndarray, directions: np.ndarray, arena: Arena, params: AmbientParams) -> np.ndarray:
+    """The lamps' light at each sensor (lamp units): ``intensity * cos(incidence) / d**2`` per lamp, zero when
+    behind the sensor's field of view or hidden by a wall."""
     light = np.zeros(len(positions))
     seg = arena.segments
     for lamp in arena.lights:
@@ -113,6 +130,21 @@ def ambient_readings(
             blocked = segments_intersect(positions, target, seg.start, seg.end).any(axis=1)
             visible &= ~blocked
         light += np.where(visible, lamp.intensity * np.clip(cos_inc, 0, 1) / d**2, 0.0)
+    return light
+
+
+def ambient_readings(
+    positions: np.ndarray,
+    directions: np.ndarray,
+    arena: Arena,
+    params: AmbientParams,
+    rng: np.random.Generator | None,
+    hall: float = 0.0,
+) -> np.ndarray:
+    """The 16 ambient-light readings: ``dark`` in the dark, falling as light rises (the lamps', and ``hall``)."""
+    light = ambient_light(positions, directions, arena, params)
+    if hall:
+        light = light + hall
     value = params.dark - params.scale * light
     if rng is not None:
         value = value + params.noise * rng.standard_normal(len(value))

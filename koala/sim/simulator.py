@@ -23,8 +23,10 @@ from koala.errors import PlacementError
 from koala.sim import geometry as geo
 from koala.sim.arena import Arena
 from koala.sim.location import Location, LocationBins, bearing_of_dir, clockwise_bearing, dir_of_bearing, pose_facing_wall
+from koala.sim.motor import period_motion
 from koala.sim.params import KoalaParams
-from koala.sim.sensors import SensorRays, ambient_readings, proximity_echo, proximity_readings
+from koala.sim.sensors import (SensorRays, ambient_light, ambient_readings, proximity_echo, proximity_readings,
+                               with_crosstalk)
 
 
 class Pose(NamedTuple):
@@ -76,6 +78,11 @@ class Simulator:
         self._counters = np.zeros(2)
         self._ball = None if arena.ball is None else np.array(arena.ball.center, dtype=float)
         self._ball_velocity = np.zeros(2)
+        # A realistic robot's state (koala.sim.profile): the wheels' actual speeds (m/s), the command in force
+        # before the latest one, and the hall's light for this session. The ideal robot draws nothing for these.
+        self._wheels = np.zeros(2)
+        self._in_force = (0, 0)
+        self._hall = float(self._rng.uniform(*self.params.ambient.hall)) if self.params.ambient.lit_hall else 0.0
 
     # -- state -----------------------------------------------------------
 
@@ -186,15 +193,36 @@ class Simulator:
     def _advance_period(self) -> None:
         p = self.params
         noise = 1.0 + p.wheel_noise * self._rng.standard_normal(2) if p.wheel_noise else np.ones(2)
+        if not p.motor.ideal:
+            self._advance_realistic(noise)
+            return
         v_left, v_right = np.asarray(self._speeds, dtype=float) * noise * p.speed_unit
         v = 0.5 * (v_left + v_right)
         omega = (v_right - v_left) / p.wheel_base
+        n = p.substeps_per_period
+        self._move_over([v] * n, [omega] * n, [np.array([v_left, v_right])] * n, abs(v))
+
+    def _advance_realistic(self, noise: np.ndarray) -> None:
+        """One control period with latency, an acceleration limit and skid-steer slip (koala.sim.motor)."""
+        p = self.params
+        slip_draw = float(self._rng.standard_normal()) if p.motor.turn_slip_noise else 0.0
+        unit = p.speed_unit
+        motion = period_motion(p, self._wheels, np.asarray(self._in_force, dtype=float) * unit,
+                               np.asarray(self._speeds, dtype=float) * unit, noise, slip_draw)
+        self._move_over(motion.forward, motion.turn, motion.wheels, float(np.abs(motion.forward).max()))
+        self._wheels = motion.wheels[-1]
+        self._in_force = self._speeds
+
+    def _move_over(self, forward, turn, wheels, top_speed: float) -> None:
+        """Move through one period's substeps at forward speed ``forward[k]``, turn rate ``turn[k]`` and wheel
+        speeds ``wheels[k]`` (for the counters); ``top_speed``: the fastest forward speed, for the broad phase."""
+        p = self.params
         ball_speed = float(np.hypot(*self._ball_velocity))
-        reach = self._radius + (abs(v) + ball_speed) * p.control_period + 1e-3
+        reach = self._radius + (top_speed + ball_speed) * p.control_period + 1e-3
         free = self._select_nearby(reach)
         pulse = p.speed_unit * 0.01
         contact = False
-        for _ in range(p.substeps_per_period):
+        for v, omega, speeds in zip(forward, turn, wheels):
             if self._ball is not None and self._ball_velocity.any():
                 self._roll_ball(p.substep)
             if free:
@@ -202,7 +230,7 @@ class Simulator:
                 self._free_ticks += 1
             else:
                 contact |= self._move_with_contacts(v, omega, p.substep)
-            self._counters += np.array([v_left, v_right]) * p.substep / pulse
+            self._counters += speeds * p.substep / pulse
             self._ticks += 1
         self._in_contact = contact
 
@@ -354,7 +382,19 @@ class Simulator:
 
     def read_proximity(self) -> np.ndarray:
         """The 16 IR proximity readings (int64, 0..1023, higher when closer)."""
-        return proximity_readings(self.proximity_echo(), self.params.ir, self._rng)
+        ir = self.params.ir
+        echo = self.proximity_echo()
+        if ir.crosstalk:
+            echo = with_crosstalk(echo, ir.crosstalk)
+        lit = ir.ambient_saturation != math.inf or ir.ambient_leak or ir.ambient_noise
+        return proximity_readings(echo, ir, self._rng, self.ambient_light() if lit else None)
+
+    def ambient_light(self) -> np.ndarray:
+        """The light (lamp units) at each of the 16 sensors: the lamps' and the hall's."""
+        x, y, heading = self._pose
+        positions = geo.transform(self._rays.sensor_positions, x, y, heading)
+        directions = geo.transform(self._rays.sensor_directions, 0.0, 0.0, heading)
+        return ambient_light(positions, directions, self.arena, self.params.ambient) + self._hall
 
     def proximity_echo(self) -> np.ndarray:
         """The noise-free echoes (0..1) behind the readings, for calibration and tests."""
@@ -369,7 +409,7 @@ class Simulator:
         x, y, heading = self._pose
         positions = geo.transform(self._rays.sensor_positions, x, y, heading)
         directions = geo.transform(self._rays.sensor_directions, 0.0, 0.0, heading)
-        return ambient_readings(positions, directions, self.arena, self.params.ambient, self._rng)
+        return ambient_readings(positions, directions, self.arena, self.params.ambient, self._rng, self._hall)
 
     def ground_truth(self) -> Location:
         """Dir, Prox, distance (m) and clockwise bearing (rad) of the nearest obstacle (the ball counts)."""

@@ -78,6 +78,8 @@ def test_coverage_by_hand():
     assert coverage([0, 0, 1], [0, 0, 2], [1, 1, -1]) == pytest.approx(2 / 108)
     all_cells = [(d, p, r) for d in range(-5, 7) for p in range(3) for r in (-1, 0, 1)]
     assert coverage(*zip(*all_cells)) == 1.0
+    # a cell counts from min_visits visits: five of (0, 0, 1), four of (1, 0, 1)
+    assert coverage([0] * 5 + [1] * 4, [0] * 9, [1] * 9, min_visits=5) == pytest.approx(1 / 108)
 
 
 def test_turn_to_goal_shares_the_goals_over_one_placement_per_prox(learned_koala):
@@ -118,7 +120,15 @@ def test_reproduce_end_to_end(tmp_path):
                            "turn_to_goal", "turn_to_goal_circular", "turn_to_goal_literal", "behaviours",
                            "behaviours_circular", "coverage", "superposition", "abstraction",
                            "turn_to_goal_filtered", "turn_to_goal_literal_filtered", "turn_to_goal_localisation",
-                           "turn_to_goal_seam_toward_goal", "seconds", "figures"]
+                           "turn_to_goal_seam_toward_goal", "turn_to_goal_seam_still", "turn_to_goal_seam_away",
+                           "fig4_most_probable", "failures", "seconds", "figures"]
+    assert saved["config"]["sim_profile"] == "realistic"  # the default
+    for who in ("specs", "literal"):  # toward, still and away share each draw at the seam
+        assert sum(saved[f"turn_to_goal_seam_{p}"][who] for p in ("toward_goal", "still", "away")) == \
+            pytest.approx(1.0)
+    assert set(saved["fig4_most_probable"]) == {"-1", "0", "1"}
+    assert all(f["kind"] in ("stuck", "spinning", "collisions", "lost") and f["map"] in ("plain", "circular")
+               for f in saved["failures"])
     # filtered localisation (dts without 100 ms: the filter's 100 ms prediction term is learned for it)
     assert list(saved["turn_to_goal_filtered"]) == ["900"]
     assert list(saved["turn_to_goal_filtered"]["900"]) == list(saved["turn_to_goal"]["900"])
@@ -137,7 +147,7 @@ def test_reproduce_end_to_end(tmp_path):
     assert list(saved["turn_to_goal_literal"]["plain"])[0] == "dt_ms"
     assert "ball_pushed_m" not in saved["behaviours"]["obstacle_avoidance"]  # no ball in that arena
     with pytest.raises(AttributeError):
-        results.coverage.random = 1.0  # frozen
+        results.coverage.true_cells = 1.0  # frozen
     assert set(saved["fig7"]) == {"300", "900"} and all(0 <= v <= 1 for v in saved["fig7"].values())
     for key in ("turn_to_goal", "turn_to_goal_circular"):
         for dt in ("300", "900"):
@@ -152,8 +162,11 @@ def test_reproduce_end_to_end(tmp_path):
         assert 0 <= trimmed["trimmed"] < trimmed["records"] == saved["records"]["900"]
         assert trimmed["covariance"] == "tied" and trimmed["trim"] == {"Dir_next": 3.0}  # as the specs declare
         assert f"The specs learn it as {trimmed['settings']}." in (tmp_path / "report.md").read_text()
-    assert set(saved["coverage"]) >= {"random", "obstacle_avoidance"}
-    assert all(0 < v <= 1 for k, v in saved["coverage"].items() if k != "minutes")
+    coverage = saved["coverage"]
+    assert list(coverage) == ["true_cells", "localised_cells", "minutes", "baseline"]
+    assert list(coverage["baseline"]) == ["true_cells", "localised_cells", "minutes"]
+    assert coverage["minutes"] == coverage["baseline"]["minutes"] == pytest.approx(120 * 0.1 / 60)  # one window
+    assert all(0 <= c[k] <= 1 for c in (coverage, coverage["baseline"]) for k in ("true_cells", "localised_cells"))
     assert set(saved["behaviours_circular"]) == set(saved["behaviours"])
     assert {"superposition", "abstraction"} <= set(saved)  # phase 5 (its numbers: test_koala_hierarchy.py)
     for name, b in saved["behaviours"].items():

@@ -141,7 +141,7 @@ FLOORS = (
     ("koala.control",),
     ("koala.random_behaviour", "koala.calibration"),
     ("koala.behaviour",),
-    ("koala.experiment.config", "koala.experiment.results"),
+    ("koala.experiment.config", "koala.experiment.results", "koala.experiment.wording", "koala.experiment.failures"),
     ("koala.experiment.sensor", "koala.experiment.prediction"),
     ("koala.experiment.exploration", "koala.experiment.trials"),
     ("koala.experiment.hierarchy.light",),

@@ -17,12 +17,12 @@ import pytest
 from bprog.scale import LocalExecutor, SerialExecutor, cluster_executor
 from koala.errors import CommandLineError
 from koala.experiment.config import ExperimentConfig, quick
-from koala.experiment.summary import mean_interval, measurements, summarize
+from koala.experiment.summary import is_non_negative, is_share, mean_interval, measurements, summarize
 from koala.experiment.sweep import SweepError, parse_seeds, sweep
 
 TINY = replace(quick(ExperimentConfig()), samples_per_placement=10, exploration_steps=300, dts_ms=(300, 900),
                goals_per_dt=3, goal_period_steps=30, behaviour_steps=60, ball_steps=30, coverage_steps=60,
-               hierarchy=False, figures=False)  # a seed in about 2.5 s
+               hierarchy=False, figures=False, sim_profile="ideal")  # a seed in about 2.5 s; seeds 4 and 9 differ
 SEEDS = (4, 9)
 
 
@@ -65,7 +65,19 @@ def test_a_sweep_writes_each_seed_as_reproduce_does_and_the_statistics(serial_sw
     half = 12.706204736174698 * abs(a - b) / math.sqrt(2) / math.sqrt(2)  # t(0.975, 1) * sd / sqrt(n)
     # a success rate is a share: its interval is cut at 0 and 1
     assert entry["ci95"] == pytest.approx([max(0.0, (a + b) / 2 - half), min(1.0, (a + b) / 2 + half)])
-    assert summary["measurements"]["coverage.obstacle_avoidance"]["paper"] == 0.188
+    assert summary["measurements"]["coverage.localised_cells"]["paper"] == 0.188
+    for key, entry in summary["measurements"].items():  # every measurement with two values: prediction and range
+        xs = [v for v in entry["values"] if v is not None]
+        if len(xs) < 2:
+            assert entry["prediction95"] is None and entry["range"] is None, key
+            continue
+        mean, sd = sum(xs) / 2, abs(xs[0] - xs[1]) / math.sqrt(2)
+        half = 12.706204736174698 * sd * math.sqrt(1 + 1 / 2)  # t(0.975, 1) * sd * sqrt(1 + 1/n)
+        low, high = mean - half, mean + half
+        if is_share(key) or is_non_negative(key):
+            low, high = max(0.0, low), (min(1.0, high) if is_share(key) else high)
+        assert entry["prediction95"] == pytest.approx([low, high]), key
+        assert entry["range"] == [min(xs), max(xs)], key
     assert "turn_to_goal.900.ci95[1]" in summary["measurements"]  # list items by position
     text = (serial_sweep / "summary.md").read_text()
     assert "for 2 seeds (4, 9)" in text
@@ -82,19 +94,20 @@ def test_mean_interval_by_hand():
 def test_the_interval_of_a_share_is_cut_at_0_and_1_and_no_other():
     from koala.experiment.summary import is_share
 
-    results = [{"turn_to_goal": {"900": {"success": 0.9, "goals": 20}}, "coverage": {"obstacle_avoidance": 0.3}},
-               {"turn_to_goal": {"900": {"success": 1.0, "goals": 40}}, "coverage": {"obstacle_avoidance": 0.1}}]
+    results = [{"turn_to_goal": {"900": {"success": 0.9, "goals": 20}}, "coverage": {"localised_cells": 0.3}},
+               {"turn_to_goal": {"900": {"success": 1.0, "goals": 40}}, "coverage": {"localised_cells": 0.1}}]
     m = summarize([0, 1], results, 900)["measurements"]
     half = 12.706204736174698 * math.sqrt(0.005) / math.sqrt(2)  # t(0.975, 1) * sd / sqrt(n)
     assert m["turn_to_goal.900.success"]["ci95"] == pytest.approx([0.95 - half, 1.0])
-    assert m["coverage.obstacle_avoidance"]["ci95"] == [0.0, 1.0]  # 0.2 -/+ 1.27, cut at both ends
+    assert m["coverage.localised_cells"]["ci95"] == [0.0, 1.0]  # 0.2 -/+ 1.27, cut at both ends
     goals_half = 12.706204736174698 * math.sqrt(200) / math.sqrt(2)  # 127: a count's interval is cut at 0 only
     assert m["turn_to_goal.900.goals"]["ci95"] == pytest.approx([0.0, 30 + goals_half])
     assert [is_share(k) for k in ("fig7.100", "behaviours.wall_following_left.at_intended_location",
-                                  "turn_to_goal.900.success_by_prox.2", "coverage.minutes",
+                                  "turn_to_goal.900.success_by_prox.2", "coverage.minutes", "coverage.baseline.minutes",
+                                  "coverage.baseline.true_cells",
                                   "behaviours.obstacle_avoidance.collisions_per_min",
                                   "turn_to_goal.900.median_seconds_to_reach")] == [True, True, True, False, False,
-                                                                                  False]
+                                                                                  True, False, False]
 
 
 def test_only_a_measurement_that_cannot_be_negative_is_cut_at_0():
@@ -116,7 +129,7 @@ def test_a_seed_missing_a_value_counts_as_none():
     summary = summarize([0, 1], [{"a": {"b": 0.5, "c": None}}, {"a": {"b": 0.7}, "seconds": 9.0}], 900)
     assert summary["measurements"]["a.b"]["values"] == [0.5, 0.7]
     assert summary["measurements"]["a.c"] == {"values": [None, None], "mean": None, "min": None, "max": None,
-                                              "ci95": None, "paper": None}
+                                              "ci95": None, "prediction95": None, "range": None, "paper": None}
     assert "seconds" not in summary["measurements"]
 
 

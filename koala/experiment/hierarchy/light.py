@@ -27,6 +27,7 @@ from koala.control import Action, Readings
 from koala.behaviour import Behaviour, BehaviourPolicy
 from koala.errors import ArenaError
 from koala.sim import Arena, Box, Light, Simulator
+from koala.sim.profile import IDEAL, SimProfile
 from koala.sim.location import clockwise_bearing, dir_of_bearing
 from koala.experiment.results import LightLocalisation
 from koala.experiment.sensor import draw_rows
@@ -94,8 +95,8 @@ class ReadingAmbient:
 
 
 def gather_light_data(proximity: bprog.Program, avoidance: Behaviour, steps: int, runs: int,
-                      rng: np.random.Generator, lamps: tuple[tuple[float, float], ...] = DATA_LAMPS
-                      ) -> dict[str, np.ndarray]:
+                      rng: np.random.Generator, lamps: tuple[tuple[float, float], ...] = DATA_LAMPS,
+                      profile: SimProfile = IDEAL) -> dict[str, np.ndarray]:
     """``runs`` runs of ``steps`` steps of the learned obstacle avoidance, from random starts.
 
     Run k has its lamp at ``lamps[k % len(lamps)]``. Columns: the records (``amb0``.., ``rot``, ground truth,
@@ -103,7 +104,7 @@ def gather_light_data(proximity: bprog.Program, avoidance: Behaviour, steps: int
     """
     parts = []
     for run in range(runs):
-        sim = Simulator(lamp_arena(lamps[run % len(lamps)]), rng=rng.spawn(1)[0])
+        sim = profile.simulator(lamp_arena(lamps[run % len(lamps)]), rng=rng.spawn(1)[0])
         random_start(sim, rng)
         policy = ReadingAmbient(avoidance.policy(proximity, rng))
         columns = run_policy(sim, policy, steps, observe=observe_light)

@@ -26,6 +26,7 @@ from bprog import learn
 
 from koala.behaviour import Behaviour, load_behaviour
 from koala.sim import Simulator
+from koala.sim.profile import IDEAL, SimProfile
 from koala.experiment.config import SPECS, ExperimentConfig
 from koala.experiment.hierarchy.light import AMBIENT, UNDER_LAMP_M, ReadingAmbient, lamp_arena, lamp_distance, observe_light
 from koala.experiment.hierarchy.superposed import west_start
@@ -88,8 +89,9 @@ def accuracy(localiser: PlaceLocaliser, columns: Mapping[str, np.ndarray]) -> Pl
 class Executor:
     """Runs an abstract action: the named sub-map behaviour on its map, for a fixed number of steps."""
 
-    def __init__(self, behaviours: Mapping[str, tuple[Behaviour, bprog.Program]], steps: int) -> None:
-        self.behaviours, self.steps = behaviours, steps
+    def __init__(self, behaviours: Mapping[str, tuple[Behaviour, bprog.Program]], steps: int,
+                 profile: SimProfile = IDEAL) -> None:
+        self.behaviours, self.steps, self.profile = behaviours, steps, profile
 
     def run(self, sim: Simulator, name: str, rng: np.random.Generator) -> dict[str, np.ndarray]:
         behaviour, program = self.behaviours[name]
@@ -102,7 +104,7 @@ def explore_places(executor: Executor, localiser: PlaceLocaliser, runs: int, per
     names = list(executor.behaviours)
     rows: list[tuple[str, str, str, str, str]] = []
     for _ in range(runs):
-        sim = Simulator(lamp_arena(), rng=rng.spawn(1)[0])
+        sim = executor.profile.simulator(lamp_arena(), rng=rng.spawn(1)[0])
         random_start(sim, rng)
         here = localiser(sim)
         truth = place_of(lamp_distance(sim), sim.ground_truth().prox)
@@ -137,7 +139,7 @@ def reach_place(program: bprog.Program, executor: Executor, localiser: PlaceLoca
                 max_steps: int, seed: int, choose: str = "best") -> PlaceTrial:
     """One trial of the abstract behaviour to ``target`` from a west start (``choose``: best, or uniform)."""
     start_rng, run_rng = np.random.default_rng(seed).spawn(2)
-    sim = Simulator(lamp_arena(), rng=np.random.default_rng(seed + 1))
+    sim = executor.profile.simulator(lamp_arena(), rng=np.random.default_rng(seed + 1))
     west_start(sim, start_rng)
     question = program.question(["Behaviour"], ["Place", "Place_next"])
     names = list(program.variable("Behaviour").values)
@@ -170,7 +172,7 @@ def run_abstraction(config: ExperimentConfig, proximity: bprog.Program, light: b
     maps = {"obstacle_avoidance": proximity, "wall_following_right": proximity, "phototaxis_avoiding": both,
             "photophobia": light}
     executor = Executor({n: (load_behaviour(config.behaviours / f"{n}.yaml"), p) for n, p in maps.items()},
-                        config.place_run_steps)
+                        config.place_run_steps, config.profile)
     transitions = explore_places(executor, localiser, config.place_runs, config.place_steps_per_run, rng)
     learned = learn(sensed, {k: transitions[k] for k in ("Place", "Behaviour", "Place_next")}, terms=["Place_next"])
     seed = int(rng.integers(1 << 30))

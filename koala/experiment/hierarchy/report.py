@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
-from koala.experiment.results import Abstraction, AbstractTrials, Hierarchy, LampSummary, Superposition
+from koala.experiment.results import (Abstraction, AbstractTrials, Hierarchy, LampSummary, Superposition,
+                                      WallLightSummary)
+from koala.experiment.wording import share_versus, step_samples
 
 Figure = Callable[[str, str], str]  # (figure name, alt text) -> the Markdown line that shows it
 MAP_OF = {"phototaxis": "light", "photophobia": "light", "obstacle_avoidance": "proximity",
@@ -25,10 +27,6 @@ def _ci(s: LampSummary | AbstractTrials) -> str:
 
 def _secs(x: float | None) -> str:
     return "—" if x is None else f"{x:.1f}"
-
-
-def _compared(a: float, b: float) -> str:
-    return "more than" if a > b else "less than" if a < b else "as much as"
 
 
 def _probs(p: tuple[float, ...]) -> str:
@@ -62,9 +60,9 @@ def _light_map(sup: Superposition) -> list[str]:
         f"one lamp position each, {lm.collisions_during_data} collisions) in the lamp room with a box, reading its "
         "16 ambient sensors. The sensor terms P(Amb_i | LightDir) are learned **supervised**, from the simulator's "
         "true light direction, as the paper's proximity terms are from placements; LightDir is declared circular "
-        "from the start (the plain Gaussian fails at the −5/6 wrap, Section 4). Localisation of LightDir on the same "
-        f"data: {_pct(lm.localisation.accuracy)} right, {_pct(lm.localisation.within_one)} within one sector — the "
-        "readings also depend on the lamp's distance, which the map does not model.",
+        "from the start, as Dir is in the circular proximity map. The terms depend on LightDir alone, though the "
+        "readings also depend on the lamp's distance. Localisation of LightDir on the same "
+        f"data: {_pct(lm.localisation.accuracy)} right, {_pct(lm.localisation.within_one)} within one sector.",
         "",
         "The prediction term P(LightDir' | LightDir Rot) is learned from the *localised* series. Obstacle avoidance "
         "redraws Rot every 100 ms, so a lag of k samples keeps only the pairs with the same Rot over the span. "
@@ -159,14 +157,31 @@ def _wall_light(sup: Superposition, fig: Figure) -> list[str]:
         "|---|---:|---:|---:|---:|",
         *rows,
         "",
-        "The superposed behaviour weighs two goals that can disagree (a wall on the left with the light on the left "
-        f"asks it to turn round). Here it is near a wall with the light on the left {_pct(superposed.near_wall_light_left)} "
-        f"of the time, {_compared(superposed.near_wall_light_left, right.near_wall_light_left)} right-hand wall "
+        "The superposed behaviour weighs two goals at once, the wall's and the light's. Here it is near a wall with "
+        f"the light on the left {_pct(superposed.near_wall_light_left)} "
+        f"of the time, {_steps_versus(superposed, right)} right-hand wall "
         f"following's {_pct(right.near_wall_light_left)}, which keeps the light on the left "
         f"{_pct(right.light_left)} of the time with no light goal at all.",
         "",
         fig("hierarchy_wall_light", "wall following and light"),
     ]
+
+
+def _steps_versus(a: WallLightSummary, b: WallLightSummary) -> str:
+    """Two wall-and-light shares in words, tested against their noise (steps from minutes, 10 a second)."""
+    return share_versus(a.near_wall_light_left, step_samples(round(a.minutes * 600)), b.near_wall_light_left,
+                        step_samples(round(b.minutes * 600)), "more than", "less than")
+
+
+def abstraction_verdict(reach: Mapping[str, AbstractTrials]) -> str:
+    """The learned choice against the uniform one, in words, tested against the trials' noise."""
+    if not {"best", "uniform"} <= set(reach):
+        return ""
+    best, uniform = reach["best"], reach["uniform"]
+    words = share_versus(best.success, best.trials, uniform.success, uniform.trials, "more often than",
+                         "less often than", "not measurably more or less often than")
+    return (f"The learned choice reaches the lamp {words} the uniform one ({_pct(best.success)} against "
+            f"{_pct(uniform.success)}, {best.trials} trials each).")
 
 
 def _abstraction(ab: Abstraction, fig: Figure) -> list[str]:
@@ -195,7 +210,8 @@ def _abstraction(ab: Abstraction, fig: Figure) -> list[str]:
         *rows,
         "",
         "Success: the robot localises itself at the lamp within the allowed abstract steps *and* the ground truth "
-        "agrees. Place sequences (best choice): " + "; ".join(ab.reach_lamp["best"].sequences[:5]) + ".",
+        "agrees. " + abstraction_verdict(ab.reach_lamp) + " Place sequences (best choice): "
+        + "; ".join(ab.reach_lamp["best"].sequences[:5]) + ".",
         "",
         fig("hierarchy_abstraction", "abstraction"),
     ]

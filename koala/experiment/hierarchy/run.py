@@ -38,11 +38,13 @@ def run_hierarchy(config: ExperimentConfig, proximity: bprog.Program, rng: np.ra
     seed = int(rng.integers(1 << 30))
     lamp = [Contender(behaviour("phototaxis"), light), Contender(behaviour("photophobia"), light),
             Contender(behaviour("obstacle_avoidance"), proximity), Contender(behaviour("phototaxis_avoiding"), both)]
-    lamp_summary, lamp_paths = lamp_trials(lamp, config.lamp_trials, config.lamp_steps, config.lamp_reach_m, seed)
+    lamp_summary, lamp_paths = lamp_trials(lamp, config.lamp_trials, config.lamp_steps, config.lamp_reach_m, seed,
+                                           config.profile)
     walls = [Contender(behaviour("wall_following_right"), proximity),
              Contender(behaviour("wall_following_left"), proximity),
              Contender(behaviour("wall_following_light_left"), both)]
-    wall_summary, wall_paths = wall_light_trials(walls, config.wall_light_trials, config.wall_light_steps, seed)
+    wall_summary, wall_paths = wall_light_trials(walls, config.wall_light_trials, config.wall_light_steps, seed,
+                                                 config.profile)
     superposition = Superposition(light_map=light_info, saved=saved, reach_lamp=lamp_summary,
                                   reach_m=config.lamp_reach_m, wall_light_left=wall_summary,
                                   variables=tuple(both.variables), terms=len(both.terms))
@@ -56,7 +58,8 @@ def learn_light_map(config: ExperimentConfig, proximity: bprog.Program, avoidanc
 
     Returns the learned map, its summary and the recorded columns.
     """
-    columns = lt.gather_light_data(proximity, avoidance, config.light_steps, config.light_runs, rng)
+    columns = lt.gather_light_data(proximity, avoidance, config.light_steps, config.light_runs, rng,
+                                   profile=config.profile)
     sensed = lt.learn_light_sensors(bprog.load(config.light_spec), columns)
     localised = lt.localise_light(sensed, columns, rng, config.localise)
     series = lt.light_series(localised, columns)

@@ -25,6 +25,7 @@ import bprog
 from koala.behaviour import Behaviour
 from koala.errors import PlacementError
 from koala.sim import Simulator
+from koala.sim.profile import IDEAL, SimProfile
 from koala.experiment.hierarchy.light import ReadingAmbient, lamp_arena, lamp_distance, observe_light
 from koala.experiment.results import LampSummary, WallLightSummary
 from koala.experiment.trials import run_policy, wilson
@@ -58,10 +59,11 @@ def west_start(sim: Simulator, rng: np.random.Generator, tries: int = 200) -> No
     raise PlacementError(f"could not place the robot in the west of the arena in {tries} tries")
 
 
-def run_trial(contender: Contender, steps: int, seed: int, stop_within: float | None = None) -> dict[str, Any]:
+def run_trial(contender: Contender, steps: int, seed: int, stop_within: float | None = None,
+              profile: SimProfile = IDEAL) -> dict[str, Any]:
     """One trial from the start drawn with ``seed`` (the same for every contender); the records as columns."""
     start_rng, run_rng = np.random.default_rng(seed).spawn(2)
-    sim = Simulator(lamp_arena(), rng=np.random.default_rng(seed + 1))
+    sim = profile.simulator(lamp_arena(), rng=np.random.default_rng(seed + 1))
     west_start(sim, start_rng)
     policy = ReadingAmbient(contender.behaviour.policy(contender.program, run_rng))
     if stop_within is None:
@@ -85,8 +87,8 @@ def _run_until_lamp(sim: Simulator, policy: ReadingAmbient, steps: int, within: 
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
-def lamp_trials(contenders: list[Contender], trials: int, steps: int, reach_m: float, seed: int
-                ) -> tuple[dict[str, LampSummary], dict[str, list[np.ndarray]]]:
+def lamp_trials(contenders: list[Contender], trials: int, steps: int, reach_m: float, seed: int,
+                profile: SimProfile = IDEAL) -> tuple[dict[str, LampSummary], dict[str, list[np.ndarray]]]:
     """Time to reach the lamp, success before ``steps``, collisions per minute; and each trial's path."""
     seeds = [seed + 1000 * k for k in range(trials)]
     summary: dict[str, LampSummary] = {}
@@ -95,7 +97,7 @@ def lamp_trials(contenders: list[Contender], trials: int, steps: int, reach_m: f
         times, distances, collisions, minutes = [], [], 0, 0.0
         paths[contender.name] = []
         for s in seeds:
-            run = run_trial(contender, steps, s, stop_within=reach_m)
+            run = run_trial(contender, steps, s, stop_within=reach_m, profile=profile)
             cols = run["columns"]
             hits = np.flatnonzero(cols["lamp_distance"] < reach_m)
             times.append(None if hits.size == 0 else float(hits[0]) * 0.1)
@@ -120,8 +122,8 @@ def _lamp_summary(times: list[float | None], collisions: int, minutes: float, st
                        mean_lamp_distance_m=mean_distance)
 
 
-def wall_light_trials(contenders: list[Contender], trials: int, steps: int, seed: int
-                      ) -> tuple[dict[str, WallLightSummary], dict[str, np.ndarray]]:
+def wall_light_trials(contenders: list[Contender], trials: int, steps: int, seed: int,
+                      profile: SimProfile = IDEAL) -> tuple[dict[str, WallLightSummary], dict[str, np.ndarray]]:
     """Fraction of steps near a wall with the light on the left, collisions per minute; one path each."""
     seeds = [seed + 1000 * k for k in range(trials)]
     summary: dict[str, WallLightSummary] = {}
@@ -129,7 +131,7 @@ def wall_light_trials(contenders: list[Contender], trials: int, steps: int, seed
     for contender in contenders:
         near_left, near, left, collisions = [], [], [], 0
         for s in seeds:
-            run = run_trial(contender, steps, s)
+            run = run_trial(contender, steps, s, profile=profile)
             cols = run["columns"]
             wall = cols["prox"] >= 1
             light_left = (cols["light_dir"] <= -1) & (cols["light_dir"] >= -5)

@@ -1,0 +1,49 @@
+"""How a realistic Koala's wheels follow a speed command: latency, an acceleration limit, skid-steer slip.
+
+The ideal robot (:class:`~koala.sim.params.MotorParams` at its defaults) does not come here: its wheels take the
+command at once and turn exactly (the simulator's own path, unchanged). For a realistic one, :func:`period_motion`
+gives, for each substep of one control period, the forward speed and turn rate the body moves with, and the wheel
+speeds at the period's end.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from koala.sim.params import KoalaParams
+
+
+@dataclass(frozen=True)
+class PeriodMotion:
+    """One control period's motion, substep by substep."""
+
+    forward: np.ndarray  # (substeps,) m/s
+    turn: np.ndarray  # (substeps,) rad/s, counter-clockwise
+    wheels: np.ndarray  # (substeps, 2) the wheels' speeds (m/s), for the position counters
+
+
+def period_motion(params: KoalaParams, wheels: np.ndarray, before: np.ndarray, command: np.ndarray,
+                  noise: np.ndarray, slip_draw: float) -> PeriodMotion:
+    """The motion over one period from wheel speeds ``wheels`` (m/s), the command in force ``before`` and the new
+    ``command`` (both m/s, already scaled by this period's wheel ``noise``), and ``slip_draw`` (a standard normal).
+
+    The new command takes effect ``latency`` into the period (rounded to substeps; the old one holds until then);
+    each wheel's speed moves toward the command in force by at most ``acceleration * substep`` per substep; the
+    turn rate of the wheels loses the slip share (``turn_slip + turn_slip_per_rad * |omega|``, plus
+    ``turn_slip_noise * slip_draw``, kept in [0, 1]).
+    """
+    motor, n, dt = params.motor, params.substeps_per_period, params.substep
+    delay = min(n, int(round(motor.latency / dt)))
+    targets = np.where((np.arange(n) < delay)[:, None], before * noise, command * noise)
+    step = motor.acceleration * dt
+    speeds = np.empty((n, 2))
+    current = np.asarray(wheels, dtype=float)
+    for k in range(n):
+        current = current + np.clip(targets[k] - current, -step, step)
+        speeds[k] = current
+    forward = 0.5 * (speeds[:, 0] + speeds[:, 1])
+    omega = (speeds[:, 1] - speeds[:, 0]) / params.wheel_base
+    lost = motor.turn_slip + motor.turn_slip_per_rad * np.abs(omega) + motor.turn_slip_noise * slip_draw
+    return PeriodMotion(forward=forward, turn=omega * (1.0 - np.clip(lost, 0.0, 1.0)), wheels=speeds)
