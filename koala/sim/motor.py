@@ -36,14 +36,18 @@ def period_motion(params: KoalaParams, wheels: np.ndarray, before: np.ndarray, c
     """
     motor, n, dt = params.motor, params.substeps_per_period, params.substep
     delay = min(n, int(round(motor.latency / dt)))
-    targets = np.where((np.arange(n) < delay)[:, None], before * noise, command * noise)
     step = motor.acceleration * dt
-    speeds = np.empty((n, 2))
-    current = np.asarray(wheels, dtype=float)
-    for k in range(n):
-        current = current + np.clip(targets[k] - current, -step, step)
-        speeds[k] = current
+    start = np.asarray(wheels, dtype=float)
+    held = _ramp(start, before * noise, delay, step)
+    speeds = np.concatenate([held, _ramp(held[-1] if delay else start, command * noise, n - delay, step)])
     forward = 0.5 * (speeds[:, 0] + speeds[:, 1])
     omega = (speeds[:, 1] - speeds[:, 0]) / params.wheel_base
     lost = motor.turn_slip + motor.turn_slip_per_rad * np.abs(omega) + motor.turn_slip_noise * slip_draw
     return PeriodMotion(forward=forward, turn=omega * (1.0 - np.clip(lost, 0.0, 1.0)), wheels=speeds)
+
+
+def _ramp(start: np.ndarray, target: np.ndarray, count: int, step: float) -> np.ndarray:
+    """Wheel speeds over ``count`` substeps moving from ``start`` toward ``target`` by at most ``step`` each:
+    after k substeps, ``start + clip(target - start, -k * step, k * step)``, (count, 2)."""
+    reach = np.arange(1, count + 1)[:, None] * step
+    return start + np.clip(target - start, -reach, reach)

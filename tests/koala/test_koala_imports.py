@@ -153,6 +153,7 @@ FLOORS = (
      "koala.experiment.summary_figures"),
     ("koala.experiment.reproduce", "koala.experiment"),
     ("koala.experiment.sweep",),
+    ("koala.experiment.sensitivity",),
     ("koala.cli", "koala"),
 )
 

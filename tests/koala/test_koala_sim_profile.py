@@ -140,3 +140,36 @@ def test_under_10_percent_at_the_intended_location_is_lost():
     assert failures_of("wall_following_left", "circular", line, 0, 0.10) == []
     assert failures_of("obstacle_avoidance", "plain", line, 0, 0.0) == []  # it only passes through its goal
     assert "was lost: it spent 9.9% of its time" in sentence(found[0], line)
+
+
+def test_seed_43_left_wall_following_with_circular_dir_is_flagged_lost(tmp_path):
+    """The issue's case: `koala reproduce --seed 43 --sim-profile ideal`, left wall following with circular Dir
+    circles in a small patch, never at its intended location. Phases 1-3 as reproduce runs them (the map at
+    900 ms does not depend on the other dts, quick or full), then reproduce's draws up to that run: one for the
+    turn-to-goal trials, one per behaviour before it; the run is quick's 600 steps (the first minute of the full
+    run's 3000, from the same draws)."""
+    from dataclasses import replace as changed
+
+    from bprog.progress import Progress
+    from koala.behaviour import load_behaviour
+    from koala.experiment import reproduce as rep
+    from koala.experiment.config import ExperimentConfig, quick
+    from koala.experiment.trials import run_behaviour
+
+    config = changed(quick(ExperimentConfig(seed=43, sim_profile="ideal")), dts_ms=(900,), figures=False)
+    for sub in ("data", "learned"):
+        (tmp_path / sub).mkdir()
+    bar = lambda label, total: Progress(label, total, enabled=False)  # noqa: E731
+    rng = np.random.default_rng(config.seed)
+    sensed = rep._sensor_model(config, rng, tmp_path, bar)
+    series, _, _ = rep._exploration(config, sensed, rng, tmp_path, bar)
+    learned, _, _ = rep._prediction_terms(config, series, sensed, bar)
+    rng.integers(1 << 62)  # the turn-to-goal trials' seed
+    seeds = [rng.integers(1 << 62) for _ in rep.BEHAVIOURS]
+    name = "wall_following_left"
+    behaviour = load_behaviour(config.behaviours / f"{name}.yaml")
+    run = run_behaviour(learned["circular"][900], behaviour, config.behaviour_steps,
+                        np.random.default_rng(seeds[rep.BEHAVIOURS.index(name)]), profile=IDEAL)
+    found = failures_of(name, "circular", run.columns, run.collisions, run.at_intended_location)
+    assert "lost" in kinds(found) and run.at_intended_location < 0.10
+    assert "spinning" in kinds(found)  # turning left on most steps, in a patch under 0.6 m
