@@ -94,7 +94,7 @@ def sentence(failure: Failure, columns: Mapping[str, np.ndarray]) -> str:
     x, y = np.asarray(columns["x"], dtype=float), np.asarray(columns["y"], dtype=float)
     rot = np.asarray(columns["rot"])
     if failure.kind == "stuck":
-        return (f"{who} was stuck: from {failure.start_s:.1f} s its centre moved {100 * failure.value:.1f} cm in "
+        return (f"{who} was stuck: from {failure.start_s:.1f} s its centre moved {100 * failure.value:.2f} cm in "
                 f"{STUCK_SECONDS:.0f} s (under {100 * STUCK_RADIUS_M:.0f} cm).")
     if failure.kind == "spinning":
         side = "left" if np.mean(rot == -1) >= np.mean(rot == 1) else "right"

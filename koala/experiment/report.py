@@ -126,7 +126,8 @@ def _title(r: ExperimentResults, config: ExperimentConfig) -> list[str]:
         "Simonin, Diard and Bessière, *Learning Bayesian models of sensorimotor interaction: from random",
         "exploration toward the discovery of new behaviors*, IROS 2005 — rerun end to end by `koala reproduce`",
         f"(seed {config.seed}; {r.seconds:.0f} s). Every number below is measured in this run; the paper's are",
-        "beside them. The robot, arena and sensors are simulated (docs/koala.md); the Bayesian map and its",
+        f"beside them. The robot, arena and sensors are simulated, with the {config.sim_profile} profile "
+        "(docs/koala.md, Simulation profiles); the Bayesian map and its",
         "behaviours are the spec files under specs/koala/, learned with bprog.",
     ]
 

@@ -242,7 +242,9 @@ def summary_lines(summary: Mapping[str, Any], main_dt: int, figures: Mapping[str
     lines = [
         "# The Koala experiment over seeds",
         "",
-        f"`koala sweep` ran `koala reproduce` for {len(seeds)} seeds ({_seed_list(seeds)}); each seed's report is in "
+        f"`koala sweep` ran `koala reproduce` for {len(seeds)} seeds ({_seed_list(seeds)})"
+        + (f", simulation profile {summary['sim_profile']}" if "sim_profile" in summary else "")
+        + "; each seed's report is in "
         "`seed-S/`. Each row: the mean over the seeds, the 95% confidence interval of that mean (Student's t), the "
         "95% prediction interval of one new seed (mean ± t·sd·√(1 + 1/n): where a single run falls), the lowest and "
         "highest seed, and the paper's value (intervals of shares are cut at 0% and 100%, of counts and rates at 0). "

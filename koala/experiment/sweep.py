@@ -125,7 +125,7 @@ def sweep(template: ExperimentConfig, seeds: Sequence[int], out: Path, executor:
 def write_summary(out: Path, seeds: Sequence[int], template: ExperimentConfig) -> dict[str, Any]:
     """summary.json, summary.md and the figures across seeds, from the seeds' results.json."""
     results = [json.loads((seed_folder(out, s) / "results.json").read_text()) for s in seeds]
-    summary = summarize(seeds, results, template.main_dt_ms)
+    summary = {"sim_profile": template.sim_profile, **summarize(seeds, results, template.main_dt_ms)}
     figures: dict[str, str] = {}
     if template.figures:
         from koala.experiment.summary_figures import draw_summary_figures

@@ -4,9 +4,9 @@ A report compares one run's measures. Two shares of independent trials (successe
 differ measurably when their difference exceeds 1.96 standard errors of a difference of proportions (the normal
 approximation of a 95% two-sided test); a count of cells or a distance, which has no such model, differs
 measurably when the difference reaches a stated threshold. A share of a run's *steps* (time at a location, steps
-localised right) is not a share of independent trials: consecutive steps are alike, so such a share counts as
-:data:`SAMPLES_PER_MINUTE` samples a minute (one every 10 s, an estimate of how long a behaviour takes to forget
-where it was), not 600. Every sentence built here names the numbers it
+localised right) is not a share of independent trials: consecutive steps are alike, so such a share counts one
+sample per :data:`STEPS_PER_SAMPLE` steps (2 s, an estimate: about twice the 0.9 s a turn in place takes across
+one Dir sector), not one per step. Every sentence built here names the numbers it
 compares.
 """
 
@@ -15,8 +15,7 @@ from __future__ import annotations
 import math
 
 Z95 = 1.96
-SAMPLES_PER_MINUTE = 6
-STEPS_PER_SAMPLE = 100
+STEPS_PER_SAMPLE = 20
 CELL_THRESHOLD = 5 / 108  # coverage: fewer than 5 of the 108 cells apart is no measurable change
 
 

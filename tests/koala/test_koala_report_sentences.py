@@ -94,9 +94,12 @@ def test_wall_following_sides_are_compared_as_measured(run):
     assert "left wall following is at its intended location 90.0% of the steps, higher than right wall " \
            "following's 30.0%" in sides(0.9, 0.3)
     assert "at its intended location 10.0% of the steps, lower than right wall following's 60.0%" in sides(0.1, 0.6)
-    # 5 minutes of steps count as 30 samples: 66% against 52.5% is within their noise
-    assert "at its intended location 66.0% of the steps, not measurably different from right wall following's " \
-           "52.5%" in sides(0.66, 0.525)
+    # 5 minutes of steps count as 150 samples: 55% against 52.5% is within their noise, 66% is not
+    assert "at its intended location 55.0% of the steps, not measurably different from right wall following's " \
+           "52.5%" in sides(0.55, 0.525)
+    assert "at its intended location 66.0% of the steps, higher than right wall following's 52.5%" in sides(0.66, 0.525)
+    # a minute (30 samples): 66% against 52.5% is within the noise
+    assert "66.0% of the steps, not measurably different from right wall following's" in sides(0.66, 0.525, 1.0)
 
 
 def test_coverage_sentences_compare_like_for_like(run):

@@ -173,3 +173,18 @@ def test_seed_43_left_wall_following_with_circular_dir_is_flagged_lost(tmp_path)
     found = failures_of(name, "circular", run.columns, run.collisions, run.at_intended_location)
     assert "lost" in kinds(found) and run.at_intended_location < 0.10
     assert "spinning" in kinds(found)  # turning left on most steps, in a patch under 0.6 m
+
+
+def test_the_cli_takes_a_profile_and_refuses_an_unknown_one_in_one_line(tmp_path, capsys):
+    from koala.cli import main
+
+    log = tmp_path / "log.csv"
+    assert main(["sim", "--steps", "3", "--prox", "1", "--out", str(log), "--sim-profile", "ideal", "--quiet"]) == 0
+    ideal = log.read_text()
+    assert main(["sim", "--steps", "3", "--prox", "1", "--out", str(log), "--quiet"]) == 0  # realistic by default
+    assert log.read_text() != ideal
+    with pytest.raises(SystemExit) as stop:
+        main(["reproduce", "--out", str(tmp_path / "r"), "--sim-profile", "rough"])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and err.count("\n") == 1 and "unknown simulation profile 'rough'" in err
+    assert not (tmp_path / "r").exists()  # refused before any work
