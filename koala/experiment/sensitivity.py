@@ -32,7 +32,9 @@ HEADLINE = (
     ("left wall following at goal", "behaviours.wall_following_left.at_intended_location"),
     ("coverage, localised cells", "coverage.localised_cells"),
 )
-PROFILES = ("ideal", *(f"ideal+{f}" for f in REALISM_FACTORS), "realistic")
+# Ideal first (the differences are from it), then the factors the experiment is likeliest to feel.
+PROFILES = ("ideal", *(f"ideal+{f}" for f in ("ir_noise", "ambient_response", "turn_slip", "hall_light", "materials",
+                                               "latency", "acceleration", "gain_spread", "crosstalk")), "realistic")
 
 
 def config_for(profile: str) -> ExperimentConfig:
