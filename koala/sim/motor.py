@@ -43,11 +43,12 @@ def period_motion(params: KoalaParams, wheels: np.ndarray, before: np.ndarray, c
     forward = 0.5 * (speeds[:, 0] + speeds[:, 1])
     omega = (speeds[:, 1] - speeds[:, 0]) / params.wheel_base
     lost = motor.turn_slip + motor.turn_slip_per_rad * np.abs(omega) + motor.turn_slip_noise * slip_draw
-    return PeriodMotion(forward=forward, turn=omega * (1.0 - np.clip(lost, 0.0, 1.0)), wheels=speeds)
+    kept = 1.0 - np.minimum(np.maximum(lost, 0.0), 1.0)  # np.clip costs more on ten values
+    return PeriodMotion(forward=forward, turn=omega * kept, wheels=speeds)
 
 
 def _ramp(start: np.ndarray, target: np.ndarray, count: int, step: float) -> np.ndarray:
     """Wheel speeds over ``count`` substeps moving from ``start`` toward ``target`` by at most ``step`` each:
     after k substeps, ``start + clip(target - start, -k * step, k * step)``, (count, 2)."""
     reach = np.arange(1, count + 1)[:, None] * step
-    return start + np.clip(target - start, -reach, reach)
+    return start + np.minimum(np.maximum(target - start, -reach), reach)

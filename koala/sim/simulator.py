@@ -209,7 +209,8 @@ class Simulator:
         unit = p.speed_unit
         motion = period_motion(p, self._wheels, np.asarray(self._in_force, dtype=float) * unit,
                                np.asarray(self._speeds, dtype=float) * unit, noise, slip_draw)
-        self._move_over(motion.forward, motion.turn, motion.wheels, float(np.abs(motion.forward).max()))
+        self._move_over(motion.forward.tolist(), motion.turn.tolist(), motion.wheels,
+                        float(np.abs(motion.forward).max()))
         self._wheels = motion.wheels[-1]
         self._in_force = self._speeds
 
