@@ -76,11 +76,10 @@ def _cell(row: Mapping[str, Any] | None, baseline: bool) -> str:
 
 
 def table_lines(data: Mapping[str, Any]) -> list[str]:
-    """The Markdown table: a row per headline measurement, a column per profile."""
-    profiles = list(data["profiles"])
-    lines = ["| measurement (%) | " + " | ".join(f"`{p}`" for p in profiles) + " |",
-             "|---|" + "---:|" * len(profiles)]
-    for label, key in HEADLINE:
-        cells = [_cell(data["profiles"][p].get(key), p == "ideal") for p in profiles]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    """The Markdown table: a row per profile, a column per headline measurement."""
+    lines = ["| profile (%) | " + " | ".join(label for label, _ in HEADLINE) + " |",
+             "|---|" + "---:|" * len(HEADLINE)]
+    for profile, rows in data["profiles"].items():
+        cells = [_cell(rows.get(key), profile == "ideal") for _, key in HEADLINE]
+        lines.append(f"| `{profile}` | " + " | ".join(cells) + " |")
     return lines

@@ -188,3 +188,34 @@ def test_the_cli_takes_a_profile_and_refuses_an_unknown_one_in_one_line(tmp_path
     err = capsys.readouterr().err
     assert stop.value.code == 2 and err.count("\n") == 1 and "unknown simulation profile 'rough'" in err
     assert not (tmp_path / "r").exists()  # refused before any work
+
+
+def test_the_sensitivity_sweeps_take_every_factor_alone_and_render_their_table():
+    from koala.experiment.sensitivity import PROFILES, extract, table_lines
+    from koala.sim.profile import REALISM_FACTORS
+
+    assert sorted(p.removeprefix("ideal+") for p in PROFILES if p.startswith("ideal+")) == sorted(REALISM_FACTORS)
+    ideal = {"fig7.100": {"values": [0.9, 0.92], "mean": 0.91, "ci95": [0.8, 1.0]}}
+    noisy = {"fig7.100": {"values": [0.8, 0.86], "mean": 0.83, "ci95": [0.6, 1.0]}}
+    data = extract({"ideal": ideal, "ideal+ir_noise": noisy}, [0, 1])
+    mean, low, high = data["profiles"]["ideal+ir_noise"]["fig7.100"]["difference"]
+    half = 12.706204736174698 * (0.04 / math.sqrt(2)) / math.sqrt(2)  # differences -0.10, -0.06
+    assert (mean, low, high) == pytest.approx((-0.08, -0.08 - half, -0.08 + half))
+    lines = table_lines(data)
+    assert lines[0].startswith("| profile (%) | localisation | Fig. 7 at 100 ms |")
+    assert lines[2] == "| `ideal` | n/a | 91.0 | " + " | ".join(["n/a"] * 8) + " |"
+    assert lines[3] == (f"| `ideal+ir_noise` | n/a | 83.0 (-8.0 [{100 * low:+.1f}, {100 * high:+.1f}]) | "
+                        + " | ".join(["n/a"] * 8) + " |")
+
+
+def test_the_docs_sensitivity_table_is_the_committed_sweeps():
+    from koala.experiment.sensitivity import table_lines
+
+    root = HERE.parent.parent
+    data = json.loads((root / "bench" / "results" / "sensitivity.json").read_text())
+    text = (root / "docs" / "koala-experiment.md").read_text()
+    start = text.index("<!-- sensitivity table: bench/results/sensitivity.json -->\n") + len(
+        "<!-- sensitivity table: bench/results/sensitivity.json -->\n")
+    table = text[start:text.index("<!-- end of sensitivity table -->")].strip().splitlines()
+    assert data["seeds"] == list(range(10)) and "ideal" in data["profiles"]
+    assert table == table_lines(data)
