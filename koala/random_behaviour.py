@@ -22,6 +22,7 @@ from koala.recording import Recorder
 from koala.robot import KoalaRobot
 from koala.sim import (DIR_VALUES, PROX_VALUES, Arena, KoalaParams, LocationBins, SimulatedClock, Simulator,
                        ground_truth_columns)
+from koala.sim.profile import SimProfile
 
 
 class RandomRotPolicy:
@@ -78,6 +79,7 @@ def explore(
     translation: int = 0,
     ambient: bool = False,
     rot_gain: int = DEFAULT_ROT_GAIN,
+    profile: SimProfile | None = None,
 ) -> int:
     """Run one random-exploration phase of ``steps`` control steps per Prox value; return rows recorded.
 
@@ -90,12 +92,14 @@ def explore(
     :param rng: the generator (or a seed) for the starting poses, the sensor noise and the Rot draws.
     :param prox_values: the phases, one per Prox value (0, 1, 2).
     :param recorder: where the records go, if anywhere.
-    :param params: the simulated robot's parameters (default: the Koala's).
+    :param params: the simulated robot's parameters (default: the Koala's), when no ``profile`` is given.
     :param bins: how the ground truth is binned into Dir and Prox (default: the paper's).
     :param hold_steps: the control steps each Rot is held.
     :param translation: the translation speed, in speed units.
     :param ambient: whether to read and record the ambient-light sensors too.
     :param rot_gain: speed units per unit of Rot.
+    :param profile: the simulated robot and its wall's material (koala.sim.profile; it replaces ``params``); None:
+        ``params``, or the ideal robot.
     :returns: the number of rows recorded.
     :raises ValueError: if a Prox value is not 0, 1 or 2.
     :raises PlacementError: if the robot cannot be placed for a phase.
@@ -107,7 +111,8 @@ def explore(
     rows = 0
     for phase, prox in enumerate(prox_values):
         sim_rng, policy_rng = generator.spawn(2)
-        sim = Simulator(Arena.single_wall(), rng=sim_rng, params=params, bins=bins)
+        sim = (profile.simulator(Arena.single_wall(), rng=sim_rng, bins=bins) if profile is not None
+               else Simulator(Arena.single_wall(), rng=sim_rng, params=params, bins=bins))
         sim.place_at_location(int(policy_rng.choice(DIR_VALUES)), prox)
         policy = RandomRotPolicy(policy_rng, hold_steps=hold_steps, translation=translation, rot_gain=rot_gain)
         robot = KoalaRobot(SimulatedKoala(sim))

@@ -126,7 +126,7 @@ def write_summary(out: Path, seeds: Sequence[int], template: ExperimentConfig) -
     """summary.json, summary.md and the figures across seeds, from the seeds' results.json."""
     results = [json_object(seed_folder(out, s) / "results.json", "a finished seed's results",
                            f"remove {seed_folder(out, s)} to run seed {s} again") for s in seeds]
-    summary = summarize(seeds, results, template.main_dt_ms)
+    summary = {"sim_profile": template.sim_profile, **summarize(seeds, results, template.main_dt_ms)}
     figures: dict[str, str] = {}
     if template.figures:
         from koala.experiment.summary_figures import draw_summary_figures

@@ -165,7 +165,7 @@ FLOORS = (
     ("koala.random_behaviour", "koala.calibration"),
     ("koala.behaviours.spec", "koala.behaviours"),  # floor 6 of docs/architecture.md: the spec, then its policy
     ("koala.behaviours.policy",),
-    ("koala.experiment.config", "koala.experiment.results"),
+    ("koala.experiment.config", "koala.experiment.results", "koala.experiment.wording", "koala.experiment.failures"),
     ("koala.experiment.sensor", "koala.experiment.prediction"),
     ("koala.experiment.exploration", "koala.experiment.trials"),
     ("koala.experiment.hierarchy.light",),
@@ -177,6 +177,7 @@ FLOORS = (
      "koala.experiment.summary_figures"),
     ("koala.experiment.reproduce", "koala.experiment"),
     ("koala.experiment.sweep",),
+    ("koala.experiment.sensitivity",),
     ("koala.cli", "koala.recordings_cli", "koala", "koala.__main__"),
 )
 
