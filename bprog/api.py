@@ -85,6 +85,12 @@ def _build_question(scope: Scope, params: Any, ctx: Any) -> Form:
     return build_question(scope, params, ctx)
 
 
+def _learn_section(program: Program, raw: Any, reader: Any, line: int | None) -> Program:
+    from .learn.section import read_learn_section
+
+    return read_learn_section(program, raw, reader, line)
+
+
 def _map_section(program: Program, raw: Any, reader: Any, line: int | None) -> Program:
     from .maps.section import read_map_section
 
@@ -104,7 +110,7 @@ LATER_CLASSES = tuple(f"bprog.{name}" for name in (
     "forms.deterministic.Deterministic", "forms.gaussian.Gaussian", "forms.uniform.Uniform",
     "forms.question.Reference", "forms.question.SubQuestion", "forms.question.SubQuestionCases",
     "learn.config.LearnConfig", "learn.forms.LearnedGaussian", "learn.forms.LearnedTable", "learn.forms.Provenance",
-    "learn.forms.Unlearned", "learn.lagged.Lag"))
+    "learn.forms.EMSummary", "learn.forms.Unlearned", "learn.lagged.Lag"))
 
 
 def _later_classes() -> tuple[type, ...]:
@@ -113,11 +119,11 @@ def _later_classes() -> tuple[type, ...]:
     from .forms.question import Reference, SubQuestion, SubQuestionCases
     from .forms.uniform import Uniform
     from .learn.config import LearnConfig
-    from .learn.forms import LearnedGaussian, LearnedTable, Provenance, Unlearned
+    from .learn.forms import EMSummary, LearnedGaussian, LearnedTable, Provenance, Unlearned
     from .learn.lagged import Lag
 
     return (Deterministic, Gaussian, Uniform, Reference, SubQuestion, SubQuestionCases, LearnConfig, LearnedGaussian,
-            LearnedTable, Provenance, Unlearned, Lag)
+            LearnedTable, Provenance, EMSummary, Unlearned, Lag)
 
 
 def cacheable() -> Classes:
@@ -138,7 +144,7 @@ def _compressed(path: Path, *, files: FilePolicy, referrer: Any = None) -> Progr
     return load_compressed(path, files=files, referrer=referrer)
 
 
-ASSEMBLY = Assembly(default_registry(), {"map": _map_section}, _compose,
+ASSEMBLY = Assembly(default_registry(), {"map": _map_section, "learn": _learn_section}, _compose,
                     {**dict.fromkeys(NETWORK_SUFFIXES, _network), ".gz": _compressed}, cacheable)
 
 

@@ -35,6 +35,13 @@ CHUNK_LINES = 1 << 18
 CHUNK_BYTES = 8 << 20  # a chunk also ends after this many bytes: its tables stay small whatever the lines
 TEXT_TABLE_BYTES = 64 << 20  # a chunk of text is read as a fixed-width table only if that stays this small
 Locator = Callable[[int], str]  # row number (0-based) -> "file.csv:17" or "<data> row 16"
+Purpose = str | Callable[[str], str]  # what needs the columns: a text, or a missing column's name -> what needs it
+
+
+def needed_by(purpose: Purpose, column: str) -> str:
+    """`` (needed by ...)`` for a missing column, or nothing without a purpose."""
+    text = purpose(column) if callable(purpose) else purpose
+    return f" (needed by {text})" if text else ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,11 +76,11 @@ class Data:
             raise DataError(f"{self.source}: no column {shown(name)}; "
                             f"columns: {columns_text(list(self.columns))}") from None
 
-    def require(self, names: Sequence[str], purpose: str = "") -> None:
+    def require(self, names: Sequence[str], purpose: Purpose = "") -> None:
         """A DataError naming the first of ``names`` that is not a column."""
         missing = [n for n in names if n not in self.columns]
         if missing:
-            why = f" (needed by {purpose})" if purpose else ""
+            why = needed_by(purpose, missing[0])
             raise DataError(f"{self.source}: missing column {shown(missing[0])}{why}; "
                             f"columns: {columns_text(list(self.columns))}")
 
@@ -124,7 +131,7 @@ class LineLocator:
 DataLike = Any  # Data | str | Path | numpy structured array | mapping name -> array
 
 
-def as_data(data: DataLike, columns: Sequence[str] | None = None, purpose: str = "") -> Data:
+def as_data(data: DataLike, columns: Sequence[str] | None = None, purpose: Purpose = "") -> Data:
     """A :class:`Data` from a CSV path, a structured array, or a mapping of name -> array.
 
     ``columns`` limits what is read from a CSV file (other columns are ignored);
@@ -152,7 +159,7 @@ def _column(values: Any, name: str) -> np.ndarray:
 
 
 # -- CSV ------------------------------------------------------------------
-def read_csv(path: str | Path, columns: Sequence[str] | None = None, purpose: str = "",
+def read_csv(path: str | Path, columns: Sequence[str] | None = None, purpose: Purpose = "",
              files: FilePolicy | None = None, rename: Mapping[str, str] | None = None) -> Data:
     """All rows of a CSV file (only ``columns`` if given) as one :class:`Data`; ``rename`` maps header names
     (as in the file) to the names used here."""
@@ -183,7 +190,7 @@ def _lines_of(chunk: Data) -> np.ndarray:
 
 
 def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines: int = CHUNK_LINES,
-             purpose: str = "", files: FilePolicy | None = None,
+             purpose: Purpose = "", files: FilePolicy | None = None,
              rename: Mapping[str, str] | None = None) -> Iterator[Data]:
     """The rows of a CSV file as successive :class:`Data` chunks of at most ``chunk_lines`` rows.
 
@@ -309,7 +316,8 @@ def _rename_hint(missing: str, header: list[str]) -> str:
     return ""
 
 
-def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str, purpose: str) -> dict[str, int]:
+def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str, purpose: Purpose
+                    ) -> dict[str, int]:
     twice = repeated(header)
     if twice:
         raise DataError(f"column {shown(twice[0])} appears twice in the header", name, 1)
@@ -318,7 +326,7 @@ def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str,
     position = {c: i for i, c in enumerate(header)}
     missing = [c for c in columns if c not in position]
     if missing:
-        why = f" (needed by {purpose})" if purpose else ""
+        why = needed_by(purpose, missing[0])
         raise DataError(f"missing column {shown(missing[0])}{why}; columns: {columns_text(header)}"
                         f"{_rename_hint(missing[0], header)}", name)
     return {c: position[c] for c in columns}
@@ -420,8 +428,9 @@ def _numbers_if_possible(column: np.ndarray) -> np.ndarray:
 
 
 # -- values to domain indices --------------------------------------------
-def to_indices(data: Data, variables: Sequence[Variable]) -> dict[str, np.ndarray]:
-    """Each variable's column as domain indices; a value outside a domain is a located DataError."""
+def to_indices(data: Data, variables: Sequence[Variable], empty_hint: str = "") -> dict[str, np.ndarray]:
+    """Each variable's column as domain indices; a value outside a domain is a located DataError (an empty
+    cell's message ends with ``empty_hint``: what else to do with one)."""
     out: dict[str, np.ndarray] = {}
     for var in variables:
         column = data.column(var.name)
@@ -430,7 +439,7 @@ def to_indices(data: Data, variables: Sequence[Variable]) -> dict[str, np.ndarra
         try:
             out[var.name] = var.indices(column)
         except EvidenceError:
-            raise DataError(_bad_value_message(data, var, column)) from None
+            raise DataError(_bad_value_message(data, var, column, empty_hint)) from None
     return out
 
 
@@ -440,7 +449,7 @@ def _labels_from_numbers(column: np.ndarray) -> np.ndarray:
     return as_int.astype(str)
 
 
-def _bad_value_message(data: Data, var: Variable, column: np.ndarray) -> str:
+def _bad_value_message(data: Data, var: Variable, column: np.ndarray, empty_hint: str = "") -> str:
     row = _first_bad_row(var, column)
     value = column[row]
     value = value.item() if hasattr(value, "item") else value
@@ -448,7 +457,7 @@ def _bad_value_message(data: Data, var: Variable, column: np.ndarray) -> str:
         value = int(value)  # a CSV file's 9 was read as 9.0
     where = f"{data.locate(row)}: column {var.name}"
     if isinstance(value, str) and not value.strip():
-        return f"{where}: empty cell; {var.name} takes {var.describe()}"
+        return f"{where}: empty cell; {var.name} takes {var.describe()}{empty_hint}"
     if var.numeric and not _is_number_text(value):
         return f"{where}: {shown(value)} is not a number; {var.name} takes {var.describe()}"
     return f"{where}: {shown(value)} is not a value of {var.name}; valid: {var.describe()}"

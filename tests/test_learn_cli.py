@@ -83,7 +83,8 @@ forms: {P(S): uniform, P(A): uniform, 'P(S_next | S A)': {learn: {form: table, p
 
 
 @pytest.mark.parametrize("log, message", [
-    ("Mode,extra\nwalk,a\n", "bprog: log.csv: missing column 'Rot' (needed by P(Mode), P(Rot | Mode)); columns: Mode, extra"),
+    ("Mode,extra\nwalk,a\n", "bprog: log.csv: missing column 'Rot' (needed by P(Rot | Mode); --term learns the other terms "
+     "without it); columns: Mode, extra"),  # P(Mode) does not read Rot
     ("Mode,Rot\nwalk,0\nwalk,2\n", "bprog: log.csv:3: column Rot: 2 is not a value of Rot; valid: -1, 0, 1"),
     ("", "bprog: log.csv: the file is empty (expected a header line naming the columns)"),
     ("Mode,Rot\nwalk,zero\n", "bprog: log.csv:2: column Rot: 'zero' is not a number; Rot takes -1, 0, 1"),

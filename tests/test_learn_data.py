@@ -85,8 +85,8 @@ def test_chunks_are_located_like_the_whole_file(tmp_path):
     ("", r"log.csv: the file is empty \(expected a header line naming the columns\)"),
     ("\n\n", r"log.csv: the file is empty"),
     ("Dir,Rot,Mode\n", r"log.csv:1: the file has a header but no data rows"),
-    ("Dir,Mode\n1,walk\n", r"log.csv: missing column 'Rot' \(needed by P\(Mode\), P\(Rot \| Mode\), P\(Dir \| Rot\)\)"
-                           r"; columns: Dir, Mode"),
+    ("Dir,Mode\n1,walk\n", r"log.csv: missing column 'Rot' \(needed by P\(Rot \| Mode\), P\(Dir \| Rot\); "
+                           r"--term learns the other terms without it\); columns: Dir, Mode"),  # not by P(Mode)
     ("Dir,Rot,Mode\n1,0,walk\n9,0,walk\n", r"log.csv:3: column Dir: 9 is not a value of Dir; valid: -5..6"),
     ("Dir,Rot,Mode\n1,0,walk\n1,0,run\n", r"log.csv:3: column Mode: 'run' is not a value of Mode; valid: walk, turn"),
     ("Dir,Rot,Mode\n1,0,walk\n1,x,walk\n", r"log.csv:3: column Rot: 'x' is not a number; Rot takes -1, 0, 1"),

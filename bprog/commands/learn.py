@@ -13,6 +13,7 @@ from ..errors import DataError
 from ..files import FilePolicy, atomic_write
 from ..scale.commands import add_parallel_arguments
 from . import Command
+from .learn_em import add_em_arguments, refuse_em_options
 
 if TYPE_CHECKING:
     from ..learn import Lag, Learning
@@ -58,6 +59,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true",
                         help="no progress (rows read) on stderr; it is shown only on a terminal anyway")
     add_lag_arguments(parser)
+    add_em_arguments(parser)
     add_parallel_arguments(parser)
 
 
@@ -68,6 +70,9 @@ def run(args: argparse.Namespace) -> int:
     from ..roundtrip import spec_text
 
     program = load_any(args.spec, args.files, cache=args.cache)
+    if args.missing == "em":
+        return run_em(program, args)
+    refuse_em_options(args)
     session = learning(program, args.term)
     lag = lag_from_args(args, args.lag)
     if lag is not None:
@@ -83,6 +88,37 @@ def run(args: argparse.Namespace) -> int:
         return 0
     atomic_write(args.out, text)  # a failed write leaves the old file as it was
     for line in summary(session):
+        print(line)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def run_em(program, args: argparse.Namespace) -> int:
+    """``bprog learn ... --missing em``: EM from the files, then the learned spec as a plain learn writes it."""
+    from ..progress import Progress
+    from ..roundtrip import spec_text
+    from ..scale.executors import SerialExecutor, executor_from_args
+    from ..scale.learn import expand_data
+    from .learn_em import em_summary, learn_em_files, settings_from, write_trace
+
+    if args.lag is not None:
+        raise DataError("--lag does not go with --missing em: EM learns from records, not a time series")
+    settings = settings_from(args, program)
+    paths = expand_data(args.data)
+    parallel = args.scheduler is not None or (args.workers or 1) > 1
+    with (executor_from_args(args) if parallel else SerialExecutor()) as where, \
+            Progress("bprog learn", unit="rows read", enabled=False if args.quiet else None) as bar:
+        result = learn_em_files(program, args.term, paths, args.files, settings, renames(args.rename),
+                                where if parallel else None, bar)
+    text = spec_text(result.program, header=f"learned by `bprog learn --missing em` from {args.spec} with data "
+                     f"{', '.join(args.data)}")
+    if args.trace:
+        write_trace(args.trace, result)
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    atomic_write(args.out, text)
+    for line in em_summary(result):
         print(line)
     print(f"wrote {args.out}")
     return 0

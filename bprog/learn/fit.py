@@ -14,6 +14,7 @@ from .gaussian import GaussianLearner
 from .table import TableLearner
 
 TermLearner = TableLearner | GaussianLearner
+EMPTY_HINT = " (to learn through missing cells: bprog learn --missing em, or bprog.learn(..., missing='em'))"
 
 
 def learner_for(scope: Scope, config: LearnConfig) -> TermLearner:
@@ -39,7 +40,7 @@ def accumulate(learner: TermLearner, stats: Any, records: Data) -> Any:
     """Add the records' rows to the statistics (checking columns and domains)."""
     variables = learner.scope.variables
     records.require([v.name for v in variables], learner.scope.text())
-    return learner.accumulate(stats, to_indices(records, variables))
+    return learner.accumulate(stats, to_indices(records, variables, EMPTY_HINT))
 
 
 def fit(learner: TermLearner, records: Data) -> Form:

@@ -58,6 +58,29 @@ class Provenance:
     rows: int
     cell_counts: np.ndarray
     trimmed: int = 0  # samples left out by ``trim`` (gaussians)
+    em: "EMSummary | None" = None  # learned by EM (missing cells or latent variables): how it ended
+
+
+@dataclass(frozen=True)
+class EMSummary:
+    """How an EM run ended: its M steps, the observed-data log-likelihood of the result, and whether the
+    relative change of the objective fell under ``tol`` (else it stopped at its iteration limit)."""
+
+    iterations: int
+    loglik: float
+    converged: bool
+    tol: float
+    missing: int = 0  # missing cells in the data
+    latent: tuple[str, ...] = ()
+    restarts: int = 1
+
+    def text(self) -> str:
+        ending = f"converged (relative change < {self.tol:g})" if self.converged else "not converged"
+        hidden = [f"{self.missing} missing cells"] if self.missing else []
+        hidden += [f"latent {' '.join(self.latent)}"] if self.latent else []
+        restarts = f", best of {self.restarts} restarts" if self.restarts > 1 else ""
+        return (f"by EM ({', '.join(hidden) or 'nothing hidden'}{restarts}): {self.iterations} iterations, "
+                f"final log-likelihood {self.loglik:.6f}, {ending}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,6 +108,8 @@ def provenance_comment(scope: Scope, prov: Provenance) -> str:
     """``learned (table, prior laplace, ...) from log.csv: 500 rows`` and the samples per cell."""
     sources = ", ".join(dict.fromkeys(prov.sources)) or "(no data)"
     lines = [f"learned ({prov.config.describe()}) from {sources}: {prov.rows} rows"]
+    if prov.em is not None:
+        lines.append(prov.em.text())
     if prov.config.trim:
         lines.append(f"trimmed {prov.trimmed} of {int(prov.cell_counts.sum())} samples "
                      f"(farther than trim from their cell's median)")
@@ -103,11 +128,16 @@ def cell_count_lines(scope: Scope, counts: np.ndarray) -> list[str]:
     last = right[-1]
     head = f"samples per cell, over {last.name} = {', '.join(map(str, last.values))}:"
     if len(right) == 1:
-        return [f"{head} {' '.join(str(int(c)) for c in counts)}"]
+        return [f"{head} {' '.join(map(_count, counts))}"]
     rows = []
     for combo in itertools.product(*(range(v.card) for v in right[:-1])):
         label = " ".join(f"{v.name}={v.values[i]}" for v, i in zip(right, combo))
-        rows.append(f"  {label}: {' '.join(str(int(c)) for c in counts[combo])}")
+        rows.append(f"  {label}: {' '.join(map(_count, counts[combo]))}")
     if len(rows) > MAX_COMMENT_ROWS:
         rows = rows[:MAX_COMMENT_ROWS] + [f"  ... ({len(rows) - MAX_COMMENT_ROWS} more lines)"]
     return [head] + rows
+
+
+def _count(count: float) -> str:
+    """A cell's samples: a whole number, or an expected count (EM) to one decimal."""
+    return str(int(count)) if float(count).is_integer() else f"{count:.1f}"

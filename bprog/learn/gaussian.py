@@ -123,21 +123,26 @@ class GaussianLearner:
         return GaussianStats(np.zeros((cells, q), dtype=np.int64), np.zeros((cells, q, m)),
                              np.zeros((cells, q, m, m)), tuple(v.card for v in self.scope.right))
 
-    def accumulate(self, stats: GaussianStats, batch: Batch) -> GaussianStats:
+    def accumulate(self, stats: GaussianStats, batch: Batch, weights: np.ndarray | None = None,
+                   rows: int | None = None) -> GaussianStats:
+        """``weights`` (one per entry of ``batch``) weight the samples, as EM's E step gives them; ``rows`` is
+        then the number of data rows they stand for."""
         group = flat_index(batch, self.scope.right) * self.n_grouped + flat_index(batch, self.grouped)
         size = self.n_cells * self.n_grouped
         m = len(self.linear)
         y = [v.points[batch[v.name]] - ref for v, ref in zip(self.linear, self.references)]
-        count = np.bincount(group, minlength=size)
+        count = np.bincount(group, weights=weights, minlength=size)
         sums = np.zeros((size, m))
         outer = np.zeros((size, m, m))
         for a in range(m):
-            sums[:, a] = np.bincount(group, weights=y[a], minlength=size)
+            weighted = y[a] if weights is None else y[a] * weights
+            sums[:, a] = np.bincount(group, weights=weighted, minlength=size)
             for b in range(a, m):
-                outer[:, a, b] = outer[:, b, a] = np.bincount(group, weights=y[a] * y[b], minlength=size)
+                outer[:, a, b] = outer[:, b, a] = np.bincount(group, weights=weighted * y[b], minlength=size)
         cells, q = self.n_cells, self.n_grouped
         batch_stats = GaussianStats(count.reshape(cells, q), sums.reshape(cells, q, m),
-                                    outer.reshape(cells, q, m, m), stats.right_shape, len(group))
+                                    outer.reshape(cells, q, m, m), stats.right_shape,
+                                    len(group) if rows is None else rows)
         return stats.merge(batch_stats)
 
     def finalize(self, stats: GaussianStats, sources: tuple[str, ...] = ()) -> LearnedGaussian:

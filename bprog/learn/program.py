@@ -78,16 +78,36 @@ class Learning:
         """The columns the data must have (time-series columns for lagged terms)."""
         names: dict[str, None] = {}
         for term in self.terms:
-            lag = term.learner.config.lag
-            if lag is not None:
-                wanted = list(lag.state) + list(lag.action) + ([lag.segment] if lag.segment else [])
-            else:
-                wanted = [v.name for v in term.learner.scope.variables]
-            names.update(dict.fromkeys(wanted))
+            names.update(dict.fromkeys(_read_columns(term)))
         return list(names)
 
-    def purpose(self) -> str:
-        return ", ".join(t.learner.scope.text() for t in self.terms)
+    def purpose(self) -> "NeededBy":
+        """What reads each column (a missing column's message names only those terms)."""
+        return NeededBy(tuple((t.learner.scope.text(), tuple(_read_columns(t))) for t in self.terms))
+
+
+def _read_columns(term: TermLearning) -> list[str]:
+    lag = term.learner.config.lag
+    if lag is not None:
+        return list(lag.state) + list(lag.action) + ([lag.segment] if lag.segment else [])
+    return [v.name for v in term.learner.scope.variables]
+
+
+@dataclass(frozen=True)
+class NeededBy:
+    """The learned terms and the columns each reads: as text, all of them; called with a column, those that
+    read it (and, if others do not, that ``--term`` learns them alone)."""
+
+    terms: tuple[tuple[str, tuple[str, ...]], ...]
+
+    def __str__(self) -> str:
+        return ", ".join(text for text, _ in self.terms)
+
+    def __call__(self, column: str) -> str:
+        reading = [text for text, columns in self.terms if column in columns]
+        if not reading or len(reading) == len(self.terms):
+            return ", ".join(reading) or str(self)
+        return f"{', '.join(reading)}; --term learns the other terms without it"
 
 
 def learning(program: "Program", terms: Sequence[str] | None = None) -> Learning:
@@ -101,13 +121,28 @@ def learning(program: "Program", terms: Sequence[str] | None = None) -> Learning
     return Learning(program, tuple(parts))
 
 
-def learn(program: "Program", data: DataLike, terms: Sequence[str] | None = None) -> "Program":
+MISSING = ("error", "em")
+
+
+def learn(program: "Program", data: DataLike, terms: Sequence[str] | None = None, missing: str = "error",
+          **em_settings: Any) -> "Program":
     """A new program with the chosen terms learned from ``data``; ``program`` is unchanged.
 
     ``data`` is a CSV path, a :class:`~bprog.data.Data`, a numpy structured array
     or a mapping of column names to arrays (a pandas DataFrame works).
+    ``missing="em"`` learns through missing cells and latent variables by EM
+    (:mod:`bprog.learn.em`; ``em_settings`` are :class:`~bprog.learn.em.EMSettings`' fields: latent,
+    restarts, seed, tol, iterations, symbols); by default a missing cell is an error.
     """
-    return learning(program, terms).update(data).finalize()
+    if missing not in MISSING:
+        raise DataError(f"missing must be one of {', '.join(MISSING)}, got {missing!r}")
+    if missing == "error":
+        if em_settings:
+            raise DataError(f"{', '.join(em_settings)} go with missing='em'")
+        return learning(program, terms).update(data).finalize()
+    from .em import em, settings_for
+
+    return em(program, data, terms, settings_for(program, **em_settings)).program
 
 
 def choose_terms(program: "Program", terms: Sequence[str] | None) -> list[int]:

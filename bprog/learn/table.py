@@ -53,10 +53,13 @@ class TableLearner:
     def empty(self) -> TableStats:
         return TableStats(np.zeros(self.shape, dtype=np.int64), len(self.scope.left))
 
-    def accumulate(self, stats: TableStats, batch: Batch) -> TableStats:
+    def accumulate(self, stats: TableStats, batch: Batch, weights: np.ndarray | None = None,
+                   rows: int | None = None) -> TableStats:
+        """``weights`` (one per entry of ``batch``) make the counts expected counts, as EM's E step gives them;
+        ``rows`` is then the number of data rows they stand for."""
         flat = flat_index(batch, self.scope.right + self.scope.left)
-        counts = np.bincount(flat, minlength=int(np.prod(self.shape))).reshape(self.shape)
-        return stats.merge(TableStats(counts, len(self.scope.left), len(flat)))
+        counts = np.bincount(flat, weights=weights, minlength=int(np.prod(self.shape))).reshape(self.shape)
+        return stats.merge(TableStats(counts, len(self.scope.left), len(flat) if rows is None else rows))
 
     def finalize(self, stats: TableStats, sources: tuple[str, ...] = ()) -> LearnedTable:
         cells = stats.cell_counts
