@@ -18,7 +18,8 @@ _HOMES = {
     "config": ("LearnConfig",),
     "forms": ("LearnedGaussian", "LearnedTable", "NotLearnedError", "Provenance", "Unlearned"),
     "gaussian": ("GaussianLearner", "GaussianStats"),
-    "program": ("Learning", "choose_terms", "find_term", "learn", "learning"),
+    "entry": ("learn",),
+    "program": ("Learning", "choose_terms", "find_term", "learning"),
     "table": ("TableLearner", "TableStats"),
 }
 _HOME = {name: module for module, names in _HOMES.items() for name in names}
@@ -34,6 +35,8 @@ def __getattr__(name: str):
         from . import forms as found
     elif module == "gaussian":
         from . import gaussian as found
+    elif module == "entry":
+        from . import entry as found
     elif module == "program":
         from . import program as found
     else:

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Callable, Iterable, Iterator, Sequence
 
 import numpy as np
 
-from ..data import Data, DataLike, as_data
+from ..data import Data, DataLike, Purpose, as_data
 from ..errors import DataError
 from .config import LearnConfig
 from .estep import ChunkResult, EStepTask, ImpossibleRow, chunk_statistics
@@ -76,12 +76,16 @@ def settings_for(program: "Program", **given) -> EMSettings:
     unknown = sorted(set(given) - known)
     if unknown:
         raise DataError(f"EM: unknown setting {unknown[0]!r}; valid: {', '.join(sorted(known))}")
-    if given.get("latent") is None:
-        given["latent"] = program.extras.get("learn", {}).get("latent", ())
-    given["latent"] = (given["latent"],) if isinstance(given["latent"], str) else tuple(given["latent"])
+    latent = given.get("latent") or spec_latent(program)
+    given["latent"] = (latent,) if isinstance(latent, str) else tuple(latent)
     if "symbols" in given:
         given["symbols"] = tuple(given["symbols"])
     return EMSettings(**given)
+
+
+def spec_latent(program: "Program") -> tuple[str, ...]:
+    """The latent variables the spec declares (``learn: {latent: [...]}``)."""
+    return tuple(program.extras.get("learn", {}).get("latent", ()))
 
 
 @dataclass(frozen=True)
@@ -114,12 +118,14 @@ class CodedData:
 def em(program: "Program", data: DataLike | CodedData, terms: Sequence[str] | None = None,
        settings: EMSettings = EMSettings(), executor: Executor | None = None) -> EMResult:
     """The chosen terms of ``program`` learned by EM from ``data`` (a CSV path, Data, arrays or coded chunks)."""
+    if not settings.latent:
+        settings = replace(settings, latent=spec_latent(program))
     session = learning(program, terms)
     check_learners(session)
     check_latent(program, session, settings.latent)
     columns = data_columns(session, settings.latent)
-    coded_data = data if isinstance(data, CodedData) else code_data(program, as_data(data), columns,
-                                                                  settings.symbols, settings.chunk_rows)
+    coded_data = data if isinstance(data, CodedData) else code_data(
+        program, as_data(data, columns, session.purpose()), columns, session.purpose(), settings)
     best: tuple | None = None
     trace: list[tuple[int, int, float, float]] = []
     for restart in range(settings.restarts):
@@ -131,13 +137,14 @@ def em(program: "Program", data: DataLike | CodedData, terms: Sequence[str] | No
     return EMResult(learned, summary, tuple(trace))
 
 
-def code_data(program: "Program", data: Data, columns: Sequence[str], symbols: Sequence[str],
-              chunk_rows: int = CHUNK_ROWS) -> CodedData:
-    data.require(list(columns), needed_text(program, columns))
+def code_data(program: "Program", data: Data, columns: Sequence[str], purpose: Purpose, settings: EMSettings
+              ) -> CodedData:
+    data.require(list(columns), purpose)
     variables = [program.variable(n) for n in columns]
-    codes = coded(data, variables, symbols)
+    codes = coded(data, variables, settings.symbols)
     check_not_all_missing(codes, data.source, columns)
-    chunks = tuple(codes[i:i + chunk_rows] for i in range(0, len(codes), chunk_rows))
+    step = settings.chunk_rows
+    chunks = tuple(codes[i:i + step] for i in range(0, len(codes), step))
     return CodedData(tuple(columns), chunks, (data.source,), data.locate)
 
 
@@ -166,11 +173,6 @@ class ChunkLocator:
                 return locate(row)
             row -= rows
         return f"row {row}"
-
-
-def needed_text(program: "Program", columns: Sequence[str]) -> str:
-    return "EM of " + ", ".join(f.scope.text() for f in program.terms
-                                if any(v.name in columns for v in f.scope.variables))
 
 
 def check_learners(session: Learning) -> None:
@@ -243,7 +245,10 @@ def _uniform_start(session: Learning) -> "Program":
 def e_step(program: "Program", session: Learning, data: CodedData, latent: Sequence[str],
            seed: tuple[int, ...] | None, executor: Executor | None) -> ChunkResult:
     """Every chunk's statistics and log-likelihood, merged in chunk order (on ``executor`` if given)."""
-    task = EStepTask(data.columns, tuple(latent), tuple(t.learner for t in session.terms), seed)
+    others = tuple(n for n in program.variables if n not in data.columns and n not in latent)
+    # the variables no learned term reads are hidden in every row too: each row's completion is then a
+    # configuration of every variable, whose probability is the product of the terms
+    task = EStepTask(data.columns, tuple(latent) + others, tuple(t.learner for t in session.terms), seed)
     parts = _chunk_results(program, task, data, executor)
     total = next(parts)
     for part in parts:

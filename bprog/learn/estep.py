@@ -99,27 +99,51 @@ def _completions(program: "Program", task: EStepTask, codes: np.ndarray, hidden:
     """The block's log-likelihood, and per learner the weighted batch of its completions."""
     position = {n: j for j, n in enumerate(task.columns)}
     values = {n: codes[:, position[n]].astype(np.intp) for n in known}
+    posterior, loglik = None, 0.0
     if hidden:
         log_weights = _log_weights(program, hidden, known, values, len(codes))
         log_z = logsumexp(log_weights, 1)
-    else:  # nothing hidden: P(observed) is the first observed variable's weight at its value
-        log_weights = _log_weights(program, known[:1], known[1:], values, len(codes))
-        log_z = log_weights[np.arange(len(codes)), values[known[0]]]
-    impossible = np.flatnonzero(~np.isfinite(log_z))
-    if impossible.size:
-        row = int(row_numbers[impossible[0]])
-        raise ImpossibleRow(row, "the observed values have probability 0 under the model being learned "
-                                 "(a term that is not learned rules them out)")
-    posterior = None
-    if hidden:
+        _check_possible(log_z, row_numbers)
+        loglik = _observed_loglik(program, values, hidden, log_weights, log_z)
         with np.errstate(under="ignore"):
             posterior = np.exp(log_weights - log_z[:, None])
         if rng is not None:  # a random start: the posterior reweighted at random, per row
             posterior = posterior * rng.exponential(size=posterior.shape)
             posterior /= posterior.sum(axis=1, keepdims=True)
+    else:
+        joint = joint_log(program, values)
+        _check_possible(joint, row_numbers)
+        loglik = float(joint.sum())
     cards = [program.variable(n).card for n in hidden]
     batches = [_weighted_batch(learner, values, hidden, cards, posterior) for learner in task.learners]
-    return float(log_z.sum()), batches
+    return loglik, batches
+
+
+def _check_possible(log_p: np.ndarray, row_numbers: np.ndarray) -> None:
+    impossible = np.flatnonzero(~np.isfinite(log_p))
+    if impossible.size:
+        raise ImpossibleRow(int(row_numbers[impossible[0]]), "the observed values have probability 0 under the "
+                            "model being learned (a term that is not learned rules them out)")
+
+
+def _observed_loglik(program: "Program", values: dict[str, np.ndarray], hidden: list[str], log_weights: np.ndarray,
+                     log_z: np.ndarray) -> float:
+    """sum of log P(observed) over the rows: log P(h, observed) - log P(h | observed) at each row's most
+    probable completion h (every variable of the program is observed or hidden, so P(h, observed) is the
+    product of the terms; the question's plan may leave constant terms out of its weights)."""
+    rows = np.arange(len(log_z))
+    best = np.argmax(log_weights, axis=1)
+    completed = dict(values)
+    completed.update(zip(hidden, np.unravel_index(best, [program.variable(n).card for n in hidden])))
+    return float((joint_log(program, completed) - (log_weights[rows, best] - log_z)).sum())
+
+
+def joint_log(program: "Program", indices: dict[str, np.ndarray]) -> np.ndarray:
+    """log P(every variable) per row, from the terms' log tables."""
+    total = 0.0
+    for form in program.terms:
+        total = total + form.log_table[tuple(indices[n] for n in form.scope.names)]
+    return np.asarray(total, dtype=float)
 
 
 def _log_weights(program: "Program", search: list[str], known: list[str], values: dict[str, np.ndarray],
