@@ -202,6 +202,9 @@ def check_latent(program: "Program", session: Learning, latent: Sequence[str]) -
     twice = sorted({n for n in latent if list(latent).count(n) > 1})
     if twice:
         raise DataError(f"latent {twice[0]!r} is named twice")
+    if not data_columns(session, latent):
+        raise DataError(f"the terms learned ({session.purpose()}) read no column, only latent {' '.join(latent)}; "
+                        "learn them with terms that read the data")
 
 
 def check_latent_columns(latent: Sequence[str], header: Sequence[str], source: str) -> None:

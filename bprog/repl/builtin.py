@@ -227,9 +227,9 @@ BUILTINS: tuple[ReplCommand, ...] = (
     ReplCommand("abstract", ABSTRACT_USAGE.partition(" ")[2],
                 "the abstraction over loaded maps (places A, B, ...) as a new map C", abstract_maps,
                 complete_programs),
-    ReplCommand("learn", LEARN_USAGE.partition(" ")[2],
-                "learn terms of the current program from a CSV file (default: the unlearned ones)", learn_terms,
-                complete_learn),
+    ReplCommand("learn", "[TERM ...] from FILE.csv [OPTION ...]",
+                "learn terms of the current program from a CSV file (default: the unlearned ones); options: "
+                "rename OLD=NEW ..., missing em, latent VAR ...", learn_terms, complete_learn),
     ReplCommand("draw-graph", "FILE.svg|FILE.png", "write the current program's decomposition as a graph",
                 draw_graph, complete_picture),
     ReplCommand("plot", PLOT_USAGE.partition(" ")[2], "write an answer as a bar chart or heat map (PNG or SVG)",
