@@ -51,7 +51,7 @@ def test_python_examples(workdir):
 
 def test_console_examples(workdir):
     examples = console_examples(DOC.read_text())
-    assert len(examples) == 4
+    assert len(examples) == 6
     before = repository_state()
     for command, expected in examples:
         argv = shlex.split(on_page(command, workdir))

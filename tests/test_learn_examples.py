@@ -18,7 +18,7 @@ def test_the_committed_data_are_what_the_script_makes(tmp_path):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     module.main(tmp_path)
-    for name in ("sensor.csv", "exploration.csv", "exploration_test.csv"):
+    for name in ("sensor.csv", "exploration.csv", "exploration_test.csv", "survey.csv"):
         assert (tmp_path / name).read_bytes() == (EXAMPLES / "data" / name).read_bytes(), name
 
 

@@ -16,6 +16,9 @@ sensors (0..1023) facing front, left, back and right.
   5 minutes per run (1 minute in the test file). The wall's direction drifts by about 1.3 sectors per second of rotation (turning
   left, Rot = -1, moves the wall to the right, Dir increasing), and the
   distance class is misread 5% of the time.
+- ``survey.csv`` (for ``specs/examples/survey.yaml``, learned by EM): four yes/no
+  answers Q1..Q4 of 600 people from two groups nobody recorded (35% and 65%),
+  each answer left blank with probability 0.1.
 """
 
 from __future__ import annotations
@@ -69,6 +72,16 @@ def sector(angle_deg: float) -> int:
     return (index + 5) % 12 - 5
 
 
+SURVEY_YES = np.array([[0.9, 0.8, 0.2, 0.7], [0.2, 0.3, 0.8, 0.1]])  # P(Qi = yes | group)
+
+
+def survey(rng: np.random.Generator, people: int = 600, blank: float = 0.1) -> str:
+    group = (rng.random(people) >= 0.35).astype(int)
+    answers = np.where(rng.random((people, 4)) < SURVEY_YES[group], "yes", "no")
+    answers[rng.random((people, 4)) < blank] = ""
+    return "Q1,Q2,Q3,Q4\n" + "".join(",".join(row) + "\n" for row in answers)
+
+
 def write(path: Path, header: str, rows: np.ndarray) -> None:
     np.savetxt(path, rows, fmt="%d", delimiter=",", header=header, comments="")
 
@@ -78,6 +91,7 @@ def main(folder: Path = HERE) -> None:
     write(folder / "sensor.csv", "Dir,Prox,Px0,Px1,Px2,Px3", sensor_readings(rng))
     write(folder / "exploration.csv", "t,run,Dir,Prox,Rot", exploration(rng, seconds=300))
     write(folder / "exploration_test.csv", "t,run,Dir,Prox,Rot", exploration(rng, seconds=60))
+    (folder / "survey.csv").write_text(survey(np.random.default_rng(27)))
 
 
 if __name__ == "__main__":
