@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +26,7 @@ from typing import Any, BinaryIO, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from .csvcells import split_columns
 from .errors import DataError, EvidenceError, LimitError, shown, shown_name
 from .files import BOM, FilePolicy, decode_utf8
 from .limits import Limits, over
@@ -340,6 +342,8 @@ def _parse_chunk(lines: list[str], first_line: int, header: list[str], wanted: d
         table = _loadtxt(lines, usecols, float)
     except ValueError:
         table = None
+    if table is None and not any('"' in text for text in lines):  # no quoted cell: a comma ends every cell
+        return _split_chunk(lines, first_line, len(header), wanted, name, limits)
     if table is None and len(lines) * len(usecols) * 4 * max(map(len, lines)) <= TEXT_TABLE_BYTES:
         try:  # a fixed-width text table: cheap while no line is long
             table = np.char.strip(_loadtxt(lines, usecols, str))
@@ -361,6 +365,47 @@ def _parse_chunk(lines: list[str], first_line: int, header: list[str], wanted: d
                                   limits.csv_field_chars), name, line)
     columns = {col: _numbers_if_possible(table[:, i]) for i, col in enumerate(wanted)}
     return Data(columns, name, locate)
+
+
+def _split_chunk(lines: list[str], first_line: int, width: int, wanted: dict[str, int], name: str,
+                 limits: Limits) -> Data:
+    """A chunk of text without quotes, split at its commas by ``str.split`` (in C): each column is every
+    ``width``-th cell. Blank lines are skipped, as numpy skips them."""
+    _check_widths(lines, first_line, width, name)
+    kept = [i for i, text in enumerate(lines) if text.strip()]
+    lines_of_rows = None if len(kept) == len(lines) else np.array(kept, dtype=np.int64) + first_line
+    rows = [lines[i] for i in kept] if lines_of_rows is not None else lines
+    locate = LineLocator(name, first_line, lines_of_rows)
+    cut = split_columns(rows, width, list(wanted.values()))
+    if cut is not None and max((len(t) for texts, _ in cut for t in texts), default=0) <= limits.csv_field_chars:
+        return Data({col: _from_distinct(texts, inverse) for col, (texts, inverse) in zip(wanted, cut)}, name,
+                    locate)
+    cells = ",".join(rows).split(",")
+    columns = {}
+    for col, position in wanted.items():
+        column = cells[position::width]
+        longest = max(map(len, column), default=0)
+        if longest > limits.csv_field_chars:
+            row = next(r for r, cell in enumerate(column) if len(cell) > limits.csv_field_chars)
+            line = int(lines_of_rows[row]) if lines_of_rows is not None else first_line + row
+            raise LimitError(over(f"characters in cell {position + 1}", longest, "csv_field_chars",
+                                  limits.csv_field_chars), name, line)
+        text = _text_column(column)
+        if text.dtype.kind == "U" and text.size and (np.char.str_len(np.char.strip(text)) != np.char.str_len(text)).any():
+            text = np.char.strip(text)
+        elif text.dtype.kind == "O":
+            text = np.array([cell.strip() for cell in column], dtype=object)
+        columns[col] = _numbers_if_possible(text)
+    return Data(columns, name, locate)
+
+
+def _from_distinct(texts: list[str], inverse: np.ndarray) -> np.ndarray:
+    """A column from its distinct cells: numbers if they all are; else the texts, interned, as objects (a
+    label is then found by its address, see :meth:`bprog.variables.Variable.indices`)."""
+    distinct = _numbers_if_possible(np.array(texts, dtype=object))
+    if distinct.dtype.kind == "f":
+        return distinct[inverse]
+    return np.array([sys.intern(t) for t in texts], dtype=object)[inverse]
 
 
 def _check_widths(lines: list[str], first_line: int, width: int, name: str) -> None:

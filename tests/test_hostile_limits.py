@@ -235,7 +235,7 @@ def test_a_text_chunk_after_a_number_chunk_is_merged(tmp_path):
     path = tmp_path / "d.csv"
     path.write_text("A,B\n" + "1,2\n" * 5 + "x,3\n")
     chunks = list(bprog.iter_csv(path, chunk_lines=5))
-    assert [c.column("A").dtype.kind for c in chunks] == ["f", "U"]
+    assert [c.column("A").dtype.kind for c in chunks] == ["f", "O"]  # text cells: interned strings
     whole = bprog.read_csv(path)
     assert whole.column("A").tolist() == ["1"] * 5 + ["x"] and whole.column("B").tolist() == [2.0] * 5 + [3.0]
 

@@ -47,7 +47,7 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("the engine", ("bprog.engine",)),
     ("forms", ("bprog.forms",)),
     ("foundations", ("bprog.addresses", "bprog.variables", "bprog.distribution", "bprog.errors", "bprog.logspace",
-                     "bprog.yamlsrc", "bprog.syntax", "bprog.indexing", "bprog.data", "bprog.files", "bprog.limits", "bprog.format",
+                     "bprog.yamlsrc", "bprog.syntax", "bprog.indexing", "bprog.data", "bprog.csvcells", "bprog.files", "bprog.limits", "bprog.format",
                      "bprog.writing", "bprog.roundtrip", "bprog.layout", "bprog.html",
                      "bprog.plot", "bprog.progress")),
 )
