@@ -33,10 +33,11 @@ def test_cut_columns_are_the_csv_modules_cells_stripped(rows):
 def test_a_file_of_labels_reads_as_the_slow_reader_reads_it(tmp_path):
     rng = np.random.default_rng(0)
     labels = np.array(["TRUE", "FALSE", "NORMAL", "ONESIDED", " HIGH ", "a_long_label_of_20ch", ""])
-    table = labels[rng.integers(0, len(labels), (500, 3))]
+    table = labels[rng.integers(0, len(labels), (2000, 3))]
+    table[1500, 0] = "late"  # not among the first rows' cells: the whole column is factorised again
     path = tmp_path / "d.csv"
     path.write_text("A,B,C\n" + "".join(",".join(r) + "\n" for r in table) + '"q,x",1,2\n')
-    chunks = list(bprog.iter_csv(path, chunk_lines=500))
+    chunks = list(bprog.iter_csv(path, chunk_lines=2000))
     assert len(chunks) == 2  # the last line has a quote: the csv module reads that chunk
     for name, j in zip("ABC", range(3)):
         assert chunks[0].column(name).tolist() == [cell.strip() for cell in table[:, j]]
