@@ -3,6 +3,7 @@ and pyAgrum's EM; every run's trace is checked never to go down."""
 
 from __future__ import annotations
 
+import importlib
 import itertools
 
 import numpy as np
@@ -289,3 +290,18 @@ def test_each_pattern_of_two_columns_gives_the_enumerators_loglik(pattern):
     result = em(learnable("laplace"), columns, settings=EMSettings(iterations=3, tol=0))
     climbs(result)
     assert result.summary.loglik == pytest.approx(observed_loglik(result.program, columns), rel=1e-10)
+
+
+def test_asking_each_term_once_gives_the_pattern_by_pattern_e_step(monkeypatch):
+    """Many missing patterns: each term's family is asked once with soft evidence; same numbers."""
+    estep = importlib.import_module("bprog.learn.estep")  # bprog.learn is also the function
+
+    columns = sampled(300, seed=4, missing=0.3)
+    by_pattern = em(learnable("laplace"), columns, settings=EMSettings(iterations=4, tol=0))
+    monkeypatch.setattr(estep, "PATTERN_ROWS", 10**9)
+    by_term = em(learnable("laplace"), columns, settings=EMSettings(iterations=4, tol=0))
+    climbs(by_term)
+    assert by_term.summary.loglik == pytest.approx(by_pattern.summary.loglik, rel=1e-12)
+    for a, b in zip(by_pattern.program.terms, by_term.program.terms):
+        np.testing.assert_allclose(b.probs, a.probs, rtol=0, atol=1e-12)
+    assert by_term.summary.loglik == pytest.approx(observed_loglik(by_term.program, columns), rel=1e-10)

@@ -33,7 +33,8 @@ import numpy as np
 from ..data import Data, DataLike, Purpose, as_data
 from ..errors import DataError
 from .config import LearnConfig
-from .estep import ChunkResult, EStepTask, ImpossibleRow, chunk_statistics
+from .estep import chunk_statistics
+from .etask import ChunkResult, EStepTask, ImpossibleRow
 from .fit import learner_for
 from .forms import EMSummary
 from .missing import MISSING_SYMBOLS, check_not_all_missing, coded

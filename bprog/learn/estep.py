@@ -19,51 +19,22 @@ and be merged in order: the same numbers as one serial pass, to the bit.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from ..errors import DataError
 from ..logspace import logsumexp
+from .esoft import soft_statistics
+from .etask import ChunkResult, EStepTask, ImpossibleRow
 from .missing import Patterns
 
 if TYPE_CHECKING:
     from ..program import Program
-    from .fit import TermLearner
 
 MAX_HIDDEN = 1 << 22  # joint configurations of one row's hidden variables
 BLOCK_ENTRIES = 1 << 21  # rows x hidden configurations held at once
-
-
-class ImpossibleRow(DataError):
-    """A row whose observed values have probability 0 under the current model; ``row`` counts from the start."""
-
-    def __init__(self, row: int, text: str) -> None:
-        super().__init__(text)
-        self.row = row
-
-
-@dataclass(frozen=True, eq=False)
-class EStepTask:
-    """What an E step needs besides the program: the coded columns' variables, the latent ones, the learners
-    (in the order of the statistics), and the seed of a randomised first step (None: the exact posterior)."""
-
-    columns: tuple[str, ...]
-    latent: tuple[str, ...]
-    learners: tuple["TermLearner", ...]
-    seed: tuple[int, ...] | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class ChunkResult:
-    stats: tuple[Any, ...]
-    loglik: float
-    rows: int
-
-    def merge(self, other: "ChunkResult") -> "ChunkResult":
-        return ChunkResult(tuple(a.merge(b) for a, b in zip(self.stats, other.stats)), self.loglik + other.loglik,
-                           self.rows + other.rows)
+PATTERN_ROWS = 8  # rows per missing pattern, on average, below which each term is asked once instead
 
 
 def chunk_statistics(program: "Program", task: EStepTask, codes: np.ndarray, number: int, first_row: int
@@ -71,6 +42,9 @@ def chunk_statistics(program: "Program", task: EStepTask, codes: np.ndarray, num
     """The E step on ``codes`` (rows, columns), chunk ``number`` starting at data row ``first_row``."""
     rng = np.random.default_rng([*task.seed, number]) if task.seed is not None else None
     patterns = Patterns.of(codes)
+    if _by_term(program, task, codes, patterns):
+        loglik, stats = soft_statistics(program, task, codes, rng, first_row)
+        return ChunkResult(stats, loglik, len(codes))
     stats = [learner.empty() for learner in task.learners]
     loglik = 0.0
     for p, mask in enumerate(patterns.masks):
@@ -83,6 +57,16 @@ def chunk_statistics(program: "Program", task: EStepTask, codes: np.ndarray, num
             stats = [learner.accumulate(s, batch, weights, len(block))
                      for learner, s, (batch, weights) in zip(task.learners, stats, found[1])]
     return ChunkResult(tuple(stats), loglik, len(codes))
+
+
+def _by_term(program: "Program", task: EStepTask, codes: np.ndarray, patterns: Patterns) -> bool:
+    """Whether the chunk's missing patterns are too many (fewer than PATTERN_ROWS rows each on average) or one
+    is too large for a question each: then each term's family is asked once for all rows (:mod:`.esoft`)."""
+    if len(patterns.masks) * PATTERN_ROWS > len(codes) and len(patterns.masks) > 1:
+        return True
+    cards = np.array([program.variable(n).card for n in task.columns], dtype=float)
+    hidden = math.prod(program.variable(n).card for n in task.latent)
+    return bool((np.exp(patterns.masks @ np.log(cards)) * hidden > MAX_HIDDEN).any())
 
 
 def _blocks(program: "Program", rows: np.ndarray, hidden: Sequence[str]) -> list[np.ndarray]:
