@@ -572,6 +572,19 @@ class Question:
             parts.append(compiled.bound.semiring.to_log(out))
         return np.concatenate(parts)
 
+    def log_evidence(self, indices: dict[str, np.ndarray], rows: int) -> np.ndarray:
+        """log P(known = row) for rows of Known indices (every other variable summed out), shape (rows,)."""
+        from .engine.execute import run
+
+        compiled = self._compiled("evidence")
+        step = rows_per_chunk(compiled.plan.largest, self.memory)
+        parts = []
+        for start in range(0, max(rows, 1), step):
+            part = {n: ix[start:start + step] for n, ix in indices.items()}
+            out, _ = run(compiled.bound, part, min(step, rows - start))
+            parts.append(compiled.bound.semiring.to_log(out).reshape(-1))
+        return np.concatenate(parts)[:rows]
+
     def _log_evidence(self, columns: dict[str, int], soft, names) -> float:
         """log P(evidence): every other variable summed out (barren ones pruned away)."""
         from .engine.execute import run_one

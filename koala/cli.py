@@ -31,6 +31,7 @@ from bprog.scale import add_executor_arguments, executor_from_args
 
 from koala.calibration import record_placements
 from koala.control import RealClock, run_loop
+from koala.dropout import DroppingRecorder, dropout_rng
 from koala.errors import BehaviourError, CommandLineError, KoalaError, ProtocolError
 from koala.random_behaviour import RandomRotPolicy, explore
 from koala.recording import CsvRecorder
@@ -72,6 +73,16 @@ _nonneg_int = _at_least(0)
 _positive_int = _at_least(1)
 
 
+def _probability(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a probability in [0, 1), got {text!r}") from None
+    if not 0 <= value < 1:
+        raise argparse.ArgumentTypeError(f"expected a probability in [0, 1), got {text}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="koala", description="The Koala robot: simulator, serial protocol, control loop.")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
@@ -85,6 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--translation", type=int, default=0, help="translation speed units (paper: 0)")
     sim.add_argument("--hold", type=_positive_int, default=10, help="steps each random Rot is held (paper: 10 = 1 s)")
     sim.add_argument("--ambient", action="store_true", help="also record the ambient-light sensors")
+    sim.add_argument("--sensor-dropout", type=_probability, default=0.0, metavar="P",
+                     help="each proximity reading missing with probability P (an empty cell in the log)")
     _add_quiet(sim)
 
     cal = sub.add_parser("calibrate", help="supervised sensor placements: readings per (Dir, Prox)")
@@ -119,6 +132,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--seed", type=_nonneg_int, default=0)
     rep.add_argument("--quick", action="store_true", help="shorter phases (about a minute)")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    rep.add_argument("--sensor-dropout", type=_probability, default=0.0, metavar="P",
+                     help="each recorded proximity reading missing with probability P: the sensor model is learned "
+                          "by EM and a missing reading is no evidence when localising")
     _add_quiet(rep)
 
     swp = sub.add_parser("sweep", help="koala reproduce for many seeds, then the statistics across seeds")
@@ -196,11 +212,13 @@ def _sim(args: argparse.Namespace) -> int:
     total = args.steps * len(args.prox)
     with CsvRecorder(args.out) as recorder, Progress("koala sim", total, unit="steps",
                                                      enabled=_progress(args)) as bar:
+        counted = _Counting(recorder, bar)
         rows = explore(
             args.steps,
             rng=args.seed,
             prox_values=args.prox,
-            recorder=_Counting(recorder, bar),
+            recorder=DroppingRecorder(counted, args.sensor_dropout, dropout_rng(args.seed))
+            if args.sensor_dropout else counted,
             hold_steps=args.hold,
             translation=args.translation,
             ambient=args.ambient,
@@ -335,7 +353,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     from koala.experiment.config import ExperimentConfig, quick
     from koala.experiment.reproduce import reproduce
 
-    config = ExperimentConfig(seed=args.seed, figures=not args.no_figures)
+    config = ExperimentConfig(seed=args.seed, figures=not args.no_figures, sensor_dropout=args.sensor_dropout)
     if args.quick:
         config = quick(config)
     out = Path(args.out)

@@ -98,6 +98,8 @@ class CsvRecorder:
 
 
 def _format(value: object) -> str:
+    if value is None:  # a reading that is missing (a sensor dropout): an empty cell
+        return ""
     if isinstance(value, (bool, np.bool_)):
         return str(int(value))
     if isinstance(value, (int, np.integer)):

@@ -285,3 +285,18 @@ def test_asking_each_term_once_gives_the_pattern_by_pattern_e_step(monkeypatch):
     for a, b in zip(by_pattern.program.terms, by_term.program.terms):
         np.testing.assert_allclose(b.probs, a.probs, rtol=0, atol=1e-12)
     assert by_term.summary.loglik == pytest.approx(observed_loglik(by_term.program, columns), rel=1e-10)
+
+
+def test_a_variable_no_learned_term_reads_is_summed_out():
+    """G has no column and is not latent: P(G | F A) stays fixed, and the log-likelihood sums G out."""
+    columns = sampled(300, seed=6, missing=0.2)
+    program = learnable("laplace")
+    truth = bprog.read_spec(NETWORK)
+    program = program.replace_terms({6: truth.terms[6]})  # P(G | F A) fixed, as written
+    terms = [f.scope.text() for f in program.terms[:6]]
+    given = {n: columns[n] for n in NAMES if n != "G"}
+    result = em(program, given, terms, EMSettings(iterations=5, tol=0))
+    climbs(result)
+    assert result.program.terms[6] is truth.terms[6]
+    blank_g = {**given, "G": np.array([""] * 300, dtype=object)}
+    assert result.summary.loglik == pytest.approx(observed_loglik(result.program, blank_g), rel=1e-10)

@@ -249,10 +249,7 @@ def _uniform_start(session: Learning) -> "Program":
 def e_step(program: "Program", session: Learning, data: CodedData, latent: Sequence[str],
            seed: tuple[int, ...] | None, executor: Executor | None) -> ChunkResult:
     """Every chunk's statistics and log-likelihood, merged in chunk order (on ``executor`` if given)."""
-    others = tuple(n for n in program.variables if n not in data.columns and n not in latent)
-    # the variables no learned term reads are hidden in every row too: each row's completion is then a
-    # configuration of every variable, whose probability is the product of the terms
-    task = EStepTask(data.columns, tuple(latent) + others, tuple(t.learner for t in session.terms), seed)
+    task = EStepTask(data.columns, tuple(latent), tuple(t.learner for t in session.terms), seed)
     parts = _chunk_results(program, task, data, executor)
     total = next(parts)
     for part in parts:

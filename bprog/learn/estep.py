@@ -83,24 +83,23 @@ def _completions(program: "Program", task: EStepTask, codes: np.ndarray, hidden:
     """The block's log-likelihood, and per learner the weighted batch of its completions."""
     position = {n: j for j, n in enumerate(task.columns)}
     values = {n: codes[:, position[n]].astype(np.intp) for n in known}
-    posterior, loglik = None, 0.0
+    posterior = None
     if hidden:
         log_weights = _log_weights(program, hidden, known, values, len(codes))
         log_z = logsumexp(log_weights, 1)
         _check_possible(log_z, row_numbers)
-        loglik = _observed_loglik(program, values, hidden, log_weights, log_z)
+        log_p = _log_evidence(program, hidden, known, values, len(codes))
         with np.errstate(under="ignore"):
             posterior = np.exp(log_weights - log_z[:, None])
         if rng is not None:  # a random start: the posterior reweighted at random, per row
             posterior = posterior * rng.exponential(size=posterior.shape)
             posterior /= posterior.sum(axis=1, keepdims=True)
     else:
-        joint = joint_log(program, values)
-        _check_possible(joint, row_numbers)
-        loglik = float(joint.sum())
+        log_p = _log_evidence(program, [], known, values, len(codes))
+        _check_possible(log_p, row_numbers)
     cards = [program.variable(n).card for n in hidden]
     batches = [_weighted_batch(learner, values, hidden, cards, posterior) for learner in task.learners]
-    return loglik, batches
+    return float(log_p.sum()), batches
 
 
 def _check_possible(log_p: np.ndarray, row_numbers: np.ndarray) -> None:
@@ -110,24 +109,20 @@ def _check_possible(log_p: np.ndarray, row_numbers: np.ndarray) -> None:
                             "model being learned (a term that is not learned rules them out)")
 
 
-def _observed_loglik(program: "Program", values: dict[str, np.ndarray], hidden: list[str], log_weights: np.ndarray,
-                     log_z: np.ndarray) -> float:
-    """sum of log P(observed) over the rows: log P(h, observed) - log P(h | observed) at each row's most
-    probable completion h (every variable of the program is observed or hidden, so P(h, observed) is the
-    product of the terms; the question's plan may leave constant terms out of its weights)."""
-    rows = np.arange(len(log_z))
-    best = np.argmax(log_weights, axis=1)
-    completed = dict(values)
-    completed.update(zip(hidden, np.unravel_index(best, [program.variable(n).card for n in hidden])))
-    return float((joint_log(program, completed) - (log_weights[rows, best] - log_z)).sum())
-
-
-def joint_log(program: "Program", indices: dict[str, np.ndarray]) -> np.ndarray:
-    """log P(every variable) per row, from the terms' log tables."""
-    total = 0.0
-    for form in program.terms:
-        total = total + form.log_table[tuple(indices[n] for n in form.scope.names)]
-    return np.asarray(total, dtype=float)
+def _log_evidence(program: "Program", search: list[str], known: list[str], values: dict[str, np.ndarray],
+                  rows: int) -> np.ndarray:
+    """log P(known) per row (0 with nothing known): the engine's evidence plan, every other variable summed out
+    (a question's answer plan may leave out the terms that are constant given the evidence)."""
+    if not known:
+        return np.zeros(rows)
+    search = search or [n for n in program.variables if n not in known][:1]
+    if not search:  # every variable observed: the product of the terms
+        total = np.zeros(rows)
+        for form in program.terms:
+            total = total + form.log_table[tuple(values[n] for n in form.scope.names)]
+        return total
+    question = program.question(search, known, tabulate=False)
+    return question.log_evidence({n: values[n] for n in known}, rows)
 
 
 def _log_weights(program: "Program", search: list[str], known: list[str], values: dict[str, np.ndarray],
@@ -151,6 +146,7 @@ def _weighted_batch(learner: "TermLearner", values: dict[str, np.ndarray], hidde
     marginal = posterior.reshape((rows, *cards)).sum(axis=tuple(a + 1 for a in axes)).reshape(rows, -1)
     mine_cards = tuple(c for h, c in zip(hidden, cards) if h in mine)
     combos = np.unravel_index(np.arange(marginal.shape[1]), mine_cards)
-    batch = {n: np.repeat(values[n], marginal.shape[1]) for n in names if n not in mine}
-    batch.update({h: np.tile(combo, rows) for h, combo in zip(mine, combos)})
-    return batch, marginal.reshape(-1)
+    row, config = np.nonzero(marginal > 0)  # a completion of weight 0 adds nothing: left out
+    batch = {n: values[n][row] for n in names if n not in mine}
+    batch.update({h: combo[config] for h, combo in zip(mine, combos)})
+    return batch, marginal[row, config]

@@ -36,6 +36,7 @@ class ExperimentConfig:
     ball_steps: int = 1200  # 2 minutes for the ball behaviours
     coverage_steps: int = 3000  # the paper's 5-minute obstacle-avoidance phase
     localise: str = "draw"  # the paper draws (Dir, Prox) from P(Dir Prox | Px) at every step
+    sensor_dropout: float = 0.0  # each recorded proximity reading missing with this probability (koala.dropout)
     figures: bool = True
     # Phase 5, the hierarchy (Section V-B; koala.experiment.hierarchy): light map, superposition, abstraction.
     hierarchy: bool = True

@@ -16,6 +16,7 @@ import numpy as np
 
 import bprog
 
+from koala.dropout import DroppingRecorder, dropout_rng
 from koala.random_behaviour import explore
 from koala.recording import CsvRecorder, MemoryRecorder, TeeRecorder
 from koala.experiment.config import ExperimentConfig
@@ -30,15 +31,23 @@ def run_exploration(config: ExperimentConfig, rng: np.random.Generator, log: Pat
     if log is not None:
         log.parent.mkdir(parents=True, exist_ok=True)
         with CsvRecorder(log) as csv:
-            explore(config.exploration_steps, rng=rng, recorder=TeeRecorder(memory, csv),
+            explore(config.exploration_steps, rng=rng, recorder=_dropping(config, TeeRecorder(memory, csv)),
                     hold_steps=config.hold_steps)
     else:
-        explore(config.exploration_steps, rng=rng, recorder=memory, hold_steps=config.hold_steps)
+        explore(config.exploration_steps, rng=rng, recorder=_dropping(config, memory), hold_steps=config.hold_steps)
     return memory.columns()
 
 
+def _dropping(config: ExperimentConfig, recorder):
+    """``recorder``, or one that drops readings when the config has sensor dropouts."""
+    if not config.sensor_dropout:
+        return recorder
+    return DroppingRecorder(recorder, config.sensor_dropout, dropout_rng(config.seed + 1))
+
+
 def readings_of(columns: dict[str, np.ndarray]) -> np.ndarray:
-    return np.stack([columns[f"px{i}"] for i in range(len(SENSORS))], axis=1)
+    """(rows, 16) readings; a dropped one (None) is NaN."""
+    return np.stack([np.asarray(columns[f"px{i}"], dtype=float) for i in range(len(SENSORS))], axis=1)
 
 
 def learning_series(program: bprog.Program, columns: dict[str, np.ndarray], rng: np.random.Generator,

@@ -34,7 +34,8 @@ from koala.experiment.prediction import (learn_prediction, paper_literal, record
 from koala.experiment.report import write_report
 from koala.experiment.results import (BehaviourSummary, Coverage, ExperimentResults, GoalSummary, Localisation,
                                       LocalisationTrack, PredictionSettings)
-from koala.experiment.sensor import learn_sensor_model, record_sensor_data
+from koala.dropout import drop_cells, dropout_rng
+from koala.experiment.sensor import SENSORS, learn_sensor_model, record_sensor_data
 from koala.experiment.trials import BehaviourRun, goal_summary, run_behaviour, turn_to_goal_tracked
 
 BEHAVIOURS = ("obstacle_avoidance", "wall_following_right", "wall_following_left", "ball_pushing",
@@ -87,10 +88,12 @@ def _sensor_model(config: ExperimentConfig, rng: np.random.Generator, out: Path,
     """1. The sensor model, supervised: both maps with their 16 sensor terms learned from placements."""
     with bar("sensor model", 1):
         sensor_data = record_sensor_data(config, rng)
+        if config.sensor_dropout:  # readings lost as on the exploration log; learned through by EM
+            sensor_data = drop_cells(sensor_data, SENSORS, config.sensor_dropout, dropout_rng(config.seed))
         _write_csv(out / "data" / "sensor_placements.csv", sensor_data)
         maps = {"plain": bprog.load(config.map_spec), "circular": bprog.load(config.circular_map_spec)}
         named = bprog.Data(sensor_data, "data/sensor_placements.csv")  # the saved maps' comments name the file
-        return {kind: learn_sensor_model(prog, named) for kind, prog in maps.items()}
+        return {kind: learn_sensor_model(prog, named, bool(config.sensor_dropout)) for kind, prog in maps.items()}
 
 
 def _exploration(config: ExperimentConfig, sensed: Maps, rng: np.random.Generator, out: Path, bar: Bar
@@ -250,7 +253,7 @@ def _write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
     names = list(columns)
     with CsvRecorder(path, names) as csv:
         for row in zip(*(columns[n].tolist() for n in names)):
-            csv.write(dict(zip(names, row)))
+            csv.write({n: None if isinstance(v, float) and v != v else v for n, v in zip(names, row)})  # NaN: empty
 
 
 def _config_json(config: ExperimentConfig) -> dict[str, Any]:

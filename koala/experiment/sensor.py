@@ -49,8 +49,13 @@ def record_sensor_data(config: ExperimentConfig, rng: np.random.Generator) -> di
     return columns
 
 
-def learn_sensor_model(program: bprog.Program, data: dict[str, np.ndarray]) -> bprog.Program:
-    """The map with its 16 sensor terms learned from supervised data."""
+def learn_sensor_model(program: bprog.Program, data, through_gaps: bool = False) -> bprog.Program:
+    """The map with its 16 sensor terms learned from supervised data (by EM through missing readings if
+    ``through_gaps``)."""
+    if through_gaps:  # Dir and Prox are always known: each sensor's likelihood is its own, learned alone
+        for name in SENSORS:
+            program = learn(program, data, terms=[name], missing="em")
+        return program
     return learn(program, data, terms=list(SENSORS))
 
 
@@ -60,14 +65,44 @@ def localisation_question(program: bprog.Program) -> bprog.Question:
 
 def localise(program: bprog.Program, readings: np.ndarray, rng: np.random.Generator, mode: str = "draw"
              ) -> tuple[np.ndarray, np.ndarray]:
-    """(Dir, Prox) for each row of readings (N, 16): drawn from the posterior, or its best value."""
-    probs = localisation_question(program).batch({name: readings[:, i] for i, name in enumerate(SENSORS)})
+    """(Dir, Prox) for each row of readings (N, 16; NaN where a reading is missing): drawn from the posterior,
+    or its best value."""
+    if np.isnan(readings).any():
+        probs = posterior_with_gaps(program, readings)
+    else:
+        probs = localisation_question(program).batch({name: readings[:, i] for i, name in enumerate(SENSORS)})
     if mode == "best":
         index = probs.argmax(axis=1)
     else:
         index = draw_rows(probs, rng)
     locations = np.array(LOCATIONS)
     return locations[index, 0], locations[index, 1]
+
+
+def posterior_with_gaps(program: bprog.Program, readings: np.ndarray) -> np.ndarray:
+    """P(Dir Prox | the readings present) per row, (N, 36): a missing reading is no evidence.
+
+    The map's sensor terms are P(Px_i | Dir Prox), so given (Dir, Prox) the readings are independent and
+    P(L | present) is proportional to P(L) times, over the readings present, P(L | Px_i = px_i) / P(L): each
+    factor is a question of the map with one Known sensor (tabulated, a lookup per row).
+    """
+    prior = localisation_question_of(program, []).batch({}).reshape(-1)
+    with np.errstate(divide="ignore"):
+        log_prior = np.log(prior)
+    log_post = np.tile(np.where(prior > 0, log_prior, -np.inf), (len(readings), 1))
+    for i, name in enumerate(SENSORS):
+        present = np.flatnonzero(~np.isnan(readings[:, i]))
+        if present.size:
+            answer = localisation_question_of(program, [name]).batch({name: readings[present, i]})
+            with np.errstate(divide="ignore", invalid="ignore"):
+                log_post[present] += np.where(prior > 0, np.log(answer) - log_prior, 0.0)
+    log_post -= log_post.max(axis=1, keepdims=True)
+    probs = np.exp(log_post)
+    return probs / probs.sum(axis=1, keepdims=True)
+
+
+def localisation_question_of(program: bprog.Program, known: list[str]) -> bprog.Question:
+    return program.question(["Dir", "Prox"], known)
 
 
 def draw_rows(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
