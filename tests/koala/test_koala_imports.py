@@ -136,7 +136,7 @@ def test_the_check_accepts_the_public_api():
 # koala's floors, lowest first (docs/architecture.md). ``pkg.*`` stands for a package and all its modules.
 FLOORS = (
     ("koala.errors", "koala.motion"),
-    ("koala.protocol", "koala.sim.*", "koala.recording"),
+    ("koala.protocol", "koala.sim.*", "koala.recording", "koala.dropout"),
     ("koala.transport", "koala.firmware", "koala.robot", "koala.replay"),
     ("koala.control",),
     ("koala.random_behaviour", "koala.calibration"),
