@@ -369,10 +369,10 @@ def _parse_chunk(lines: list[str], first_line: int, header: list[str], wanted: d
 
 def _split_chunk(lines: list[str], first_line: int, width: int, wanted: dict[str, int], name: str,
                  limits: Limits) -> Data:
-    """A chunk of text without quotes, split at its commas by ``str.split`` (in C): each column is every
-    ``width``-th cell. Blank lines are skipped, as numpy skips them."""
-    _check_widths(lines, first_line, width, name)
-    kept = [i for i, text in enumerate(lines) if text.strip()]
+    """A chunk of text without quotes, cut at its commas (:mod:`bprog.csvcells`, else ``str.split``): each
+    column is every ``width``-th cell. Blank lines are skipped, as numpy skips them."""
+    full = _check_widths(lines, first_line, width, name)
+    kept = range(len(lines)) if full and width > 1 else [i for i, text in enumerate(lines) if text.strip()]
     lines_of_rows = None if len(kept) == len(lines) else np.array(kept, dtype=np.int64) + first_line
     rows = [lines[i] for i in kept] if lines_of_rows is not None else lines
     locate = LineLocator(name, first_line, lines_of_rows)
@@ -408,17 +408,19 @@ def _from_distinct(texts: list[str], inverse: np.ndarray) -> np.ndarray:
     return np.array([sys.intern(t) for t in texts], dtype=object)[inverse]
 
 
-def _check_widths(lines: list[str], first_line: int, width: int, name: str) -> None:
-    """Every row has as many cells as the header (a quoted cell may hold a comma: those lines are parsed)."""
+def _check_widths(lines: list[str], first_line: int, width: int, name: str) -> bool:
+    """Every row has as many cells as the header (a quoted cell may hold a comma: those lines are parsed);
+    True when every line has the header's commas (then, with two columns or more, none is blank)."""
     commas = width - 1
     counts = list(map(str.count, lines, itertools.repeat(",")))
     if min(counts) == max(counts) == commas:
-        return
+        return True
     for offset, text in enumerate(lines):
         if counts[offset] != commas and text.strip():
             found = len(next(csv.reader([text]))) if '"' in text else text.count(",") + 1
             if found != width:
                 raise DataError(f"expected {width} cells as in the header, found {found}", name, first_line + offset)
+    return False
 
 
 def _loadtxt(lines: list[str], usecols: tuple[int, ...], dtype: type) -> np.ndarray:
