@@ -134,3 +134,24 @@ def test_the_repl_learns_through_missing_cells_as_the_command_does(work, monkeyp
         assert np.array_equal(a.probs, b.probs)
     run_lines(session, default_table(), ["learn from xyz.csv latent H\n"], Streams(out, err))
     assert "latent goes with missing em" in err.getvalue()
+
+
+def test_chunks_past_the_memory_limit_go_to_disk_and_give_the_same_result(work, monkeypatch):
+    import importlib
+
+    from bprog.commands.learn_em import learn_em_files
+    from bprog.files import FilePolicy
+
+    em_module = importlib.import_module("bprog.learn.em")
+    program = bprog.load(work / "flu.yaml")
+    settings = EMSettings(chunk_rows=3, tol=1e-10)
+    kept = learn_em_files(program, None, [str(work / "log.csv")], FilePolicy(), settings)
+    monkeypatch.setattr(em_module, "SPILL_CELLS", 10)  # past 10 cells: on disk
+    spilled_data = []
+    real_em = em_module.em
+    monkeypatch.setattr(em_module, "em", lambda p, data, *rest: spilled_data.append(data) or real_em(p, data, *rest))
+    spilled = learn_em_files(program, None, [str(work / "log.csv")], FilePolicy(), settings)
+    assert [type(c).__name__ for c in spilled_data[0].chunks] == ["ndarray", "memmap", "memmap"]
+    assert spilled.trace == kept.trace
+    for a, b in zip(kept.program.terms, spilled.program.terms):
+        assert np.array_equal(a.probs, b.probs)

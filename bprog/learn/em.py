@@ -24,7 +24,11 @@ A restart's result is kept when its objective is the best so far.
 
 from __future__ import annotations
 
+import shutil
+import tempfile
+import weakref
 from concurrent.futures import Executor
+from pathlib import Path
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Callable, Iterable, Iterator, Sequence
 
@@ -44,6 +48,7 @@ if TYPE_CHECKING:
     from ..program import Program
 
 CHUNK_ROWS = 1 << 14
+SPILL_CELLS = 1 << 25  # coded cells kept in memory (64 MiB); the later chunks go to a temporary folder
 WINDOW = 4  # chunks in flight on an executor
 
 
@@ -107,6 +112,7 @@ class CodedData:
     chunks: tuple[np.ndarray, ...]
     sources: tuple[str, ...]
     locate: Callable[[int], str]
+    spill: object = None  # what keeps spilled chunks on disk while the data lives
 
     @property
     def missing(self) -> int:
@@ -151,15 +157,36 @@ def code_data(program: "Program", data: Data, columns: Sequence[str], purpose: P
 
 def code_chunks(program: "Program", parts: Iterable[Data], columns: Sequence[str], symbols: Sequence[str],
                 sources: Sequence[str]) -> CodedData:
-    """Coded data from chunks read one at a time (only their codes are kept, two bytes a cell)."""
+    """Coded data from chunks read one at a time (only their codes are kept, two bytes a cell; past
+    SPILL_CELLS cells, in a temporary folder, mapped back a chunk at a time as the E step reads it)."""
     variables = [program.variable(n) for n in columns]
-    chunks, locators = [], []
+    chunks, locators, spill, cells, observed = [], [], Spill(), 0, False
     for part in parts:
-        chunks.append(coded(part, variables, symbols))
+        codes = coded(part, variables, symbols)
+        observed = observed or bool((codes >= 0).any())
+        cells += codes.size
+        chunks.append(spill.keep(codes) if cells > SPILL_CELLS else codes)
         locators.append((part.locate, part.rows))
-    codes = np.concatenate(chunks) if chunks else np.zeros((0, len(columns)), dtype=np.int16)
-    check_not_all_missing(codes, ", ".join(sources), columns)
-    return CodedData(tuple(columns), tuple(chunks), tuple(sources), ChunkLocator(tuple(locators)))
+    if not observed:
+        check_not_all_missing(np.full((1, 1), -1), ", ".join(sources), columns)
+    return CodedData(tuple(columns), tuple(chunks), tuple(sources), ChunkLocator(tuple(locators)), spill)
+
+
+class Spill:
+    """A temporary folder of coded chunks, removed with the data that maps them."""
+
+    def __init__(self) -> None:
+        self._folder: Path | None = None
+        self._count = 0
+
+    def keep(self, codes: np.ndarray) -> np.ndarray:
+        if self._folder is None:
+            self._folder = Path(tempfile.mkdtemp(prefix="bprog-em-"))
+            weakref.finalize(self, shutil.rmtree, self._folder, ignore_errors=True)
+        path = self._folder / f"{self._count}.npy"
+        self._count += 1
+        np.save(path, codes)
+        return np.load(path, mmap_mode="r")
 
 
 @dataclass(frozen=True)
