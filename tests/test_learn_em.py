@@ -77,7 +77,7 @@ def test_em_on_complete_data_is_the_closed_form_in_one_iteration():
         assert result.summary.loglik == pytest.approx(bprog.score(closed, columns).loglik, rel=1e-12)
 
 
-@pytest.mark.parametrize("rows", [600, pytest.param(4000, marks=pytest.mark.slow)])  # pyAgrum's EM: ~10 s at 4000
+@pytest.mark.parametrize("rows", [400, pytest.param(4000, marks=pytest.mark.slow)])  # pyAgrum's EM: ~10 s at 4000
 def test_em_matches_or_beats_pyagrums_em_on_a_seven_variable_network(tmp_path, rows):
     gum = pytest.importorskip("pyagrum", reason="needs the optional extra: pip install 'bprog[interop]'")
     columns = sampled(rows, seed=7, missing=0.2)

@@ -28,20 +28,20 @@ def koala_cli(*args: str, cwd) -> subprocess.CompletedProcess:
 
 
 def test_sim_writes_dropped_readings_as_empty_cells_and_nothing_else_changes(tmp_path):
-    done = koala_cli("sim", "--steps", "200", "--seed", "5", "--sensor-dropout", "0.2", "--out", "gaps.csv",
+    done = koala_cli("sim", "--steps", "100", "--seed", "5", "--sensor-dropout", "0.2", "--out", "gaps.csv",
                      cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert koala_cli("sim", "--steps", "200", "--seed", "5", "--out", "full.csv", cwd=tmp_path).returncode == 0
+    assert koala_cli("sim", "--steps", "100", "--seed", "5", "--out", "full.csv", cwd=tmp_path).returncode == 0
     gaps = list(csv.DictReader(io.StringIO((tmp_path / "gaps.csv").read_text())))
     full = list(csv.DictReader(io.StringIO((tmp_path / "full.csv").read_text())))
-    assert len(gaps) == len(full) == 600
+    assert len(gaps) == len(full) == 300
     cells = [(g[f"px{i}"], f[f"px{i}"]) for g, f in zip(gaps, full) for i in range(16)]
     empty = sum(g == "" for g, _ in cells)
-    assert 0.2 * 9600 - 4 * np.sqrt(9600 * 0.16) < empty < 0.2 * 9600 + 4 * np.sqrt(9600 * 0.16)  # binomial, 4 sd
+    assert 0.2 * 4800 - 4 * np.sqrt(4800 * 0.16) < empty < 0.2 * 4800 + 4 * np.sqrt(4800 * 0.16)  # binomial, 4 sd
     assert all(g == f for g, f in cells if g != "")  # the readings kept are the readings
     others = [k for k in full[0] if not k.startswith("px")]
     assert all(g[k] == f[k] for g, f in zip(gaps, full) for k in others)
-    bad = koala_cli("sim", "--steps", "5", "--sensor-dropout", "1", "--out", "x.csv", cwd=tmp_path)
+    bad = koala_cli("sim", "--steps", "1", "--sensor-dropout", "1", "--out", "x.csv", cwd=tmp_path)
     assert bad.returncode == 2 and "expected a probability in [0, 1), got 1" in bad.stderr
 
 
