@@ -12,11 +12,22 @@ network converters from :mod:`bprog.interop` (they need the optional extra
 ``bprog[interop]``), each loaded on first use: ``import bprog`` itself
 imports nothing, so a command that needs little (``bprog ask`` on a cached
 spec) loads little. ``bprog.learn`` is the learning function, though a
-subpackage has that name too (see :class:`_Package`).
+subpackage has that name too (see ``_Package``).
 """
 
 import sys
 import types
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (type checkers take it as true)
+if TYPE_CHECKING:  # what a type checker sees: the names as __getattr__ gives them (never imported at run time)
+    from .api import (DEFAULT_LIMITS, BayesFilter, BayesianMap, BprogError, Comparison, ConditionalTable, Data,
+                      DataError, Distribution, EvidenceError, FileError, FilePolicy, Form, FormRegistry,
+                      ImpossibleEvidence, Lag, Learning, LimitError, Limits, LMap, NotLearnedError, Program,
+                      Question, QuestionError, Scope, Score, SpecError, Variable, abstract, as_data, atomic_write,
+                      compare, default_registry, iter_csv, lagged, learn, learning, load, load_any, load_yaml,
+                      read_csv, read_spec, score, superpose)
+    from .api import StructureConfig, learn_structure, structure_score
+    from .interop import example_network, from_pgmpy, from_pyagrum, to_pgmpy, to_pyagrum
 
 _INTEROP = ("example_network", "from_pgmpy", "from_pyagrum", "to_pgmpy", "to_pyagrum")
 
@@ -27,6 +38,7 @@ __all__ = [
     "default_registry", "load", "load_any", "read_spec",
     "Comparison", "Data", "Lag", "Learning", "NotLearnedError", "Score", "as_data", "compare", "iter_csv", "lagged",
     "learn", "learning", "BayesFilter", "BayesianMap", "abstract", "superpose", "read_csv", "score", "LMap", "load_yaml",
+    "StructureConfig", "learn_structure", "structure_score",
     *_INTEROP,
 ]
 _API = frozenset(__all__) - set(_INTEROP) - {"learn"}

@@ -22,13 +22,14 @@ import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, BinaryIO, Callable, Iterator, Mapping, Sequence
+from typing import Any, BinaryIO, Callable, Iterator, Mapping, Sequence, cast
 
 import numpy as np
 
 from .csvcells import split_columns
 from .errors import DataError, EvidenceError, LimitError, shown, shown_name
 from .files import BOM, FilePolicy, decode_utf8
+from .headers import column_shown, columns_text, header_fits
 from .limits import Limits, over
 from .syntax import repeated
 from .variables import Variable
@@ -48,11 +49,17 @@ def needed_by(purpose: Purpose, column: str) -> str:
 
 @dataclass(frozen=True, eq=False)
 class Data:
-    """Named columns of equal length; ``locate(row)`` names where a row came from."""
+    """Named columns of equal length; ``locate(row)`` names where a row came from.
+
+    :param columns: the columns by name (each made a numpy array).
+    :param source: where the data came from, for messages (a file name).
+    :param locate: names where a row came from (``file line N``); default ``source row N``.
+    :raises DataError: if the columns have different lengths.
+    """
 
     columns: Mapping[str, np.ndarray]
     source: str = "<data>"
-    locate: Locator | None = None
+    locate: Locator = None  # type: ignore[assignment]  # None: ``SOURCE row N``, made by __post_init__
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "columns", {str(n): np.asarray(c) for n, c in self.columns.items()})
@@ -65,13 +72,21 @@ class Data:
 
     @property
     def rows(self) -> int:
+        """The number of rows."""
         return len(next(iter(self.columns.values()))) if self.columns else 0
 
     @property
     def names(self) -> tuple[str, ...]:
+        """The column names, in order."""
         return tuple(self.columns)
 
     def column(self, name: str) -> np.ndarray:
+        """The column ``name``.
+
+        :param name: a column name.
+        :returns: its values.
+        :raises DataError: if there is no such column (the message lists those there are).
+        """
         try:
             return self.columns[name]
         except KeyError:
@@ -79,7 +94,12 @@ class Data:
                             f"columns: {columns_text(list(self.columns))}") from None
 
     def require(self, names: Sequence[str], purpose: Purpose = "") -> None:
-        """A DataError naming the first of ``names`` that is not a column."""
+        """A DataError naming the first of ``names`` that is not a column.
+
+        :param names: the columns needed.
+        :param purpose: what needs them, named in the error.
+        :raises DataError: if one is missing.
+        """
         missing = [n for n in names if n not in self.columns]
         if missing:
             why = needed_by(purpose, missing[0])
@@ -87,13 +107,21 @@ class Data:
                             f"columns: {columns_text(list(self.columns))}")
 
     def take(self, rows: slice | np.ndarray) -> "Data":
-        """A subset of the rows (a slice, a boolean mask or row numbers), keeping their locations."""
+        """A subset of the rows, keeping their locations.
+
+        :param rows: a slice, a boolean mask or row numbers.
+        :returns: the rows picked, as a new :class:`Data`.
+        """
         picked = np.arange(self.rows)[rows]
         columns = {name: col[picked] for name, col in self.columns.items()}
         return Data(columns, self.source, MappedLocator(self.locate, picked))
 
     def split(self, at: int) -> tuple["Data", "Data"]:
-        """The first ``at`` rows and the rest (e.g. training and held-out data)."""
+        """The first ``at`` rows and the rest (e.g. training and held-out data).
+
+        :param at: the number of rows in the first part.
+        :returns: the two parts.
+        """
         return self.take(slice(0, at)), self.take(slice(at, None))
 
 
@@ -136,8 +164,14 @@ DataLike = Any  # Data | str | Path | numpy structured array | mapping name -> a
 def as_data(data: DataLike, columns: Sequence[str] | None = None, purpose: Purpose = "") -> Data:
     """A :class:`Data` from a CSV path, a structured array, or a mapping of name -> array.
 
-    ``columns`` limits what is read from a CSV file (other columns are ignored);
-    ``purpose`` is named in the error for a missing column.
+    :param data: a :class:`Data` (returned as it is), a CSV file's path, a numpy structured array, or a
+        mapping of column names to arrays (a pandas DataFrame is one).
+    :param columns: the columns read from a CSV file (the others are ignored).
+    :param purpose: what the data is for, named in the error for a missing column.
+    :returns: the data.
+    :raises DataError: if the data cannot be read (an unstructured array, a column that is not 1-D, a bad
+        CSV file).
+    :raises FileError: if a CSV file cannot be read.
     """
     if isinstance(data, Data):
         return data
@@ -163,8 +197,18 @@ def _column(values: Any, name: str) -> np.ndarray:
 # -- CSV ------------------------------------------------------------------
 def read_csv(path: str | Path, columns: Sequence[str] | None = None, purpose: Purpose = "",
              files: FilePolicy | None = None, rename: Mapping[str, str] | None = None) -> Data:
-    """All rows of a CSV file (only ``columns`` if given) as one :class:`Data`; ``rename`` maps header names
-    (as in the file) to the names used here."""
+    """All rows of a CSV file as one :class:`Data` (its chunks from :func:`iter_csv`, joined).
+
+    :param path: the CSV file (UTF-8, a header line, then one record a line).
+    :param columns: the columns read (default: all).
+    :param purpose: what the data is for, named in the error for a missing column.
+    :param files: the file policy to open it with (default: any regular file, within the default limits).
+    :param rename: header names as in the file, mapped to the names used here.
+    :returns: the data; each row locates itself as ``file line N``.
+    :raises DataError: if a column asked for is missing or a line is malformed (the file and line named).
+    :raises FileError: if the file cannot be read.
+    :raises LimitError: if the file, a line or a field is larger than a limit.
+    """
     chunks = list(iter_csv(path, columns, purpose=purpose, files=files, rename=rename))
     if len(chunks) == 1:
         return chunks[0]
@@ -186,7 +230,7 @@ def _concatenate(parts: list[np.ndarray]) -> np.ndarray:
 
 
 def _lines_of(chunk: Data) -> np.ndarray:
-    loc = chunk.locate  # a LineLocator: iter_csv makes every chunk with one
+    loc = cast(LineLocator, chunk.locate)  # iter_csv makes every chunk with one
     lines = getattr(loc, "lines", None)
     return lines if lines is not None else np.arange(loc.first, loc.first + chunk.rows)
 
@@ -198,6 +242,17 @@ def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines
 
     The file is opened through ``files`` (default: any regular file, within the
     default limits); it is UTF-8 text, with or without a byte-order mark.
+
+    :param path: the CSV file.
+    :param columns: the columns read (default: all).
+    :param chunk_lines: the most rows in one chunk.
+    :param purpose: what the data is for, named in the error for a missing column.
+    :param files: the file policy to open it with.
+    :param rename: header names as in the file, mapped to the names used here.
+    :returns: an iterator over the chunks, read as it advances.
+    :raises DataError: if a column asked for is missing or a line is malformed.
+    :raises FileError: if the file cannot be read.
+    :raises LimitError: if the file, a line or a field is larger than a limit.
     """
     files = files or FilePolicy()
     name = str(path)
@@ -206,7 +261,7 @@ def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines
         header, header_line = _read_header(lines, name)
         if rename:
             header = [rename.get(c, c) for c in header]
-        wanted = _wanted_columns(header, columns, name, purpose)
+        wanted = _wanted_columns(header, columns, name, purpose, lambda: header_fits(header, lines.next))
         rows = 0
         while True:
             first = lines.number + 1
@@ -300,16 +355,6 @@ def _check_fields(cells: Sequence[str], name: str, line: int, limits: Limits) ->
                                   limits.csv_field_chars), name, line)
 
 
-def columns_text(names: Sequence[str], most: int = 12) -> str:
-    """Column names as a message lists them: the first few, and only names that look like names.
-
-    A first line that is not a header (a password file, an environment) is
-    not echoed: each cell that is not a plain name shows as its length.
-    """
-    shown_names = ", ".join(shown_name(n, quoted=False) for n in names[:most])
-    return (shown_names + (f" and {len(names) - most} more" if len(names) > most else "")) or "(none)"
-
-
 def _rename_hint(missing: str, header: list[str]) -> str:
     """A hint when the file names the column in another case (a koala log writes dir, the map says Dir)."""
     for column in header:
@@ -318,19 +363,20 @@ def _rename_hint(missing: str, header: list[str]) -> str:
     return ""
 
 
-def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str, purpose: Purpose
-                    ) -> dict[str, int]:
+def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str, purpose: Purpose,
+                    fits: Callable[[], bool] = lambda: True) -> dict[str, int]:
     twice = repeated(header)
     if twice:
-        raise DataError(f"column {shown(twice[0])} appears twice in the header", name, 1)
+        raise DataError(f"column {column_shown(twice[0])} appears twice in the header", name, 1)
     if columns is None:
         return {c: i for i, c in enumerate(header)}
     position = {c: i for i, c in enumerate(header)}
     missing = [c for c in columns if c not in position]
     if missing:
         why = needed_by(purpose, missing[0])
-        raise DataError(f"missing column {shown(missing[0])}{why}; columns: {columns_text(header)}"
-                        f"{_rename_hint(missing[0], header)}", name)
+        shown_header = fits()
+        raise DataError(f"missing column {shown(missing[0])}{why}; columns: {columns_text(header, fits=shown_header)}"
+                        f"{_rename_hint(missing[0], header) if shown_header else ''}", name)
     return {c: position[c] for c in columns}
 
 

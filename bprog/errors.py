@@ -13,13 +13,24 @@ from __future__ import annotations
 
 import re
 
+__all__ = ["MESSAGE_CHARS", "SHOWN_CHARS", "SOURCE_CHARS", "BprogError", "DataError", "EvidenceError", "FileError",
+           "ImpossibleEvidence", "LimitError", "QuestionError", "SpecError", "excerpt", "located", "one_line",
+           "printable", "printable_lines", "redacted", "shown", "shown_name"]
+
 MESSAGE_CHARS = 500  # an error message is cut here (with "...")
 SHOWN_CHARS = 60  # a value quoted in a message is cut here
 SOURCE_CHARS = 200  # the file named in front of a message is cut here
 
 
 class BprogError(Exception):
-    """Base class of every error bprog raises on bad input; ``str()`` is one located line."""
+    """Base class of every error bprog raises on bad input; ``str()`` is one located line,
+    ``source:line:column: message``, with the parts that are known.
+
+    :param message: what is wrong, one line (line breaks and control characters are escaped, a long message is cut).
+    :param source: the file (or other source) it is about, if any.
+    :param line: the line in ``source``, if known.
+    :param column: the column in that line, if known.
+    """
 
     def __init__(self, message: str = "", source: str | None = None, line: int | None = None,
                  column: int | None = None) -> None:
@@ -32,7 +43,13 @@ class BprogError(Exception):
 
 
 class SpecError(BprogError):
-    """A spec is wrong: carries the file and line where it is wrong."""
+    """A spec is wrong: carries the file and line where it is wrong.
+
+    :param message: what is wrong, one line (line breaks and control characters are escaped, a long message is cut).
+    :param source: the spec file (``<spec>`` for spec text without a file).
+    :param line: the line in ``source``, if known.
+    :param column: the column in that line, if known.
+    """
 
     def __init__(self, message: str, source: str = "<spec>", line: int | None = None,
                  column: int | None = None) -> None:
@@ -48,7 +65,11 @@ class EvidenceError(BprogError):
 
 
 class ImpossibleEvidence(BprogError):
-    """The evidence has probability zero under the program."""
+    """The evidence has probability zero under the program.
+
+    :param evidence: the Known values, by variable name (kept as ``evidence``).
+    :param row: for a batch, the first impossible row (kept as ``row``); None for one question.
+    """
 
     def __init__(self, evidence: dict[str, object], row: int | None = None) -> None:
         self.evidence = dict(evidence)
@@ -66,6 +87,11 @@ class FileError(SpecError, DataError):
     """A file may not be read or written: outside the allowed folders, not a regular file, too big, unwritable.
 
     It is both a SpecError and a DataError: whoever handles a bad spec or bad data handles it.
+
+    :param message: what is wrong, one line (line breaks and control characters are escaped, a long message is cut).
+    :param source: the file refused, or the spec that names it.
+    :param line: the line in ``source``, if known.
+    :param column: the column in that line, if known.
     """
 
     def __init__(self, message: str, source: str | None = None, line: int | None = None,
@@ -74,7 +100,13 @@ class FileError(SpecError, DataError):
 
 
 class LimitError(SpecError, DataError):
-    """An input is larger than a limit of :mod:`bprog.limits` (checked before the work it would cause)."""
+    """An input is larger than a limit of :mod:`bprog.limits` (checked before the work it would cause).
+
+    :param message: what is wrong, one line (line breaks and control characters are escaped, a long message is cut).
+    :param source: the file whose input is too large.
+    :param line: the line in ``source``, if known.
+    :param column: the column in that line, if known.
+    """
 
     def __init__(self, message: str, source: str | None = None, line: int | None = None,
                  column: int | None = None) -> None:
@@ -94,11 +126,33 @@ def one_line(text: str, limit: int = MESSAGE_CHARS) -> str:
     if len(text) > 4 * limit:
         text = text[: 4 * limit]  # escaping can only lengthen it: never work on more than is shown
     if not text.isprintable():
-        text = "".join(c if c.isprintable() else (" " if c in "\n\r\t" else _escape(c)) for c in text)
+        text = printable(text.translate(_BREAKS_AS_SPACES))
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+_BREAKS_AS_SPACES = str.maketrans("\n\r\t", "   ")
+_NAMED_ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def printable(text: str) -> str:
+    """``text`` with every character that is not printable shown as an escape (``\\x1b``, ``\\n``, ``\\u200b``).
+
+    The one escaper of text that reaches a terminal or a document: labels and names in tables, errors,
+    drawings. A label's ESC cannot recolour the terminal, its CR or newline cannot forge a row.
+    """
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else _escape(c) for c in text)
+
+
+def printable_lines(text: str) -> str:
+    """``text`` as :func:`printable`, but its line ends kept (a block of lines shown as lines: a tooltip, a plan)."""
+    return "\n".join(printable(line) for line in text.split("\n"))
+
+
 def _escape(char: str) -> str:
+    if char in _NAMED_ESCAPES:
+        return _NAMED_ESCAPES[char]
     code = ord(char)
     return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"
 
@@ -111,10 +165,23 @@ def excerpt(text: str, limit: int = SHOWN_CHARS) -> str:
 def shown(value: object, limit: int = SHOWN_CHARS) -> str:
     """A value as quoted in a message (its ``repr``), at most about ``limit`` characters."""
     cut = isinstance(value, (str, bytes)) and len(value) > limit
-    text = repr(value[:limit] if cut else value)
+    text = repr(value[:limit] if cut and isinstance(value, (str, bytes)) else value)
     if cut or len(text) > limit:
         return text[: limit - 3] + "..."
     return text
+
+
+_WORD = re.compile(r"[^\s\"'`<>()\[\]{},;:=]{3,}")
+
+
+def redacted(text: str, content: bytes) -> str:
+    """``text`` (a library's complaint about a file it could not parse) without the words it quotes from the
+    file's ``content``: each word of three characters or more found in the file is shown as ``<...>``.
+
+    A file that did not parse is not known to be what it was named as (a key, a token): nothing of it is shown.
+    """
+    return _WORD.sub(lambda word: "<...>" if word.group().encode("utf-8", "replace") in content else word.group(),
+                     text)
 
 
 _NAME_LIKE = re.compile(r"^[\w .'()\[\]|-]{1,40}$")

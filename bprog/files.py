@@ -15,26 +15,23 @@ regular file (never a FIFO, a device, a folder or a file under ``/proc`` or
 that stops at its limit. Text must be UTF-8 (a byte-order mark is dropped);
 an undecodable byte is reported with its line and column.
 
-Results are written by :func:`atomic_write`: a temporary file in the same
-folder, flushed, synced and renamed over the target, so a failure at any point
-leaves the old file as it was and no temporary behind.
+Results are written by :mod:`bprog.outputs` (:func:`atomic_write`, re-exported
+here): a regular file atomically, a device or a FIFO in place, never replaced.
 """
 
 from __future__ import annotations
 
 import errno
 import os
-from contextlib import contextmanager
-from collections.abc import Iterator
 import stat
 import zlib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TextIO
-from typing import BinaryIO, Iterable
+from typing import BinaryIO, Iterable, cast
 
 from .errors import FileError
 from .limits import DEFAULT_LIMITS, Limits, over
+from .outputs import atomic_write, atomic_writer  # noqa: F401 - the writers' historical home
 
 try:  # CPython's own SHA-256: importing it costs nothing, where hashlib starts OpenSSL (a few ms at every start)
     from _sha2 import sha256 as _builtin_sha256  # CPython 3.12 and later
@@ -63,6 +60,12 @@ class FilePolicy:
     ``root`` is the folder of the spec the user loaded (None before one is
     loaded: a path the user names is not confined); ``allow`` the folders the
     user allowed besides. Both are kept as real paths (links followed).
+    :meth:`make` builds one from what a user gives.
+
+    :param root: the folder a loaded spec's references are confined to (its own), or None.
+    :param allow: further folders every spec may name files in.
+    :param limits: what may be read (sizes, nodes, digits: :class:`Limits`).
+    :param reads: where each file opened is noted (:meth:`recording`), if anywhere.
     """
 
     root: Path | None = None
@@ -71,27 +74,48 @@ class FilePolicy:
     reads: "ReadLog | None" = field(default=None, compare=False)  # where the files opened are noted, if anywhere
 
     def recording(self, log: "ReadLog") -> "FilePolicy":
-        """The same policy, noting in ``log`` every file it opens (what a build read, for the program cache)."""
+        """The same policy, noting in ``log`` every file it opens and every reference it allows (what a build
+        read, and by which names, for the program cache).
+
+        :param log: where the files opened and the references allowed are noted.
+        :returns: the policy.
+        """
         return replace(self, reads=log)
 
     @classmethod
     def make(cls, allow_paths: Iterable[str | os.PathLike[str]] = (), limits: Limits | None = None) -> "FilePolicy":
-        """A policy for what the user names, allowing ``allow_paths`` (folders) to every spec it loads."""
+        """A policy for what the user names, allowing ``allow_paths`` (folders) to every spec it loads.
+
+        :param allow_paths: folders every spec may name files in, besides its own.
+        :param limits: what may be read (default :data:`DEFAULT_LIMITS`).
+        :returns: the policy, not yet rooted.
+        """
         allowed = tuple(Path(os.path.realpath(p)) for p in allow_paths)
         return cls(None, allowed, limits or DEFAULT_LIMITS)
 
     def rooted(self, folder: str | os.PathLike[str]) -> "FilePolicy":
-        """The policy for the references of a spec in ``folder``: the first spec loaded sets the root."""
+        """The policy for the references of a spec in ``folder``: the first spec loaded sets the root.
+
+        :param folder: the spec's folder.
+        :returns: this policy if it has a root already, else one rooted at ``folder``.
+        """
         if self.root is not None:
             return self
         return replace(self, root=Path(os.path.realpath(folder)))
 
     # -- references a spec makes ---------------------------------------------
     def reference(self, text: str, base: str | os.PathLike[str], source: str | None, line: int | None,
-                  what: str = "file", rule: str = SPEC_RULE) -> Path:
+                  what: str = "file", rule: tuple[str, str] = SPEC_RULE) -> Path:
         """The file a spec in ``base`` names as ``text``, if the policy lets the spec read it.
 
-        ``rule`` is the sentence that says, in the refusal, which files may be named.
+        :param text: the file's name, as the spec writes it.
+        :param base: the spec's folder (a relative name is taken from there).
+        :param source: the spec, for the error.
+        :param line: the line of the reference, for the error.
+        :param what: what the file is, for the error.
+        :param rule: the place the refusal names and the sentence that says which files may be named.
+        :returns: the path (not resolved: links are followed when it is opened).
+        :raises FileError: if the name is empty, or leads outside the root and the allowed folders.
         """
         if not text.strip() or "\x00" in text:
             raise FileError(f"{what}: {text!r} is not a file name", source, line)
@@ -101,10 +125,16 @@ class FilePolicy:
             linked = real != Path(os.path.abspath(path))  # a symbolic link on the way: say where it leads
             raise FileError(f"{what}: {text} is outside {rule[0]}" + (f" (it leads to {real})" if linked else "")
                             + f"; {rule[1]}", source, line)
+        if self.reads is not None:  # the name and where it leads now: a cached load resolves the name again
+            self.reads.named(os.path.join(os.getcwd(), path), str(real))
         return path
 
     def permits(self, real: Path) -> bool:
-        """Whether a real path is inside the root or an allowed folder."""
+        """Whether a real path is inside the root or an allowed folder.
+
+        :param real: the path, links resolved.
+        :returns: whether the policy lets a spec read it.
+        """
         return any(real == folder or real.is_relative_to(folder) for folder in (self.root, *self.allow)
                    if folder is not None)
 
@@ -114,6 +144,15 @@ class FilePolicy:
         """``path`` opened for reading in binary if it is a regular file within the size limit ``limit``.
 
         Errors name ``source:line`` if given (the spec that refers to the file), else the file itself.
+
+        :param path: the file.
+        :param limit: the name of the size limit that applies (a field of :class:`Limits`: ``"spec_bytes"``).
+        :param what: what the file is, for messages (``"spec"``, ``"data"``).
+        :param source: the spec that names the file, if any: errors are located there.
+        :param line: the line in ``source``.
+        :returns: a binary file that refuses to read past the limit.
+        :raises FileError: if it is not a regular file, cannot be opened, or is in a pseudo-file system.
+        :raises LimitError: if it is larger than the limit.
         """
         name = str(path)
 
@@ -143,22 +182,54 @@ class FilePolicy:
         except BaseException:
             os.close(fd)
             raise
-        noted = None if self.reads is None else self.reads.opened(real, limit, info.st_size)
-        return _Bounded(os.fdopen(fd, "rb"), size_limit, refuse, limit, noted)
+        noted = None if self.reads is None else self.reads.opened(os.path.join(os.getcwd(), name), limit, info.st_size)
+        # it reads as a binary file does (read, readline, close, a context), refusing to read past the limit
+        return cast(BinaryIO, _Bounded(os.fdopen(fd, "rb"), size_limit, refuse, limit, noted))
 
     def read_bytes(self, path: str | os.PathLike[str], limit: str, what: str = "file",
                    source: str | None = None, line: int | None = None) -> bytes:
+        """The whole file, read through :meth:`open`.
+
+        :param path: the file.
+        :param limit: the name of the size limit that applies (a field of :class:`Limits`: ``"spec_bytes"``).
+        :param what: what the file is, for messages (``"spec"``, ``"data"``).
+        :param source: the spec that names the file, if any: errors are located there.
+        :param line: the line in ``source``.
+        :returns: its bytes.
+        :raises FileError: if it is not a regular file, cannot be opened, or is in a pseudo-file system.
+        :raises LimitError: if it is larger than the limit.
+        """
         with self.open(path, limit, what, source, line) as handle:
             return handle.read()
 
     def read_text(self, path: str | os.PathLike[str], limit: str, what: str = "file",
                   source: str | None = None, line: int | None = None) -> str:
-        """The file as text (UTF-8, a byte-order mark dropped); an undecodable byte is located."""
+        """The file as text (UTF-8, a byte-order mark dropped); an undecodable byte is located.
+
+        :returns: the text.
+        :raises DataError: if a byte is not UTF-8 (its line and column named).
+        :raises FileError: as :meth:`read_bytes` does; and :class:`LimitError`.
+        :param path: the file.
+        :param limit: the size limit's name, as for :meth:`read_bytes`.
+        :param what: what it is.
+        :param source: the spec naming it.
+        :param line: the line there.
+        """
         return decode_utf8(self.read_bytes(path, limit, what, source, line), str(path))
 
     def read_inflated(self, path: str | os.PathLike[str], limit: str, what: str = "file",
                       source: str | None = None, line: int | None = None) -> bytes:
-        """A gzip-compressed file, inflated as a stream that stops at the limit ``limit``."""
+        """A gzip-compressed file, inflated as a stream that stops at the limit ``limit``.
+
+        :param path: the file.
+        :param limit: the name of the size limit that applies (a field of :class:`Limits`: ``"spec_bytes"``).
+        :param what: what the file is, for messages (``"spec"``, ``"data"``).
+        :param source: the spec that names the file, if any: errors are located there.
+        :param line: the line in ``source``.
+        :returns: the inflated bytes.
+        :raises FileError: if it is not a regular file, cannot be opened, or is in a pseudo-file system.
+        :raises LimitError: if it is larger than the limit.
+        """
         import gzip  # only for compressed files
 
         size_limit = getattr(self.limits, limit)
@@ -216,7 +287,8 @@ class _Bounded:
 
 
 class FileRead:
-    """One file a build opened: its real path, the limit it was read under, and the digest of what was read."""
+    """One file a build opened: the path it was opened by (absolute), the limit it was read under, and the digest
+    of what was read."""
 
     def __init__(self, path: str, limit: str, size: int) -> None:
         self.path, self.limit, self.size = path, limit, size
@@ -235,10 +307,15 @@ class FileRead:
 
 
 class ReadLog:
-    """The files opened through a recording :class:`FilePolicy`, in order (see :meth:`FilePolicy.recording`)."""
+    """The files opened through a recording :class:`FilePolicy`, in order (see :meth:`FilePolicy.recording`),
+    and the references it allowed: (the path a spec named, made absolute with its links kept; its real path)."""
 
     def __init__(self) -> None:
         self.files: list[FileRead] = []
+        self.references: list[tuple[str, str]] = []
+
+    def named(self, path: str, real: str) -> None:
+        self.references.append((path, real))
 
     def opened(self, path: str, limit: str, size: int) -> FileRead:
         read = FileRead(path, limit, size)
@@ -280,109 +357,6 @@ def decode_utf8(data: bytes, source: str, first_line: int = 1) -> str:
         column = len(data[start:exc.start].decode("utf-8", "replace")) + 1
         raise FileError(f"byte 0x{data[exc.start]:02x} is not UTF-8 text (save the file as UTF-8)",
                         source, line, column) from None
-
-
-def atomic_write(path: str | os.PathLike[str], content: str | bytes) -> None:
-    """Write ``content`` to ``path`` atomically: all of it, or (on any failure) the old file untouched.
-
-    A temporary file in the same folder is written, flushed, synced and renamed
-    over ``path``; it keeps an existing file's permissions. Failures are a
-    :class:`~bprog.errors.FileError` naming the path, and leave no temporary file.
-    """
-    target = Path(path)
-    data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
-    folder = target.parent
-    if target.is_dir():
-        raise FileError("is a folder; give the name of a file to write", str(target))
-    if not folder.is_dir():
-        raise FileError(f"cannot write: the folder {folder} does not exist", str(target))
-    try:
-        mode = stat.S_IMODE(os.stat(target).st_mode)
-    except OSError:
-        mode = None
-    temp, fd = _create_temporary(target)
-    try:
-        try:
-            if mode is not None:
-                os.fchmod(fd, mode)
-            view = memoryview(data)
-            while view:
-                view = view[os.write(fd, view):]
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-        os.replace(temp, target)
-    except BaseException as exc:
-        _remove(temp)
-        if isinstance(exc, OSError):
-            raise FileError(f"cannot write: {exc.strerror or exc} (the old file, if any, is unchanged)",
-                            str(target)) from None
-        raise
-    _sync_folder(folder)
-
-
-def _create_temporary(target: Path) -> tuple[Path, int]:
-    for _ in range(100):
-        temp = target.parent / f".{target.name}.{os.urandom(4).hex()}.tmp"  # as secrets.token_hex(4)
-        try:
-            return temp, os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
-        except FileExistsError:
-            continue
-        except OSError as exc:
-            raise FileError(f"cannot write in {target.parent}: {exc.strerror or exc}", str(target)) from None
-    raise FileError(f"cannot create a temporary file in {target.parent}", str(target))
-
-
-def _remove(path: Path) -> None:
-    try:
-        os.unlink(path)
-    except OSError:
-        pass
-
-
-def _sync_folder(folder: Path) -> None:
-    """Make the rename durable (best effort: some file systems cannot sync a folder)."""
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-@contextmanager
-def atomic_writer(path: str | Path, newline: str | None = "") -> Iterator[TextIO]:
-    """``with atomic_writer(path) as out: out.write(...)``: ``path`` appears complete, or is left as it was.
-
-    The text goes to a temporary file beside ``path`` (so the rename stays on one
-    file system); on leaving the block it is flushed, fsynced and renamed over
-    ``path``. If the block raises, the temporary file is removed.
-    """
-    import tempfile  # imports shutil, lzma, bz2: only for writers that stream
-
-    target = Path(path)
-    handle = tempfile.NamedTemporaryFile("w", dir=target.parent, prefix=f".{target.name}.", suffix=".tmp",
-                                         delete=False, newline=newline, encoding="utf-8")
-    try:
-        os.chmod(handle.name, 0o666 & ~_umask())  # as open() would create it, not the temporary file's 0600
-        with handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(handle.name, target)
-    except BaseException:
-        Path(handle.name).unlink(missing_ok=True)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def sha256(data: bytes | memoryview = b"", streamed: bool = True):

@@ -13,6 +13,8 @@ report, exit status 1, and the traceback only with ``koala --debug ...``.
     koala run obstacle_avoidance --sim --steps 3000                    a behaviour spec, simulated
     koala reproduce --out report/ [--seed S] [--quick]                 the whole paper, in simulation
     koala sweep --seeds 0-19 --out sweep/ [--quick] [--workers N | --scheduler tcp://HOST:PORT]   over seeds
+    koala convert run.csv run.mcap [--arena NAME]                      a CSV log to MCAP, or back
+    koala view run.mcap -o run.html                                    a replay page of a run
 """
 
 from __future__ import annotations
@@ -25,16 +27,19 @@ from dataclasses import replace
 from typing import NoReturn
 
 from bprog import BprogError, FilePolicy
-from bprog.cli import add_file_options, file_policy
+from bprog.cli import Version, add_file_options, file_policy
+from bprog.outputs import open_stream
 from bprog.progress import Progress
 from bprog.scale import add_executor_arguments, executor_from_args
 
 from koala.calibration import record_placements
 from koala.control import RealClock, run_loop
 from koala.dropout import DroppingRecorder, dropout_rng
-from koala.errors import BehaviourError, CommandLineError, KoalaError, ProtocolError
+from koala.errors import BehaviourError, CommandLineError, KoalaError, LogError, ProtocolError
+from koala.mcap_log import ExtraMissing
 from koala.random_behaviour import RandomRotPolicy, explore
 from koala.recording import CsvRecorder
+from koala.recordings_cli import COMMANDS as RECORDING_COMMANDS, add_recording_commands, check_out, open_recorder
 from koala.robot import KoalaRobot
 from koala.sim import Arena, Simulator
 from koala.transport import SerialTransport
@@ -86,11 +91,12 @@ def _probability(text: str) -> float:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="koala", description="The Koala robot: simulator, serial protocol, control loop.")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+    parser.add_argument("--version", action=Version)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     sim = sub.add_parser("sim", help="random-exploration run in the simulator, recorded to CSV")
     sim.add_argument("--steps", type=_nonneg_int, required=True, help="control steps (100 ms) per Prox phase; 3000 = 5 min")
-    sim.add_argument("--out", required=True, help="CSV log to write")
+    sim.add_argument("--out", required=True, help="the log to write: run.csv, or run.mcap (the robotics extra)")
     sim.add_argument("--seed", type=_nonneg_int, default=0)
     sim.add_argument("--prox", type=int, nargs="+", default=[0, 1, 2], choices=[0, 1, 2], help="phases to run")
     sim.add_argument("--translation", type=int, default=0, help="translation speed units (paper: 0)")
@@ -111,7 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a behaviour spec (or the random behaviour) on a robot or in the simulator")
     run.add_argument("behaviour", nargs="?", default="random",
-                     help="a behaviour spec file, a name under specs/koala/behaviours/, or 'random' (default)")
+                     help="a behaviour spec file, the name of one koala ships (specs/koala/behaviours/), or "
+                          "'random' (default)")
     where = run.add_mutually_exclusive_group(required=True)
     where.add_argument("--port", help="serial port of a real Koala")
     where.add_argument("--sim", action="store_true", help="run in the simulator, in the behaviour's arena")
@@ -121,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "own map that `make demo` writes, e.g. report/learned/light_map.yaml for phototaxis)")
     run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                      help="a behaviour parameter, e.g. goal=-5 for turn_to_goal")
-    run.add_argument("--out", help="CSV log to write")
+    run.add_argument("--out", help="the log to write: run.csv, or run.mcap (the robotics extra)")
     run.add_argument("--seed", type=_nonneg_int, default=0)
     run.add_argument("--translation", type=int, default=0, help="for the random behaviour")
     run.add_argument("--timeout", type=_positive_float, default=0.5)
@@ -146,6 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     _add_quiet(swp)
     add_executor_arguments(swp)
+    add_recording_commands(sub)
     return parser
 
 
@@ -162,7 +170,7 @@ def _progress(args: argparse.Namespace) -> bool | None:
 class _Counting:
     """A recorder that advances a progress bar by one step per record it passes on."""
 
-    def __init__(self, recorder: CsvRecorder, bar: Progress) -> None:
+    def __init__(self, recorder, bar: Progress) -> None:
         self.recorder, self.bar = recorder, bar
 
     def write(self, record) -> None:
@@ -180,6 +188,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "run": _run,
             "reproduce": _reproduce,
             "sweep": _sweep,
+            **RECORDING_COMMANDS,
         }[args.command](args)
     except (KoalaError, BprogError, OSError) as exc:
         _say(args.command, _user_message(exc))
@@ -197,7 +206,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _user_message(exc: BaseException) -> str:
     """A located spec error or a command-line mistake reads as it is; other faults say what kind they are."""
-    if isinstance(exc, (BprogError, BehaviourError, CommandLineError)):
+    if isinstance(exc, (BprogError, BehaviourError, CommandLineError, LogError, ExtraMissing)):
         return str(exc)
     return f"{type(exc).__name__}: {exc}"
 
@@ -208,9 +217,10 @@ def _say(command: str, message: str) -> None:
 
 
 def _sim(args: argparse.Namespace) -> int:
+    check_out(args.out)
     started = time.perf_counter()
     total = args.steps * len(args.prox)
-    with CsvRecorder(args.out) as recorder, Progress("koala sim", total, unit="steps",
+    with open_recorder(args.out, Arena.single_wall()) as recorder, Progress("koala sim", total, unit="steps",
                                                      enabled=_progress(args)) as bar:
         counted = _Counting(recorder, bar)
         rows = explore(
@@ -232,7 +242,7 @@ def _sim(args: argparse.Namespace) -> int:
 def _calibrate(args: argparse.Namespace) -> int:
     sim = Simulator(Arena.single_wall(), rng=args.seed)
     data = record_placements(sim, samples=args.samples)
-    with CsvRecorder(args.out) as recorder:
+    with CsvRecorder(args.out, opener=open_stream) as recorder:
         for (direction, prox), readings in data.items():
             for k, row in enumerate(readings):
                 recorder.write({"dir": direction, "prox": prox, "sample": k, **{f"px{i}": int(v) for i, v in enumerate(row)}})
@@ -258,21 +268,25 @@ def _protocol_check(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    check_out(args.out)
     rng = np.random.default_rng(args.seed)
     params = _params(args.param)
     files = file_policy(args)  # --allow-path and --max, checked before any work
     behaviour = None if args.behaviour == "random" else _behaviour(args.behaviour, args.allow_path)
+    from koala.behaviours.policy import BehaviourPolicy
+
+    policy: RandomRotPolicy | BehaviourPolicy
     if behaviour is None:
         policy = RandomRotPolicy(rng, translation=args.translation)
     else:
-        policy = behaviour.policy(_learned_map(args.map or _default_map(behaviour), args.allow_path, files), rng,
-                                  params)
+        policy = BehaviourPolicy(behaviour, _learned_map(args.map or _default_map(behaviour), args.allow_path, files),
+                                 rng, params)
     if args.sim:
         return _run_simulated(args, behaviour, policy, rng)
     robot = KoalaRobot(SerialTransport(args.port), timeout=args.timeout)
     try:  # the loop reads the ambient sensors too when the behaviour perceives light
         if args.out:
-            with CsvRecorder(args.out) as recorder:
+            with open_recorder(args.out, policy=policy) as recorder:
                 result = run_loop(robot, policy, RealClock(), steps=args.steps, recorder=recorder)
         else:
             result = run_loop(robot, policy, RealClock(), steps=args.steps)
@@ -285,7 +299,7 @@ def _run(args: argparse.Namespace) -> int:
 def _behaviour(name: str, allow: Sequence[str] = ()):
     from pathlib import Path
 
-    from koala.behaviour import load_behaviour
+    from koala.behaviours.spec import load_behaviour
     from koala.experiment.config import SPECS
 
     path = Path(name)
@@ -334,7 +348,7 @@ def _run_simulated(args: argparse.Namespace, behaviour, policy, rng) -> int:
         sim.place_at_location(0, 1)
     else:
         default_start(sim, rng)
-    recorder = CsvRecorder(args.out) if args.out else None
+    recorder = open_recorder(args.out, sim.arena, policy) if args.out else None
     try:
         run_policy(sim, policy, args.steps, recorder)
     finally:

@@ -16,7 +16,7 @@ from typing import Any, Mapping
 import numpy as np
 from ..logspace import logsumexp
 
-from .base import BuildContext, Form, Scope
+from .base import BuildContext, Form, Scope, check_array
 from .exprparams import cell_suffix, is_expression, read_parameter_grid, written
 from .params import read_conditional, read_number
 from .table import nested_spec
@@ -53,6 +53,14 @@ class Gaussian(Form):
         table = logp.reshape(r_shape + tuple(v.card for v in left))
         n_right = len(right)
         return np.transpose(table, tuple(range(n_right, table.ndim)) + tuple(range(n_right)))
+
+    def verify(self) -> None:
+        right, k = tuple(v.card for v in self.scope.right), len(self.scope.left)
+        mean = check_array(self.mean, right + (k,), "f", f"mean of {self.scope.text()}")
+        cov = check_array(self.cov, right + (k, k), "f", f"covariance of {self.scope.text()}")
+        if not (np.isfinite(mean).all() and np.isfinite(cov).all()):
+            raise ValueError(f"gaussian {self.scope.text()}: a parameter is not finite")
+        np.linalg.cholesky(cov)  # LinAlgError, a ValueError, unless every covariance is positive definite
 
     @property
     def shared_mean(self) -> bool:
@@ -107,7 +115,14 @@ def build_gaussian(scope: Scope, params: Any, ctx: BuildContext) -> Gaussian:
             cell = int(bad[0])
             raise ctx.error(f"{what}: sd must be positive, got {flat[cell][flat[cell] <= 0][0]:g}"
                             f"{_where(scope, flat, cell)}", params, "sd")
-        cov = np.einsum("...k,kl->...kl", sd**2, np.eye(k))
+        with np.errstate(over="ignore"):  # an overflow is refused below, by its value
+            variance = sd**2
+        huge = np.flatnonzero(~np.isfinite(variance.reshape(-1, k)).all(axis=1))
+        if huge.size:
+            cell = int(huge[0])
+            raise ctx.error(f"{what}: sd {flat[cell].max():g} is too large for floats (its square overflows)"
+                            f"{_where(scope, flat, cell)}", params, "sd")
+        cov = np.einsum("...k,kl->...kl", variance, np.eye(k))
     else:
         if k == 1:
             raise ctx.error(f"{what}: a 1-D gaussian takes 'sd', not 'cov'", params, "cov")

@@ -4,8 +4,10 @@ One learner family per module (:mod:`.table`, :mod:`.gaussian`), each as
 ``accumulate`` (sufficient statistics of a batch) and ``finalize`` (a new
 immutable form); :mod:`.program` learns the terms of a program;
 :mod:`.lagged` builds (L_t, A, L_{t+lag}) records from a time series;
-:mod:`.compare` scores learned programs on held-out data.
+:mod:`.compare` scores learned programs on held-out data; :mod:`.structure` learns a network's structure.
 """
+
+import types
 
 # Two modules share their name with a function of theirs: imported now, so bprog.learn.compare and
 # bprog.learn.lagged are the functions whichever module is imported first (as when this file imported all).
@@ -20,6 +22,7 @@ _HOMES = {
     "gaussian": ("GaussianLearner", "GaussianStats"),
     "entry": ("learn",),
     "program": ("Learning", "choose_terms", "find_term", "learning"),
+    "structure": ("Structure", "StructureConfig", "learn_structure", "structure_score"),
     "table": ("TableLearner", "TableStats"),
 }
 _HOME = {name: module for module, names in _HOMES.items() for name in names}
@@ -29,6 +32,7 @@ def __getattr__(name: str):
     module = _HOME.get(name)
     if module is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    found: types.ModuleType
     if module == "config":
         from . import config as found
     elif module == "forms":
@@ -39,6 +43,8 @@ def __getattr__(name: str):
         from . import entry as found
     elif module == "program":
         from . import program as found
+    elif module == "structure":
+        from . import structure as found
     else:
         from . import table as found
     value = getattr(found, name)
@@ -49,7 +55,7 @@ def __getattr__(name: str):
 __all__ = [
     "Comparison", "Score", "compare", "parameter_count", "score", "GaussianLearner", "GaussianStats", "Lag", "LearnConfig", "LearnedGaussian", "LearnedTable", "Learning",
     "NotLearnedError", "Provenance", "TableLearner", "TableStats", "Unlearned", "choose_terms", "find_term",
-    "lagged", "learn", "learning",
+    "lagged", "learn", "learning", "Structure", "StructureConfig", "learn_structure", "structure_score",
 ]
 
 

@@ -23,11 +23,19 @@ def learn(program: "Program", data: DataLike, terms: Sequence[str] | None = None
           **em_settings: Any) -> "Program":
     """A new program with the chosen terms learned from ``data``; ``program`` is unchanged.
 
-    ``data`` is a CSV path, a :class:`~bprog.data.Data`, a numpy structured array
-    or a mapping of column names to arrays (a pandas DataFrame works).
-    ``missing="em"`` learns through missing cells and latent variables by EM
-    (:mod:`bprog.learn.em`; ``em_settings`` are :class:`~bprog.learn.em.EMSettings`' fields: latent,
-    restarts, seed, tol, iterations, symbols); by default a missing cell is an error.
+    :param program: the program whose terms are learned.
+    :param data: a CSV path, a :class:`Data`, a numpy structured array or a mapping of column names to
+        arrays (a pandas DataFrame works).
+    :param terms: the terms to learn: ``"P(Rot | Dir)"`` or a Left variable's name; which may also be plain
+        ``table`` or ``gaussian`` terms (learned with the defaults). None: every term declared ``learn`` that is
+        not learned yet, or, if all are learned, every term declared ``learn`` (to learn them again).
+    :param missing: ``"error"`` (a missing cell is an error) or ``"em"``: learn through missing cells and
+        latent variables by EM (:mod:`bprog.learn.em`).
+    :param em_settings: with ``missing="em"``, :class:`~bprog.learn.em.EMSettings`' fields: latent,
+        restarts, seed, tol, iterations, symbols, chunk_rows.
+    :returns: the learned program.
+    :raises BprogError: if no term is chosen, or a term named cannot be learned.
+    :raises DataError: if the data lacks a column or holds a value outside a domain (file and row named).
     """
     if missing not in MISSING:
         raise DataError(f"missing must be one of {', '.join(MISSING)}, got {missing!r}")

@@ -22,10 +22,11 @@ import numpy as np
 
 import bprog
 from bprog.learn import find_term
+from bprog.outputs import open_stream
 from bprog.progress import Progress
 
-from koala.behaviour import load_behaviour
-from koala.recording import CsvRecorder
+from koala.behaviours.spec import load_behaviour
+from koala.recording import CsvRecorder, Run
 from koala.experiment.config import ExperimentConfig
 from koala.experiment.exploration import coverage, learning_series, run_exploration
 from koala.experiment.hierarchy import run_hierarchy
@@ -36,7 +37,8 @@ from koala.experiment.results import (BehaviourSummary, Coverage, ExperimentResu
                                       LocalisationTrack, PredictionSettings)
 from koala.dropout import drop_cells, dropout_rng
 from koala.experiment.sensor import SENSORS, learn_sensor_model, record_sensor_data
-from koala.experiment.trials import BehaviourRun, goal_summary, run_behaviour, turn_to_goal_tracked
+from koala.experiment.trials import BehaviourRun, arena_named, goal_summary, run_behaviour, turn_to_goal_tracked
+from koala.view import page
 
 BEHAVIOURS = ("obstacle_avoidance", "wall_following_right", "wall_following_left", "ball_pushing",
               "ball_avoidance", "ball_orbiting")
@@ -50,7 +52,7 @@ Bar = Callable[[str, int], Progress]
 def reproduce(config: ExperimentConfig, out: Path, progress: bool | None = None) -> ExperimentResults:
     """Run the experiment; write results.json, report.md, figures, data and learned maps under ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    for sub in ("data", "learned", "figures"):
+    for sub in ("data", "learned", "figures", "replay"):
         (out / sub).mkdir(exist_ok=True)
     rng = np.random.default_rng(config.seed)
     started = time.perf_counter()
@@ -130,7 +132,7 @@ def _turn_to_goal(config: ExperimentConfig, learned: dict[str, dict[int, bprog.P
     then at the main dt with filtered localisation (:func:`_filtered_turn_to_goal`). The results' turn-to-goal fields.
     """
     turn = load_behaviour(config.behaviours / "turn_to_goal.yaml")
-    trial_seed = rng.integers(1 << 62)
+    trial_seed = int(rng.integers(1 << 62))
     main, main_seed = config.main_dt_ms, trial_seed + config.main_dt_ms
     literal = {kind: learn_prediction(paper_literal(sensed[kind]), records_for(series, config.lag_of(main)))
                for kind in learned}
@@ -203,15 +205,25 @@ def _behaviours(config: ExperimentConfig, main: Maps, rng: np.random.Generator, 
             behaviour = load_behaviour(config.behaviours / f"{name}.yaml")
             steps = config.ball_steps if name.startswith("ball") else config.behaviour_steps
             seed = rng.integers(1 << 62)
-            with CsvRecorder(out / "data" / f"{name}.csv") as csv:
+            with CsvRecorder(out / "data" / f"{name}.csv", opener=open_stream) as csv:
                 run = run_behaviour(main["plain"], behaviour, steps, np.random.default_rng(seed), recorder=csv)
             runs[name] = run
+            _write_replay(out / "replay" / f"{name}.html", name, run, behaviour.arena, config.seed)
             summaries["plain"][name] = run.summary()
             b.advance()
             circular = run_behaviour(main["circular"], behaviour, steps, np.random.default_rng(seed))
             summaries["circular"][name] = circular.summary()
             b.advance()
     return summaries["plain"], summaries["circular"], runs
+
+
+def _write_replay(path: Path, name: str, run: BehaviourRun, arena: str, seed: int) -> None:
+    """The run's replay page (koala view's), from the records in memory: what data/NAME.csv holds."""
+    columns = run.columns
+    names = tuple(columns)
+    records = tuple(dict(zip(names, row)) for row in zip(*(columns[n].tolist() for n in names)))
+    recorded = Run(f"data/{name}.csv", names, records)
+    bprog.atomic_write(path, page(recorded, arena_named(arena), title=f"koala reproduce (seed {seed}): {name}"))
 
 
 def _coverage(config: ExperimentConfig, series: dict[str, np.ndarray], avoidance: BehaviourRun) -> Coverage:
@@ -251,7 +263,7 @@ def _save_maps(main: dict[str, bprog.Program], folder: Path, config: ExperimentC
 
 def _write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
     names = list(columns)
-    with CsvRecorder(path, names) as csv:
+    with CsvRecorder(path, names, opener=open_stream) as csv:
         for row in zip(*(columns[n].tolist() for n in names)):
             csv.write({n: None if isinstance(v, float) and v != v else v for n, v in zip(names, row)})  # NaN: empty
 

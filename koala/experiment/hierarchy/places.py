@@ -24,7 +24,8 @@ import numpy as np
 import bprog
 from bprog import learn
 
-from koala.behaviour import Behaviour, load_behaviour
+from koala.behaviours.policy import BehaviourPolicy
+from koala.behaviours.spec import Behaviour, load_behaviour
 from koala.sim import Simulator
 from koala.experiment.config import SPECS, ExperimentConfig
 from koala.experiment.hierarchy.light import AMBIENT, UNDER_LAMP_M, ReadingAmbient, lamp_arena, lamp_distance, observe_light
@@ -68,7 +69,7 @@ class PlaceLocaliser:
 
     def probs(self, sim: Simulator) -> np.ndarray:
         values = [*map(int, sim.read_proximity()), *map(int, sim.read_ambient())]
-        return self.question(**dict(zip(PERCEPTION, values))).probs
+        return self.question(None, **dict(zip(PERCEPTION, values))).probs
 
     def __call__(self, sim: Simulator) -> str:
         return PLACES[int(np.argmax(self.probs(sim)))]
@@ -93,7 +94,7 @@ class Executor:
 
     def run(self, sim: Simulator, name: str, rng: np.random.Generator) -> dict[str, np.ndarray]:
         behaviour, program = self.behaviours[name]
-        return run_policy(sim, ReadingAmbient(behaviour.policy(program, rng)), self.steps, observe=observe_light)
+        return run_policy(sim, ReadingAmbient(BehaviourPolicy(behaviour, program, rng)), self.steps, observe=observe_light)
 
 
 def explore_places(executor: Executor, localiser: PlaceLocaliser, runs: int, per_run: int,
@@ -141,7 +142,8 @@ def reach_place(program: bprog.Program, executor: Executor, localiser: PlaceLoca
     west_start(sim, start_rng)
     question = program.question(["Behaviour"], ["Place", "Place_next"])
     names = list(program.variable("Behaviour").values)
-    places, chosen, path = [localiser(sim)], [], [np.array([sim.pose[:2]])]
+    chosen: list[str] = []
+    places, path = [localiser(sim)], [np.array([sim.pose[:2]])]
     while places[-1] != target and len(chosen) < max_steps:
         if choose == "best":
             name = str(question(Place=places[-1], Place_next=target).best())
