@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +26,7 @@ from typing import Any, BinaryIO, Callable, Iterator, Mapping, Sequence, cast
 
 import numpy as np
 
+from .csvcells import split_columns
 from .errors import DataError, EvidenceError, LimitError, shown, shown_name
 from .files import BOM, FilePolicy, decode_utf8
 from .headers import column_shown, columns_text, header_fits
@@ -36,6 +38,13 @@ CHUNK_LINES = 1 << 18
 CHUNK_BYTES = 8 << 20  # a chunk also ends after this many bytes: its tables stay small whatever the lines
 TEXT_TABLE_BYTES = 64 << 20  # a chunk of text is read as a fixed-width table only if that stays this small
 Locator = Callable[[int], str]  # row number (0-based) -> "file.csv:17" or "<data> row 16"
+Purpose = str | Callable[[str], str]  # what needs the columns: a text, or a missing column's name -> what needs it
+
+
+def needed_by(purpose: Purpose, column: str) -> str:
+    """`` (needed by ...)`` for a missing column, or nothing without a purpose."""
+    text = purpose(column) if callable(purpose) else purpose
+    return f" (needed by {text})" if text else ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +93,7 @@ class Data:
             raise DataError(f"{self.source}: no column {shown(name)}; "
                             f"columns: {columns_text(list(self.columns))}") from None
 
-    def require(self, names: Sequence[str], purpose: str = "") -> None:
+    def require(self, names: Sequence[str], purpose: Purpose = "") -> None:
         """A DataError naming the first of ``names`` that is not a column.
 
         :param names: the columns needed.
@@ -93,7 +102,7 @@ class Data:
         """
         missing = [n for n in names if n not in self.columns]
         if missing:
-            why = f" (needed by {purpose})" if purpose else ""
+            why = needed_by(purpose, missing[0])
             raise DataError(f"{self.source}: missing column {shown(missing[0])}{why}; "
                             f"columns: {columns_text(list(self.columns))}")
 
@@ -152,7 +161,7 @@ class LineLocator:
 DataLike = Any  # Data | str | Path | numpy structured array | mapping name -> array
 
 
-def as_data(data: DataLike, columns: Sequence[str] | None = None, purpose: str = "") -> Data:
+def as_data(data: DataLike, columns: Sequence[str] | None = None, purpose: Purpose = "") -> Data:
     """A :class:`Data` from a CSV path, a structured array, or a mapping of name -> array.
 
     :param data: a :class:`Data` (returned as it is), a CSV file's path, a numpy structured array, or a
@@ -186,7 +195,7 @@ def _column(values: Any, name: str) -> np.ndarray:
 
 
 # -- CSV ------------------------------------------------------------------
-def read_csv(path: str | Path, columns: Sequence[str] | None = None, purpose: str = "",
+def read_csv(path: str | Path, columns: Sequence[str] | None = None, purpose: Purpose = "",
              files: FilePolicy | None = None, rename: Mapping[str, str] | None = None) -> Data:
     """All rows of a CSV file as one :class:`Data` (its chunks from :func:`iter_csv`, joined).
 
@@ -227,7 +236,7 @@ def _lines_of(chunk: Data) -> np.ndarray:
 
 
 def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines: int = CHUNK_LINES,
-             purpose: str = "", files: FilePolicy | None = None,
+             purpose: Purpose = "", files: FilePolicy | None = None,
              rename: Mapping[str, str] | None = None) -> Iterator[Data]:
     """The rows of a CSV file as successive :class:`Data` chunks of at most ``chunk_lines`` rows.
 
@@ -354,7 +363,7 @@ def _rename_hint(missing: str, header: list[str]) -> str:
     return ""
 
 
-def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str, purpose: str,
+def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str, purpose: Purpose,
                     fits: Callable[[], bool] = lambda: True) -> dict[str, int]:
     twice = repeated(header)
     if twice:
@@ -364,7 +373,7 @@ def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str,
     position = {c: i for i, c in enumerate(header)}
     missing = [c for c in columns if c not in position]
     if missing:
-        why = f" (needed by {purpose})" if purpose else ""
+        why = needed_by(purpose, missing[0])
         shown_header = fits()
         raise DataError(f"missing column {shown(missing[0])}{why}; columns: {columns_text(header, fits=shown_header)}"
                         f"{_rename_hint(missing[0], header) if shown_header else ''}", name)
@@ -379,6 +388,8 @@ def _parse_chunk(lines: list[str], first_line: int, header: list[str], wanted: d
         table = _loadtxt(lines, usecols, float)
     except ValueError:
         table = None
+    if table is None and not any('"' in text for text in lines):  # no quoted cell: a comma ends every cell
+        return _split_chunk(lines, first_line, len(header), wanted, name, limits)
     if table is None and len(lines) * len(usecols) * 4 * max(map(len, lines)) <= TEXT_TABLE_BYTES:
         try:  # a fixed-width text table: cheap while no line is long
             table = np.char.strip(_loadtxt(lines, usecols, str))
@@ -402,17 +413,60 @@ def _parse_chunk(lines: list[str], first_line: int, header: list[str], wanted: d
     return Data(columns, name, locate)
 
 
-def _check_widths(lines: list[str], first_line: int, width: int, name: str) -> None:
-    """Every row has as many cells as the header (a quoted cell may hold a comma: those lines are parsed)."""
+def _split_chunk(lines: list[str], first_line: int, width: int, wanted: dict[str, int], name: str,
+                 limits: Limits) -> Data:
+    """A chunk of text without quotes, cut at its commas (:mod:`bprog.csvcells`, else ``str.split``): each
+    column is every ``width``-th cell. Blank lines are skipped, as numpy skips them."""
+    full = _check_widths(lines, first_line, width, name)
+    kept = range(len(lines)) if full and width > 1 else [i for i, text in enumerate(lines) if text.strip()]
+    lines_of_rows = None if len(kept) == len(lines) else np.array(kept, dtype=np.int64) + first_line
+    rows = [lines[i] for i in kept] if lines_of_rows is not None else lines
+    locate = LineLocator(name, first_line, lines_of_rows)
+    cut = split_columns(rows, width, list(wanted.values()))
+    if cut is not None and max((len(t) for texts, _ in cut for t in texts), default=0) <= limits.csv_field_chars:
+        return Data({col: _from_distinct(texts, inverse) for col, (texts, inverse) in zip(wanted, cut)}, name,
+                    locate)
+    cells = ",".join(rows).split(",")
+    columns = {}
+    for col, position in wanted.items():
+        column = cells[position::width]
+        longest = max(map(len, column), default=0)
+        if longest > limits.csv_field_chars:
+            row = next(r for r, cell in enumerate(column) if len(cell) > limits.csv_field_chars)
+            line = int(lines_of_rows[row]) if lines_of_rows is not None else first_line + row
+            raise LimitError(over(f"characters in cell {position + 1}", longest, "csv_field_chars",
+                                  limits.csv_field_chars), name, line)
+        text = _text_column(column)
+        if text.dtype.kind == "U" and text.size and (np.char.str_len(np.char.strip(text)) != np.char.str_len(text)).any():
+            text = np.char.strip(text)
+        elif text.dtype.kind == "O":
+            text = np.array([cell.strip() for cell in column], dtype=object)
+        columns[col] = _numbers_if_possible(text)
+    return Data(columns, name, locate)
+
+
+def _from_distinct(texts: list[str], inverse: np.ndarray) -> np.ndarray:
+    """A column from its distinct cells: numbers if they all are; else the texts, interned, as objects (a
+    label is then found by its address, see :meth:`bprog.variables.Variable.indices`)."""
+    distinct = _numbers_if_possible(np.array(texts, dtype=object))
+    if distinct.dtype.kind == "f":
+        return distinct[inverse]
+    return np.array([sys.intern(t) for t in texts], dtype=object)[inverse]
+
+
+def _check_widths(lines: list[str], first_line: int, width: int, name: str) -> bool:
+    """Every row has as many cells as the header (a quoted cell may hold a comma: those lines are parsed);
+    True when every line has the header's commas (then, with two columns or more, none is blank)."""
     commas = width - 1
     counts = list(map(str.count, lines, itertools.repeat(",")))
     if min(counts) == max(counts) == commas:
-        return
+        return True
     for offset, text in enumerate(lines):
         if counts[offset] != commas and text.strip():
             found = len(next(csv.reader([text]))) if '"' in text else text.count(",") + 1
             if found != width:
                 raise DataError(f"expected {width} cells as in the header, found {found}", name, first_line + offset)
+    return False
 
 
 def _loadtxt(lines: list[str], usecols: tuple[int, ...], dtype: type) -> np.ndarray:
@@ -467,8 +521,9 @@ def _numbers_if_possible(column: np.ndarray) -> np.ndarray:
 
 
 # -- values to domain indices --------------------------------------------
-def to_indices(data: Data, variables: Sequence[Variable]) -> dict[str, np.ndarray]:
-    """Each variable's column as domain indices; a value outside a domain is a located DataError."""
+def to_indices(data: Data, variables: Sequence[Variable], empty_hint: str = "") -> dict[str, np.ndarray]:
+    """Each variable's column as domain indices; a value outside a domain is a located DataError (an empty
+    cell's message ends with ``empty_hint``: what else to do with one)."""
     out: dict[str, np.ndarray] = {}
     for var in variables:
         column = data.column(var.name)
@@ -477,7 +532,7 @@ def to_indices(data: Data, variables: Sequence[Variable]) -> dict[str, np.ndarra
         try:
             out[var.name] = var.indices(column)
         except EvidenceError:
-            raise DataError(_bad_value_message(data, var, column)) from None
+            raise DataError(_bad_value_message(data, var, column, empty_hint)) from None
     return out
 
 
@@ -487,7 +542,7 @@ def _labels_from_numbers(column: np.ndarray) -> np.ndarray:
     return as_int.astype(str)
 
 
-def _bad_value_message(data: Data, var: Variable, column: np.ndarray) -> str:
+def _bad_value_message(data: Data, var: Variable, column: np.ndarray, empty_hint: str = "") -> str:
     row = _first_bad_row(var, column)
     value = column[row]
     value = value.item() if hasattr(value, "item") else value
@@ -495,7 +550,7 @@ def _bad_value_message(data: Data, var: Variable, column: np.ndarray) -> str:
         value = int(value)  # a CSV file's 9 was read as 9.0
     where = f"{data.locate(row)}: column {var.name}"
     if isinstance(value, str) and not value.strip():
-        return f"{where}: empty cell; {var.name} takes {var.describe()}"
+        return f"{where}: empty cell; {var.name} takes {var.describe()}{empty_hint}"
     if var.numeric and not _is_number_text(value):
         return f"{where}: {shown(value)} is not a number; {var.name} takes {var.describe()}"
     return f"{where}: {shown(value)} is not a value of {var.name}; valid: {var.describe()}"

@@ -20,7 +20,8 @@ _HOMES = {
     "config": ("LearnConfig",),
     "forms": ("LearnedGaussian", "LearnedTable", "NotLearnedError", "Provenance", "Unlearned"),
     "gaussian": ("GaussianLearner", "GaussianStats"),
-    "program": ("Learning", "choose_terms", "find_term", "learn", "learning"),
+    "entry": ("learn",),
+    "program": ("Learning", "choose_terms", "find_term", "learning"),
     "structure": ("Structure", "StructureConfig", "learn_structure", "structure_score"),
     "table": ("TableLearner", "TableStats"),
 }
@@ -38,6 +39,8 @@ def __getattr__(name: str):
         from . import forms as found
     elif module == "gaussian":
         from . import gaussian as found
+    elif module == "entry":
+        from . import entry as found
     elif module == "program":
         from . import program as found
     elif module == "structure":

@@ -103,20 +103,40 @@ class Learning:
         """
         names: dict[str, None] = {}
         for term in self.terms:
-            lag = term.learner.config.lag
-            if lag is not None:
-                wanted = list(lag.state) + list(lag.action) + ([lag.segment] if lag.segment else [])
-            else:
-                wanted = [v.name for v in term.learner.scope.variables]
-            names.update(dict.fromkeys(wanted))
+            names.update(dict.fromkeys(_read_columns(term)))
         return list(names)
 
-    def purpose(self) -> str:
-        """The terms learned, as text, for the errors about the data.
+    def purpose(self) -> "NeededBy":
+        """What reads each column, for the errors about the data (a missing column's message names only the
+        terms that read it).
 
-        :returns: ``"P(A | B), P(C)"``.
+        :returns: a :class:`NeededBy`; as text ``"P(A | B), P(C)"``.
         """
-        return ", ".join(t.learner.scope.text() for t in self.terms)
+        return NeededBy(tuple((t.learner.scope.text(), tuple(_read_columns(t))) for t in self.terms))
+
+
+def _read_columns(term: TermLearning) -> list[str]:
+    lag = term.learner.config.lag
+    if lag is not None:
+        return list(lag.state) + list(lag.action) + ([lag.segment] if lag.segment else [])
+    return [v.name for v in term.learner.scope.variables]
+
+
+@dataclass(frozen=True)
+class NeededBy:
+    """The learned terms and the columns each reads: as text, all of them; called with a column, those that
+    read it (and, if others do not, that ``--term`` learns them alone)."""
+
+    terms: tuple[tuple[str, tuple[str, ...]], ...]
+
+    def __str__(self) -> str:
+        return ", ".join(text for text, _ in self.terms)
+
+    def __call__(self, column: str) -> str:
+        reading = [text for text, columns in self.terms if column in columns]
+        if not reading or len(reading) == len(self.terms):
+            return ", ".join(reading) or str(self)
+        return f"{', '.join(reading)}; --term learns the other terms without it"
 
 
 def learning(program: "Program", terms: Sequence[str] | None = None) -> Learning:
@@ -139,22 +159,6 @@ def learning(program: "Program", terms: Sequence[str] | None = None) -> Learning
         learner = learner_for(program.terms[index].scope, config)
         parts.append(TermLearning(index, learner, learner.empty()))
     return Learning(program, tuple(parts))
-
-
-def learn(program: "Program", data: DataLike, terms: Sequence[str] | None = None) -> "Program":
-    """A new program with the chosen terms learned from ``data``; ``program`` is unchanged.
-
-    :param program: the program whose terms are learned.
-    :param data: a CSV path, a :class:`Data`, a numpy structured array or a mapping of column names to
-        arrays (a pandas DataFrame works).
-    :param terms: the terms to learn: ``"P(Rot | Dir)"`` or a Left variable's name; which may also be plain
-        ``table`` or ``gaussian`` terms (learned with the defaults). None: every term declared ``learn`` that is
-        not learned yet, or, if all are learned, every term declared ``learn`` (to learn them again).
-    :returns: the learned program.
-    :raises BprogError: if no term is chosen, or a term named cannot be learned.
-    :raises DataError: if the data lacks a column or holds a value outside a domain (file and row named).
-    """
-    return learning(program, terms).update(data).finalize()
 
 
 def choose_terms(program: "Program", terms: Sequence[str] | None) -> list[int]:

@@ -158,7 +158,7 @@ def test_the_check_accepts_the_public_api():
 # koala's floors, lowest first (docs/architecture.md). ``pkg.*`` stands for a package and all its modules.
 FLOORS = (
     ("koala.errors", "koala.motion"),
-    ("koala.protocol", "koala.sim.*", "koala.recording", "koala.foxglove", "koala.mcap_log", "koala.mcap_read"),
+    ("koala.protocol", "koala.sim.*", "koala.recording", "koala.dropout", "koala.foxglove", "koala.mcap_log", "koala.mcap_read"),
     ("koala.transport", "koala.firmware", "koala.robot", "koala.replay", "koala.run_file", "koala.view",
      "koala.view_assets"),
     ("koala.control",),
