@@ -14,7 +14,6 @@ from pathlib import Path
 from dataclasses import replace
 from typing import Any, Iterable, Iterator, Mapping
 
-
 from .assembly import BASIC, Assembly
 from .cache import ProgramCache
 from .errors import BprogError, LimitError, QuestionError, SpecError, excerpt, shown, shown_name
@@ -27,16 +26,12 @@ from .program import Program, unknown_name_message, with_memory
 from .layout import with_layout
 from .syntax import NAME, parse_question, parse_term, repeated
 from .timeslice import read_time
-from .variables import Variable, _is_number
+from .variables import Variable, is_number
 from .yamlsrc import LList, LMap, is_mapping, is_sequence, load_yaml
 
 TOP_LEVEL = ("program", "variables", "decomposition", "forms", "questions", "constants", "time")
-# Sections read by layers built on the engine, as "module:function", imported only when a spec has them:
-# a hook gets (program, raw section, reader, line) and returns the program; ``compose`` reads the whole document.
 VARIABLE_KEYS = ("range", "values", "labels", "like", "circular", "count")
 _NAME_RE = re.compile(rf"^{NAME}$")
-
-
 
 
 class SpecReader:
@@ -222,7 +217,7 @@ class SpecReader:
             raise self.fail(f"{where}: {name}: expected a non-empty list of values", line)
         self.check_limit("domain_values", len(raw), f"{where}: {name}: values", line)
         if labels is None:  # a bare list: all numbers, or all labels
-            labels = not all(_is_number(v) for v in raw)
+            labels = not all(is_number(v) for v in raw)
         values: list[Any] = []
         for i, v in enumerate(raw):
             at = raw.line_of(i) if isinstance(raw, LList) else line
@@ -232,7 +227,7 @@ class SpecReader:
                                     + (" (write it in quotes)" if isinstance(v, bool) or v is None else ""), at)
                 values.append(str(v))
             else:
-                if not _is_number(v):
+                if not is_number(v):
                     raise self.fail(f"{where}: {name}: {shown(v)} is not a number", at)
                 if v != v:
                     raise self.fail(f"{where}: {name}: .nan is not a value a variable can take (it equals nothing, "
@@ -244,7 +239,7 @@ class SpecReader:
         return tuple(values)
 
     def check_circular(self, name: str, values: tuple[Any, ...], line: int, where: str = "variables") -> None:
-        if not all(_is_number(v) for v in values):
+        if not all(is_number(v) for v in values):
             return  # labels wrap in index space
         steps = {round(b - a, 12) for a, b in zip(values, values[1:])}
         if len(steps) > 1 or (steps and min(steps) <= 0):
