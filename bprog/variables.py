@@ -15,7 +15,12 @@ from .errors import EvidenceError, shown
 Value = Any  # a label (str) or a number (int/float)
 
 
-def _is_number(value: object) -> bool:
+def is_number(value: object) -> bool:
+    """Whether ``value`` is a number a numeric domain may hold (Python or numpy; ``True``/``False`` are not).
+
+    :param value: any value read from a spec, a data file or a question.
+    :returns: True for ints and floats, numpy's included, False for booleans and everything else.
+    """
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
@@ -71,7 +76,7 @@ class Variable:
     @cached_property
     def numeric(self) -> bool:
         """Whether every value is a number."""
-        return all(_is_number(v) for v in self.values)
+        return all(is_number(v) for v in self.values)
 
     @cached_property
     def points(self) -> np.ndarray:
@@ -125,7 +130,7 @@ class Variable:
                     value = float(value)
                 except ValueError:
                     raise EvidenceError(self._not_in_domain(value)) from None
-            if not _is_number(value):
+            if not is_number(value):
                 raise EvidenceError(self._not_in_domain(value))
             try:
                 if float(value).is_integer():

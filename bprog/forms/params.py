@@ -11,7 +11,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..variables import Variable, _is_number
+from ..variables import Variable, is_number
 from .base import BuildContext
 
 LeafReader = Callable[[Any, Any, Any], np.ndarray]  # (value, container, key) -> array
@@ -113,7 +113,7 @@ def mapping_items(value: dict, var: Variable, ctx: BuildContext, where: str) -> 
 
 def _key_index(key: Any, var: Variable) -> int | None:
     if var.numeric:
-        if _is_number(key):
+        if is_number(key):
             number = key
         elif isinstance(key, str):
             try:
@@ -131,7 +131,7 @@ def _key_index(key: Any, var: Variable) -> int | None:
 
 
 def read_number(value: Any, ctx: BuildContext, what: str, container: Any, key: Any) -> float:
-    if not _is_number(value):
+    if not is_number(value):
         raise ctx.error(f"{what}: expected a number, got {value!r}", container, key)
     number = float(value)
     if not np.isfinite(number):

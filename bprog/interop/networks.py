@@ -21,7 +21,7 @@ from ..forms import Scope, Table
 from ..forms.table import TOLERANCE
 from ..program import Program
 from ..syntax import NAME
-from ..variables import Value, Variable, _is_number
+from ..variables import Value, Variable, is_number
 
 _NAME_RE = re.compile(rf"^{NAME}$")
 RESCALE_LIMIT = 0.01  # rows off by more than the table form's tolerance, but less than this, are rescaled
@@ -48,7 +48,7 @@ class Node:
 def domain(name: str, states: Sequence[Any]) -> tuple[Value, ...]:
     """A variable's values from a library's state names: numbers stay numbers, anything else a label."""
     states = list(states)
-    if states and all(_is_number(s) for s in states):
+    if states and all(is_number(s) for s in states):
         values: list[Value] = [int(s) if float(s).is_integer() else float(s) for s in states]
     else:
         values = [str(s) for s in states]

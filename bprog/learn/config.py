@@ -30,7 +30,7 @@ from typing import Any, Mapping
 from ..errors import DataError
 from ..forms.base import BuildContext, Scope
 from ..limits import TRIM_STATISTICS
-from ..variables import Variable, _is_number
+from ..variables import Variable, is_number
 from .lagged import Lag
 
 FAMILIES = ("gaussian", "table")
@@ -166,7 +166,7 @@ def _read_prior(params: Any, ctx: BuildContext, what: str) -> dict[str, Any]:
                         params, "alpha")
     if "alpha" in params:
         alpha = params["alpha"]
-        if not _is_number(alpha) or not alpha >= 0 or alpha == float("inf"):
+        if not is_number(alpha) or not alpha >= 0 or alpha == float("inf"):
             raise ctx.error(f"{what}: alpha must be a number >= 0, got {alpha!r}", params, "alpha")
         return {"alpha": float(alpha), "prior": None}
     prior = params.get("prior", "laplace")
@@ -182,7 +182,7 @@ def _read_per_left(key: str, params: Any, scope: Scope, ctx: BuildContext, what:
     if raw is None:
         return {}
     names = [v.name for v in scope.left]
-    if _is_number(raw):
+    if is_number(raw):
         values = {n: raw for n in names}
     elif isinstance(raw, dict):
         for name in raw:
@@ -193,7 +193,7 @@ def _read_per_left(key: str, params: Any, scope: Scope, ctx: BuildContext, what:
     else:
         raise ctx.error(f"{what}: {key} is a number, or a mapping of Left variables to numbers", params, key)
     for name, value in values.items():
-        if not _is_number(value) or not 0 < value < float("inf"):
+        if not is_number(value) or not 0 < value < float("inf"):
             raise ctx.error(f"{what}: {key} must be a positive number, got {value!r}", params, key)
     return {n: float(v) for n, v in values.items()}
 
