@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import select
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -54,6 +57,23 @@ def run_cli(capsys, *argv: str, stdin: str = "") -> tuple[int, str, str]:
         sys.stdin = old
     captured = capsys.readouterr()
     return status, captured.out, captured.err
+
+
+def bprog_cli(*args: str, cwd: Path, timeout: float = 180) -> subprocess.CompletedProcess:
+    """``bprog ARGS`` in a fresh interpreter in the folder ``cwd``, its output captured as text."""
+    return subprocess.run([sys.executable, "-m", "bprog.cli", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@functools.lru_cache(maxsize=None)
+def network(name: str):
+    """A bnlearn network pgmpy ships (``asia``, ``alarm``...) read by bprog, its tables normalised as the
+    comparisons with other engines need (see bprog.interop.queries); read once a session."""
+    from bprog.api import load_any
+    from bprog.interop import example_network
+    from bprog.interop.queries import normalised
+
+    return normalised(load_any(example_network(name)))
 
 
 @pytest.fixture

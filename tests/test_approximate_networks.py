@@ -16,19 +16,13 @@ import pytest
 import bprog
 from approximate_programs import within
 from bprog.engine.approximate import approximate
-from bprog.interop import example_network
-from bprog.interop.queries import normalised, random_queries
-from bprog.api import load_any
+from bprog.interop.queries import random_queries
+from conftest import network
 
 pytest.importorskip("pgmpy", reason="needs the optional extra: pip install 'bprog[interop]'")
 
 NETWORKS = ("alarm", "water", "hailfinder")
 SAMPLES = 20_000  # about 0.1 s a question for Gibbs (256 chains, 79 sweeps after 20 of burn-in) on alarm
-
-
-@functools.lru_cache(maxsize=None)
-def network(name: str):
-    return normalised(load_any(example_network(name)))
 
 
 @functools.lru_cache(maxsize=None)

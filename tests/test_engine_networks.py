@@ -8,7 +8,6 @@ written apart from the engine), plus a check that no single-variable change impr
 
 from __future__ import annotations
 
-import functools
 import math
 import warnings
 
@@ -17,19 +16,14 @@ import pytest
 
 import bprog
 from bprog.engine.oracle import log_joint, naive_elimination
-from bprog.interop import example_network
-from bprog.interop.queries import normalised, random_queries
-from bprog.api import load_any
+from bprog.interop.queries import random_queries
+from conftest import network
 
 REASON = "needs the optional extra: pip install 'bprog[interop]'"
 with warnings.catch_warnings():  # pyAgrum's SWIG layer warns on import (and crashes if that is an error)
     warnings.filterwarnings("ignore", r"builtin type \w+ has no __module__", DeprecationWarning)
     gum = pytest.importorskip("pyagrum", reason=REASON)
 
-
-@functools.lru_cache(maxsize=None)
-def network(name: str) -> bprog.Program:
-    return normalised(load_any(example_network(name)))
 
 
 def indices(program: bprog.Program, values: dict) -> dict[str, int]:

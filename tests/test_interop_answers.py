@@ -14,8 +14,9 @@ import pytest
 
 import bprog
 from bprog.interop import example_network
-from bprog.interop.queries import evidence_rows, normalised, random_queries
+from bprog.interop.queries import evidence_rows, random_queries
 from bprog.api import load_any
+from conftest import network
 
 REASON = "needs the optional extra: pip install 'bprog[interop]'"
 with warnings.catch_warnings():  # pyAgrum's SWIG layer warns on import (and crashes if that is an error)
@@ -27,8 +28,8 @@ NETWORKS = ("asia", "child", "insurance", "alarm", "hailfinder")
 
 
 @functools.lru_cache(maxsize=None)
-def network(name: str):
-    program = normalised(load_any(example_network(name)))
+def network_and_pyagrum(name: str):
+    program = network(name)
     return program, bprog.to_pyagrum(program)
 
 
@@ -41,7 +42,7 @@ def pyagrum_answer(engine, query) -> np.ndarray:
 
 @pytest.mark.parametrize("name", NETWORKS)
 def test_answers_equal_pyagrums_on_seeded_questions(name):
-    program, bn = network(name)
+    program, bn = network_and_pyagrum(name)
     engine = gum.LazyPropagation(bn)
     queries = random_queries(program, 25, seed=6)
     assert any(len(q.evidence) == 5 for q in queries) and any(not q.evidence for q in queries)
@@ -52,7 +53,7 @@ def test_answers_equal_pyagrums_on_seeded_questions(name):
 
 
 def test_a_batch_of_rows_answers_as_each_row_alone():
-    program, bn = network("alarm")
+    program, bn = network_and_pyagrum("alarm")
     known = ["HRBP", "CVP", "PCWP", "HISTORY"]
     rows = evidence_rows(program, known, 40, seed=2)
     question = program.question(["HYPOVOLEMIA"], known)

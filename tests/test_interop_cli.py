@@ -17,6 +17,7 @@ import pytest
 import bprog
 from bprog.cli import main
 from bprog.api import load_any
+from conftest import bprog_cli
 from docrunner import repository_state
 
 REASON = "needs the optional extra: pip install 'bprog[interop]'"
@@ -29,9 +30,6 @@ ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "interop.md"
 BIN = Path(sys.executable).parent
 
-
-def bprog_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "bprog.cli", *args], cwd=cwd, capture_output=True, text=True)
 
 
 def test_convert_writes_a_spec_that_loads_with_the_same_tables(tmp_path):

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import bprog
+from conftest import bprog_cli
 
 SPEC = """
 program: walker
@@ -25,9 +24,6 @@ forms:
 """
 LOG = "Mode,Rot,extra\nwalk,0,a\nwalk,0,b\nturn,1,c\nturn,-1,d\nturn,1,e\n"
 
-
-def bprog_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "bprog.cli", *args], cwd=cwd, capture_output=True, text=True)
 
 
 @pytest.fixture

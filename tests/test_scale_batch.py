@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import csv
 import itertools
-import subprocess
-import sys
 from concurrent.futures import Executor, Future
 from pathlib import Path
 
@@ -17,15 +15,11 @@ from bprog.engine.oracle import enumerate_answer
 from bprog.scale import SerialExecutor
 from bprog.scale.batch import CHUNK_VALUES, answer_file, batch_task, chunk_rows_for
 
-from conftest import ROOT
+from conftest import ROOT, bprog_cli
 
 SPRINKLER = ROOT / "specs" / "examples" / "sprinkler.yaml"
 QUESTION = "P(Rain Sprinkler | Wet Cloudy)"
 
-
-def bprog_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "bprog.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=120)
 
 
 def evidence_rows(n: int, seed: int = 0) -> list[tuple[str, str]]:

@@ -2,18 +2,12 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
-from conftest import ROOT
+from conftest import ROOT, bprog_cli
 from test_scale_batch import QUESTION, SPRINKLER, evidence_rows, write_evidence
 from test_scale_learn import LAG, logs  # noqa: F401  (a fixture)
 
-
-def bprog_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "bprog.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=180)
 
 
 def test_batch_on_the_cluster_writes_the_same_file_as_serially(tmp_path, dask_cluster):

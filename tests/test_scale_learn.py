@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import csv
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,15 +15,11 @@ from bprog.writing import dump_spec
 from bprog.scale import SerialExecutor
 from bprog.scale.learn import expand_data, learn_files
 
-from conftest import ROOT
+from conftest import ROOT, bprog_cli
 
 ROBOT = ROOT / "specs" / "examples" / "robot.yaml"
 LAG = ("--lag", "9", "--state", "Dir", "Prox", "--action", "Rot", "--segment", "run")
 
-
-def bprog_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "bprog.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=120)
 
 
 @pytest.fixture
