@@ -63,7 +63,7 @@ def _refusal(program, search: list[str], known: list[str]) -> str:
     try:
         Question(program, search, known, tabulate=False)
     except MemoryBudgetError as exc:
-        entries = str(exc).split(" needs a table of ")[-1].split(" entries")[0].replace(",", "")
+        entries = str(exc).split("a table of ")[-1].split(" entries")[0].replace(",", "")
         return f"MemoryBudgetError (a table of {big(int(entries))} entries)" if entries.isdigit() else str(exc)[:200]
     except OverflowError as exc:
         return f"OverflowError ({exc}) while formatting the budget refusal"

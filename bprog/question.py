@@ -28,6 +28,7 @@ from .engine.tabulate import (JOINT_FROM, MAX_ENTRIES, MAX_WORK, AnswerTable, co
                              tabulate as tabulate_answers)
 from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError
 from .logspace import log_normalise
+from .syntax import few_names
 from .variables import Value, Variable
 
 if TYPE_CHECKING:
@@ -584,7 +585,7 @@ class Question:
         count = 1
         for v in given:
             count *= v.card
-        check(f"{self.text} for all {count:,} configurations of {' '.join(v.name for v in given)}",
+        check(f"{self.text} for all {count:,} configurations of {few_names([v.name for v in given])}",
               count * self.plan.answer_size, self.memory, "give values for more of the Known variables")
         count, columns = configurations(given)
         for var in self.known:

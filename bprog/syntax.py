@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Hashable, Iterable, TypeVar
+from typing import Hashable, Iterable, Sequence, TypeVar
 
 from .errors import QuestionError, excerpt
 
@@ -105,3 +105,34 @@ def parse_question(text: str) -> QuestionText:
     if twice:
         raise QuestionError(f"{twice[0]} appears twice in {excerpt(repr(text))}")
     return QuestionText(search, tuple(known))
+
+
+SHOWN_NAMES = 3  # a list of more names is shown by its first ones and a count
+_QUESTION_IN_TEXT = re.compile(r"P\((?P<body>[^()]*)\)")
+
+
+def few_names(names: Sequence[str], shown: int = SHOWN_NAMES) -> str:
+    """``names`` as a message shows them: all of them, or, when there are two more than ``shown`` or over, the
+    first ``shown`` and a count of the rest (``A B C and 37 more``); each name cut to a short excerpt.
+
+    :param names: variable names, in the order to show them.
+    :param shown: how many names are shown of a longer list.
+    :returns: the names, space-separated, perhaps ending in ``and N more``.
+    """
+    if len(names) <= shown + 1:  # "and 1 more" would be no shorter than the name
+        return " ".join(excerpt(name, 40) for name in names)
+    return " ".join(excerpt(name, 40) for name in names[:shown]) + f" and {len(names) - shown} more"
+
+
+def abbreviated(text: str) -> str:
+    """``text`` with the names of every question in it cut by :func:`few_names` on each side
+    (``P(A B C D E | F)`` becomes ``P(A B C and 2 more | F)``): a message about a question on 40 variables
+    names it in one short phrase.
+
+    :param text: a message's subject, such as ``P(A B C D E | F)`` or ``10 draws of P(A B)``.
+    :returns: the text with each question abbreviated; a text without questions is unchanged.
+    """
+    def question(match: re.Match[str]) -> str:
+        return "P(" + " | ".join(few_names(part.split()) for part in match["body"].split("|")) + ")"
+
+    return _QUESTION_IN_TEXT.sub(question, text)

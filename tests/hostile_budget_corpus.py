@@ -69,7 +69,7 @@ def build(folder: Path) -> list[Case]:
              says="twelve.yaml:15: decomposition[1]: P(V1 | V0): entries of the program's tables together"),
         Case("--memory 256M on 4 tables, the program limit raised",
              ("ask", write("four_m.yaml", chain_of_tables(4)), "P(V0 | V4=5)", "--memory", "256M", "--max",
-              "program_entries=80M"), says="P(V0 | V4) reads 5 term tables of 67,112,960 entries together"),
+              "program_entries=80M"), says="5 term tables of 67,112,960 entries together"),
         Case("time: 200 steps of 10,000 values", ("ask", write("time.yaml", time_template(200, 10_000)),
                                                  "P(X0 | X199=5)"),
              says="time.yaml:8: time: transition[0]: the table of P(X1 | X0) would hold 100,000,000 entries"),

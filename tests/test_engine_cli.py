@@ -120,7 +120,8 @@ def test_a_question_over_the_memory_budget_is_one_line_and_allocates_nothing(tmp
                          text=True, cwd=ROOT, timeout=60, preexec_fn=_limited(3 * 1024**3))
     assert out.returncode == 2 and out.stdout == ""
     assert out.stderr.count("\n") == 1 and "Traceback" not in out.stderr
-    assert out.stderr.startswith("bprog: P(X0 X1 X2 X3) needs a table of 1,000,000,000,000 entries")
+    assert out.stderr.startswith("bprog: a table of 1,000,000,000,000 entries (21.8 TiB with working copies) is over "
+                                 "the memory budget of 2 GiB, for P(X0 X1 X2 X3); ")
     assert "over the memory budget of 2 GiB" in out.stderr and "--best" in out.stderr
     small = bprog("ask", str(spec), "P(X0 X1)", "--memory", "8M")
     assert small.returncode == 2 and "over the memory budget of 8 MiB" in small.stderr

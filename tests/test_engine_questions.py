@@ -10,7 +10,8 @@ import pytest
 
 import bprog
 from bprog.engine.budget import MemoryBudgetError, parse_memory
-from conftest import SPECS
+from bprog.syntax import abbreviated
+from conftest import SPECS, run_cli
 
 EX = SPECS / "examples"
 
@@ -54,8 +55,8 @@ def test_best_of_forty_variables_never_builds_their_joint():
     assert set(best.values.values()) == {0}
     assert best.log_p == pytest.approx(40 * math.log(0.7), rel=1e-12)
     assert q._compiled("max").plan.largest == 2  # each variable maxed out alone
-    with pytest.raises(MemoryBudgetError, match=r"1,099,511,627,776 entries .* over the memory budget of 2 GiB; "
-                                                 r"ask for the most probable values instead"):
+    with pytest.raises(MemoryBudgetError, match=r"1,099,511,627,776 entries .* over the memory budget of 2 GiB, "
+                                                 r"for P\(X0 X1 X2 and 37 more\); ask for the most probable values instead"):
         q()
 
 
@@ -140,10 +141,38 @@ def test_an_answer_over_the_budget_is_refused_before_any_work():
     prog = independent(4, 1000, 0.5)
     with pytest.raises(MemoryBudgetError) as info:
         prog.ask("P(X0 X1 X2 X3)")
-    assert str(info.value).startswith("P(X0 X1 X2 X3) needs a table of 1,000,000,000,000 entries (21.8 TiB with "
-                                      "working copies), over the memory budget of 2 GiB")
+    assert str(info.value).startswith("a table of 1,000,000,000,000 entries (21.8 TiB with working copies) is over "
+                                      "the memory budget of 2 GiB, for P(X0 X1 X2 X3); ")
     assert "\n" not in str(info.value)
     assert prog.question(["X0", "X1", "X2", "X3"]).best().values == {f"X{i}": 0 for i in range(4)}
+
+
+def test_a_refused_question_on_many_variables_says_the_size_and_the_limit_first_and_abbreviates_itself(
+        write_spec, capsys):
+    # As P(<40 variables of munin>) was: 45 long names, two values each; the answer table has 2^40 entries.
+    names = [f"R_LNLW_MEDD2_DISP_WD_{i:02}" for i in range(45)]
+    spec = write_spec("variables:\n" + "".join(f"  {n}: [no, yes]\n" for n in names)
+                      + f"decomposition: [{', '.join(f'P({n})' for n in names)}]\n"
+                      + "forms:\n" + "".join(f"  P({n}): uniform\n" for n in names))
+    first = "R_LNLW_MEDD2_DISP_WD_00 R_LNLW_MEDD2_DISP_WD_01 R_LNLW_MEDD2_DISP_WD_02"
+    expected = (f"a table of 1,099,511,627,776 entries (24 TiB with working copies) is over the memory budget of "
+                f"2 GiB, for P({first} and 37 more); ask for the most probable values instead (best / --best), "
+                f"fewer or smaller search variables, an approximate method (method= / --method), or a larger memory "
+                f"budget (memory= / --memory)")
+    program = bprog.load(spec)
+    with pytest.raises(MemoryBudgetError) as info:
+        program.ask(f"P({' '.join(names[:40])})")
+    assert str(info.value) == expected  # whole: the advice is not cut off
+    assert run_cli(capsys, "ask", str(spec), f"P({' '.join(names[:40])})") == (2, "", f"bprog: {expected}\n")
+    # Known variables without values: the whole table of 2^45 entries, its 32 Known configurations named short too
+    known = "R_LNLW_MEDD2_DISP_WD_40 R_LNLW_MEDD2_DISP_WD_41 R_LNLW_MEDD2_DISP_WD_42 and 2 more"
+    with pytest.raises(MemoryBudgetError) as info:
+        program.ask(f"P({' '.join(names[:40])} | {' '.join(names[40:])})")
+    assert str(info.value) == (f"a table of 35,184,372,088,832 entries (768 TiB with working copies) is over the "
+                               f"memory budget of 2 GiB, for P({first} and 37 more | {known}) for all 32 "
+                               f"configurations of {known}; give values for more of the Known variables")
+    four = "P(R_LNLW_MEDD2_DISP_WD_00 R_LNLW_MEDD2_DISP_WD_01 R_LNLW_MEDD2_DISP_WD_02 R_LNLW_MEDD2_DISP_WD_03)"
+    assert abbreviated(f"10 draws of {four}") == f"10 draws of {four}"  # "and 1 more" would be no shorter
 
 
 def test_the_budget_is_set_on_load_and_per_question():

@@ -168,12 +168,12 @@ def test_a_question_whose_tables_do_not_fit_the_memory_together_is_refused_befor
     spec = write_spec(chain_of_tables(2, card=512))  # 512 + 2 x 262,144 entries: 12.0 MiB at 24 bytes an entry
     program = bprog.load(spec, memory="8M", cache=False)
     with pytest.raises(MemoryBudgetError, match=re.escape(
-            "P(V0 | V2) reads 3 term tables of 524,800 entries together (12 MiB to build them, with working "
-            "copies), over the memory budget of 8 MiB")):
+            "3 term tables of 524,800 entries together (12 MiB to build them, with working copies) are over the "
+            "memory budget of 8 MiB, for P(V0 | V2); ")):
         program.question(["V0"], ["V2"])
-    with pytest.raises(MemoryBudgetError, match=r"^10 draws of the program reads 3 term tables of 524,800 entries"):
+    with pytest.raises(MemoryBudgetError, match=r"^3 term tables of 524,800 entries .*, for 10 draws of the program; "):
         program.sample(10, np.random.default_rng(0))
-    with pytest.raises(MemoryBudgetError, match=r"^P\(V0 \| V2\) by lbp reads 3 term tables of 524,800 entries"):
+    with pytest.raises(MemoryBudgetError, match=r"^3 term tables of 524,800 entries .*, for P\(V0 \| V2\) by lbp; "):
         program.ask("P(V0 | V2=5)", method="lbp")
     assert program.tables._encoded == {} and program.tables._positive == {}  # nothing was built
     # P(V0 | V1) reads 2 tables (6.0 MiB): answered, as the discretised gaussian says by hand

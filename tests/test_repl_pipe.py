@@ -183,8 +183,8 @@ def test_the_memory_budget_applies_to_every_question_of_the_session(tmp_path):
     spec.write_text("variables:\n  X: {range: [0, 999], count: 2}\ndecomposition: ['P(X[i]) for i in 0..1']\n"
                     "forms:\n  'P(X[i]) for i in 0..1': uniform\n")
     refused = repl("P(X0 X1)\nbest P(X0 X1)\n", "--memory", "8M", str(spec))
-    assert "P(X0 X1) needs a table of 1,000,000 entries (22.9 MiB with working copies), over the memory budget " \
-           "of 8 MiB" in refused.stderr
+    assert "a table of 1,000,000 entries (22.9 MiB with working copies) is over the memory budget of 8 MiB, " \
+           "for P(X0 X1); " in refused.stderr
     assert "X0   X1   P\n0    0    0.000" in refused.stdout  # best still answers: tables of 1000 entries
     answered = repl("P(X0)\n", "--memory", "8M", str(spec))
     assert answered.returncode == 0 and answered.stdout.count("0.001") == 40  # 40 of the 1000 rows shown

@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 
 from ..errors import BprogError
+from ..syntax import abbreviated
 
 DEFAULT_MEMORY = 2 * 1024**3  # 2 GiB
 ENTRY_BYTES = 8  # float64
@@ -66,9 +67,9 @@ def check(what: str, entries: int, memory: int, advice: str) -> None:
     """Refuse, in one line, a question whose table of ``entries`` (per row) does not fit ``memory``."""
     need = table_bytes(entries)
     if need > memory:
-        raise MemoryBudgetError(
-            f"{what} needs a table of {show_count(entries)} entries ({show_bytes(need)} with working copies), "
-            f"over the memory budget of {show_bytes(memory)}; {advice}")
+        raise MemoryBudgetError(  # the sizes first: the subject may be a question on hundreds of variables
+            f"a table of {show_count(entries)} entries ({show_bytes(need)} with working copies) is over the memory "
+            f"budget of {show_bytes(memory)}, for {abbreviated(what)}; {advice}")
 
 
 def check_tables(what: str, count: int, entries: int, memory: int) -> None:
@@ -77,9 +78,9 @@ def check_tables(what: str, count: int, entries: int, memory: int) -> None:
     need = table_bytes(entries)
     if need > memory:
         raise MemoryBudgetError(
-            f"{what} reads {count:,} term tables of {show_count(entries)} entries together ({show_bytes(need)} to "
-            f"build them, with working copies), over the memory budget of {show_bytes(memory)}; ask about "
-            "variables that need fewer terms, or give a larger memory budget (memory= / --memory)")
+            f"{count:,} term tables of {show_count(entries)} entries together ({show_bytes(need)} to build them, "
+            f"with working copies) are over the memory budget of {show_bytes(memory)}, for {abbreviated(what)}; "
+            "ask about variables that need fewer terms, or give a larger memory budget (memory= / --memory)")
 
 
 def rows_per_chunk(entries: int, memory: int) -> int:
