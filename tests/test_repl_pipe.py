@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -147,6 +148,22 @@ def test_errors_print_one_line_each_and_the_script_goes_on_with_status_1(write_s
     last = json.loads(result.stdout.splitlines()[-1])
     assert last["known"] == {}, "refused evidence must not stay"
     assert p_of(last, Rain="yes") == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("flags, env", [((), {"PYTHONIOENCODING": "utf-8:strict"}), (("-X", "utf8"), {}), ((), {})],
+                         ids=["PYTHONIOENCODING=utf-8:strict", "-X utf8", "default"])
+def test_a_line_that_is_not_utf8_is_one_located_error_and_the_session_goes_on(flags, env):
+    script = (b"given Wet=wet\nP(Rain)  # caf\xc3\xa9 is UTF-8\n\xe9t\xe9\nP(Rain | Wet=\xff)\n"
+              b"P(Rain)\n")
+    done = subprocess.run([sys.executable, *flags, "-m", "bprog.cli", "repl", SPRINKLER, "--json"], input=script,
+                          capture_output=True, timeout=20, cwd=ROOT, env={**os.environ, **env})
+    assert done.returncode == 1  # a line failed; the session went on
+    assert done.stderr.decode().splitlines() == ["error: <stdin>:3:1: byte 0xe9 is not utf-8 text; the line is skipped",
+                                                 "error: <stdin>:4:14: byte 0xff is not utf-8 text; the line is skipped"]
+    given, *shown = done.stdout.decode().splitlines()
+    assert given == "evidence: Wet=wet"
+    first, last = answers("\n".join(shown))
+    assert p_of(first, Rain="yes") == p_of(last, Rain="yes") == pytest.approx(RAIN_GIVEN_WET)  # the evidence stayed
 
 
 def test_a_clean_script_exits_0_and_quit_stops_reading():

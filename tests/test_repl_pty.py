@@ -32,8 +32,8 @@ pytestmark = pytest.mark.skipif(not hasattr(pty, "fork"), reason="needs a POSIX 
 class Terminal:
     """A child process on a pseudo-terminal; ``expect`` reads its screen up to a text, with a timeout."""
 
-    def __init__(self, args: list[str], history: Path) -> None:
-        env = dict(os.environ, BPROG_HISTORY=str(history), TERM="dumb", HOME=str(history.parent))
+    def __init__(self, args: list[str], history: Path, env: dict[str, str] | None = None) -> None:
+        env = dict(os.environ, BPROG_HISTORY=str(history), TERM="dumb", HOME=str(history.parent), **(env or {}))
         self.pid, self.fd = pty.fork()
         if self.pid == 0:  # the child: become the REPL
             try:
@@ -48,8 +48,8 @@ class Terminal:
         self.pending = ""  # read from the screen but not yet returned by expect
         self.status: int | None = None
 
-    def send(self, keys: str) -> None:
-        os.write(self.fd, keys.encode())
+    def send(self, keys: str | bytes) -> None:
+        os.write(self.fd, keys if isinstance(keys, bytes) else keys.encode())
 
     def expect(self, text: str, timeout: float = 10.0) -> str:
         """Everything read until ``text`` appears (escape codes removed); fails after ``timeout``."""
@@ -62,9 +62,9 @@ class Terminal:
         seen, self.pending = self.pending[:end], self.pending[end:]
         return seen.replace("\r\n", "\n")
 
-    def line(self, keys: str) -> str:
+    def line(self, keys: str | bytes) -> str:
         """Type a line and return what it printed before the next prompt."""
-        self.send(keys + "\r")
+        self.send(keys + (b"\r" if isinstance(keys, bytes) else "\r"))
         return self.expect(PROMPT)
 
     def interrupt(self) -> str:
@@ -122,8 +122,8 @@ class Terminal:
 def terminal(tmp_path):
     opened: list[Terminal] = []
 
-    def start(*args: str) -> Terminal:
-        term = Terminal(list(args), tmp_path / "history")
+    def start(*args: str, env: dict[str, str] | None = None) -> Terminal:
+        term = Terminal(list(args), tmp_path / "history", env)
         opened.append(term)
         return term
 
@@ -205,3 +205,13 @@ def test_history_persists_between_sessions(terminal):
     assert rain_yes(answer) == f"{RAIN_GIVEN_DRY:.3f}" == "0.119"
     second.send("\x04")
     assert second.wait() == 0
+
+
+def test_a_line_typed_that_is_not_utf8_is_one_located_error_in_strict_utf8_mode(terminal):
+    term = terminal(SPRINKLER, env={"PYTHONIOENCODING": "utf-8:strict"})
+    term.expect(PROMPT)
+    term.line("given Wet=wet")
+    assert "error: <stdin>:2:14: byte 0xff is not utf-8 text; the line is skipped" in term.line(b"P(Rain | Wet=\xff)")
+    assert rain_yes(term.line("P(Rain)")) == f"{RAIN_GIVEN_WET:.3f}" == "0.708"  # the session went on
+    term.send("\x04")
+    assert term.wait() == 0

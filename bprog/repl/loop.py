@@ -6,15 +6,18 @@ command failed. Either way an error (a :class:`~bprog.errors.BprogError`)
 prints one line and the loop goes on; any other exception is a bug and ends
 the session (the CLI reports it in one line). A line is at most
 ``repl_line_chars`` long (longer ones are refused, never read whole) and
-whatever is echoed back is cut with an ellipsis.
+whatever is echoed back is cut with an ellipsis. A line that is not text in the input's encoding (invalid
+UTF-8 bytes, even in Python's strict UTF-8 mode) is one located error, and the loop goes on.
 """
 
 from __future__ import annotations
 
+import io
+import itertools
 import json
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO, Iterable, Iterator, Mapping, Sequence
 
@@ -31,6 +34,7 @@ HISTORY_ENV = "BPROG_HISTORY"
 HISTORY_LENGTH = 1000
 _QUESTION = re.compile(r"^P\s*\(")
 _COMMENT = re.compile(r"(^|\s)#.*$")
+_UNDECODED = re.compile("[\udc80-\udcff]")  # a byte the input's decoder could not read, kept by surrogateescape
 
 
 def execute(session: Session, table: CommandTable, line: str) -> Reply | None:
@@ -65,6 +69,24 @@ def _question_names(session: Session) -> Mapping[str, str]:
 class Streams:
     out: IO[str]
     err: IO[str]
+    encoding: str = "utf-8"  # the input's, as an error about bytes it cannot decode names it
+
+
+def decoded(line: str, number: int, encoding: str) -> str:
+    """``line`` (the ``number``-th read) if it was text in ``encoding``; else a located ReplError naming the
+    first byte that was not (the input is read with ``surrogateescape``: such a byte is a lone surrogate)."""
+    bad = _UNDECODED.search(line)
+    if bad is None:
+        return line
+    raise ReplError(f"byte 0x{ord(bad.group()) - 0xDC00:02x} is not {encoding} text; the line is skipped",
+                    "<stdin>", number, bad.start() + 1)
+
+
+def keep_undecodable(stdin: IO[str]) -> None:
+    """Make a strict decoder of ``stdin`` keep the bytes it cannot decode (as lone surrogates, which
+    :func:`decoded` reports line by line) instead of failing the whole read; input() on a terminal too."""
+    if isinstance(stdin, io.TextIOWrapper) and stdin.errors == "strict":
+        stdin.reconfigure(errors="surrogateescape")
 
 
 def show(reply: Reply | None, session: Session, streams: Streams) -> None:
@@ -87,11 +109,11 @@ def error_line(exc: BaseException) -> str:
 def run_lines(session: Session, table: CommandTable, lines: Iterable[str], streams: Streams) -> int:
     """Scripted mode: every line, no prompt; status 1 if any command failed."""
     failed = False
-    for line in lines:
+    for number, line in enumerate(lines, 1):
         if session.options.echo:
             print(PROMPT + one_line(line.rstrip("\n")), file=streams.out, flush=True)
         try:
-            show(execute(session, table, line), session, streams)
+            show(execute(session, table, decoded(line, number, streams.encoding)), session, streams)
         except Quit:
             break
         except BprogError as exc:  # a REPL reports every mistake and goes on
@@ -128,9 +150,9 @@ def run_terminal(session: Session, table: CommandTable, streams: Streams) -> int
     path = history_path()
     _setup_readline(readline, ReadlineCompleter(session, table, readline), path)
     try:
-        while True:
+        for number in itertools.count(1):
             try:
-                if not _one_line(session, table, streams):
+                if not _one_line(session, table, streams, number):
                     break
             except KeyboardInterrupt:  # a Ctrl-C outside the handled points, e.g. a second one
                 continue
@@ -139,8 +161,8 @@ def run_terminal(session: Session, table: CommandTable, streams: Streams) -> int
     return 0
 
 
-def _one_line(session: Session, table: CommandTable, streams: Streams) -> bool:
-    """Prompt, read and run one line; False when the session ends."""
+def _one_line(session: Session, table: CommandTable, streams: Streams, number: int) -> bool:
+    """Prompt, read and run the ``number``-th line; False when the session ends."""
     try:
         line = input(PROMPT)
     except KeyboardInterrupt:  # Ctrl-C: drop the line, prompt again
@@ -150,7 +172,7 @@ def _one_line(session: Session, table: CommandTable, streams: Streams) -> bool:
         print(file=streams.out, flush=True)
         return False
     try:
-        show(execute(session, table, line), session, streams)
+        show(execute(session, table, decoded(line, number, streams.encoding)), session, streams)
     except Quit:
         return False
     except KeyboardInterrupt:
@@ -192,6 +214,8 @@ def start(session: Session, specs: Sequence[str], table: CommandTable, stdin: IO
     interactive; otherwise it reads lines without prompting.
     """
     failed = load_specs(session, specs, streams)
+    keep_undecodable(stdin)
+    streams = replace(streams, encoding=getattr(stdin, "encoding", None) or streams.encoding)
     if stdin.isatty():
         banner(session, streams)
         return run_terminal(session, table, streams)
