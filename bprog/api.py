@@ -207,7 +207,7 @@ def load_any(path: str | Path, files: FilePolicy | None = None, referrer: tuple[
     :raises LimitError: if it is larger than a limit.
     :raises bprog.interop.MissingExtra: for a network file without the ``interop`` extra installed.
     """
-    return _load_any(path, files, referrer, memory, ASSEMBLY, cache)
+    return _load_any(path, files, referrer, memory, assembly=ASSEMBLY, cache=cache)
 
 
 __all__ = [

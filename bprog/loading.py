@@ -14,15 +14,19 @@ from pathlib import Path
 from .errors import SpecError
 from .files import FilePolicy
 from .program import Program, with_memory
-from .assembly import BASIC, Assembly
+from .assembly import Assembly
+
 
 def load_any(path: str | Path, files: FilePolicy | None = None,
-             referrer: tuple[str, int | None] | None = None, memory: int | str | None = None,
-             assembly: Assembly = BASIC, cache: bool = True) -> Program:
-    """The program in ``path`` (a spec or a network file), read through ``files`` (default: no folder allowed
-    besides the spec's own, default limits). ``referrer``: the (file, line) of a spec naming this file.
-    ``memory`` is its questions' budget (see :mod:`bprog.engine.budget`). A spec the user named is taken
-    from the program cache (:mod:`bprog.cache`) unless ``cache`` is False."""
+             referrer: tuple[str, int | None] | None = None, memory: int | str | None = None, *,
+             assembly: Assembly, cache: bool = True) -> Program:
+    """The program in ``path`` (a spec or a file of a kind ``assembly`` has a loader for), read through ``files``
+    (default: no folder allowed besides the spec's own, default limits). ``referrer``: the (file, line) of a
+    spec naming this file. ``memory`` is its questions' budget (see :mod:`bprog.engine.budget`). A spec the user
+    named is taken from the program cache (:mod:`bprog.cache`) unless ``cache`` is False.
+
+    The assembly is required: with :data:`~bprog.assembly.BASIC` only specs load (no network file: "unknown file
+    type '.gz'"). Users call :func:`bprog.load_any`, which passes the composition root's assembly."""
     program = _load_by_suffix(Path(path), files or FilePolicy(), referrer, assembly, cache)
     return program if memory is None else with_memory(program, memory)
 

@@ -245,6 +245,19 @@ def test_unreadable_and_unknown_files_say_why(tmp_path):
         load_any(tmp_path / "x.txt.gz")
 
 
+def test_the_loader_underneath_takes_its_assembly_explicitly_so_it_cannot_be_called_without_the_network_loaders():
+    from bprog import loading
+    from bprog.api import ASSEMBLY
+    from bprog.assembly import BASIC
+
+    asia = example_network("asia")
+    with pytest.raises(TypeError, match="assembly"):  # docs/interop.md once sent users here with a FilePolicy only
+        loading.load_any(asia, bprog.FilePolicy.make())
+    with pytest.raises(bprog.SpecError, match=r"unknown file type '\.gz'; valid: \.yaml, \.yml$"):
+        loading.load_any(asia, assembly=BASIC)  # the basic assembly reads specs only
+    assert loading.load_any(asia, assembly=ASSEMBLY).variables == load_any(asia).variables
+
+
 def test_a_missing_library_names_the_install_command(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "pyagrum", None)  # import pyagrum now raises ImportError
     with pytest.raises(MissingExtra, match=r"to_pyagrum needs pyAgrum, which is not installed: pip install 'bprog\[interop\]'"):
