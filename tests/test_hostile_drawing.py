@@ -10,9 +10,9 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from bprog import drawing, graph
+from bprog import drawing, graph, layering
 from bprog.drawing import MAX_PNG_NODES
-from bprog.graph import _crossings
+from bprog.layering import _crossings
 
 from conftest import ROOT, run_cli
 
@@ -69,6 +69,6 @@ def test_a_3000_variable_chain_draws_as_svg_and_its_png_is_refused_suggesting_th
 
 def test_the_drawing_budgets_in_docs_security_are_the_code_s():
     rows = dict(re.findall(r"^\| `([\w.]+)` \| ([^|]+) \|", (ROOT / "docs" / "security.md").read_text(), re.M))
-    for module, name in ((graph, "MAX_NODES"), (graph, "TRANSPOSE_WORK"), (drawing, "MAX_PNG_NODES"),
+    for module, name in ((graph, "MAX_NODES"), (layering, "TRANSPOSE_WORK"), (drawing, "MAX_PNG_NODES"),
                          (drawing, "MAX_PNG_PIXELS")):
         assert rows[f"{module.__name__}.{name}"].strip() == f"{getattr(module, name):,}", name

@@ -43,7 +43,7 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("reading and writing specs", ("bprog.loading", "bprog.assembly", "bprog.spec", "bprog.timeslice", "bprog.formkeys",
                                    "bprog.cache")),
     ("programs and questions", ("bprog.program", "bprog.question", "bprog.approximate", "bprog.graph",
-                                "bprog.drawing")),
+                                "bprog.drawing", "bprog.layering")),
     ("the engine", ("bprog.engine",)),
     ("forms", ("bprog.forms",)),
     ("foundations", ("bprog.addresses", "bprog.variables", "bprog.distribution", "bprog.errors", "bprog.logspace",
