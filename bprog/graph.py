@@ -4,7 +4,10 @@ A node per variable, an arrow from each Right variable to each Left variable
 of a term. An indexed family (``Px: {count: 16}``, members ``Px0 .. Px15``) is
 one node with its count when its members are interchangeable in the
 structure (same domain, same role, same Right side, same kind of term, and
-on the Right side of the same terms, all or none). Map roles colour the
+on the Right side of the same terms, all or none), or when they are a chain:
+each member's Right side the same relative to its index (``P(X[i] | X[i-1])``,
+``P(Y[i] | X[i])``, a time template's steps), the arrow from a member to the
+next a loop on the node (see :func:`grouped`). Map roles colour the
 nodes; deterministic terms get a double border, sub-question terms (the
 ``question`` form, and the operators' terms) a dashed one and dashed arrows.
 
@@ -21,6 +24,7 @@ through matplotlib (:func:`to_png`, extra ``figures``).
 from __future__ import annotations
 
 import re
+from collections import Counter
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING, Mapping, Sequence
@@ -39,6 +43,7 @@ ROLE_ORDER = ("perception", "location", "next", "action")  # as in a map: sectio
 NODE_H, LAYER_GAP, GAP, DUMMY_GAP, MARGIN = 28.0, 72.0, 22.0, 10.0, 16.0
 CHAR_W, PAD, MIN_W = 7.0, 12.0, 44.0  # label width estimate for 12 px sans-serif
 STACK = 6.0  # how far a family's cards stand out behind it
+LOOP_W = 18.0  # how far a chain's loop reaches right of its node
 COUNT_W = 4 * CHAR_W  # room for a family's count
 MAX_NODES = 5_000  # variables drawn at most (a larger network is refused before laying it out)
 _INDEXED = re.compile(r"^(.*?)(\d+)$")
@@ -114,8 +119,31 @@ def structure_of(program: "Program") -> Structure:
 
 
 # -- nodes: variables and families ---------------------------------------------
+Ref = tuple[str, int | None]  # a Right variable as a family member sees it: (family, offset) or (name, None)
+
+
 def families(s: Structure) -> dict[str, tuple[str, ...]]:
-    """Indexed families drawn as one node: base name -> members in index order."""
+    """Indexed families drawn as one node: base name -> members in index order (see :func:`grouped`)."""
+    alike, chains = grouped(s)
+    return {**alike, **chains}
+
+
+def grouped(s: Structure) -> tuple[dict[str, tuple[str, ...]], dict[str, tuple[str, ...]]]:
+    """The indexed families drawn as one node: (interchangeable ones, chains), each base name -> members.
+
+    Interchangeable members have the same Right side. A chain's members each have the same Right side relative
+    to their index (``P(X[i] | X[i-1])``, ``P(Y[i] | X[i])``: a time series), but where the offset leaves the
+    family (``P(X[0])``); a chain's own arrow is a loop on its node. Chains that would make the drawn graph
+    cyclic (``X[i]`` from ``Y[i-1]`` and ``Y[i]`` from ``X[i-1]``) are drawn member by member.
+    """
+    candidates = _indexed(s)
+    alike = {base: names for base, names in candidates.items() if _interchangeable(s, names)}
+    chains = _chains(s, {b: n for b, n in candidates.items() if b not in alike}, alike)
+    return (alike, chains) if _acyclic(s, {**alike, **chains}) else (alike, {})
+
+
+def _indexed(s: Structure) -> dict[str, tuple[str, ...]]:
+    """Base name -> members ``NAME0 .. NAME{n-1}`` (n > 1) with one domain and one map role."""
     by_base: dict[str, dict[int, str]] = {}
     for name in s.variables:
         m = _INDEXED.match(name)
@@ -124,9 +152,78 @@ def families(s: Structure) -> dict[str, tuple[str, ...]]:
     found = {}
     for base, members in by_base.items():
         names = tuple(members[i] for i in sorted(members))
-        if len(names) > 1 and sorted(members) == list(range(len(names))) and _interchangeable(s, names):
+        first = s.variables[names[0]]
+        if (len(names) > 1 and sorted(members) == list(range(len(names)))
+                and all((s.variables[n].values, s.variables[n].circular) == (first.values, first.circular)
+                        for n in names) and len({s.roles.get(n) for n in names}) == 1):
             found[base] = names
     return found
+
+
+def _chains(s: Structure, candidates: dict[str, tuple[str, ...]],
+            alike: dict[str, tuple[str, ...]]) -> dict[str, tuple[str, ...]]:
+    """The candidates that are chains, given each other: dropping one may undo another, so until none drops."""
+    users: dict[str, list[Term]] = {}
+    for term in s.terms:
+        for name in term.right:
+            users.setdefault(name, []).append(term)
+    chosen = dict(candidates)
+    while True:
+        member_of = {name: (base, i) for base, names in chosen.items() for i, name in enumerate(names)}
+        whole = {name: base for base, names in alike.items() for name in names}
+        kept = {base: names for base, names in chosen.items()
+                if _steady(s, names, member_of, whole, chosen) and _used_whole(names, users, member_of)}
+        if kept == chosen:
+            return kept
+        chosen = kept
+
+
+def _refs(term: Term, i: int, member_of: Mapping[str, tuple[str, int]], whole: Mapping[str, str]) -> tuple[Ref, ...]:
+    """The Right side of member ``i``'s term as the member sees it: chain members by offset, families whole."""
+    refs: dict[Ref, None] = {}
+    for name in term.right:
+        if name in member_of:
+            refs[(member_of[name][0], member_of[name][1] - i)] = None
+        else:
+            refs[(whole.get(name, name), None)] = None
+    return tuple(refs)
+
+
+def _steady(s: Structure, names: tuple[str, ...], member_of: Mapping[str, tuple[str, int]],
+            whole: Mapping[str, str], chosen: Mapping[str, tuple[str, ...]]) -> bool:
+    """Whether every member's term is the fullest one's, relative to its index, but for offsets out of the
+    families (the first steps of a chain), which may also have a form of their own."""
+    owners = [s.owner[n] for n in names]
+    if any(t.left != (n,) for t, n in zip(owners, names)):
+        return False
+    refs = [frozenset(_refs(t, i, member_of, whole)) for i, t in enumerate(owners)]
+    full = max(range(len(names)), key=lambda i: len(refs[i]))
+    for i, (term, seen) in enumerate(zip(owners, refs)):
+        inside = frozenset(r for r in refs[full] if r[1] is None or 0 <= i + r[1] < len(chosen[r[0]]))
+        if seen != inside or (seen == refs[full] and term.kind != owners[full].kind):
+            return False
+    return True
+
+
+def _used_whole(names: tuple[str, ...], users: Mapping[str, list[Term]],
+                member_of: Mapping[str, tuple[str, int]]) -> bool:
+    """Whether each term using a member, but a chain member's own, uses all members (an arrow from the node
+    would otherwise claim more than the terms say)."""
+    group = set(names)
+    return all(group <= set(term.right) for name in names for term in users.get(name, ())
+               if not all(left in member_of for left in term.left))
+
+
+def _acyclic(s: Structure, grouped: Mapping[str, tuple[str, ...]]) -> bool:
+    node_of = {name: base for base, names in grouped.items() for name in names}
+    index = {node: i for i, node in enumerate(dict.fromkeys(node_of.get(n, n) for n in s.variables))}
+    edges = {(index[node_of.get(r, r)], index[node_of.get(left, left)]) for t in s.terms for r in t.right
+             for left in t.left}
+    try:
+        layers(len(index), [(a, b) for a, b in edges if a != b])
+    except ValueError:
+        return False
+    return True
 
 
 def _interchangeable(s: Structure, names: tuple[str, ...]) -> bool:
@@ -220,21 +317,56 @@ class _Drawn:
 
 def _drawn_nodes(s: Structure) -> tuple[list[_Drawn], dict[str, int]]:
     """The nodes in declaration order (a family where its first member is), and each variable's node."""
-    grouped = families(s)
-    base_of = {members[0]: base for base, members in grouped.items()}
-    later = {n for members in grouped.values() for n in members[1:]}
+    alike, chains = grouped(s)
+    families = {**alike, **chains}
+    base_of = {members[0]: base for base, members in families.items()}
+    later = {n for members in families.values() for n in members[1:]}
     drawn: list[_Drawn] = []
     node_of: dict[str, int] = {}
     for name in s.variables:
         if name in later:
             continue
-        members = grouped[base_of[name]] if name in base_of else (name,)
-        label, detail = _node_detail(s, members, base_of.get(name))
-        kind = s.owner[name].kind
+        members = families[base_of[name]] if name in base_of else (name,)
+        if base_of.get(name) in chains:
+            label, detail = _chain_detail(s, members, base_of[name], chains)
+            kind = Counter(s.owner[n].kind for n in members).most_common(1)[0][0]  # the steps', not the first's
+        else:
+            label, detail = _node_detail(s, members, base_of.get(name))
+            kind = s.owner[name].kind
         width = max(MIN_W, CHAR_W * len(label) + 2 * PAD + (COUNT_W if len(members) > 1 else 0.0))
         node_of.update(dict.fromkeys(members, len(drawn)))
         drawn.append(_Drawn(label, members, detail, kind, width))
     return drawn, node_of
+
+
+def _chain_detail(s: Structure, members: tuple[str, ...], base: str,
+                  chains: Mapping[str, tuple[str, ...]]) -> tuple[str, str]:
+    """(label, tooltip) of a chain's node: its terms relative to the index, ``P(X[i] | X[i-1]) for i in 1..29``."""
+    member_of = {name: (b, i) for b, names in chains.items() for i, name in enumerate(names)}
+    texts = [_relative_text(s.owner[name], base, member_of, i) for i, name in enumerate(members)]
+    runs, start = [], 0
+    for i in range(1, len(members) + 1):
+        if i == len(members) or texts[i] != texts[start]:  # a run of members with one relative term
+            one = s.owner[members[start]].text()
+            runs.append(one if i - start == 1 else f"{texts[start]} for i in {start}..{i - 1}")
+            start = i
+    kinds = ", ".join(dict.fromkeys(s.owner[n].kind for n in members))
+    var, role = s.variables[members[0]], s.roles.get(members[0])
+    what = f" ({role})" if role else ""
+    return (f"{base}[0..{len(members) - 1}]",
+            f"{', '.join(members)}{what}: {printable(var.describe())}\n{'; '.join(runs)}, {kinds}")
+
+
+def _relative_text(term: Term, base: str, member_of: Mapping[str, tuple[str, int]], i: int) -> str:
+    """``P(X[i] | X[i-1] U)``: member ``i``'s term, chain members written by their offset from ``i``."""
+    def shown(name: str) -> str:
+        if name not in member_of:
+            return name
+        family, at = member_of[name]
+        return f"{family}[i{at - i:+d}]" if at != i else f"{family}[i]"
+
+    right = " ".join(shown(name) for name in term.right)
+    return f"P({base}[i] | {right})" if right else f"P({base}[i])"
 
 
 def _term_arrows(s: Structure, node_of: Mapping[str, int]) -> dict[tuple[int, int], str | None]:
@@ -265,9 +397,9 @@ class _Bent:
         return len(self.widths) - 1
 
 
-def _with_bends(drawn: Sequence[_Drawn], edges: Mapping[tuple[int, int], str | None]) -> _Bent:
-    layer_of = layers(len(drawn), list(edges))
-    bent = _Bent(layer_of, [d.width for d in drawn], [[] for _ in drawn], [[] for _ in drawn], [])
+def _with_bends(widths: Sequence[float], edges: Mapping[tuple[int, int], str | None]) -> _Bent:
+    layer_of = layers(len(widths), list(edges))
+    bent = _Bent(layer_of, list(widths), [[] for _ in widths], [[] for _ in widths], [])
     for (a, b), mark in edges.items():
         chain = [a] + [bent.bend(layer) for layer in range(layer_of[a] + 1, layer_of[b])] + [b]
         for u, v in zip(chain, chain[1:]):
@@ -282,7 +414,10 @@ def layout(s: Structure) -> Layout:
     if len(s.variables) > MAX_NODES:
         raise BprogError(f"{s.name}: {len(s.variables):,} variables; a graph is drawn for at most {MAX_NODES:,}")
     drawn, node_of = _drawn_nodes(s)
-    bent = _with_bends(drawn, _term_arrows(s, node_of))
+    edges = _term_arrows(s, node_of)
+    loops = {a: mark for (a, b), mark in edges.items() if a == b}  # a chain's own arrow: a loop on its node
+    spacing = [d.width + (2 * LOOP_W if i in loops else 0.0) for i, d in enumerate(drawn)]  # room on both sides
+    bent = _with_bends(spacing, {edge: mark for edge, mark in edges.items() if edge[0] != edge[1]})
     dummy = [v >= len(drawn) for v in range(len(bent.widths))]
     order = ordered(bent.layer_of, bent.down, bent.up)
     x = _coordinates(order, bent.widths, dummy, [d + u for d, u in zip(bent.down, bent.up)])
@@ -291,7 +426,8 @@ def layout(s: Structure) -> Layout:
     y = [MARGIN + NODE_H / 2 + layer * LAYER_GAP for layer in bent.layer_of]
     nodes = tuple(Node(d.label, d.members, s.roles.get(d.members[0]), d.kind if d.kind in MARKED else None,
                        d.detail, x[i], y[i], d.width) for i, d in enumerate(drawn))
-    arrows = tuple(_arrow(chain, mark, nodes, x, y) for chain, mark in bent.chains)
+    arrows = tuple(_arrow(chain, mark, nodes, x, y) for chain, mark in bent.chains) + tuple(
+        _loop(nodes[i], mark) for i, mark in loops.items())
     legend_y = max(y) + NODE_H / 2 + MARGIN
     legend = legend_entries(nodes)
     width = max(max(at + w / 2 for at, w in zip(x, bent.widths)) + MARGIN,
@@ -306,6 +442,13 @@ def _arrow(chain: list[int], mark: str | None, nodes: Sequence[Node], x: list[fl
     points[0] = _clip(points[0], points[1], source.width / 2, STACK if source.family else 0.0)
     points[-1] = _clip(points[-1], points[-2], target.width / 2, STACK if target.family else 0.0)
     return Arrow(source.label, target.label, tuple(points), mark)
+
+
+def _loop(node: Node, mark: str | None) -> Arrow:
+    """A chain's arrow from a member to the next: out of the node's right side (its cards) and back into it."""
+    right, out = node.x + node.width / 2, node.x + node.width / 2 + LOOP_W
+    points = ((right + STACK, node.y - 8.0), (out, node.y - 8.0), (out, node.y + 8.0), (right, node.y + 8.0))
+    return Arrow(node.label, node.label, points, mark)
 
 
 # -- the legend --------------------------------------------------------------

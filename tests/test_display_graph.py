@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import struct
 import xml.etree.ElementTree as ET
 
@@ -11,8 +12,8 @@ import pytest
 
 import bprog
 from bprog.drawing import png_scale, to_png, to_svg
-from bprog.graph import GAP, NODE_H, Layout, layout, structure_of
-from conftest import SPECS
+from bprog.graph import GAP, LAYER_GAP, LEGEND_H, MARGIN, NODE_H, Layout, layout, structure_of
+from conftest import SPECS, run_cli
 
 SVG = "{http://www.w3.org/2000/svg}"
 CHAIN = """
@@ -161,11 +162,71 @@ forms:
     assert arrows(lay) == {("D", "S[0..1]"), ("S[0..1]", "Z")}
 
 
-def test_a_chain_of_indexed_names_is_not_a_family(write_spec):
-    prog = bprog.load(write_spec(CHAIN))
-    lay = laid(prog)
-    assert [n.label for n in lay.nodes] == ["X0", "X1", "X2"]
-    assert node(lay, "X0").y < node(lay, "X1").y < node(lay, "X2").y
+def test_a_chain_of_names_is_drawn_in_layers_and_an_indexed_chain_is_one_node_with_a_loop(write_spec):
+    lay = laid(bprog.load(write_spec(CHAIN.replace("X0", "A").replace("X1", "B").replace("X2", "C"))))
+    assert [n.label for n in lay.nodes] == ["A", "B", "C"]
+    assert node(lay, "A").y < node(lay, "B").y < node(lay, "C").y
+    lay = laid(bprog.load(write_spec(CHAIN)))
+    chain = node(lay, "X[0..2]")
+    assert [n.label for n in lay.nodes] == ["X[0..2]"] and chain.members == ("X0", "X1", "X2")
+    assert chain.detail == "X0, X1, X2: a, b\nP(X0); P(X[i] | X[i-1]) for i in 1..2, uniform"
+    (loop,) = lay.arrows
+    assert (loop.source, loop.target) == ("X[0..2]", "X[0..2]")
+    right = chain.x + chain.width / 2
+    assert loop.points[0][0] > right and loop.points[-1] == (right, chain.y + 8)  # out of the cards, into the node
+    assert all(x <= lay.width - 16 for x, _ in loop.points)  # inside the picture, clear of its margin
+
+
+def aligned(terms: list[str]) -> str:
+    """D, X0..X3, Y0..Y3 and Z, binary, with these terms (each a uniform form)."""
+    return ("variables: {D: [a, b], X: {labels: [lo, hi], count: 4}, Y: {labels: [lo, hi], count: 4}, Z: [a, b]}\n"
+            "decomposition:\n" + "".join(f"  - {t}\n" for t in terms)
+            + "forms:\n" + "".join(f"  '{t}': uniform\n" for t in terms))
+
+
+def test_index_aligned_families_are_one_node_each_and_a_member_used_alone_undoes_its_chain(write_spec):
+    terms = ["P(D)", "P(X[0] | D)", "P(X[i] | X[i-1] D) for i in 1..3", "P(Y[i] | X[i]) for i in 0..3",
+             "P(Z | Y0 Y1 Y2 Y3)"]
+    lay = laid(bprog.load(write_spec(aligned(terms))))
+    assert sorted(n.label for n in lay.nodes) == ["D", "X[0..3]", "Y[0..3]", "Z"]
+    assert arrows(lay) == {("D", "X[0..3]"), ("X[0..3]", "X[0..3]"), ("X[0..3]", "Y[0..3]"), ("Y[0..3]", "Z")}
+    assert "\nP(Y[i] | X[i]) for i in 0..3, uniform" in node(lay, "Y[0..3]").detail
+    assert "\nP(X0 | D); P(X[i] | X[i-1] D) for i in 1..3, uniform" in node(lay, "X[0..3]").detail
+    # Z from Y2 alone: an arrow from Y[0..3] would claim all four, so Y is drawn member by member, and then X
+    # too (an arrow from X[0..3] to Y0 would claim Y0 hangs from all four)
+    lay = laid(bprog.load(write_spec(aligned(terms[:-1] + ["P(Z | Y2)"]))))
+    assert sorted(n.label for n in lay.nodes) == ["D", "X0", "X1", "X2", "X3", "Y0", "Y1", "Y2", "Y3", "Z"]
+    assert {("Y2", "Z"), ("X0", "Y0"), ("X0", "X1")} <= arrows(lay)
+    # X2 from X0 (a step skipped) is no chain, and neither is Y, whose members then hang from different nodes
+    skipped = ["P(D)", "P(X[0] | D)", "P(X1 | X0 D)", "P(X2 | X0 D)", "P(X3 | X2 D)"] + terms[3:]
+    lay = laid(bprog.load(write_spec(aligned(skipped))))
+    assert sorted(n.label for n in lay.nodes) == ["D", "X0", "X1", "X2", "X3", "Y0", "Y1", "Y2", "Y3", "Z"]
+    # X[i] from Y[i-1] and Y[i] from X[i]: one node each would draw a cycle, so the chains are drawn in full
+    crossed = ["P(D)", "P(X[0] | D)", "P(X[i] | Y[i-1]) for i in 1..3", "P(Y[i] | X[i]) for i in 0..3",
+               "P(Z | Y0 Y1 Y2 Y3)"]
+    lay = laid(bprog.load(write_spec(aligned(crossed))))
+    assert not any(n.family for n in lay.nodes) and len(lay.nodes) == 10
+
+
+@pytest.mark.parametrize("spec", ["hmm.yaml", "hmm_time.yaml"])
+def test_a_30_step_hmm_is_drawn_as_two_chain_nodes_not_a_diagonal_of_60(spec, tmp_path, capsys):
+    # index arithmetic and a time template alike; before, 60 nodes in 30 layers, 472 x 2220 px
+    (tmp_path / spec).write_text((SPECS / "examples" / spec).read_text().replace("T: 50", "T: 30"))
+    status, out, err = run_cli(capsys, "draw", str(tmp_path / spec), "-o", str(tmp_path / "hmm.svg"), "--no-cache")
+    assert (status, err) == (0, "")
+    root = svg_tree((tmp_path / "hmm.svg").read_text())
+    groups = [g for g in root.iter(f"{SVG}g") if g.get("class") == "node"]
+    assert [g.get("data-variables").split() for g in groups] == [[f"X{t}" for t in range(30)],
+                                                                 [f"Y{t}" for t in range(30)]]
+    assert labels(root) == ["X[0..29]", "Y[0..29]"]
+    assert [t.text for t in root.iter(f"{SVG}text") if t.get("class") == "count"] == ["×30", "×30"]
+    assert sorted((g.get("data-from"), g.get("data-to")) for g in root.iter(f"{SVG}g") if g.get("class") == "arrow") \
+        == [("X[0..29]", "X[0..29]"), ("X[0..29]", "Y[0..29]")]
+    # two layers: a node's height, the gap between layers and the legend's row, in margins; as wide as the legend
+    lay = laid(bprog.load(tmp_path / spec))
+    assert (int(root.get("width")), int(root.get("height"))) == (lay.width, lay.height)
+    assert lay.height == math.ceil(MARGIN + NODE_H + LAYER_GAP + MARGIN + LEGEND_H + MARGIN) == 164
+    assert lay.width < 250
 
 
 def test_map_roles_colour_the_nodes():

@@ -14,7 +14,7 @@ from docrunner import run_doc
 
 DOC = ROOT / "docs" / "display.md"
 PICTURES = {"proximity_map.svg": "specs/koala/proximity_map.yaml", "both.svg": "specs/examples/maps/both.yaml",
-            "dice.svg": "specs/examples/dice.yaml"}
+            "dice.svg": "specs/examples/dice.yaml", "hmm.svg": "specs/examples/hmm.yaml"}
 
 
 def test_doc_examples_run_from_the_root_and_write_nothing_there(tmp_path):

@@ -20,9 +20,10 @@ SVG = "{http://www.w3.org/2000/svg}"
 
 
 def chain_spec(n: int) -> str:
-    """X0 -> X1 -> ... -> X(n-1), each binary and uniform."""
-    terms = ["P(X0)"] + [f"P(X{i} | X{i - 1})" for i in range(1, n)]
-    return ("variables:\n" + "".join(f"  X{i}: [a, b]\n" for i in range(n))
+    """X0x -> X1x -> ... -> X(n-1)x, each binary and uniform (names of no indexed family: a node each; an indexed
+    chain X0 -> X1 ... is one node)."""
+    terms = ["P(X0x)"] + [f"P(X{i}x | X{i - 1}x)" for i in range(1, n)]
+    return ("variables:\n" + "".join(f"  X{i}x: [a, b]\n" for i in range(n))
             + f"decomposition: [{', '.join(terms)}]\nforms:\n" + "".join(f"  {t}: uniform\n" for t in terms))
 
 
