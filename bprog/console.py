@@ -2,14 +2,14 @@
 process up before the command line's imports run.
 
 Two things a one-shot command does not need from the interpreter, each measured on a cached ``bprog ask``
-(docs/loading.md):
+(docs/loading.md; the figures: bench/results/source-figures.md):
 
 - The cyclic garbage collector's young generation is collected every 700 allocations by default: the
   imports and start of a command allocate tens of thousands of objects and few cycles, and the collector
-  ran ~20 times for nothing (~4 ms). The process's first threshold is raised to :data:`START_THRESHOLD`
+  ran for nothing. The process's first threshold is raised to :data:`START_THRESHOLD`
   for its whole life (a cycle is still collected, only later).
 - The teardown: once a command that leaves nothing to finish (``Command.done_at_return``: a plain
-  ``bprog ask``) has returned, the interpreter would free every module and object one by one (~15 ms). The
+  ``bprog ask``) has returned, the interpreter would free every module and object one by one. The
   script flushes standard output and error and leaves with the status instead.
 """
 

@@ -139,7 +139,7 @@ def to_svg(lay: Layout) -> str:
 # -- PNG ---------------------------------------------------------------------
 def png_scale(lay: Layout, scale: float = 2.0) -> float:
     """``scale``, reduced so that neither side of the PNG exceeds :data:`MAX_PNG_SIDE` pixels, nor its area
-    :data:`MAX_PNG_PIXELS` (matplotlib holds 4 bytes a pixel: 12,000 x 12,000 took 580 MB)."""
+    :data:`MAX_PNG_PIXELS` (matplotlib holds 4 bytes a pixel; bench/results/source-figures.md)."""
     return min(scale, MAX_PNG_SIDE / max(lay.width, lay.height), math.sqrt(MAX_PNG_PIXELS / (lay.width * lay.height)))
 
 
@@ -147,10 +147,9 @@ def to_png(lay: Layout, scale: float = 2.0) -> bytes:
     """The layout as PNG bytes, ``scale`` pixels per layout pixel (less for a huge graph; see :func:`png_scale`).
 
     Drawn by matplotlib (the extra ``figures``) on a figure of its own: no pyplot, no global state. Patches and
-    lines are added as plain artists (the limits are set: add_patch's and plot's updates of them cost half the
-    time). A graph of
-    more than :data:`MAX_PNG_NODES` nodes is refused: it would not be legible, and matplotlib draws each of its
-    artists one by one (3000 nodes took 10 s); the SVG has no such limit.
+    lines are added as plain artists (the limits are set: add_patch's and plot's updates of them cost time). A
+    graph of more than :data:`MAX_PNG_NODES` nodes is refused: it would not be legible, and matplotlib draws each
+    of its artists one by one (bench/results/source-figures.md); the SVG has no such limit.
     """
     if len(lay.nodes) > MAX_PNG_NODES:
         raise BprogError(f"{lay.name}: {len(lay.nodes):,} nodes to draw; a PNG shows at most {MAX_PNG_NODES:,} "

@@ -49,7 +49,8 @@ def _crossings(order: list[list[int]], down: list[list[int]]) -> int:
 
 def _inversions(values: list[int], size: int) -> int:
     """Pairs i < j with values[i] > values[j] (values in 0..size-1), in O(n log size): a Fenwick tree of the
-    values seen so far. (Comparing every pair of arrows cost n**2 in time and memory: 216 MB for a star of 3000.)"""
+    values seen so far (comparing every pair of arrows costs n**2 in time and memory; see
+    bench/results/source-figures.md)."""
     tree = [0] * (size + 1)
     inversions = 0
     for seen, value in enumerate(values):
@@ -115,7 +116,7 @@ def ordered(layer_of: list[int], down: list[list[int]], up: list[list[int]]) -> 
     best, fewest = [list(r) for r in order], _crossings(order, down)
     # A pass of neighbour swaps compares each pair of adjacent nodes, at the product of their arrow counts: in
     # all, at most TRANSPOSE_WORK such comparisons, so none for thousands of nodes with long arrows (which keep
-    # the barycentre order alone: a 3000-variable network laid out in seconds, where it took 15).
+    # the barycentre order alone; bench/results/source-figures.md).
     passes = min(SWEEPS, TRANSPOSE_WORK // (SWEEPS * _transpose_work(order, down, up)))
     for _ in range(SWEEPS):
         if fewest == 0:

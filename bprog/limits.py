@@ -27,9 +27,9 @@ SUB_QUESTION_ANSWERS = 1 << 22  # Known x searched configurations kept for one s
 TRIM_STATISTICS = 20_000_000  # cells x values of the trimmed variables of a trimmed gaussian
 TABLE_ENTRIES = 1 << 24  # entries of one term's table when it is computed (128 MB of float64)
 # What evaluating an expression at one cell costs besides its operations (the cell's values looked up, the
-# result checked), in operations: about 2 us against 0.25 us an operation, in one Python evaluation a cell
+# result checked), in operations, in one Python evaluation a cell (measured: bench/results/source-figures.md)
 CELL_STEPS = 8
-VECTORISED_SHARE = 64  # a parameter is evaluated by numpy over all cells at once: about 5 ns an operation and cell
+VECTORISED_SHARE = 64  # a parameter is evaluated by numpy over all cells at once: an operation and cell counts 1/64
 
 
 @dataclass(frozen=True)
