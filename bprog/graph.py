@@ -167,10 +167,10 @@ def _chains(s: Structure, candidates: dict[str, tuple[str, ...]],
     for term in s.terms:
         for name in term.right:
             users.setdefault(name, []).append(term)
+    whole = {name: base for base, names in alike.items() for name in names}  # interchangeable: seen whole
     chosen = dict(candidates)
     while True:
         member_of = {name: (base, i) for base, names in chosen.items() for i, name in enumerate(names)}
-        whole = {name: base for base, names in alike.items() for name in names}
         kept = {base: names for base, names in chosen.items()
                 if _steady(s, names, member_of, whole, chosen) and _used_whole(names, users, member_of)}
         if kept == chosen:
