@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -149,6 +150,22 @@ def test_errors_print_one_line_each_and_the_script_goes_on_with_status_1(write_s
     assert p_of(last, Rain="yes") == pytest.approx(0.5)
 
 
+@pytest.mark.parametrize("flags, env", [((), {"PYTHONIOENCODING": "utf-8:strict"}), (("-X", "utf8"), {}), ((), {})],
+                         ids=["PYTHONIOENCODING=utf-8:strict", "-X utf8", "default"])
+def test_a_line_that_is_not_utf8_is_one_located_error_and_the_session_goes_on(flags, env):
+    script = (b"given Wet=wet\nP(Rain)  # caf\xc3\xa9 is UTF-8\n\xe9t\xe9\nP(Rain | Wet=\xff)\n"
+              b"P(Rain)\n")
+    done = subprocess.run([sys.executable, *flags, "-m", "bprog.cli", "repl", SPRINKLER, "--json"], input=script,
+                          capture_output=True, timeout=20, cwd=ROOT, env={**os.environ, **env})
+    assert done.returncode == 1  # a line failed; the session went on
+    assert done.stderr.decode().splitlines() == ["error: <stdin>:3:1: byte 0xe9 is not utf-8 text; the line is skipped",
+                                                 "error: <stdin>:4:14: byte 0xff is not utf-8 text; the line is skipped"]
+    given, *shown = done.stdout.decode().splitlines()
+    assert given == "evidence: Wet=wet"
+    first, last = answers("\n".join(shown))
+    assert p_of(first, Rain="yes") == p_of(last, Rain="yes") == pytest.approx(RAIN_GIVEN_WET)  # the evidence stayed
+
+
 def test_a_clean_script_exits_0_and_quit_stops_reading():
     result = repl("# a comment\n\nquestions\nquit\nP(Nothing)\n", SPRINKLER)
     assert result.returncode == 0 and result.stderr == ""
@@ -183,8 +200,8 @@ def test_the_memory_budget_applies_to_every_question_of_the_session(tmp_path):
     spec.write_text("variables:\n  X: {range: [0, 999], count: 2}\ndecomposition: ['P(X[i]) for i in 0..1']\n"
                     "forms:\n  'P(X[i]) for i in 0..1': uniform\n")
     refused = repl("P(X0 X1)\nbest P(X0 X1)\n", "--memory", "8M", str(spec))
-    assert "P(X0 X1) needs a table of 1,000,000 entries (22.9 MiB with working copies), over the memory budget " \
-           "of 8 MiB" in refused.stderr
+    assert "a table of 1,000,000 entries (22.9 MiB with working copies) is over the memory budget of 8 MiB, " \
+           "for P(X0 X1); " in refused.stderr
     assert "X0   X1   P\n0    0    0.000" in refused.stdout  # best still answers: tables of 1000 entries
     answered = repl("P(X0)\n", "--memory", "8M", str(spec))
     assert answered.returncode == 0 and answered.stdout.count("0.001") == 40  # 40 of the 1000 rows shown
