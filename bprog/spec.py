@@ -348,12 +348,14 @@ class SpecReader:
         chosen = choose_forms(self, raw, members, variables, constants, line)
         self.notes += reordered_notes(chosen, members, raw)
         self.form_keys = tuple(str(c.key) for c in chosen)
-        return tuple(self.build_form(raw[c.key], c.scope, raw, c.key, {**constants, **c.binding}) for c in chosen)
+        names = frozenset(variables)
+        return tuple(self.build_form(raw[c.key], c.scope, raw, c.key, {**constants, **c.binding}, names)
+                     for c in chosen)
 
     def build_form(self, value: Any, scope: Scope, container: LMap, key: Any,
-                   constants: Mapping[str, int] | None = None) -> Form:
+                   constants: Mapping[str, int] | None = None, variables: frozenset[str] = frozenset()) -> Form:
         at = container.line_of(key)
-        ctx = self.context(at).with_constants(constants or {})
+        ctx = replace(self.context(at).with_constants(constants or {}), variables=variables)
         if isinstance(value, str):
             kind, params = value, None
         elif is_mapping(value) and len(value) == 1:

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Callable, ClassVar, Mapping, Sequence
+from typing import Any, Callable, ClassVar, Collection, Mapping, Sequence
 
 import numpy as np
 
@@ -133,6 +133,7 @@ class BuildContext:
     files: FilePolicy = field(default_factory=FilePolicy)
     assembly: Any = None  # what the reading spec may use (bprog.spec.Assembly), passed on to the specs it names
     constants: Mapping[str, int] = field(default_factory=dict)  # named integers a parameter expression may use
+    variables: Collection[str] = ()  # the program's variable names, which a subscript (``S[i-1]``) may name
 
     @property
     def limits(self) -> Limits:
@@ -140,13 +141,11 @@ class BuildContext:
 
     def at(self, line: int | None) -> "BuildContext":
         """The same context at another line."""
-        return BuildContext(self.source, line, self.directory, self.options, self.files, self.assembly,
-                            self.constants)
+        return replace(self, line=line)
 
     def with_constants(self, constants: Mapping[str, int]) -> "BuildContext":
         """The same context with more named integers (a spec's constants, a family's index)."""
-        return BuildContext(self.source, self.line, self.directory, self.options, self.files, self.assembly,
-                            {**self.constants, **constants})
+        return replace(self, constants={**self.constants, **constants})
 
     def file(self, text: str, what: str) -> Path:
         """The file this spec names as ``text`` (relative to its folder), if the policy lets it read it."""

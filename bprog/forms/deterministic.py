@@ -71,14 +71,14 @@ def build_deterministic(scope: Scope, params: Any, ctx: BuildContext) -> Determi
 def _from_expression(scope: Scope, text: str, ctx: BuildContext) -> Deterministic:
     left = scope.left[0]
     what = f"deterministic {scope.text()}"
-    expression = parse_parameter(text, scope, ctx, what, None, None)
+    expression, aliases = parse_parameter(text, scope, ctx, what, None, None)
     check_cells(scope, ctx, what, expression, False)  # each cell is one evaluation in Python: refuse before the first
     constants = {name: ctx.constants[name] for name in expression.names if name in ctx.constants}
     index = np.zeros(tuple(v.card for v in scope.right), dtype=np.intp)
     for combo in itertools.product(*(range(v.card) for v in scope.right)):
         env = {v.name: v.values[i] for v, i in zip(scope.right, combo)}
         try:
-            result = expression({**constants, **env})
+            result = expression({**constants, **env, **{key: env[name] for key, name in aliases.items()}})
             index[combo] = left.index(result)
         except (ExpressionError, EvidenceError) as exc:
             shown = " ".join(f"{k}={v}" for k, v in env.items())

@@ -3,7 +3,10 @@
 Expressions are parsed with :mod:`ast` and evaluated by walking the tree; only
 numbers, strings, variable names, + - * / // % **, unary minus, comparisons,
 ``and``/``or``/``not``, ``a if c else b`` and calls to min, max, abs, round,
-exp and log are accepted. Nothing is ever passed to ``eval``.
+exp and log are accepted. Nothing is ever passed to ``eval``. A subscript names a
+member of a family relative to the index of the term it is read for (``S[i-1]``,
+``X[t]``, ``S[3]``): it is parsed once into a name of its own (a
+:class:`Neighbour`), which each member binds to the variable it stands for there.
 
 One parsed expression is evaluated two ways: on one configuration of Python
 values (:meth:`Expression.__call__`, the deterministic form's, where strings
@@ -67,6 +70,26 @@ class ExpressionError(ValueError):
     """The expression uses something outside the whitelist, or fails to evaluate."""
 
 
+SUBSCRIPT_FORMS = "NAME[i], NAME[i-1], NAME[i+2] (i the family's index, or t the step) or NAME[3] (a constant index)"
+
+
+@dataclass(frozen=True)
+class Neighbour:
+    """A subscript of an expression, ``S[i-1]``: the family ``base`` at ``index`` (an index or constant's name,
+    None for a number) plus ``offset``; ``key`` is the name it stands for in the tree and in the environment."""
+
+    key: str
+    base: str
+    index: str | None
+    offset: int
+
+    def at(self, constants: Mapping[str, int]) -> int | None:
+        """The member's number under ``constants`` (None when its index is not one of them)."""
+        if self.index is None:
+            return self.offset
+        return constants[self.index] + self.offset if self.index in constants else None
+
+
 @dataclass(frozen=True)
 class Expression:
     """A checked expression: its text, its parsed tree and the names it reads; called on an environment."""
@@ -76,6 +99,7 @@ class Expression:
     names: frozenset[str]
     max_string: int = DEFAULT_LIMITS.expression_string
     operations: int = 1  # its numbers, names, operations and calls: the work of evaluating it at one cell
+    neighbours: tuple[Neighbour, ...] = ()  # its subscripts, each a name of the environment (not in ``names``)
 
     def __call__(self, env: Mapping[str, Any]) -> Any:
         try:
@@ -114,14 +138,47 @@ def parse_expression(text: str, limits: Limits = DEFAULT_LIMITS) -> Expression:
     depth = _depth(tree)
     if depth > limits.expression_depth:
         raise ExpressionError(over(f"nesting of {_quoted(text)}", depth, "expression_depth", limits.expression_depth))
+    neighbours = _SubscriptReader(text)
+    tree = neighbours.visit(tree)
     names: set[str] = set()
     operations = 0
     for node in ast.walk(tree):
         _check_node(node, text)
         operations += isinstance(node, ast.expr)
-        if isinstance(node, ast.Name) and node.id not in _FUNCTIONS:
+        if isinstance(node, ast.Name) and node.id not in _FUNCTIONS and node.id not in neighbours.found:
             names.add(node.id)
-    return Expression(text, tree, frozenset(names), limits.expression_string, operations)
+    return Expression(text, tree, frozenset(names), limits.expression_string, operations,
+                      tuple(neighbours.found.values()))
+
+
+class _SubscriptReader(ast.NodeTransformer):
+    """Replaces each subscript ``S[i-1]`` by a name of its own, ``S[i-1]`` (no variable can be called so)."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+        self.found: dict[str, Neighbour] = {}
+
+    def visit_Subscript(self, node: ast.Subscript) -> ast.Name:
+        neighbour = _neighbour(node, self.text)
+        self.found.setdefault(neighbour.key, neighbour)
+        return ast.copy_location(ast.Name(neighbour.key, ast.Load()), node)
+
+
+def _neighbour(node: ast.Subscript, text: str) -> Neighbour:
+    """The subscript ``node`` read, or an error listing the forms a subscript may take."""
+    index, base = node.slice, node.value
+    if isinstance(base, ast.Name) and base.id not in _FUNCTIONS:
+        if isinstance(index, ast.Constant) and type(index.value) is int:
+            return Neighbour(f"{base.id}[{index.value}]", base.id, None, index.value)
+        if isinstance(index, ast.Name):
+            return Neighbour(f"{base.id}[{index.id}]", base.id, index.id, 0)
+        if isinstance(index, ast.BinOp) and isinstance(index.op, (ast.Add, ast.Sub)) \
+                and isinstance(index.left, ast.Name) and isinstance(index.right, ast.Constant) \
+                and type(index.right.value) is int and index.right.value.bit_length() <= 64:
+            offset = index.right.value if isinstance(index.op, ast.Add) else -index.right.value
+            return Neighbour(f"{base.id}[{index.left.id}{offset:+d}]", base.id, index.left.id, offset)
+    raise ExpressionError(f"the subscript {excerpt(ast.unparse(node))} in {_quoted(text)} is not one bprog reads: "
+                          f"write {SUBSCRIPT_FORMS}")
 
 
 def _depth(tree: ast.AST) -> int:

@@ -6,6 +6,10 @@ are the term's Right variables (their values, as the deterministic form uses
 them) and the named integers of the build context (a spec's constants, a
 family's index). It is evaluated once, vectorised over the grid of the Right
 variables' configurations (the *cells*), and any failure names its cell.
+
+A family's member or a time step may name its neighbours generically
+(``S[i-1]``, ``X[t-1]``): each text is parsed once a load (:func:`parsed`), and
+each member binds the subscripts to its own variables (:func:`bind_neighbours`).
 """
 
 from __future__ import annotations
@@ -18,9 +22,10 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import LimitError, excerpt
+from ..indexing import Families
 from ..limits import CELL_STEPS, VECTORISED_SHARE, over
 from .base import BuildContext, Scope
-from .expr import CellError, Expression, ExpressionError, parse_expression
+from .expr import SUBSCRIPT_FORMS, CellError, Expression, ExpressionError, Neighbour, parse_expression
 from .params import read_number
 
 
@@ -40,23 +45,37 @@ def written(value: Any, ctx: BuildContext) -> Any:
     if isinstance(value, dict):
         return {key: written(item, ctx) for key, item in value.items()}
     if isinstance(value, str):
-        return standalone_text(parse_expression(value, ctx.limits), ctx.constants)
+        return standalone_text(parsed(value, ctx), ctx.constants)
     return value
 
 
+def parsed(text: str, ctx: BuildContext) -> Expression:
+    """``text`` parsed once a load (the members of a family and the steps of a time template share it)."""
+    memo = ctx.options.setdefault("expressions", {})
+    key = (text, ctx.limits)
+    if key not in memo:
+        memo[key] = parse_expression(text, ctx.limits)
+    found: Expression = memo[key]
+    return found
+
+
 def standalone_text(expression: Expression, constants: Mapping[str, int]) -> str:
-    """The expression's text, the constants it uses replaced by their values (``Pos + 2*k`` -> ``Pos + 2 * 3``)."""
-    used = expression.names & set(constants)
-    if not used:
+    """The expression's text, the constants it uses replaced by their values (``Pos + 2*k`` -> ``Pos + 2 * 3``)
+    and its subscripts by the variables they name (``S[i-1]`` -> ``S2`` at i = 3)."""
+    swap: dict[str, ast.expr] = {name: ast.Constant(constants[name]) for name in expression.names & set(constants)}
+    for neighbour in expression.neighbours:
+        at = neighbour.at(constants)
+        if at is not None:
+            swap[neighbour.key] = ast.Name(f"{neighbour.base}{at}", ast.Load())
+    if not swap:
         return expression.text
     tree = copy.deepcopy(expression.tree)
     for node in ast.walk(tree):
         for field, child in ast.iter_fields(node):
-            if isinstance(child, ast.Name) and child.id in used:
-                setattr(node, field, ast.Constant(constants[child.id]))
+            if isinstance(child, ast.Name) and child.id in swap:
+                setattr(node, field, swap[child.id])
             elif isinstance(child, list):
-                child[:] = [ast.Constant(constants[c.id]) if isinstance(c, ast.Name) and c.id in used else c
-                            for c in child]
+                child[:] = [swap[c.id] if isinstance(c, ast.Name) and c.id in swap else c for c in child]
     return ast.unparse(tree)
 
 
@@ -92,10 +111,12 @@ def check_cells(scope: Scope, ctx: BuildContext, what: str, expression: Expressi
     return cells
 
 
-def parse_parameter(text: str, scope: Scope, ctx: BuildContext, what: str, container: Any, key: Any) -> Expression:
-    """``text`` parsed, every name it uses a Right variable or a named integer of ``ctx``."""
+def parse_parameter(text: str, scope: Scope, ctx: BuildContext, what: str, container: Any,
+                    key: Any) -> tuple[Expression, dict[str, str]]:
+    """``text`` parsed, every name it uses a Right variable or a named integer of ``ctx``, with the Right
+    variable each of its subscripts names (:func:`bind_neighbours`)."""
     try:
-        expression = parse_expression(text, ctx.limits)
+        expression = parsed(text, ctx)
     except ExpressionError as exc:
         raise ctx.error(f"{what}: {exc}", container, key) from None
     right = {v.name for v in scope.right}
@@ -108,18 +129,56 @@ def parse_parameter(text: str, scope: Scope, ctx: BuildContext, what: str, conta
     if both:
         raise ctx.error(f"{what}: {both[0]!r} in {excerpt(repr(expression.text))} is both a Right variable of "
                         f"{scope.text()} and a constant; rename one of them", container, key)
-    return expression
+    return expression, bind_neighbours(expression, scope, ctx, what, container, key)
 
 
-def grid_values(scope: Scope, ctx: BuildContext, names: frozenset[str]) -> dict[str, np.ndarray]:
-    """The values of ``names`` at every cell: Right variables as arrays over the cells, constants as numbers."""
+def bind_neighbours(expression: Expression, scope: Scope, ctx: BuildContext, what: str, container: Any,
+                    key: Any) -> dict[str, str]:
+    """The Right variable of ``scope`` each subscript of ``expression`` names under ``ctx``'s constants (a
+    family's index among them): ``{"S[i-1]": "S2"}`` at i = 3; anything else is one located error."""
+    right = {v.name for v in scope.right}
+    out: dict[str, str] = {}
+    for neighbour in expression.neighbours:
+        at = neighbour.at(ctx.constants)
+        name = f"{neighbour.base}{at}"
+        if at is None or name not in right:
+            problem = _unbound(neighbour, at, scope, ctx)
+            raise ctx.error(f"{what}: {neighbour.key} in {excerpt(repr(expression.text))} {problem}; a subscript "
+                            f"names a variable of the term: {SUBSCRIPT_FORMS}", container, key)
+        out[neighbour.key] = name
+    return out
+
+
+def _unbound(neighbour: Neighbour, at: int | None, scope: Scope, ctx: BuildContext) -> str:
+    """Why the subscript ``neighbour``, at member ``at``, names no Right variable of ``scope``."""
+    if at is None:
+        return (f"uses {neighbour.index!r}, which is neither the term's index nor a constant (here: "
+                f"{', '.join(sorted(ctx.constants)) or 'none'})")
+    where = f" at {neighbour.index} = {ctx.constants[neighbour.index]}" if neighbour.index is not None else ""
+    families = Families(ctx.variables)
+    count = families.count(neighbour.base)
+    if not count:
+        return f"subscripts {neighbour.base}, which is not a family (families: {families.listed()})"
+    if not 0 <= at < count:
+        return f"is {neighbour.base}[{at}]{where}, out of range: {neighbour.base} has the indices 0..{count - 1}"
+    role = "the Left variable" if any(v.name == f"{neighbour.base}{at}" for v in scope.left) else "not a variable"
+    return f"is {neighbour.base}{at}{where}, {role} of the term"
+
+
+def grid_values(scope: Scope, ctx: BuildContext, names: frozenset[str],
+                aliases: Mapping[str, str] | None = None) -> dict[str, np.ndarray]:
+    """The values of ``names`` and of the subscripts ``aliases`` binds at every cell: Right variables as arrays
+    over the cells, constants as numbers."""
+    aliases = aliases or {}
     shape = tuple(v.card for v in scope.right)
     positions = np.indices(shape).reshape(len(shape), math.prod(shape))
-    env: dict[str, np.ndarray] = {}
+    columns: dict[str, np.ndarray] = {}
     for axis, var in enumerate(scope.right):
-        if var.name in names:
+        if var.name in names or var.name in aliases.values():
             domain = var.points if var.numeric else np.array([str(x) for x in var.values])
-            env[var.name] = domain[positions[axis]]
+            columns[var.name] = domain[positions[axis]]
+    env = {name: columns[name] for name in names if name in columns}
+    env.update({subscript: columns[name] for subscript, name in aliases.items()})
     for name in names - set(env):
         env[name] = np.asarray(float(ctx.constants[name]))
     return env
@@ -131,10 +190,10 @@ def evaluate_parameter(value: Any, scope: Scope, ctx: BuildContext, what: str, c
     shape = tuple(v.card for v in scope.right)
     if not isinstance(value, str):
         return np.full(shape, read_number(value, ctx, what, container, key))
-    expression = parse_parameter(value, scope, ctx, what, container, key)
+    expression, aliases = parse_parameter(value, scope, ctx, what, container, key)
     cells, shown = check_cells(scope, ctx, what, expression, True), excerpt(repr(value))
     try:
-        result = expression.over_cells(grid_values(scope, ctx, expression.names), cells)
+        result = expression.over_cells(grid_values(scope, ctx, expression.names, aliases), cells)
     except CellError as exc:
         raise ctx.error(f"{what} {shown}: {exc.problem}{cell_suffix(scope, exc.cell)}", container, key) from None
     except ExpressionError as exc:

@@ -136,6 +136,9 @@ def _from_expressions(scope: Scope, params: dict, ctx: BuildContext) -> Table:
         for index, key in mapping_items(value, var, ctx, where):
             columns[index] = evaluate_parameter(value[key], scope, ctx, f"{where} of {var.values[index]}", value, key)
         probs = np.stack(columns, axis=-1)
+    elif isinstance(value, str) and _reads_left(value, scope, ctx, f"{what} p", params):
+        widened = Scope((), scope.right + scope.left)  # the cells of Right then Left: the table's (right..., left)
+        probs = evaluate_parameter(value, widened, ctx, f"{what} p", params, "p")
     elif var.card == 2:
         second = evaluate_parameter(value, scope, ctx, f"{what} p", params, "p")
         _check_range(second[..., None], 1.0, f"{what}: p", scope, ctx, params)
@@ -143,7 +146,8 @@ def _from_expressions(scope: Scope, params: dict, ctx: BuildContext) -> Table:
     else:
         choices = ", ".join(f"{v}: ..." for v in var.values[:4]) + (", ..." if var.card > 4 else "")
         raise ctx.error(f"{what}: p: one expression gives P({var.name}={var.values[-1]}) only when {var.name} has "
-                        f"two values; it has {var.card} ({var.describe()}): give one per value, p: {{{choices}}}",
+                        f"two values; it has {var.card} ({var.describe()}): give one per value, p: {{{choices}}}, or one "
+                        f"expression that names {var.name} and gives the probability of each of its values",
                         params, "p")
     _check_range(probs, np.inf, f"{what}: p", scope, ctx, params)
     flat = probs.reshape(-1, var.card)
@@ -154,6 +158,20 @@ def _from_expressions(scope: Scope, params: dict, ctx: BuildContext) -> Table:
                         f"{cell_suffix(scope, int(bad[0]))}", params, "p")
     probs.setflags(write=False)
     return Table(scope, probs, expression=written(value, ctx))
+
+
+def _reads_left(text: str, scope: Scope, ctx: BuildContext, what: str, params: dict) -> bool:
+    """True when the expression ``text`` names the Left variable (``S[i]`` of ``P(S[i] | S[i-1])``): it then gives
+    the probability of each Left value at each Right configuration."""
+    from .expr import ExpressionError
+    from .exprparams import parsed
+
+    try:
+        expression = parsed(text, ctx)
+    except ExpressionError as exc:
+        raise ctx.error(f"{what}: {exc}", params, "p") from None
+    left = scope.left[0].name
+    return left in expression.names or any(f"{n.base}{n.at(ctx.constants)}" == left for n in expression.neighbours)
 
 
 def _check_range(probs: np.ndarray, high: float, what: str, scope: Scope, ctx: BuildContext, params: dict) -> None:
