@@ -191,7 +191,8 @@ class Families:
         return self._counts[name]
 
     def listed(self) -> str:
-        found = sorted({n[:-1] for n in self._names if n.endswith("0") and re.match(rf"^{NAME}$", n[:-1])})
+        found = sorted({n[:-1] for n in self._names if n.endswith("0") and re.match(rf"^{NAME}$", n[:-1])
+                        and n[:-1] not in self._names})  # S10 ends in 0, but S1 is a member, not a family
         return ", ".join(found[:20]) + (" ..." if len(found) > 20 else "") if found else "none"
 
 

@@ -161,7 +161,8 @@ ERRORS = [  # (what is wrong, the form replaced, its replacement, the line, the 
     ("p outside [0, 1]", Z_FORM, '{table: {p: "Pos/2"}}', 14, f"{TZ}: p is 1.5 (must be in [0, 1]) at Pos=3 L=a"),
     ("one p for a Left of three values", W_FORM, "{table: {p: 0.5}}", 15,
      f"{TW}: p: one expression gives P(W=hi) only when W has two values; it has 3 (lo, mid, hi): give one per "
-     "value, p: {lo: ..., mid: ..., hi: ...}"),
+     "value, p: {lo: ..., mid: ..., hi: ...}, or one expression that names W and gives the probability of each of its "
+     "values"),
     ("p for a value that is not one", W_FORM, "{table: {p: {low: 0.2, mid: 0.3, hi: 0.5}}}", 15,
      f"{TW} p: 'low' is not a value of W; valid: lo, mid, hi"),
     ("p missing a value", W_FORM, "{table: {p: {lo: 0.5, mid: 0.5}}}", 15, f"{TW} p: missing values of W: hi"),

@@ -144,7 +144,7 @@ def bind_neighbours(expression: Expression, scope: Scope, ctx: BuildContext, wha
         if at is None or name not in right:
             problem = _unbound(neighbour, at, scope, ctx)
             raise ctx.error(f"{what}: {neighbour.key} in {excerpt(repr(expression.text))} {problem}; a subscript "
-                            f"names a variable of the term: {SUBSCRIPT_FORMS}", container, key)
+                            f"names a variable the expression may read: {SUBSCRIPT_FORMS}", container, key)
         out[neighbour.key] = name
     return out
 

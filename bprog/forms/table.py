@@ -146,8 +146,8 @@ def _from_expressions(scope: Scope, params: dict, ctx: BuildContext) -> Table:
     else:
         choices = ", ".join(f"{v}: ..." for v in var.values[:4]) + (", ..." if var.card > 4 else "")
         raise ctx.error(f"{what}: p: one expression gives P({var.name}={var.values[-1]}) only when {var.name} has "
-                        f"two values; it has {var.card} ({var.describe()}): give one per value, p: {{{choices}}}, or one "
-                        f"expression that names {var.name} and gives the probability of each of its values",
+                        f"two values; it has {var.card} ({var.describe()}): give one per value, p: {{{choices}}}, "
+                        f"or one expression that names {var.name} and gives the probability of each of its values",
                         params, "p")
     _check_range(probs, np.inf, f"{what}: p", scope, ctx, params)
     flat = probs.reshape(-1, var.card)
