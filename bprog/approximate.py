@@ -39,4 +39,5 @@ def ask_approximately(program: "Program", search: Sequence[str], bound: Mapping[
     except ImpossibleEvidence:
         raise ImpossibleEvidence(known) from None  # named by values, not indices
     return Distribution(search_vars, result.probs, known, method=method, stderr=result.stderr,
-                        converged=result.converged, change=result.change)
+                        converged=result.converged, change=result.change, samples=result.samples,
+                        effective_samples=result.effective_samples)

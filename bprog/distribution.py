@@ -23,8 +23,8 @@ class Distribution:
     the exact log-probabilities (finite where ``probs`` underflow to 0), are given
     by log-space answers and otherwise computed from ``probs`` when first asked for.
     An approximate answer says how good it is: sampling methods give ``stderr``
-    (shaped like ``probs``), loopy belief propagation ``converged`` and ``change``
-    (its last update's largest difference).
+    (shaped like ``probs``), ``samples`` and ``effective_samples``, loopy belief
+    propagation ``converged`` and ``change`` (its last update's largest difference).
     """
 
     __slots__ = ("variables", "probs", "_given", "_log", "_quality")
@@ -32,13 +32,14 @@ class Distribution:
     probs: np.ndarray
     _given: dict[str, Value] | tuple[tuple[Variable, ...], Sequence[int]] | None  # see __init__
     _log: np.ndarray | tuple[np.ndarray, float] | None
-    _quality: tuple[str, np.ndarray | None, bool | None, float | None] | None
+    _quality: tuple[str, np.ndarray | None, bool | None, float | None, int | None, float | None] | None
 
     def __init__(self, variables: tuple[Variable, ...], probs: np.ndarray, known: dict[str, Value] | None = None,
                  log_probs: np.ndarray | None = None, method: str = "exact", stderr: np.ndarray | None = None,
                  converged: bool | None = None, change: float | None = None, *,
                  evidence: tuple[tuple[Variable, ...], Sequence[int]] | None = None,
-                 log_weights: tuple[np.ndarray, float] | None = None) -> None:
+                 log_weights: tuple[np.ndarray, float] | None = None, samples: int | None = None,
+                 effective_samples: float | None = None) -> None:
         """An answer; a question makes it (a user rarely does).
 
         :param variables: the searched variables, one axis of ``probs`` each.
@@ -54,6 +55,8 @@ class Distribution:
             Known values is then made when first asked for (a control loop never asks).
         :param log_weights: unnormalised log-weights and the log of their total, instead of ``log_probs``:
             the exact log-probabilities are then their difference, taken when first asked for.
+        :param samples: sampling methods: the samples the estimate averages.
+        :param effective_samples: sampling methods: the effective sample size (see the property).
         :raises BprogError: if both ``known`` and ``evidence``, or both ``log_probs`` and ``log_weights``, are
             given.
         """
@@ -65,8 +68,8 @@ class Distribution:
         _set(self, "probs", probs)
         _set(self, "_given", known if evidence is None else evidence)  # a dict, or (variables, indices)
         _set(self, "_log", log_probs if log_weights is None else log_weights)  # an array, or (weights, log total)
-        exact = method == "exact" and stderr is None and converged is None and change is None
-        _set(self, "_quality", None if exact else (method, stderr, converged, change))
+        quality = (method, stderr, converged, change, samples, effective_samples)
+        _set(self, "_quality", None if method == "exact" and quality[1:] == (None,) * 5 else quality)
 
     @classmethod
     def exact(cls, variables: tuple[Variable, ...], probs: np.ndarray, evidence: tuple[tuple[Variable, ...], Sequence[int]],
@@ -116,6 +119,23 @@ class Distribution:
     def change(self) -> float | None:
         """Loopy belief propagation: its last update's largest difference."""
         return None if self._quality is None else self._quality[3]
+
+    @property
+    def samples(self) -> int | None:
+        """Sampling methods: the samples the estimate averages (after burn-in for Gibbs)."""
+        return None if self._quality is None else self._quality[4]
+
+    @property
+    def effective_samples(self) -> float | None:
+        """Sampling methods: the effective sample size.
+
+        Importance sampling: Kish's (sum w)^2 / sum w^2, the independent draws
+        the weighted ones are worth; far below ``samples`` means the evidence is
+        unlikely under the prior and few draws carry the answer. Gibbs: the
+        independent draws that would give its standard errors; close to its
+        number of chains (256) means the chains hardly move.
+        """
+        return None if self._quality is None else self._quality[5]
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"a Distribution is immutable; cannot set {name}")
@@ -259,7 +279,8 @@ class Distribution:
         """The answer as ``bprog ask --json`` prints it.
 
         :returns: ``{"search": [...], "known": {...}, "rows": [{NAME: value, ..., "p": p}, ...]}``, and the
-            method and its quality for an approximate answer.
+            method and its quality for an approximate answer (``stderr`` per row, ``samples`` and
+            ``effective_samples`` for a sampling method; ``converged`` and ``change`` for lbp).
         """
         rows = [{**{n: _plain(x) for n, x in zip(self.names, values)}, "p": p} for values, p in self.rows()]
         if self.stderr is not None:
@@ -272,6 +293,9 @@ class Distribution:
             if self.converged is not None:
                 data["converged"] = bool(self.converged)
                 data["change"] = None if self.change is None else float(self.change)
+            if self.effective_samples is not None:
+                data["samples"] = self.samples
+                data["effective_samples"] = float(self.effective_samples)
         return data
 
     def quality(self) -> str:
@@ -282,7 +306,11 @@ class Distribution:
         if self.method == "exact":
             return ""
         if self.stderr is not None:
-            return f"{self.method}: largest standard error {float(np.max(self.stderr)):.2g}"
+            line = f"{self.method}: largest standard error {float(np.max(self.stderr)):.2g}"
+            if self.effective_samples is None:
+                return line
+            of = "" if self.samples is None else f" of {self.samples:,} samples"
+            return f"{line}, effective sample size {self.effective_samples:,.0f}{of}"
         state = "converged" if self.converged else "did not converge"
         return f"{self.method}: {state}, last change {self.change:.2g}"
 

@@ -10,9 +10,18 @@ expectation for joint Left blocks. Likelihoods multiply the weight by the
 weight vector at the sampled value. Weights stay in log space throughout.
 
 The estimate is self-normalised: p(s) = sum_i w_i [x_i = s] / sum_i w_i.
-Its standard error is the delta method's (first-order Taylor expansion of
-the ratio): var p(s) ~ sum_i w_i^2 ([x_i = s] - p(s))^2 / (sum_i w_i)^2.
-Kish's effective sample size is (sum_i w_i)^2 / sum_i w_i^2.
+Kish's effective sample size is n_e = (sum_i w_i)^2 / sum_i w_i^2.
+Its variance is the larger of the delta method's (first-order Taylor
+expansion of the ratio), sum_i w_i^2 ([x_i = s] - p(s))^2 / (sum_i w_i)^2,
+and a binomial proportion's from n_e draws with Agresti and Coull's two
+added successes and failures, q (1 - q) / (n_e + 4) with
+q = (n_e p(s) + 2) / (n_e + 4). The delta method's variance is estimated
+from the same samples as p(s): where few heavy draws reach a value, both
+collapse together and p(s) +- 2 SE covered the exact answer only 74-89 %
+of the time at 500 samples (child, P(Disease | CO2Report XrayReport
+GruntingReport), 400 seeds). The floor keeps a value seldom or never drawn
+from claiming a tiny error; with it, coverage is 95-99 % at 500, 2,000 and
+10,000 samples (tests/test_approximate_coverage.py).
 """
 
 from __future__ import annotations
@@ -137,8 +146,10 @@ class _WeightSums:
         self.s2 += np.bincount(index, weights=w * w, minlength=self.s2.size)
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """(probabilities, delta-method standard errors, Kish effective sample size)."""
+        """(probabilities, standard errors (see the module's docstring), Kish effective sample size)."""
         probs = self.s1 / self.w1
+        ess = self.w1**2 / self.w2
         # sum_i w_i^2 (f_i - p)^2 with f_i in {0, 1}: S2 - 2 p S2 + p^2 W2
-        variance = (self.s2 * (1.0 - 2.0 * probs) + probs**2 * self.w2) / self.w1**2
-        return probs, np.sqrt(np.maximum(variance, 0.0)), self.w1**2 / self.w2
+        delta = (self.s2 * (1.0 - 2.0 * probs) + probs**2 * self.w2) / self.w1**2
+        shrunk = (probs * ess + 2.0) / (ess + 4.0)
+        return probs, np.sqrt(np.maximum(delta, shrunk * (1.0 - shrunk) / (ess + 4.0))), ess
