@@ -1,4 +1,5 @@
-"""bprog ask SPEC QUESTION [--best | --draw N | --explain | --method M] [--json] [--memory SIZE]: answer one question."""
+"""bprog ask SPEC QUESTION [--best | --draw N | --explain | --method M] [--likelihood ...] [--json] [--memory SIZE]:
+answer one question."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from ..engine.budget import parse_memory
 from ..errors import QuestionError
 from ..scale.commands import add_batch_arguments, ask_batch
 from . import Command
+from .likelihood import add_likelihood_argument, read_likelihoods
 
 # The engine, the composition root and numpy are imported when a command runs, not when the parser is built:
 # `bprog ask` on a cached spec then loads no more of bprog than answering needs (docs/loading.md).
@@ -34,6 +36,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="exact (default), or an approximate method: lbp, gibbs, importance")
     parser.add_argument("--samples", type=int, default=None, help="samples for gibbs and importance")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random generator (default 0)")
+    add_likelihood_argument(parser)
     add_batch_arguments(parser)
 
 
@@ -51,11 +54,15 @@ def run(args: argparse.Namespace) -> int:
 
     program = load_any(args.spec, args.files, memory=memory, cache=args.cache)
     args.question = asked_text(program, args.question)  # a named question, or a map's named behaviour
+    likelihood = read_likelihoods(program, args.likelihood)
     if args.best:
-        return _print_best(best_of(program, args.question), args.json)
+        return _print_best(best_of(program, args.question, likelihood), args.json)
     if args.draw is not None:
-        return _print_draws(program, args)
+        return _print_draws(program, args, likelihood)
     if args.explain:
+        if likelihood:
+            raise QuestionError("--explain shows the plan of the question without soft evidence: "
+                                "give no --likelihood")
         question, _ = bound_question(program, args.question, "--explain", need_values=False)
         print(f"{question.text}\n{question.explain()}")
         return 0
@@ -64,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     from ..format import render
 
     rng = np.random.default_rng(args.seed) if args.method in ("gibbs", "importance") else None
-    answer = program.ask(args.question, method=args.method, samples=args.samples, rng=rng)
+    answer = program.ask(args.question, likelihood=likelihood, method=args.method, samples=args.samples, rng=rng)
     if args.json:
         print(json.dumps(answer.to_json()))
     else:
@@ -83,14 +90,14 @@ def _print_best(best, as_json: bool) -> int:
     return 0
 
 
-def _print_draws(program, args: argparse.Namespace) -> int:
+def _print_draws(program, args: argparse.Namespace, likelihood=None) -> int:
     """``--draw N``: exact joint draws (forward filtering, backward sampling), the same for the same seed."""
     import numpy as np
 
     from ..format import columns
 
     question, evidence = bound_question(program, args.question, "--draw")
-    drawn = question.sample(args.draw, np.random.default_rng(args.seed), **evidence)
+    drawn = question.sample(args.draw, np.random.default_rng(args.seed), likelihood, **evidence)
     names = [v.name for v in question.search]
     rows = [[_plain(drawn[n][i]) for n in names] for i in range(args.draw)]
     if args.json:
@@ -114,10 +121,10 @@ def bound_question(program, text: str, flag: str, need_values: bool = True):
     return program.question(parsed.search, parsed.known_names, tabulate=False), evidence
 
 
-def best_of(program, text: str):
+def best_of(program, text: str, likelihood=None):
     """The most probable configuration for a question text whose Known variables all have values."""
     question, evidence = bound_question(program, text, "--best")
-    return question.best(**evidence)
+    return question.best(likelihood, **evidence)
 
 
 def done_at_return(args: argparse.Namespace) -> bool:

@@ -18,10 +18,11 @@ import csv
 import io
 import itertools
 from collections import deque
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import Executor, Future
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,10 +45,11 @@ class BatchTask:
     known: tuple[str, ...]
     memory: int | None = None
     keep_columns: bool = False
+    likelihood: Mapping[str, Mapping[Any, float]] | None = None  # soft evidence for every row
 
 
 def batch_task(program, spec: str | Path, text: str, memory: int | None = None,
-               keep_columns: bool = False) -> BatchTask:
+               keep_columns: bool = False, likelihood: Mapping[str, Mapping[Any, float]] | None = None) -> BatchTask:
     """The task of a question text on ``program`` (loaded from ``spec``), checked here before any work."""
     parsed = program.parse(text)
     valued = [name for name, value in parsed.known if value is not None]
@@ -58,7 +60,8 @@ def batch_task(program, spec: str | Path, text: str, memory: int | None = None,
     if not parsed.known:
         raise QuestionError("--batch needs Known variables, one column each in the evidence file")
     program.question(parsed.search, parsed.known_names, tabulate=False)  # a bad question fails here, not on workers
-    return BatchTask(str(Path(spec).resolve()), tuple(parsed.search), parsed.known_names, memory, keep_columns)
+    return BatchTask(str(Path(spec).resolve()), tuple(parsed.search), parsed.known_names, memory, keep_columns,
+                     likelihood)
 
 
 def answer_columns(program, task: BatchTask) -> list[str]:
@@ -114,7 +117,7 @@ def answer_chunk(task: BatchTask, chunk: Data) -> tuple[str, int]:
         variables = [program.variable(n) for n in task.known]
         values = evidence_values(chunk, variables)
         try:
-            probs = question.batch(values)
+            probs = question.batch(values, likelihood=task.likelihood)
         except ImpossibleEvidence as exc:
             row = exc.row or 0
             shown = " ".join(f"{v.name}={values[v.name][row]}" for v in variables)

@@ -45,12 +45,14 @@ def ask_batch(args: argparse.Namespace) -> int | None:
     output_target(args.out)  # a target that may not be written is refused before any work
     where_from_args(args)  # checked before the spec is read and anything starts
     from ..api import asked_text, load_any  # when the command runs, not when the parser is built
+    from ..commands.likelihood import read_likelihoods
     from ..progress import Progress
     from .batch import answer_file, batch_task
     from .executors import executor_from_args
 
     program = load_any(args.spec, args.files, memory=memory, cache=args.cache)
-    task = batch_task(program, args.spec, asked_text(program, args.question), memory, args.keep_columns)
+    likelihood = read_likelihoods(program, getattr(args, "likelihood", None))  # the same for every row
+    task = batch_task(program, args.spec, asked_text(program, args.question), memory, args.keep_columns, likelihood)
     with executor_from_args(args) as where, \
             Progress("bprog ask --batch", unit="rows answered", enabled=False if args.quiet else None) as bar:
         rows = answer_file(program, task, args.batch, args.out, where, progress=bar)
