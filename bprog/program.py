@@ -260,7 +260,7 @@ class Program:
     def sample(self, n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """``n`` joint draws of every variable from the program (ancestral sampling).
 
-        :param n: the number of draws.
+        :param n: the number of draws (0 gives empty arrays).
         :param rng: the generator (``numpy.random.default_rng(seed)``).
         :returns: one array of ``n`` values per variable, by name.
         :raises BprogError: if ``n`` is not a whole number within the limit, or ``rng`` is not a Generator.

@@ -636,7 +636,7 @@ class Question:
         Forward filtering (sum-product over the plan, keeping each searched variable's table),
         then backward sampling; the joint of the searched variables is never built.
 
-        :param n: the number of draws.
+        :param n: the number of draws (0 gives empty arrays).
         :param rng: the generator.
         :param likelihood: soft evidence, ``{"Var": {"label": weight}}``.
         :returns: one array of ``n`` values per searched variable, by name.
@@ -762,8 +762,8 @@ def draw_request(n: Any, rng: Any) -> int:
     """``n`` as a draw count, after checking it and the generator (one clear error for each)."""
     if not isinstance(rng, np.random.Generator):
         raise BprogError("sampling needs rng=numpy.random.default_rng(seed) (a numpy.random.Generator)")
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_DRAWS:
-        raise BprogError(f"sampling: the number of draws must be a whole number from 1 to {MAX_DRAWS:,}, got {n!r:.40}")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 0 <= n <= MAX_DRAWS:
+        raise BprogError(f"sampling: the number of draws must be a whole number from 0 to {MAX_DRAWS:,}, got {n!r:.40}")
     return int(n)
 
 

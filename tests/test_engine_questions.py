@@ -74,9 +74,29 @@ def test_sample_checks_its_generator_and_count(sprinkler):
         q.sample(3, 0, Wet="wet")
     with pytest.raises(bprog.BprogError, match=r"rng=numpy.random.default_rng\(seed\)"):
         sprinkler.sample(3, np.random.RandomState(0))
-    for bad in (0, -1, 2.5, True, 10**9):
-        with pytest.raises(bprog.BprogError, match="whole number from 1 to 10,000,000"):
+    for bad in (-1, 2.5, True, 10**9):
+        with pytest.raises(bprog.BprogError, match="whole number from 0 to 10,000,000"):
             q.sample(bad, np.random.default_rng(0), Wet="wet")
+
+
+def test_zero_draws_are_empty_arrays_of_the_dtype_of_any_other_draws(sprinkler):
+    dice = bprog.load(EX / "dice.yaml")  # numeric values (A, B, Sum) and labels (Double)
+    cases = [
+        (lambda n: sprinkler.question(["Rain", "Sprinkler"], ["Wet"]).sample(n, np.random.default_rng(0), Wet="wet"),
+         {"Rain", "Sprinkler"}),
+        (lambda n: sprinkler.question(["Rain"], ["Wet"]).sample(n, np.random.default_rng(0), {"Cloudy": [0.2, 0.8]},
+                                                                 Wet="wet"), {"Rain"}),
+        (lambda n: dice.question(["A", "Double"], ["Sum"]).sample(n, np.random.default_rng(0), Sum=7), {"A", "Double"}),
+        (lambda n: dice.sample(n, np.random.default_rng(0)), {"A", "B", "Sum", "Double"}),
+        (lambda n: sprinkler.sample(n, np.random.default_rng(0)), set(sprinkler.variables)),
+    ]
+    for draw, names in cases:
+        none, some = draw(0), draw(3)
+        assert set(none) == set(some) == names
+        for name in names:
+            assert none[name].shape == (0,) and some[name].shape == (3,)
+            assert none[name].dtype == some[name].dtype
+    assert dice.ask("P(A | Sum=7)").draw(np.random.default_rng(0), 0) == []
 
 
 def test_the_same_seed_draws_the_same_values(sprinkler):

@@ -45,7 +45,8 @@ def ancestral_sample(terms: Sequence[TermShape], log_tables: Sequence[np.ndarray
         left_shape = table.shape[:k]
         by_parents = np.moveaxis(table, tuple(range(k)), tuple(range(table.ndim - k, table.ndim)))
         log_w = by_parents[tuple(drawn[name] for name in term.right)] if term.right else by_parents[None]
-        flat = draw_rows(np.broadcast_to(log_w.reshape(log_w.shape[0], -1), (n, int(np.prod(left_shape)))), rng)
+        width = int(np.prod(left_shape))  # not -1: with n = 0 draws, the row count cannot be inferred
+        flat = draw_rows(np.broadcast_to(log_w.reshape(log_w.shape[0], width), (n, width)), rng)
         for name, values in zip(term.left, np.unravel_index(flat, left_shape)):
             drawn[name] = values.astype(np.intp)
     return drawn
