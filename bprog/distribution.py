@@ -293,9 +293,9 @@ class Distribution:
             if self.converged is not None:
                 data["converged"] = bool(self.converged)
                 data["change"] = None if self.change is None else float(self.change)
-            if self.effective_samples is not None:
+            if self.samples is not None:  # a sampling method (Gibbs' effective size may be unknown: null)
                 data["samples"] = self.samples
-                data["effective_samples"] = float(self.effective_samples)
+                data["effective_samples"] = None if self.effective_samples is None else float(self.effective_samples)
         return data
 
     def quality(self) -> str:

@@ -77,3 +77,10 @@ def test_the_answer_and_its_json_say_the_effective_sample_size():
     assert data["effective_samples"] == answer.effective_samples and 10 < answer.effective_samples < 60
     assert answer.quality().endswith(f"effective sample size {answer.effective_samples:.0f} of 500 samples")
     assert all(row["stderr"] > 0 for row in data["rows"])
+
+
+def test_gibbs_answers_carry_their_sample_counts_too():
+    answer = child().ask(question(WORST), method="gibbs", samples=2_000, rng=np.random.default_rng(0))
+    data = answer.to_json()
+    assert data["samples"] == answer.samples >= 2_000 and data["effective_samples"] == answer.effective_samples
+    assert "effective sample size" in answer.quality()
