@@ -350,8 +350,9 @@ def run_network(name: str, args) -> Result:
     answers: dict = {}
     per_question(engines, queries, args.repeat, args.budget, result, answers)
     check_agreement(answers, plan_only.name, result, queries)
-    first_questions(engines[1:], unseen, args.budget, result)
+    first_questions([plan_only, default, *engines[2:]], unseen, args.budget, result)
     result.first["bprog"] = result.first.pop(plan_only.name)  # one answer: planning, no table
+    result.first["bprog (default)"] = result.first.pop(default.name)  # the default tabulate: the same answer
     batch_workload(program, engines, args.rows, args.seed, args.budget, result)
     result.peak_rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return result
@@ -416,10 +417,13 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
            "constructing every question of the first section with tabulate=False; \"bprog compile (default)\" with "
            "the default strategy, which also tabulates the answers when the Known variables have few configurations. "
            "bprog indexes a program's structure once, for all its questions (\"structure, once\": "
-           "Program.structure, built by the program's first question; not in the other columns).", "",
-           table(["network", "bprog", "bprog compile", "bprog compile (default)", "structure, once", *peers,
-                  "pyAgrum / bprog", "pgmpy / bprog"],
-                 [[r.network, fmt(r.first["bprog"], MS, 2), fmt(r.compile_median, MS, 2),
+           "Program.structure, built by the program's first question; not in the other columns). "
+           "\"bprog (default)\" is the same first question asked with the default tabulate (no tabulate= given); "
+           "\"default / bprog\" its time over bprog's (the default path must never be slower on a first call).", "",
+           table(["network", "bprog", "bprog (default)", "default / bprog", "bprog compile", "bprog compile (default)",
+                  "structure, once", *peers, "pyAgrum / bprog", "pgmpy / bprog"],
+                 [[r.network, fmt(r.first["bprog"], MS, 2), fmt(r.first["bprog (default)"], MS, 2),
+                   f"{r.first['bprog (default)'] / r.first['bprog']:.2f}", fmt(r.compile_median, MS, 2),
                    fmt(r.compile_default_median, MS, 2), fmt(r.structure, MS, 2),
                    *(fmt(r.first.get(k, float("nan")), MS, 2) for k in peers),
                    ratio(r.first.get("pyAgrum", float("nan")), r.first["bprog"]),

@@ -18,7 +18,8 @@ import numpy as np
 
 from bench.report_file import big
 from bprog.engine.budget import DEFAULT_MEMORY, MemoryBudgetError, check
-from bprog.engine.plan import Mode, plan
+from bprog.engine.plan import plan
+from bprog.engine.semiring import Reduction
 from bprog.interop.queries import sample_rows
 from bprog.question import Question
 from bprog.variables import Value
@@ -42,7 +43,7 @@ def indices(program, values: dict[str, Value]) -> dict[str, int]:
 
 @dataclass(frozen=True)
 class Planned:
-    """The plan ``mode`` runs for P(every other variable | evidence), and what the documented path said."""
+    """The plan of ``searched`` (MAX or SUM) runs for P(every other variable | evidence), and what the documented path said."""
 
     search: list[str]
     largest: int
@@ -50,11 +51,11 @@ class Planned:
     refusal: str  # what Question(..., tabulate=False) raised at construction with the default budget, or ""
 
 
-def plan_search_all(program, known: list[str], mode: Mode) -> Planned:
+def plan_search_all(program, known: list[str], searched: Reduction) -> Planned:
     search = [n for n in program.variables if n not in known]
     cards = {n: v.card for n, v in program.variables.items()}
-    planned = plan(program.term_shapes, cards, search, known, (), mode)
-    check(f"P(all {len(search)} other variables | {' '.join(known)}) ({mode} mode)", planned.largest,
+    planned = plan(program.term_shapes, cards, search, known, (), searched)
+    check(f"P(all {len(search)} other variables | {' '.join(known)}) ({searched!r})", planned.largest,
           DEFAULT_MEMORY, "(checked by the bench)")
     return Planned(search, planned.largest, planned.cost, _refusal(program, search, known))
 

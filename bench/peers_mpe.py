@@ -28,6 +28,7 @@ from bench.report_file import big, cell, fmt, ratio, table
 from bench.timing import best_of, profiled, timed
 from bprog.engine.budget import MemoryBudgetError
 from bprog.engine.oracle import log_joint
+from bprog.engine.semiring import MAX
 
 ACCEPTANCE = ("andes", "munin", "pathfinder")
 PEERS = ("pyAgrum", "pgmpy")
@@ -84,7 +85,7 @@ def _bprog(program, evidence: dict, args) -> MpeQuestion:
     known = list(evidence)
     out = MpeQuestion(evidence, len(program.variables) - len(known))
     try:
-        planned = plan_search_all(program, known, "max")
+        planned = plan_search_all(program, known, MAX)
     except MemoryBudgetError as exc:
         out.problems.append(f"max plan over the default budget: {exc}")
         return out
@@ -186,7 +187,7 @@ def _short(exc: BaseException) -> str:
 # -- where bprog's time goes -----------------------------------------------------
 def profile_mpe(name: str, program, args) -> str:
     evidence = evidence_sets(program, args.mpe_questions, args.seed)
-    searched = [plan_search_all(program, list(known), "max").search for known in evidence]
+    searched = [plan_search_all(program, list(known), MAX).search for known in evidence]
     calls, body = profiled([lambda k=known, s=search: search_all(program, s, list(k)).best(**k)
                             for known, search in zip(evidence, searched)], 3.0, "cumulative", 24)
     return f"### {name}, MPE \"first\" (a fresh question compiled and answered): {calls} questions\n\n```\n{body.rstrip()}\n```\n"

@@ -29,6 +29,7 @@ from bench.report_file import cell, fmt, ratio, table
 from bench.timing import best_of, timed
 from bprog.engine.budget import MemoryBudgetError
 from bprog.engine.oracle import naive_elimination
+from bprog.engine.semiring import SUM
 
 WEIGHT = "_weight"  # pgmpy's column of likelihood weights
 MS = 1e3
@@ -117,7 +118,7 @@ def _bprog_conditional(program, result: SamplingResult, groups, args) -> Draws:
     known, n = list(result.evidence), result.n
     rng = np.random.default_rng(args.seed)
     try:
-        planned = plan_search_all(program, known, "sum")
+        planned = plan_search_all(program, known, SUM)
     except MemoryBudgetError as exc:
         return Draws(failure=f"sum plan over the default budget: {exc}")
     result.refusal = planned.refusal

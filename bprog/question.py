@@ -22,8 +22,11 @@ import numpy as np
 from .distribution import ConditionalTable, Distribution, MostProbable, cumulative, cumulative_rows, value_at
 from .engine.budget import check, parse_memory, rows_per_chunk, show_bytes, table_bytes
 from .engine.once import answer_once, mixed_answer_once, runs_once
-from .engine.plan import Mode, Plan, plan
-from .engine.semiring import LINEAR, LOG, linear_is_safe
+from .engine.plan import Plan, plan
+
+Mode = Literal["answer", "max", "sum"]
+from .engine.semiring import LINEAR, LOG, MAX, SUM
+from .engine.steps import linear_is_safe
 from .engine.tabulate import (JOINT_FROM, MAX_ENTRIES, MAX_WORK, AnswerTable, configurations,
                              tabulate as tabulate_answers)
 from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError
@@ -139,7 +142,7 @@ class Question:
         if found is None:
             search = [] if mode == "evidence" else [v.name for v in self.search]
             found = plan(self.program.term_shapes, self.program.cards, search, self._names, soft,
-                         "sum" if mode == "evidence" else mode, positive=self.program.tables.positive,
+                         {"answer": None, "max": MAX}.get(mode, SUM), positive=self.program.tables.positive,
                          structure=self.program.structure)
             self._plans[key] = found
         return found

@@ -24,6 +24,7 @@ from test_engine_ordering import decompositions, plain_min_fill
 from bprog.engine import plan as planner
 from bprog.engine import structure
 from bprog.engine.plan import plan
+from bprog.engine.semiring import MAX, SUM
 from bprog.engine.structure import Decomposition, TermShape, bits, prune_barren
 
 
@@ -111,8 +112,12 @@ def plain_plan(terms, cards, search, known, soft, mode, positive) -> dict:
             "cost": sum(s[7] * max(len(s[0]), 1) for s in steps), "free": tuple(free)}
 
 
+REDUCTION = {"answer": None, "max": MAX, "sum": SUM}  # the plain planner's modes, as the planner takes them
+
+
 def fields(p) -> dict:
-    steps = [(s.inputs, s.union, s.input_vars, s.union_cards, s.eliminate, s.reduce, s.output, s.size, s.record)
+    steps = [(s.inputs, s.union, s.input_vars, s.union_cards, s.eliminate, s.reduce and s.reduce.name.lower(),
+              s.output, s.size, s.record)
              for s in p.steps]
     sources = [(s.terms, s.perms, s.known, s.vars, s.soft) for s in p.sources.values()]
     assert list(p.sources) == list(range(len(sources)))
@@ -150,11 +155,11 @@ def test_plans_equal_the_plain_planner(case, variant):
     with mock.patch.object(structure, "CLOSED_UP_TO", small if small is not None else structure.CLOSED_UP_TO), \
             mock.patch.object(planner, "SCAN_UP_TO", small if small is not None else planner.SCAN_UP_TO):
         indexed = Decomposition(terms, cards)  # as a program's: every variable has an id
-        with_structure = plan(terms, cards, search, known, soft, mode, positive.__contains__, structure=indexed)
-        again = plan(terms, cards, search, known, soft, mode, positive.__contains__, structure=indexed)
-        terms_only = plan(terms, cards, search, known, soft, mode, positive.__contains__,
+        with_structure = plan(terms, cards, search, known, soft, REDUCTION[mode], positive.__contains__, structure=indexed)
+        again = plan(terms, cards, search, known, soft, REDUCTION[mode], positive.__contains__, structure=indexed)
+        terms_only = plan(terms, cards, search, known, soft, REDUCTION[mode], positive.__contains__,
                           structure=Decomposition(terms))  # W, in no term, has no id there
-        alone = plan(terms, cards, search, known, soft, mode, positive.__contains__)
+        alone = plan(terms, cards, search, known, soft, REDUCTION[mode], positive.__contains__)
     assert fields(with_structure) == expected
     assert fields(again) == expected  # planning leaves the structure as it was
     assert fields(terms_only) == expected

@@ -1,8 +1,8 @@
 """Backward passes over a recorded run: the most probable configuration, and exact samples.
 
-A ``max`` plan records, for each searched variable it maxes out, the argmax as
+A max plan (``searched=MAX``) records, for each searched variable it maxes out, the argmax as
 a table over the variables eliminated after it; walking the steps backwards
-assigns each variable from values already assigned. A ``sum`` plan records
+assigns each variable from values already assigned. A sum plan (``searched=SUM``) records
 each searched variable's table before it is summed out (forward filtering);
 walking backwards draws each variable from its table given the values already
 drawn (backward sampling), which is an exact draw from P(Search | evidence).
@@ -15,7 +15,7 @@ from typing import Mapping
 import numpy as np
 
 from .plan import Plan
-from .semiring import Semiring
+from .semiring import MAX, Semiring
 
 
 def most_probable(plan: Plan, records: Mapping[int, np.ndarray], rows: int) -> dict[str, np.ndarray]:
@@ -23,7 +23,7 @@ def most_probable(plan: Plan, records: Mapping[int, np.ndarray], rows: int) -> d
     chosen: dict[str, np.ndarray] = {}
     every_row = np.arange(rows)
     for step in reversed(plan.steps):
-        if step.reduce != "max" or step.eliminate is None:
+        if step.reduce is not MAX or step.eliminate is None:
             continue
         argmax = records[step.output]
         index: tuple[np.ndarray, ...] = (every_row if argmax.shape[0] == rows else np.zeros(rows, dtype=np.intp),)

@@ -17,14 +17,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .einsum import einsum as _einsum
 from .plan import Plan, Step
-from .semiring import LOG_FLOOR, Semiring
+from .semiring import LOG_FLOOR, MAX, Semiring
 from .steps import MAX_LETTERS, BoundStep, bind_step, execute_step
 
-try:  # einsum's C entry point: np.einsum without its Python wrapper, as bprog.engine.rows uses it
-    from numpy._core.multiarray import c_einsum as _einsum
-except ImportError:  # another numpy layout: the public function, the same result
-    _einsum = np.einsum
 
 
 # A step whose only evidence-dependent input is one slice table is run once, for all that table's Known
@@ -79,7 +76,7 @@ def bind(plan: Plan, tables: Mapping[int, np.ndarray], semiring: Semiring,
 
     ``linear_tables`` (log space): per kept term, its table in probabilities and its smallest finite log.
     A constant step whose entries cannot underflow (the sum of its tables' smallest logs is above
-    :data:`LOG_FLOOR`, the bound of :func:`~bprog.engine.semiring.linear_is_safe` for that step alone) is
+    :data:`LOG_FLOOR`, the bound of :func:`~bprog.engine.steps.linear_is_safe` for that step alone) is
     then one einsum in linear space; its result is taken to logs when a log step needs it.
     """
     constants: dict[int, np.ndarray] = {}
@@ -157,7 +154,7 @@ def _step_folded(g: Gather, step: Step, factor_vars: Mapping[int, tuple[str, ...
 
 def _foldable(step: Step) -> bool:
     """Whether a constant step is one einsum: summed or kept, nothing recorded."""
-    return bool(step.inputs) and not step.record and step.reduce != "max" and len(step.union) <= MAX_LETTERS
+    return bool(step.inputs) and not step.record and step.reduce is not MAX and len(step.union) <= MAX_LETTERS
 
 
 def _safe(inputs: tuple[int, ...], lowest: Mapping[int, float]) -> bool:

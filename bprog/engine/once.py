@@ -14,15 +14,12 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from .einsum import einsum as _einsum
 from .plan import Plan, Step
 from .semiring import LOG, LOG_FLOOR
 from .steps import MAX_LETTERS, bind_step, execute_step
 from .structure import Source, TermShape
 
-try:  # einsum's C entry point, as bprog.engine.rows uses it
-    from numpy._core.multiarray import c_einsum as _einsum
-except ImportError:  # another numpy layout: the public function, the same result
-    _einsum = np.einsum
 
 _ALL = slice(None)
 # Plans of more additions are compiled even for one row: an einsum of many operands over a step's whole
@@ -33,7 +30,7 @@ ONCE_UP_TO = 1 << 20
 def runs_once(plan: Plan) -> bool:
     """Whether :func:`answer_once` should run ``plan``: an answer plan of at most :data:`ONCE_UP_TO`
     additions, no soft evidence, every step with inputs and within einsum's letters."""
-    return (plan.mode == "answer" and not plan.soft and plan.cost <= ONCE_UP_TO
+    return (plan.searched is None and not plan.soft and plan.cost <= ONCE_UP_TO
             and all(step.inputs and len(step.union) <= MAX_LETTERS for step in plan.steps))
 
 
@@ -42,7 +39,7 @@ def answer_once(plan: Plan, table: Callable[[int], np.ndarray], shapes: Sequence
     """The unnormalised probabilities over ``plan.search`` (in its order) for one row of evidence indices.
 
     ``table(i)`` is term ``i``'s table in probabilities; the plan must pass :func:`runs_once` and run in
-    linear space (:func:`~bprog.engine.semiring.linear_is_safe`). A group of slices enters as its members,
+    linear space (:func:`~bprog.engine.steps.linear_is_safe`). A group of slices enters as its members,
     each an operand over the group's variables.
     """
     factors = {fid: _slices(src, table, shapes, evidence) for fid, src in plan.sources.items()}

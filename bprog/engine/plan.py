@@ -16,12 +16,13 @@ neighbours and holding terms, finds the parts the evidence cuts off on that
 graph, and takes each term's :class:`Source` ready-made. The plans are those of
 the plain way on names, field for field (``tests/test_engine_plan_reference.py``).
 
-Three modes share the same machinery:
+What happens to the searched variables is the plan's ``searched`` reduction
+(:mod:`bprog.engine.semiring`), and the same machinery serves all three:
 
-* ``answer``: sum out the free variables, keep a table over the searched ones;
-* ``max``: sum out the free variables, then max out the searched ones
+* ``None``: sum out the free variables, keep a table over the searched ones (an answer);
+* :data:`~bprog.engine.semiring.MAX`: sum out the free variables, then max out the searched ones
   (marginal MAP; plain MPE when nothing is free), recording argmax tables;
-* ``sum``: sum out the free variables, then the searched ones, recording each
+* :data:`~bprog.engine.semiring.SUM`: sum out the free variables, then the searched ones, recording each
   searched variable's table (forward filtering, for exact backward sampling;
   its result is log P(evidence)).
 """
@@ -34,12 +35,10 @@ from dataclasses import dataclass
 from functools import cached_property
 from itertools import chain, filterfalse
 from types import MappingProxyType
-from typing import Callable, Literal, Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
+from .semiring import MAX, SUM, Reduction
 from .structure import Decomposition, Source, TermShape, bits
-
-Mode = Literal["answer", "max", "sum"]
-MODES: tuple[str, ...] = ("answer", "max", "sum")
 
 
 @dataclass(frozen=True)
@@ -51,7 +50,7 @@ class Step:
     input_vars: tuple[tuple[str, ...], ...]  # per input: its variables
     union_cards: tuple[int, ...]
     eliminate: str | None
-    reduce: Literal["sum", "max"] | None
+    reduce: Reduction | None  # how ``eliminate`` goes: SUM or MAX (None: nothing eliminated)
     output: int
     size: int  # entries of the union table, per evidence row
     record: bool = False  # keep the union table (sampling) or the argmax (max)
@@ -80,7 +79,7 @@ class Step:
 class Plan:
     """A frozen plan: factors' sources, elimination order, steps, and what they cost."""
 
-    mode: Mode
+    searched: Reduction | None  # what happens to the searched variables: None keeps them (an answer)
     search: tuple[str, ...]
     known: tuple[str, ...]
     free: tuple[str, ...]
@@ -344,12 +343,12 @@ def _without_detached(index: Decomposition, adjacency: Sequence[int], kept: int,
 
 
 def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[str], known: Sequence[str] = (),
-         soft: Sequence[str] = (), mode: Mode = "answer", positive: Callable[[int], bool] | None = None,
+         soft: Sequence[str] = (), searched: Reduction | None = None, positive: Callable[[int], bool] | None = None,
          structure: Decomposition | None = None) -> Plan:
     """Plan P(search | known [, soft evidence on ``soft``]) from the terms' structure and the cardinalities.
 
     ``positive(i)`` says whether term ``i``'s table has no zero: the one question the planner asks of the
-    numbers. In ``answer`` mode a part of the program that the evidence cuts off from the searched
+    numbers. In an answer (``searched`` None) a part of the program that the evidence cuts off from the searched
     variables only scales the answer, so it is dropped when all its terms are positive (it can then never
     make the evidence impossible, which keeping it would report). ``structure`` is ``terms`` indexed
     (:class:`Decomposition`, kept by the program for all its questions; built here when not given): the
@@ -373,7 +372,7 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
     kept, present = index.reach(search + known + soft)
     present = present & ~known_mask | soft_mask  # the variables of the factors
     adjacency, card = _graph(index, kept, known_mask, present, cards)
-    if mode == "answer" and positive is not None and known:  # without evidence every kept term reaches the search
+    if searched is None and positive is not None and known:  # without evidence every kept term reaches the search
         kept, present = _without_detached(index, adjacency, kept, known_mask, present, search_mask | soft_mask,
                                           positive)
     kept_terms = bits(kept)
@@ -384,25 +383,25 @@ def plan(terms: Sequence[TermShape], cards: Mapping[str, int], search: Sequence[
         fid = len(sources)
         sources[fid], factor_vars[fid] = Source((), (), (), (name,), soft=name), (name,)
 
-    eliminable = present & ~search_mask if mode == "answer" else present
+    eliminable = present & ~search_mask if searched is None else present
     graph = _Graph.of(names, index.ids, card, adjacency, present, eliminable)
     order = [names[v] for v in graph.eliminate(present & ~search_mask)]  # (variables no factor has: left out)
-    searched = [] if mode == "answer" else [names[v] for v in graph.eliminate(present & search_mask)]
-    steps, final, largest, cost = _steps(order, searched, factor_vars, search, search_set, mode, cards)
+    reduced = [] if searched is None else [names[v] for v in graph.eliminate(present & search_mask)]
+    steps, final, largest, cost = _steps(order, reduced, factor_vars, search, search_set, searched, cards)
     kept_cards = cards if isinstance(cards, MappingProxyType) else dict(cards)  # read-only already: no copy
     planned = _new(Plan)  # a frozen dataclass, without its __init__'s object.__setattr__ per field
-    planned.__dict__.update({"mode": mode, "search": search, "known": known, "free": free, "soft": soft,
+    planned.__dict__.update({"searched": searched, "search": search, "known": known, "free": free, "soft": soft,
                              "cards": kept_cards, "sources": sources, "factor_vars": factor_vars,
-                             "order": tuple(order + searched), "steps": steps, "final": final,
+                             "order": tuple(order + reduced), "steps": steps, "final": final,
                              "kept": tuple(kept_terms), "pruned": tuple(bits(index.every_term & ~kept)),
                              "largest": largest, "cost": cost})
     return planned
 
 
 def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int, tuple[str, ...]],
-           search: tuple[str, ...], search_set: set[str], mode: Mode,
+           search: tuple[str, ...], search_set: set[str], searched_by: Reduction | None,
            cards: Mapping[str, int]) -> tuple[tuple[Step, ...], int, int, int]:
-    """The steps summing out ``order``, then reducing ``searched`` by ``mode``, from the factors ``factor_vars``
+    """The steps summing out ``order``, then reducing ``searched`` by ``searched_by``, from the factors ``factor_vars``
     (extended here with each step's output), then the final product; the final factor's id, the largest
     step's size and the cost (each step's size times its inputs)."""
     steps: list[Step] = []
@@ -414,10 +413,10 @@ def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int,
         for v in vs:
             holding[v] = holding.get(v, 0) | mine
     largest = cost = 0
-    answer = mode == "answer"
+    answer = searched_by is None
     inputs: tuple[int, ...]
     input_vars: tuple[tuple[str, ...], ...]
-    reduce: Literal["sum", "max"]
+    reduce: Reduction
     for var in chain(order, searched):
         held = holding.pop(var, 0)
         low = held & -held
@@ -434,11 +433,11 @@ def _steps(order: Sequence[str], searched: Sequence[str], factor_vars: dict[int,
         joined.pop(var, None)
         out_vars = tuple(joined)
         if answer:
-            reduce, record = "sum", False
+            reduce, record = SUM, False
         else:  # large recorded tables: max and argmax run fastest over the last, contiguous axis
             union = out_vars + (var,)
             record = var in search_set  # a searched variable: its table (sampling) or its argmax (max) is kept
-            reduce = "max" if record and mode == "max" else "sum"  # mode is "max" or "sum" here
+            reduce = MAX if record and searched_by is MAX else SUM
         step = _step(inputs, union, input_vars, var, reduce, next_id, cards, record)
         steps.append(step)
         if step.size > largest:
@@ -468,7 +467,7 @@ def _ids(mask: int) -> tuple[int, ...]:
 
 
 def _step(inputs: tuple[int, ...], union: tuple[str, ...], input_vars: tuple[tuple[str, ...], ...],
-          eliminate: str | None, reduce: Literal["sum", "max"] | None, output: int, cards: Mapping[str, int], record: bool) -> Step:
+          eliminate: str | None, reduce: Reduction | None, output: int, cards: Mapping[str, int], record: bool) -> Step:
     sizes = tuple(map(cards.__getitem__, union))
     step = _new(Step)  # a frozen dataclass, without its __init__'s object.__setattr__ per field (a step per variable)
     step.__dict__.update({"inputs": inputs, "union": union, "input_vars": input_vars, "union_cards": sizes,

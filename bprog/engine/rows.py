@@ -40,6 +40,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .bind import Bound, Gather
+from .einsum import einsum as _einsum
 from .steps import execute_step
 
 FUSE_WORK = 1 << 15  # entries x operands one fused expression may span (its einsums then go in pairs, see _Fuser)
@@ -51,10 +52,6 @@ MATMUL_FROM = 1 << 11  # entries (of the two tables' variables) from which a pai
 _LETTERS = string.ascii_letters
 Leaf = tuple[int, tuple[str, ...]]  # a table in a slot, over its variables (a factor of an expression)
 _add, _multiply, _matmul = np.add.reduce, np.multiply.reduce, np.matmul
-try:  # einsum's C entry point: np.einsum without its Python wrapper (half the cost of a small call)
-    from numpy._core.multiarray import c_einsum as _einsum
-except ImportError:  # another numpy layout: the public function, the same result
-    _einsum = np.einsum
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: compared by identity (and no __eq__ to build at import)

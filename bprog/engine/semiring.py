@@ -1,33 +1,63 @@
-"""The semirings a plan runs under: how factors combine and how a variable is eliminated.
+"""The algebra a plan runs under: how a variable is eliminated (sum or max) and what the numbers are (linear or log).
 
-One executor (:mod:`bprog.engine.execute`) runs every plan; a semiring says
-what its numbers are and what a step does with them:
+As in funsor's ``sum_product(sum_op, prod_op)``, a run is the product of factors with variables eliminated,
+and the two operations are values, never strings:
 
-* :data:`LOG` — log-probabilities: combine by adding, eliminate by
-  log-sum-exp (marginals) or by max (max-product as max-sum). Never underflows.
-* :data:`LINEAR` — probabilities: a step is one ``einsum`` (multiply and sum
-  in one call). Used only where a bound proves nothing can underflow
-  (:func:`linear_is_safe`).
+* a :class:`Reduction` says how a variable is eliminated: :data:`SUM` (marginals, sampling's forward pass,
+  the evidence's probability) or :data:`MAX` (the most probable values). The planner takes one for the
+  searched variables (``plan(..., searched=MAX)``; ``None`` keeps them as the answer's axes) and gives each
+  step its own (``Step.reduce``);
+* a :class:`Semiring` says what the numbers are, hence how factors combine and how a reduction runs on
+  them: :data:`LOG` — log-probabilities, combined by adding, summed by log-sum-exp, maxed by max; never
+  underflows; :data:`LINEAR` — probabilities, a step one ``einsum`` (multiply and sum in one call), used
+  only where a bound proves nothing can underflow (:func:`bprog.engine.steps.linear_is_safe`). The binder
+  and every executor take one.
 
-Every array carries a leading evidence-row axis (of length 1 when it does not
-depend on the evidence).
+So the four semirings of exact inference are the pairs: (SUM, LINEAR) sum-product, (SUM, LOG) log-sum-exp
+and plus, (MAX, LINEAR) max-product, (MAX, LOG) max-plus. Every array carries a leading evidence-row axis
+(of length 1 when it does not depend on the evidence).
 """
 
 from __future__ import annotations
 
-from typing import Sequence
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
 from ..logspace import _logsumexp
-from .plan import Plan
-from .steps import MAX_LETTERS, BoundStep
 
 LOG_FLOOR = -600.0  # e**-600 ~ 1e-261, well above the smallest normal double (~2e-308)
 
+Reducer = Callable[[np.ndarray, int], np.ndarray]  # (table, axis) -> the table with that axis eliminated
+
+
+def _max(table: np.ndarray, axis: int) -> np.ndarray:
+    return np.max(table, axis=axis)
+
+
+def _sum(table: np.ndarray, axis: int) -> np.ndarray:
+    return np.sum(table, axis=axis)
+
+
+@dataclass(frozen=True, eq=False)  # two values, compared by identity
+class Reduction:
+    """How a variable is eliminated: its reducer on probabilities (``linear``) and on their logs (``log``)."""
+
+    name: str
+    linear: Reducer
+    log: Reducer
+
+    def __repr__(self) -> str:
+        return self.name
+
+
+SUM = Reduction("SUM", _sum, _logsumexp)
+MAX = Reduction("MAX", _max, _max)
+
 
 class Semiring:
-    """Combine and eliminate, on arrays with a leading row axis."""
+    """The numbers a bound plan holds: how factors combine, and how a :class:`Reduction` runs on them."""
 
     name: str
     log: bool
@@ -41,28 +71,20 @@ class Semiring:
         raise NotImplementedError
 
     def to_log(self, values: np.ndarray) -> np.ndarray:
+        """Values in this semiring's numbers, as log-probabilities."""
         raise NotImplementedError
 
     def product(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The product of two factors (broadcast)."""
         raise NotImplementedError
 
     def reduce_product(self, stacked: np.ndarray, axis: int) -> np.ndarray:
+        """The product of the factors stacked along ``axis``."""
         raise NotImplementedError
 
-    def combine(self, step: BoundStep, arrays: Sequence[np.ndarray]) -> np.ndarray:
-        """The product of the step's inputs as one table over its union (rows first)."""
-        raise NotImplementedError
-
-    def reduce(self, table: np.ndarray, axis: int, op: str | None) -> np.ndarray:
-        """Eliminate ``axis`` (counted after the row axis) by ``op`` ('sum' or 'max')."""
-        raise NotImplementedError
-
-    def contract(self, step: BoundStep, arrays: Sequence[np.ndarray]) -> np.ndarray:
-        """Combine and eliminate in one go (the common, unrecorded step)."""
-        table = self.combine(step, arrays)
-        if step.step.eliminate is None:
-            return table
-        return self.reduce(table, step.axis, step.step.reduce)
+    def eliminate(self, table: np.ndarray, axis: int, reduction: Reduction) -> np.ndarray:
+        """``table`` with ``axis`` (counted after the row axis) eliminated by ``reduction``."""
+        return (reduction.log if self.log else reduction.linear)(table, axis + 1)
 
 
 class LogSemiring(Semiring):
@@ -83,20 +105,6 @@ class LogSemiring(Semiring):
 
     def reduce_product(self, stacked: np.ndarray, axis: int) -> np.ndarray:
         return np.add.reduce(stacked, axis=axis)
-
-    def combine(self, step: BoundStep, arrays: Sequence[np.ndarray]) -> np.ndarray:
-        acc = None
-        for arr, perm, shape in zip(arrays, step.step.perms, step.step.shapes):
-            arr = np.transpose(arr, (0,) + tuple(p + 1 for p in perm)).reshape((arr.shape[0],) + shape)
-            acc = arr if acc is None else acc + arr
-        if acc is None:  # no inputs: the empty product
-            return np.zeros((1,) + tuple(1 for _ in step.step.union))
-        return acc
-
-    def reduce(self, table: np.ndarray, axis: int, op: str | None) -> np.ndarray:
-        if op == "max":
-            return np.max(table, axis=axis + 1)
-        return _logsumexp(table, axis + 1)
 
 
 class LinearSemiring(Semiring):
@@ -119,34 +127,6 @@ class LinearSemiring(Semiring):
     def reduce_product(self, stacked: np.ndarray, axis: int) -> np.ndarray:
         return np.multiply.reduce(stacked, axis=axis)
 
-    def combine(self, step: BoundStep, arrays: Sequence[np.ndarray]) -> np.ndarray:
-        if not arrays:
-            return np.ones((1,) + tuple(1 for _ in step.step.union))
-        return np.einsum(step.combine_subscripts, *arrays)
-
-    def reduce(self, table: np.ndarray, axis: int, op: str | None) -> np.ndarray:
-        return (np.max if op == "max" else np.sum)(table, axis=axis + 1)
-
-    def contract(self, step: BoundStep, arrays: Sequence[np.ndarray]) -> np.ndarray:
-        if not arrays or step.step.reduce == "max":
-            return super().contract(step, arrays)
-        return np.einsum(step.contract_subscripts, *arrays)
-
 
 LOG = LogSemiring()
 LINEAR = LinearSemiring()
-
-
-def linear_is_safe(smallest: Sequence[float], plan: Plan) -> bool:
-    """True when no product or sum of products of the plan's tables can underflow in linear space.
-
-    ``smallest`` holds, per kept table, its smallest finite log-probability ``m_i`` (taken as at most 0):
-    every entry is 0 or at least ``e**m_i``. A plan multiplies each kept table in once (a
-    group's members, a constant folded into a slice, each step's inputs: every table is in one
-    factor only), so an entry of any product it builds, and any sum of such entries, is 0 or at
-    least ``e**(sum m_i)``; with ``sum m_i >= LOG_FLOOR`` that is far above the smallest double.
-    Soft evidence, and steps over more variables than einsum has letters, stay in log space.
-    """
-    if plan.soft or any(len(s.union) > MAX_LETTERS for s in plan.steps):
-        return False
-    return sum(min(m, 0.0) for m in smallest) >= LOG_FLOOR

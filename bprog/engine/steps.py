@@ -1,18 +1,17 @@
-"""A plan step bound for execution, and running one step under a semiring."""
+"""A plan step bound for execution, and running one step under a semiring (its reduction is the step's own)."""
 
 from __future__ import annotations
 
 import string
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 
-from .plan import Step
-
-if TYPE_CHECKING:
-    from .semiring import Semiring
+from .einsum import einsum
+from .plan import Plan, Step
+from .semiring import LOG_FLOOR, MAX, SUM, Semiring
 
 _LETTERS = string.ascii_letters
 MAX_LETTERS = len(_LETTERS)  # einsum labels: a step over more variables runs in log space
@@ -20,7 +19,7 @@ MAX_LETTERS = len(_LETTERS)  # einsum labels: a step over more variables runs in
 
 @dataclass(frozen=True)
 class BoundStep:
-    """A plan step with what its semiring needs (the eliminated axis; einsum subscripts, derived when read)."""
+    """A plan step with what execution needs (the eliminated axis; einsum subscripts, derived when read)."""
 
     step: Step
     axis: int  # the eliminated variable's position in the union (-1 if none)
@@ -52,8 +51,34 @@ def bind_step(step: Step, factor_vars: Mapping[int, tuple[str, ...]]) -> BoundSt
     return BoundStep(step, axis, passthrough)
 
 
+def combine(step: BoundStep, arrays: Sequence[np.ndarray], semiring: Semiring) -> np.ndarray:
+    """The product of the step's inputs as one table over its union (rows first), in ``semiring``'s numbers."""
+    s = step.step
+    if not arrays:  # the empty product
+        return (np.zeros if semiring.log else np.ones)((1,) + tuple(1 for _ in s.union))
+    if not semiring.log:
+        return einsum(step.combine_subscripts, *arrays)
+    acc = None
+    for arr, perm, shape in zip(arrays, s.perms, s.shapes):
+        arr = np.transpose(arr, (0,) + tuple(p + 1 for p in perm)).reshape((arr.shape[0],) + shape)
+        acc = arr if acc is None else acc + arr
+    return acc  # type: ignore[return-value]  # (arrays is not empty)
+
+
+def contract(step: BoundStep, arrays: Sequence[np.ndarray], semiring: Semiring) -> np.ndarray:
+    """Combine and eliminate by the step's reduction in one go (the common, unrecorded step); a linear sum is
+    one einsum."""
+    s = step.step
+    if not semiring.log and arrays and s.reduce is SUM:
+        return einsum(step.contract_subscripts, *arrays)
+    table = combine(step, arrays, semiring)
+    if s.eliminate is None or s.reduce is None:
+        return table
+    return semiring.eliminate(table, step.axis, s.reduce)
+
+
 def execute_step(step: BoundStep, arrays: dict[int, np.ndarray], records: dict[int, np.ndarray],
-                 semiring: "Semiring") -> None:
+                 semiring: Semiring) -> None:
     """Run one step: its inputs are taken out of ``arrays`` and its output put in."""
     s = step.step
     if step.passthrough:
@@ -61,12 +86,27 @@ def execute_step(step: BoundStep, arrays: dict[int, np.ndarray], records: dict[i
         return
     inputs = [arrays.pop(fid) for fid in s.inputs]
     if not s.record:
-        arrays[s.output] = semiring.contract(step, inputs)
+        arrays[s.output] = contract(step, inputs, semiring)
         return
-    table = semiring.combine(step, inputs)
-    if s.reduce == "max":
+    table = combine(step, inputs, semiring)
+    if s.reduce is MAX:
         records[s.output] = table.argmax(axis=step.axis + 1)
         arrays[s.output] = table.max(axis=step.axis + 1)
     else:
         records[s.output] = table
-        arrays[s.output] = semiring.reduce(table, step.axis, "sum")
+        arrays[s.output] = semiring.eliminate(table, step.axis, SUM)
+
+
+def linear_is_safe(smallest: Sequence[float], plan: Plan) -> bool:
+    """True when no product or sum of products of the plan's tables can underflow in linear space.
+
+    ``smallest`` holds, per kept table, its smallest finite log-probability ``m_i`` (taken as at most 0):
+    every entry is 0 or at least ``e**m_i``. A plan multiplies each kept table in once (a
+    group's members, a constant folded into a slice, each step's inputs: every table is in one
+    factor only), so an entry of any product it builds, and any sum of such entries, is 0 or at
+    least ``e**(sum m_i)``; with ``sum m_i >= LOG_FLOOR`` that is far above the smallest double.
+    Soft evidence, and steps over more variables than einsum has letters, stay in log space.
+    """
+    if plan.soft or any(len(s.union) > MAX_LETTERS for s in plan.steps):
+        return False
+    return sum(min(m, 0.0) for m in smallest) >= LOG_FLOOR
