@@ -330,7 +330,7 @@ def run_network(name: str, args) -> Result:
         result = Result(name, len(raw.variables), args.queries)
         measure_loads(name, Path(folder), result)
     program = normalised(raw)
-    result.structure = timed(lambda: Decomposition(program.term_shapes, program.variables))[0]
+    result.structure = timed(lambda: Decomposition(program.model.term_shapes, program.variables))[0]
     queries = random_queries(program, args.queries, seed=args.seed)
     unseen = random_queries(program, args.first, seed=args.seed + 1)  # for the first question: none compiled before
     default = Bprog(program, None, "bprog")
@@ -351,8 +351,9 @@ def run_network(name: str, args) -> Result:
     per_question(engines, queries, args.repeat, args.budget, result, answers)
     check_agreement(answers, plan_only.name, result, queries)
     first_questions([plan_only, default, *engines[2:]], unseen, args.budget, result)
+    default_first = result.first.pop(default.name)  # the default tabulate ("bprog"): the same first answer
     result.first["bprog"] = result.first.pop(plan_only.name)  # one answer: planning, no table
-    result.first["bprog (default)"] = result.first.pop(default.name)  # the default tabulate: the same answer
+    result.first["bprog (default)"] = default_first
     batch_workload(program, engines, args.rows, args.seed, args.budget, result)
     result.peak_rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return result

@@ -54,7 +54,7 @@ class Planned:
 def plan_search_all(program, known: list[str], searched: Reduction) -> Planned:
     search = [n for n in program.variables if n not in known]
     cards = {n: v.card for n, v in program.variables.items()}
-    planned = plan(program.term_shapes, cards, search, known, (), searched)
+    planned = plan(program.model.term_shapes, cards, search, known, (), searched)
     check(f"P(all {len(search)} other variables | {' '.join(known)}) ({searched!r})", planned.largest,
           DEFAULT_MEMORY, "(checked by the bench)")
     return Planned(search, planned.largest, planned.cost, _refusal(program, search, known))

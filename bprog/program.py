@@ -6,20 +6,19 @@ from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
-from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
 from .distribution import ConditionalTable, Distribution
 from .engine.budget import parse_memory
-from .engine.structure import Decomposition, TermShape, shapes_of
-from .engine.tables import TermTables
+from .engine.model import Model
 from .errors import QuestionError
 from .files import atomic_write
 from .forms import Form
 from .limits import DEFAULT_LIMITS
-from .question import Question, draw_request
+from .engine.evidence import draw_request
+from .question import Question
 from .syntax import QuestionText, parse_question
 from .variables import Variable
 
@@ -128,25 +127,10 @@ class Program:
         raise QuestionError(unknown_name_message(name, list(self.variables)))
 
     @cached_property
-    def tables(self) -> TermTables:
-        """Its terms' tables as questions bind them (encoded, positivity, smallest entry), each derived once."""
-        return TermTables(lambda i: self.terms[i].log_table)
-
-    @cached_property
-    def term_shapes(self) -> tuple[TermShape, ...]:
-        """The decomposition's structure, as planning sees it (names only)."""
-        return shapes_of(self.terms)
-
-    @cached_property
-    def cards(self) -> Mapping[str, int]:
-        """Each variable's number of values, by name, read-only (plans keep it without a copy)."""
-        return MappingProxyType({n: v.card for n, v in self.variables.items()})
-
-    @cached_property
-    def structure(self) -> Decomposition:
-        """The decomposition's structure indexed once for planning its questions (names only; every variable has
-        an id, even one no term holds)."""
-        return Decomposition(self.term_shapes, self.variables)
+    def model(self) -> Model:
+        """What the engine derives from its terms (shapes, cardinalities, structure, tables), once for all its
+        questions (:class:`bprog.engine.model.Model`)."""
+        return Model(self.terms, self.variables)
 
     def question(self, search: Sequence[str], known: Sequence[str] = (), tabulate: bool | None = None,
                  log_space: bool = False, memory: int | str | None = None) -> Question:
@@ -243,7 +227,7 @@ class Program:
         """
         from .engine.ancestral import ancestral_sample  # sampling: imported when a program first samples
 
-        drawn = ancestral_sample(self.term_shapes, [t.log_table for t in self.terms], draw_request(n, rng), rng)
+        drawn = ancestral_sample(self.model.term_shapes, [t.log_table for t in self.terms], draw_request(n, rng), rng)
         return {name: np.asarray(var.values, dtype=None if var.numeric else object)[drawn[name]]
                 for name, var in self.variables.items()}
 

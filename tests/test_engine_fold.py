@@ -14,6 +14,7 @@ from hypothesis import given, settings
 import bprog
 import bprog.engine.bind as bind
 from bprog.engine.oracle import enumerate_log_answer
+from bprog.engine.semiring import MAX, SUM
 from bprog.forms import Scope, Table
 from bprog.program import Program
 from bprog.variables import Variable
@@ -26,9 +27,9 @@ def _question(program, search, known, log_space, fold: bool):
         if not fold:
             mp.setattr(bind, "FOLD_ENTRIES", 0)
         q = program.question(search, known, tabulate=False, log_space=log_space)
-        q._compiled("answer")
-        q._compiled("max")
-        q._compiled("evidence")
+        q._compiler.compiled(None)
+        q._compiler.compiled(MAX)
+        q._compiler.compiled(SUM, evidence=True)
     return q
 
 
@@ -40,7 +41,7 @@ def test_folded_steps_give_the_unfolded_answers(case, log_space):
     known = list(evidence)
     folded = _question(program, search, known, log_space, True)
     plain = _question(program, search, known, log_space, False)
-    assert len(folded._compiled("answer").bound.steps) <= len(plain._compiled("answer").bound.steps)
+    assert len(folded._compiler.compiled(None).bound.steps) <= len(plain._compiler.compiled(None).bound.steps)
     try:
         expected = enumerate_log_answer(program, search, evidence)
     except bprog.ImpossibleEvidence:
@@ -86,7 +87,7 @@ def test_a_chain_below_the_evidence_is_one_slice_table():
     one read of the table P(D | A) (row a: the chain's product summed over B and C)."""
     program = _chain()
     q = program.question(["D"], ["A"], tabulate=False)
-    bound = q._compiled("answer").bound
+    bound = q._compiler.compiled(None).bound
     assert not bound.steps and len(bound.gathers) == 1
     (gather,) = bound.gathers
     assert gather.known == ("A",) and gather.table.shape == (3, 3)
@@ -101,5 +102,5 @@ def test_a_fold_over_the_limit_stays_per_row(monkeypatch):
     program = _chain()
     monkeypatch.setattr(bind, "FOLD_ENTRIES", 8)  # the folded tables would have 9 entries
     q = program.question(["D"], ["A"], tabulate=False)
-    assert len(q._compiled("answer").bound.steps) == len(q.plan.steps)  # nothing folded
+    assert len(q._compiler.compiled(None).bound.steps) == len(q.plan.steps)  # nothing folded
     np.testing.assert_allclose(np.log(q(A=2).probs), enumerate_log_answer(program, ["D"], {"A": 2}), atol=1e-12)

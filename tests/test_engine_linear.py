@@ -24,7 +24,7 @@ from test_engine_properties import program_and_question
 
 
 def _bound(q) -> float:
-    return sum(min(q.program.tables.smallest(i), 0.0) for i in q.plan.kept)
+    return sum(min(q.program.model.tables.smallest(i), 0.0) for i in q.plan.kept)
 
 
 @settings(max_examples=200, deadline=None)

@@ -13,6 +13,7 @@ from hypothesis import given, settings
 
 import bprog
 import bprog.engine.once as once
+from bprog.engine.answerers import TABLES_ONCE, TablesOnce, choose
 from bprog.engine.oracle import enumerate_log_answer
 from bprog.forms import Scope, Table
 from bprog.program import Program
@@ -20,6 +21,14 @@ from bprog.variables import Variable
 
 from test_engine_linear import chain
 from test_engine_properties import program_and_question
+
+
+def answered_once(q, index):
+    """The first call's unnormalised answer from the tables and whether it is in logs, or None when the rule
+    sends the first call elsewhere (the row program)."""
+    if choose(q._compiler, q._tabulate, "first call") != TABLES_ONCE:
+        return None
+    return TablesOnce(q._compiler, q._normaliser).weights(tuple(index))
 
 
 @settings(max_examples=200, deadline=None)
@@ -36,16 +45,16 @@ def test_the_first_call_equals_the_compiled_call_and_the_oracle(case):
             q(**evidence)
         return
     index = q.index_of(**evidence)
-    once = q._answered_once(index)
+    once = answered_once(q, index)
     first = q(**evidence)
-    assert (q._row is None) == (once is not None)  # answered once: nothing compiled yet
+    assert (q._rows is None) == (once is not None)  # answered once: nothing compiled yet
     second = q(**evidence)
-    assert q._row is not None
+    assert q._rows is not None
     np.testing.assert_allclose(first.probs, np.exp(expected), rtol=0, atol=1e-9)
     np.testing.assert_allclose(first.probs, second.probs, rtol=1e-12, atol=1e-300)
     if once is not None:
         weights, log = once
-        assert weights.shape == q._shape and log == (not q.linear)
+        assert weights.shape == q._normaliser.shape and log == (not q.linear)
         if log:  # in logs where linear space could underflow: every entry the oracle's, tiny ones too
             possible = np.isfinite(expected)
             assert np.array_equal(np.isfinite(first.log_probs), possible)
@@ -74,7 +83,7 @@ def test_a_group_of_slices_enters_as_its_members():
     q = program.question(["C"], known, tabulate=False)
     assert any(src.grouped for src in q.plan.sources.values())
     first = q(**evidence)
-    assert q._row is None
+    assert q._rows is None
     np.testing.assert_allclose(np.log(first.probs), enumerate_log_answer(program, ["C"], evidence), rtol=0, atol=1e-12)
     np.testing.assert_allclose(first.probs, q(**evidence).probs, rtol=1e-12)
 
@@ -84,14 +93,14 @@ def test_a_plan_that_could_underflow_is_answered_once_partly_in_logs():
     products that could in logs, and keeps the unlikeliest path (e**-660, 0 in probabilities) exactly."""
     path = [f"X{i}" for i in range(1, 7)]
     q = chain([-110.0] * 6).question(path, ["X0"], tabulate=False)
-    assert not q.linear and q._answered_once((0,))[1] is True
+    assert not q.linear and answered_once(q, (0,))[1] is True
     first = q(X0=0)
-    assert q._row is None
+    assert q._rows is None
     expected = enumerate_log_answer(q.program, path, {"X0": 0})
     assert expected.min() < -650
     np.testing.assert_allclose(first.log_probs, expected, rtol=1e-12)
     second = q(X0=0)
-    assert q._row is not None and q._row.log
+    assert q._rows is not None and q._rows.program.log
     np.testing.assert_allclose(second.log_probs, first.log_probs, rtol=1e-12)
 
 
@@ -102,13 +111,13 @@ def test_a_plan_over_the_limit_is_compiled_on_the_first_call(monkeypatch):
     monkeypatch.setattr(once, "ONCE_UP_TO", q.plan.cost - 1)
     assert not once.runs_once(q.plan)
     answer = q(**evidence)
-    assert q._row is not None
+    assert q._rows is not None
     np.testing.assert_allclose(np.log(answer.probs), enumerate_log_answer(program, ["C"], evidence), rtol=0, atol=1e-12)
 
 
 def test_log_space_questions_are_compiled_on_the_first_call():
     program = _sensors(2)
     q = program.question(["C"], ["S0"], tabulate=False, log_space=True)
-    assert q._answered_once((1,)) is None
+    assert answered_once(q, (1,)) is None
     q(S0=1)
-    assert q._row is not None and q._row.log
+    assert q._rows is not None and q._rows.program.log

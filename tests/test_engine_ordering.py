@@ -162,6 +162,6 @@ def test_a_program_plans_its_questions_as_a_plain_plan_does(case):
     program, search, evidence = case
     cards = {n: v.card for n, v in program.variables.items()}
     q = program.question(search, list(evidence), tabulate=False)
-    plain = plan(program.term_shapes, cards, search, list(evidence), positive=program.tables.positive)
+    plain = plan(program.model.term_shapes, cards, search, list(evidence), positive=program.model.tables.positive)
     assert (q.plan.kept, q.plan.pruned, q.plan.order, q.plan.cost) == (plain.kept, plain.pruned, plain.order,
                                                                        plain.cost)

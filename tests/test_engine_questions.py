@@ -10,6 +10,7 @@ import pytest
 
 import bprog
 from bprog.engine.budget import MemoryBudgetError, parse_memory
+from bprog.engine.semiring import MAX
 from conftest import SPECS
 
 EX = SPECS / "examples"
@@ -53,7 +54,7 @@ def test_best_of_forty_variables_never_builds_their_joint():
     best = q.best()
     assert set(best.values.values()) == {0}
     assert best.log_p == pytest.approx(40 * math.log(0.7), rel=1e-12)
-    assert q._compiled("max").plan.largest == 2  # each variable maxed out alone
+    assert q._compiler.compiled(MAX).plan.largest == 2  # each variable maxed out alone
     with pytest.raises(MemoryBudgetError, match=r"1,099,511,627,776 entries .* over the memory budget of 2 GiB; "
                                                  r"ask for the most probable values instead"):
         q()

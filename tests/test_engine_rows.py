@@ -23,7 +23,7 @@ from test_engine_properties import program_and_question
 
 def _step_by_step(q: bprog.Question, evidence: dict) -> np.ndarray:
     """The normalised answer from the step-by-step executor (the reference the row program replaces)."""
-    bound = q._compiled("answer").bound
+    bound = q._compiler.compiled(None).bound
     out, _ = run_one(bound, {v.name: v.index(evidence[v.name]) for v in q.known})
     log = bound.semiring.to_log(out[0])
     with np.errstate(invalid="ignore"):
@@ -59,7 +59,7 @@ def test_indices_give_the_label_answer_and_the_oracle(case, log_space):
 def test_fused_and_unfused_row_programs_agree(case):
     program, search, evidence = case
     q = program.question(search, list(evidence), tabulate=False)
-    bound = q._compiled("answer").bound
+    bound = q._compiler.compiled(None).bound
     names = [v.name for v in q.known]
     index = q.index_of(**evidence)
     fused = rows.compile_row(bound, names)
@@ -81,7 +81,7 @@ def test_pairwise_and_folded_contractions_give_the_step_by_step_answer(case, mat
     answer is the step-by-step executor's and the oracle's."""
     program, search, evidence = case
     q = program.question(search, list(evidence), tabulate=False)
-    bound = q._compiled("answer").bound
+    bound = q._compiler.compiled(None).bound
     if bound.semiring.log:
         return
     with pytest.MonkeyPatch.context() as mp:
@@ -142,7 +142,7 @@ def test_water_uses_matrix_products():
     products = 0
     for query in queries:
         q = program.question([query.target], list(query.evidence), tabulate=False)
-        row_program = q._row_program()
+        row_program = q._answerer("reuse").program
         products += sum(c.product is not None for c in row_program.contractions if isinstance(c, rows.Contraction))
         if products:  # (too large for the oracle: against the step-by-step executor, checked against it above)
             np.testing.assert_allclose(q.at(q.index_of(**query.evidence)).probs, _step_by_step(q, query.evidence),
@@ -153,7 +153,7 @@ def test_water_uses_matrix_products():
 
 def test_a_small_network_is_one_einsum(asia_question):
     q = asia_question
-    assert q.linear and len(q._row_program().contractions) == 1  # gathers, one einsum, then one normalisation
+    assert q.linear and len(q._answerer("reuse").program.contractions) == 1  # gathers, one einsum, then one normalisation
 
 
 @pytest.fixture(scope="module")

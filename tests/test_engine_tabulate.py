@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 
 import bprog
-import bprog.question
+import bprog.engine.compiler
 from bprog.engine.oracle import enumerate_log_answer
 
 from test_engine_properties import program_and_question
@@ -21,7 +21,7 @@ from test_engine_properties import program_and_question
 
 def _tables(program, search, known, joint_from: int):
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(bprog.question, "JOINT_FROM", joint_from)
+        mp.setattr(bprog.engine.compiler, "JOINT_FROM", joint_from)
         q = bprog.question.Question(program, search, known, tabulate=True)
     return q, q.answers
 
@@ -33,7 +33,7 @@ def test_the_joint_table_equals_the_row_by_row_table_and_the_oracle(case):
     known = list(evidence)
     joint_q, joint = _tables(program, search, known, 0)
     rows_q, rows = _tables(program, search, known, 1 << 62)
-    assert rows_q._joint_plan() is None
+    assert rows_q._compiler.joint_plan() is None
     assert np.array_equal(joint.possible, rows.possible)
     np.testing.assert_allclose(joint.probs, rows.probs, rtol=0, atol=1e-12)
     try:
@@ -49,7 +49,7 @@ def test_the_hmm_tabulates_through_the_joint_by_default():
     program = bprog.load("specs/examples/hmm.yaml")
     known = [f"Y{i}" for i in range(0, 50, 4)]  # 13 observations: 8,192 configurations
     q = program.question(["X25"], known)
-    joint = q._joint_plan()
+    joint = q._compiler.joint_plan()
     assert joint is not None and q.answers is not None
     rowwise = q.plan.configurations * q.plan.cost
     assert joint.cost * 10 < rowwise  # the reason it was chosen: 58,260 additions against 8,011,776

@@ -128,7 +128,7 @@ def test_a_log_space_plan_folds_its_safe_constant_steps_in_linear_space_to_the_s
     program = _chain(np.array([0.5, 0.5]), 6, float(np.exp(-130)))
     q = program.question(["A6"], tabulate=False)
     assert not q.linear and q.plan.order == ("A0", "A1", "A2", "A3", "A4", "A5")
-    planned, terms = q.plan, program.tables
+    planned, terms = q.plan, program.model.tables
     logs = {i: terms.encoded(i, LOG) for i in planned.kept}
     folded = bind(planned, logs, LOG, {i: (terms.encoded(i, LINEAR), terms.smallest(i)) for i in planned.kept})
     plain = bind(planned, logs, LOG)
