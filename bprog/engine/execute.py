@@ -1,4 +1,4 @@
-"""The one executor: run a bound plan on rows of evidence under its semiring.
+"""The executor: run a bound plan on rows of evidence under its semiring (batches, soft evidence, best, sampling).
 
 Evidence arrives as index arrays (one entry per row), soft evidence as weight
 rows; every factor carries a leading row axis. Recorded steps keep what the
