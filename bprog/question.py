@@ -12,23 +12,21 @@ sum-product with a backward pass, so neither ever builds the joint of the search
 
 from __future__ import annotations
 
-import math
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from .distribution import ConditionalTable, Distribution, MostProbable, cumulative, value_at
-from .engine.answerers import (EXECUTOR, TABLES_ONCE, TABULATED, Executor, Kind, Normaliser, Occasion, RowAnswerer,
-                               Tabulated, TablesOnce, choose)
-from .engine.budget import check, parse_memory, show_bytes, table_bytes
+from .engine.answerers import (EXECUTOR, TABLES_ONCE, TABULATED, Executor, Normaliser, Occasion, RowAnswerer,
+                               Tabulated, TablesOnce, choose, describe)
+from .engine.budget import parse_memory, show_bytes, table_bytes
 from .engine.compiler import Compiler
+from .engine.configurations import conditional_table, draws, most_probable
 from .engine.evidence import EvidenceReader, Likelihood, draw_request, soft_weights
 from .engine.plan import Plan
-from .engine.semiring import MAX, SUM
-from .engine.tabulate import AnswerTable, configurations
-from .errors import BprogError, EvidenceError, ImpossibleEvidence, QuestionError
-from .logspace import log_normalise
+from .engine.tabulate import AnswerTable
+from .errors import BprogError, QuestionError
 from .variables import Value, Variable
 
 if TYPE_CHECKING:
@@ -151,11 +149,7 @@ class Question:
 
     def _strategy(self) -> str:
         """Which answerer answers each occasion (:func:`~bprog.engine.answerers.choose`), and what is built."""
-        kinds: dict[Occasion, Kind] = {o: choose(self._compiler, self._tabulate, o)
-                                       for o in ("first call", "reuse", "batch")}
-        built = "; tabulated now" if self._tabulated is not None else ""
-        return (f"first call {kinds['first call']}, then {kinds['reuse']}, batches {kinds['batch']}, soft evidence "
-                f"executor{built}")
+        return describe(self._compiler, self._tabulate) + ("; tabulated now" if self._tabulated is not None else "")
 
     def explain(self) -> str:
         """The plan, in words: what is searched, known and summed out, the pruned terms, the elimination order,
@@ -285,13 +279,8 @@ class Question:
     def _batch(self, indices: dict[str, np.ndarray], likelihood: Likelihood | None,
                evidence_of: Callable[[int], dict[str, Value]]) -> np.ndarray:
         """The answers for index columns (checked): a table lookup when tabulated, else the plan on all rows."""
-        lengths = {len(ix) for ix in indices.values()}
         soft = self._evidence.soft(likelihood, None) if likelihood else None  # validated once; rows checked here
-        if soft:
-            lengths |= {len(w) for w in soft.values() if len(w) > 1}
-        if len(lengths) > 1:
-            raise EvidenceError(f"evidence columns have different lengths: {sorted(lengths)}")
-        rows = lengths.pop() if lengths else 1
+        rows = self._evidence.row_count(indices, soft)
         answerer = self._answerer("soft evidence" if soft else "batch")
         if isinstance(answerer, Tabulated):
             return answerer.rows(answerer.table.rows_of(indices), evidence_of)
@@ -304,23 +293,7 @@ class Question:
         :raises EvidenceError: if a bound name is not a Known variable, or its value is not in its domain.
         :raises LimitError: if the table would not fit the budget.
         """
-        self._evidence.check_subset(bound)
-        given = tuple(v for v in self.known if v.name not in bound)
-        count = math.prod(v.card for v in given)
-        check(f"{self.text} for all {count:,} configurations of {' '.join(v.name for v in given)}",
-              count * self.plan.answer_size, self.memory, "give values for more of the Known variables")
-        count, columns = configurations(given)
-        for var in self.known:
-            if var.name in bound:
-                columns[var.name] = np.full(count, var.index(bound[var.name]), dtype=np.intp)
-        log_probs, possible = log_normalise(self.log_weights(columns, count))
-        with np.errstate(under="ignore"):
-            probs = np.exp(log_probs)
-        known = {n: self.program.variable(n).values[self.program.variable(n).index(v)] for n, v in bound.items()}
-        if not possible.any():
-            raise ImpossibleEvidence(known)
-        shape = tuple(v.card for v in given) + tuple(v.card for v in self.search)
-        return ConditionalTable(given, self.search, probs.reshape(shape), possible.reshape(shape[: len(given)]), known)
+        return conditional_table(self._compiler, self._evidence, self.search, bound)
 
     def best(self, likelihood: Likelihood | None = None, **evidence: Value) -> MostProbable:
         """The most probable configuration of the searched variables and P(it | evidence).
@@ -334,20 +307,8 @@ class Question:
         :raises EvidenceError: if a Known value is missing or not in its domain.
         :raises ImpossibleEvidence: if the evidence has probability zero.
         """
-        index = self._evidence.indices_of(evidence)
-        columns, soft = dict(zip(self._compiler.known, index)), self._evidence.soft(likelihood, 1) if likelihood else None
-        log_z = self._compiler.log_evidence(columns, soft)
-        if not np.isfinite(log_z):
-            raise ImpossibleEvidence(self._evidence.values(index))
-        from .engine.backward import most_probable
-        from .engine.execute import run_one
-
-        compiled = self._compiler.compiled(MAX, tuple(sorted(soft)) if soft else ())
-        top, records = run_one(compiled.bound, columns, soft)
-        chosen = most_probable(compiled.plan, records, 1)
-        values = {v.name: v.values[int(chosen[v.name][0])] for v in self.search}
-        log_p = float(top.reshape(-1)[0]) - log_z
-        return MostProbable(self.search, values, float(np.exp(log_p)), log_p, self._evidence.values(index))
+        soft = self._evidence.soft(likelihood, 1) if likelihood else None
+        return most_probable(self._compiler, self._evidence, self.search, self._evidence.indices_of(evidence), soft)
 
     def sample(self, n: int, rng: np.random.Generator, likelihood: Likelihood | None = None,
                **evidence: Value) -> dict[str, np.ndarray]:
@@ -367,17 +328,7 @@ class Question:
         n = draw_request(n, rng)
         index = self._evidence.indices_of(evidence)
         soft = self._evidence.soft(likelihood, 1) if likelihood else None
-        compiled = self._compiler.compiled(SUM, tuple(sorted(soft)) if soft else ())
-        check(f"{n:,} draws of {self.text}", n * (len(self.search) + max(v.card for v in self.search)),
-              self.memory, "draw fewer at a time")
-        from .engine.backward import backward_sample
-        from .engine.execute import run_one
-
-        log_z, records = run_one(compiled.bound, dict(zip(self._compiler.known, index)), soft)
-        if not np.isfinite(log_z.reshape(-1)[0]):
-            raise ImpossibleEvidence(self._evidence.values(index))
-        drawn = backward_sample(compiled.plan, records, compiled.bound.semiring, n, rng)
-        return {v.name: _values_at(v, drawn[v.name]) for v in self.search}
+        return draws(self._compiler, self._evidence, self.search, index, soft, n, rng)
 
     def log_weights(self, indices: dict[str, np.ndarray], rows: int,
                     soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
@@ -407,10 +358,6 @@ def explain_plan(planned: Plan, program: "Program") -> str:
         f"largest intermediate table: {planned.largest} entries",
         f"cost per evidence row: about {planned.cost} operations",
     ])
-
-
-def _values_at(var: Variable, indices: np.ndarray) -> np.ndarray:
-    return np.asarray(var.values, dtype=object if not var.numeric else None)[indices]
 
 
 def _item(value: Any) -> Any:

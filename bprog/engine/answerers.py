@@ -70,6 +70,12 @@ def choose(compiler: Compiler, tabulate: bool | None, occasion: Occasion) -> Kin
     return ROW_PROGRAM if occasion == "reuse" else EXECUTOR
 
 
+def describe(compiler: Compiler, tabulate: bool | None) -> str:
+    """The rule's choices for a question, in words (a Question's repr and explain say them)."""
+    kinds = [choose(compiler, tabulate, occasion) for occasion in ("first call", "reuse", "batch")]
+    return f"first call {kinds[0]}, then {kinds[1]}, batches {kinds[2]}, soft evidence {EXECUTOR}"
+
+
 def tabulates(compiler: Compiler) -> bool:
     """Whether the default tabulates on reuse: a small table, within the budget, cheap to build."""
     planned = compiler.plan

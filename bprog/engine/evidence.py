@@ -100,6 +100,15 @@ class EvidenceReader:
             out[name] = soft_weights(var, weights, rows)
         return out
 
+    def row_count(self, indices: Mapping[str, np.ndarray], soft: Mapping[str, np.ndarray] | None) -> int:
+        """The rows of index columns and soft-evidence weights (1 when there are none); raises if they differ."""
+        lengths = {len(ix) for ix in indices.values()}
+        if soft:
+            lengths |= {len(w) for w in soft.values() if len(w) > 1}
+        if len(lengths) > 1:
+            raise EvidenceError(f"evidence columns have different lengths: {sorted(lengths)}")
+        return lengths.pop() if lengths else 1
+
     def check_names(self, given: Mapping[str, Any]) -> None:
         """Raise unless ``given`` names every Known variable and nothing else."""
         if given.keys() == self._name_set:  # the common case, in one comparison
