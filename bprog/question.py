@@ -17,9 +17,8 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from .distribution import ConditionalTable, Distribution, MostProbable, cumulative, value_at
-from .engine.answerers import (EXECUTOR, TABLES_ONCE, TABULATED, Executor, Normaliser, Occasion, RowAnswerer,
-                               Tabulated, TablesOnce, choose, describe)
+from .distribution import ConditionalTable, Distribution, MostProbable, cumulative
+from .engine.answerers import Executor, Normaliser, Schedule, Tabulated
 from .engine.budget import parse_memory, show_bytes, table_bytes
 from .engine.compiler import Compiler
 from .engine.configurations import conditional_table, draws, most_probable
@@ -33,8 +32,6 @@ if TYPE_CHECKING:
     from .program import Program
 
 __all__ = ["Question", "draw_request", "soft_weights", "explain_plan"]
-MAX_LISTED = 1 << 12  # answers up to this size list their values once (draw_at, best_at)
-Answer = Callable[[Sequence[int]], Distribution]
 
 
 class Question:
@@ -70,49 +67,11 @@ class Question:
         self.search: tuple[Variable, ...] = tuple(variables[:len(search)])
         self.known: tuple[Variable, ...] = tuple(variables[len(search):])
         self.memory = parse_memory(program.memory if memory is None else memory)
-        self._tabulate = tabulate
         self._evidence = EvidenceReader(self.known, program.variable, self.text)
         self._compiler = Compiler(program.model, search, known, self.memory, log_space, self.text)
-        self._normaliser = Normaliser(self.search, self._evidence)
         if self._compiler.fits:  # a term that cannot be used fails here, not on the first call; over the
             self._compiler.read_terms(self.plan)  # budget, answering is refused while best() and sample() may fit
-        self._rows: RowAnswerer | None = None  # the row program, compiled when first needed
-        self._tabulated: Tabulated | None = None  # every answer, built when first needed
-        self._reused: Any = None  # the answerer of reuse (one of the two above), once chosen
-        self._at: Answer = self._first_call  # the answerer of the next call, as the rule has it
-        if choose(self._compiler, tabulate, "first call") == TABULATED:
-            self._at = self._answerer("reuse").at
-
-    # -- the answerers ----------------------------------------------------------
-    def _first_call(self, index: Sequence[int]) -> Distribution:
-        """The first call's answer (tables once, or the row program); the calls after it go to :meth:`_reuse`."""
-        self._at = self._reuse
-        if choose(self._compiler, self._tabulate, "first call") == TABLES_ONCE:
-            return TablesOnce(self._compiler, self._normaliser).at(index)
-        return self._answerer("first call").at(index)  # (the row program)
-
-    def _reuse(self, index: Sequence[int]) -> Distribution:
-        self._at = self._answerer("reuse").at
-        return self._at(index)
-
-    def _answerer(self, occasion: Occasion) -> Any:
-        """The answerer of ``occasion``: tabulated (built once), the row program (compiled once) or the executor."""
-        kind = choose(self._compiler, self._tabulate, occasion)
-        found: Any
-        if kind == TABULATED:
-            if self._tabulated is None:
-                self._tabulated = Tabulated(self._compiler, self._normaliser)
-                self._at = self._tabulated.at  # every call from now on is a lookup
-            found = self._tabulated
-        elif kind == EXECUTOR:
-            found = Executor(self._compiler, self._normaliser)
-        else:
-            if self._rows is None:
-                self._rows = RowAnswerer(self._compiler, self._normaliser)
-            found = self._rows
-        if occasion == "reuse":
-            self._reused = found
-        return found
+        self._schedule = Schedule(self._compiler, Normaliser(self.search, self._evidence), tabulate)
 
     @property
     def plan(self) -> Plan:
@@ -122,9 +81,7 @@ class Question:
     @property
     def answers(self) -> AnswerTable | None:
         """Every answer, if tabulated (``tabulate=True``, or by default a small table: reading it is a reuse)."""
-        if self._tabulated is None and choose(self._compiler, self._tabulate, "reuse") == TABULATED:
-            self._answerer("reuse")
-        return self._tabulated.table if self._tabulated is not None else None
+        return self._schedule.table()
 
     @property
     def linear(self) -> bool:
@@ -139,17 +96,13 @@ class Question:
         return f"P({s} | {k})" if k else f"P({s})"
 
     def __repr__(self) -> str:
-        return f"<Question {self.text}: {self._strategy()}>"
+        return f"<Question {self.text}: {self._schedule.describe()}>"
 
     def _repr_html_(self) -> str:
         """Its explanation (the plan), for notebooks."""
         from .html import text_html
 
         return text_html(self.text, self.explain())
-
-    def _strategy(self) -> str:
-        """Which answerer answers each occasion (:func:`~bprog.engine.answerers.choose`), and what is built."""
-        return describe(self._compiler, self._tabulate) + ("; tabulated now" if self._tabulated is not None else "")
 
     def explain(self) -> str:
         """The plan, in words: what is searched, known and summed out, the pruned terms, the elimination order,
@@ -161,14 +114,14 @@ class Question:
             space = f"refused: over the memory budget of {show_bytes(self.memory)} (best and sample may still fit)"
         else:
             space = "linear space (cannot underflow), one einsum per step" if self.linear else "log space"
-        return explain_plan(self.plan, self.program) + f"\nstrategy: {self._strategy()}\nexecution: {space}"
+        return explain_plan(self.plan, self.program) + f"\nstrategy: {self._schedule.describe()}\nexecution: {space}"
 
     # -- answering -----------------------------------------------------------
     def __call__(self, likelihood: Likelihood | None = None, **evidence: Value) -> Distribution:
         index = self._evidence.indices_of(evidence)
         if likelihood:
-            return Executor(self._compiler, self._normaliser).at_soft(index, self._evidence.soft(likelihood, 1))
-        return self._at(index)
+            return Executor(self._compiler, self._schedule.normaliser).at_soft(index, self._evidence.soft(likelihood, 1))
+        return self._schedule.at(index)
 
     def index_of(self, **evidence: Value) -> tuple[int, ...]:
         """The domain indices of the Known values, in the question's Known order (for :meth:`at`).
@@ -189,7 +142,7 @@ class Question:
             variables.
         :raises ImpossibleEvidence: if that evidence has probability zero.
         """
-        return self._at(tuple(self._evidence.checked(index)))
+        return self._schedule.at(tuple(self._evidence.checked(index)))
 
     def draw_at(self, index: Sequence[int] | np.ndarray, rng: np.random.Generator) -> Value | tuple[Value, ...]:
         """One value (a tuple for several searched variables) drawn from the answer for evidence indices
@@ -208,9 +161,9 @@ class Question:
         if not isinstance(rng, np.random.Generator):
             raise BprogError("draw needs a numpy.random.Generator, e.g. numpy.random.default_rng(0)")
         index = self._evidence.checked(index)
-        answerer = self._reused or self._answerer("reuse")
-        cdf = answerer.cumulative(index) if answerer.kind == TABULATED else cumulative(answerer.probabilities(index))
-        return self._value_at(int(cdf.searchsorted(rng.random(), "right")))
+        answerer = self._schedule.reused or self._schedule.reusable()
+        cdf = answerer.cumulative(index) if isinstance(answerer, Tabulated) else cumulative(answerer.probabilities(index))
+        return self._schedule.value_at(int(cdf.searchsorted(rng.random(), "right")))
 
     def best_at(self, index: Sequence[int] | np.ndarray) -> Value | tuple[Value, ...]:
         """The most probable value of the answer for evidence indices, first on ties: ``q.at(index).best()``.
@@ -224,17 +177,8 @@ class Question:
         :raises ImpossibleEvidence: if that evidence has probability zero.
         """
         index = self._evidence.checked(index)
-        return self._value_at(int(np.argmax((self._reused or self._answerer("reuse")).probabilities(index))))
-
-    def _value_at(self, flat: int) -> Value | tuple[Value, ...]:
-        """The searched value at a flat index of the answer (listed once for an answer of up to MAX_LISTED)."""
-        listed = self._listed
-        return listed[flat] if listed is not None else value_at(self.search, flat)
-
-    @cached_property
-    def _listed(self) -> tuple[Any, ...] | None:
-        size = self.plan.answer_size
-        return tuple(value_at(self.search, flat) for flat in range(size)) if size <= MAX_LISTED else None
+        answerer = self._schedule.reused or self._schedule.reusable()
+        return self._schedule.value_at(int(np.argmax(answerer.probabilities(index))))
 
     def batch(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
         """Answer N evidence rows at once: shape ``(N, |S1| * ... * |Sk|)``, row-major over the searched domains.
@@ -252,7 +196,7 @@ class Question:
         def evidence_of(row: int) -> dict[str, Value]:
             return {v.name: _item(np.asarray(columns[v.name]).reshape(-1)[row]) for v in self.known}
 
-        answerer = None if likelihood else self._answerer("batch")
+        answerer = None if likelihood else self._schedule.for_rows(False)
         if isinstance(answerer, Tabulated) and answerer.labels is not None:  # labels straight to table rows
             flat = answerer.labels.rows([columns[v.name] for v in self.known])
             if flat is not None:
@@ -281,7 +225,7 @@ class Question:
         """The answers for index columns (checked): a table lookup when tabulated, else the plan on all rows."""
         soft = self._evidence.soft(likelihood, None) if likelihood else None  # validated once; rows checked here
         rows = self._evidence.row_count(indices, soft)
-        answerer = self._answerer("soft evidence" if soft else "batch")
+        answerer = self._schedule.for_rows(bool(soft))
         if isinstance(answerer, Tabulated):
             return answerer.rows(answerer.table.rows_of(indices), evidence_of)
         return answerer.rows(indices, rows, soft, evidence_of)

@@ -35,7 +35,7 @@ def _applies(q: bprog.Question, kind: str) -> bool:
 
 def _answer(q: bprog.Question, kind: str, index: tuple[int, ...]) -> np.ndarray:
     """The answer's probabilities from answerer ``kind`` alone."""
-    compiler, normaliser = q._compiler, q._normaliser
+    compiler, normaliser = q._compiler, q._schedule.normaliser
     if kind == TABLES_ONCE:
         return TablesOnce(compiler, normaliser).at(index).probs
     if kind == ROW_PROGRAM:
@@ -74,14 +74,14 @@ def test_the_default_tabulates_on_reuse_not_when_compiled(tmp_path):
     assert [choose(q._compiler, None, o) for o in ("first call", "reuse", "batch", "soft evidence")] == [
         TABLES_ONCE, TABULATED, TABULATED, EXECUTOR]
     first = q(Wet="wet")
-    assert q._tabulated is None and q._rows is None  # the first call: from the tables, nothing built
+    assert q._schedule.tabulated is None and q._schedule.rows is None  # the first call: from the tables, nothing built
     assert "tabulated now" not in repr(q) and "first call tables once, then tabulated" in q.explain()
     second = q(Wet="wet")
-    assert q._tabulated is not None and q._rows is None and "; tabulated now" in repr(q)
+    assert q._schedule.tabulated is not None and q._schedule.rows is None and "; tabulated now" in repr(q)
     np.testing.assert_allclose(first.probs, second.probs, rtol=1e-12)
     batched = bprog.Question(program, ["Rain"], ["Wet"])
     rows = batched.batch({"Wet": ["wet", "dry"]})  # a batch is reuse too
-    assert batched._tabulated is not None
+    assert batched._schedule.tabulated is not None
     np.testing.assert_allclose(rows[0], second.probs, rtol=1e-12)
 
 
@@ -89,10 +89,10 @@ def test_tabulate_false_never_tabulates_and_true_tabulates_when_compiled():
     program = bprog.load("specs/examples/sprinkler.yaml")
     never = bprog.Question(program, ["Rain"], ["Wet"], tabulate=False)
     never(Wet="wet"), never(Wet="dry"), never.batch({"Wet": ["wet"]}), never.draw_at((0,), np.random.default_rng(0))
-    assert never._tabulated is None and never.answers is None and never._rows is not None
+    assert never._schedule.tabulated is None and never.answers is None and never._schedule.rows is not None
     assert repr(never).endswith("first call tables once, then row program, batches executor, soft evidence executor>")
     now = bprog.Question(program, ["Rain"], ["Wet"], tabulate=True)
-    assert now._tabulated is not None and repr(now).endswith("first call tabulated, then tabulated, batches "
+    assert now._schedule.tabulated is not None and repr(now).endswith("first call tabulated, then tabulated, batches "
                                                              "tabulated, soft evidence executor; tabulated now>")
 
 
@@ -102,4 +102,4 @@ def test_a_large_table_is_not_built_by_default():
     q = bprog.Question(program, ["X25"], known)
     evidence = {n: program.variable(n).values[0] for n in known}
     q(**evidence), q(**evidence)
-    assert choose(q._compiler, None, "reuse") == ROW_PROGRAM and q._tabulated is None and q._rows is not None
+    assert choose(q._compiler, None, "reuse") == ROW_PROGRAM and q._schedule.tabulated is None and q._schedule.rows is not None

@@ -35,7 +35,7 @@ def _program() -> Program:
 @pytest.fixture(scope="module")
 def question():
     q = _program().question(["D"], ["A", "C", "B"])
-    assert q.answers is not None and q._tabulated.labels is not None
+    assert q.answers is not None and q._schedule.tabulated.labels is not None
     return q
 
 
@@ -47,11 +47,11 @@ def _columns(q, rows: int, seed: int) -> dict[str, np.ndarray]:
 def test_label_rows_equal_converted_columns(question):
     columns = _columns(question, 500, 0)
     expected = question.answers.rows_of({v.name: v.indices(columns[v.name]) for v in question.known})
-    got = question._tabulated.labels.rows([columns[n] for n in [v.name for v in question.known]])
+    got = question._schedule.tabulated.labels.rows([columns[n] for n in [v.name for v in question.known]])
     assert got is not None and np.array_equal(got, expected)
     literals = {"A": np.array(["yes", "no", "no"], dtype=object), "C": np.array(["mid", "low", "high"], dtype=object),
                 "B": np.array(["no", "no", "yes"], dtype=object)}  # literals are the interned labels
-    rows = question._tabulated.labels.rows([literals[n] for n in [v.name for v in question.known]])
+    rows = question._schedule.tabulated.labels.rows([literals[n] for n in [v.name for v in question.known]])
     assert rows is not None and rows.tolist() == [0 * 8 + 1 * 2 + 1, 1 * 8 + 0 * 2 + 1, 1 * 8 + 2 * 2 + 0]
     np.testing.assert_array_equal(question.batch(literals),
                                   np.stack([question(A=a, B=b, C=c).probs for a, b, c in
@@ -62,10 +62,10 @@ def test_other_objects_fall_back_to_values(question):
     columns = _columns(question, 200, 1)
     reference = question.batch(columns)
     copies = dict(columns, C=np.array([("#" + v)[1:] for v in columns["C"]], dtype=object))
-    assert question._tabulated.labels.rows([copies[n] for n in [v.name for v in question.known]]) is None
+    assert question._schedule.tabulated.labels.rows([copies[n] for n in [v.name for v in question.known]]) is None
     np.testing.assert_array_equal(question.batch(copies), reference)
     swapped = dict(columns, A=columns["C"])  # C's labels in A's column: not A's objects, and not A's values
-    assert question._tabulated.labels.rows([swapped[n] for n in [v.name for v in question.known]]) is None
+    assert question._schedule.tabulated.labels.rows([swapped[n] for n in [v.name for v in question.known]]) is None
     with pytest.raises(bprog.EvidenceError, match="low|mid|high"):
         question.batch(swapped)
     as_text = {n: c.astype(str) for n, c in columns.items()}
@@ -73,7 +73,7 @@ def test_other_objects_fall_back_to_values(question):
 
 
 def test_every_label_has_its_own_slot(question):
-    lookup = question._tabulated.labels.table
+    lookup = question._schedule.tabulated.labels.table
     filled = lookup.keys != np.uint64(2**64 - 1)
     assert filled.sum() == sum(v.card for v in question.known)
     assert len(lookup.keys) <= 16 * filled.sum()
@@ -89,7 +89,7 @@ def test_an_impossible_row_is_named():
     terms = (Table(Scope((variables["A"],), ()), np.array([1.0, 0.0])),
              Table(Scope((variables["B"],), (variables["A"],)), np.array([[0.5, 0.5], [0.5, 0.5]])))
     q = Program("zero", variables, terms).question(["B"], ["A"])
-    assert q.answers is not None and q._tabulated.labels is not None  # (reading the answers tabulates)
+    assert q.answers is not None and q._schedule.tabulated.labels is not None  # (reading the answers tabulates)
     column = np.asarray(variables["A"].values, dtype=object)[[0, 0, 1, 0]]
     with pytest.raises(bprog.ImpossibleEvidence) as caught:
         q.batch({"A": column})

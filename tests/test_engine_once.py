@@ -26,9 +26,9 @@ from test_engine_properties import program_and_question
 def answered_once(q, index):
     """The first call's unnormalised answer from the tables and whether it is in logs, or None when the rule
     sends the first call elsewhere (the row program)."""
-    if choose(q._compiler, q._tabulate, "first call") != TABLES_ONCE:
+    if choose(q._compiler, q._schedule.tabulate, "first call") != TABLES_ONCE:
         return None
-    return TablesOnce(q._compiler, q._normaliser).weights(tuple(index))
+    return TablesOnce(q._compiler, q._schedule.normaliser).weights(tuple(index))
 
 
 @settings(max_examples=200, deadline=None)
@@ -47,14 +47,14 @@ def test_the_first_call_equals_the_compiled_call_and_the_oracle(case):
     index = q.index_of(**evidence)
     once = answered_once(q, index)
     first = q(**evidence)
-    assert (q._rows is None) == (once is not None)  # answered once: nothing compiled yet
+    assert (q._schedule.rows is None) == (once is not None)  # answered once: nothing compiled yet
     second = q(**evidence)
-    assert q._rows is not None
+    assert q._schedule.rows is not None
     np.testing.assert_allclose(first.probs, np.exp(expected), rtol=0, atol=1e-9)
     np.testing.assert_allclose(first.probs, second.probs, rtol=1e-12, atol=1e-300)
     if once is not None:
         weights, log = once
-        assert weights.shape == q._normaliser.shape and log == (not q.linear)
+        assert weights.shape == q._schedule.normaliser.shape and log == (not q.linear)
         if log:  # in logs where linear space could underflow: every entry the oracle's, tiny ones too
             possible = np.isfinite(expected)
             assert np.array_equal(np.isfinite(first.log_probs), possible)
@@ -83,7 +83,7 @@ def test_a_group_of_slices_enters_as_its_members():
     q = program.question(["C"], known, tabulate=False)
     assert any(src.grouped for src in q.plan.sources.values())
     first = q(**evidence)
-    assert q._rows is None
+    assert q._schedule.rows is None
     np.testing.assert_allclose(np.log(first.probs), enumerate_log_answer(program, ["C"], evidence), rtol=0, atol=1e-12)
     np.testing.assert_allclose(first.probs, q(**evidence).probs, rtol=1e-12)
 
@@ -95,12 +95,12 @@ def test_a_plan_that_could_underflow_is_answered_once_partly_in_logs():
     q = chain([-110.0] * 6).question(path, ["X0"], tabulate=False)
     assert not q.linear and answered_once(q, (0,))[1] is True
     first = q(X0=0)
-    assert q._rows is None
+    assert q._schedule.rows is None
     expected = enumerate_log_answer(q.program, path, {"X0": 0})
     assert expected.min() < -650
     np.testing.assert_allclose(first.log_probs, expected, rtol=1e-12)
     second = q(X0=0)
-    assert q._rows is not None and q._rows.program.log
+    assert q._schedule.rows is not None and q._schedule.rows.program.log
     np.testing.assert_allclose(second.log_probs, first.log_probs, rtol=1e-12)
 
 
@@ -111,7 +111,7 @@ def test_a_plan_over_the_limit_is_compiled_on_the_first_call(monkeypatch):
     monkeypatch.setattr(once, "ONCE_UP_TO", q.plan.cost - 1)
     assert not once.runs_once(q.plan)
     answer = q(**evidence)
-    assert q._rows is not None
+    assert q._schedule.rows is not None
     np.testing.assert_allclose(np.log(answer.probs), enumerate_log_answer(program, ["C"], evidence), rtol=0, atol=1e-12)
 
 
@@ -120,4 +120,4 @@ def test_log_space_questions_are_compiled_on_the_first_call():
     q = program.question(["C"], ["S0"], tabulate=False, log_space=True)
     assert answered_once(q, (1,)) is None
     q(S0=1)
-    assert q._rows is not None and q._rows.program.log
+    assert q._schedule.rows is not None and q._schedule.rows.program.log

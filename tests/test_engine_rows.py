@@ -142,7 +142,7 @@ def test_water_uses_matrix_products():
     products = 0
     for query in queries:
         q = program.question([query.target], list(query.evidence), tabulate=False)
-        row_program = q._answerer("reuse").program
+        row_program = q._schedule.reusable().program
         products += sum(c.product is not None for c in row_program.contractions if isinstance(c, rows.Contraction))
         if products:  # (too large for the oracle: against the step-by-step executor, checked against it above)
             np.testing.assert_allclose(q.at(q.index_of(**query.evidence)).probs, _step_by_step(q, query.evidence),
@@ -153,7 +153,7 @@ def test_water_uses_matrix_products():
 
 def test_a_small_network_is_one_einsum(asia_question):
     q = asia_question
-    assert q.linear and len(q._answerer("reuse").program.contractions) == 1  # gathers, one einsum, then one normalisation
+    assert q.linear and len(q._schedule.reusable().program.contractions) == 1  # gathers, one einsum, then one normalisation
 
 
 @pytest.fixture(scope="module")

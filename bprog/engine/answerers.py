@@ -28,11 +28,12 @@ Every answerer takes evidence as checked domain indices (:mod:`bprog.engine.evid
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from typing import TYPE_CHECKING, Callable, Literal, Mapping, Protocol, Sequence
 
 import numpy as np
 
-from ..distribution import Distribution
+from ..distribution import Distribution, value_at
 from ..errors import ImpossibleEvidence
 from ..logspace import log_normalise
 from ..variables import Value, Variable
@@ -55,6 +56,7 @@ ROW_PROGRAM: Kind = "row program"
 TABULATED: Kind = "tabulated"
 EXECUTOR: Kind = "executor"
 _add, _maximum = np.add.reduce, np.maximum.reduce  # without the array methods' Python wrappers
+MAX_LISTED = 1 << 12  # answers up to this size list their values once (draw_at, best_at)
 
 
 def choose(compiler: Compiler, tabulate: bool | None, occasion: Occasion) -> Kind:
@@ -275,3 +277,84 @@ class Approximate:
             raise ImpossibleEvidence(known) from None  # named by values, not indices
         return Distribution(self.search, result.probs, known, method=self.method, stderr=result.stderr,
                             converged=result.converged, change=result.change)
+
+
+Answer = Callable[[Sequence[int]], Distribution]
+Reusable = RowAnswerer | Tabulated  # the answerers of reuse: they also give one answer's probabilities
+
+
+class Schedule:
+    """A question's answerers as :func:`choose` installs them: :attr:`at` answers its next call.
+
+    The first call's answerer puts the reuse answerer in its place (built on the second call: the row
+    program compiled, or the table of every answer built); a batch or a reading of the answers that builds
+    the table puts its lookup there too. So a call never asks the rule: it calls :attr:`at`.
+    """
+
+    def __init__(self, compiler: Compiler, normaliser: Normaliser, tabulate: bool | None) -> None:
+        self.compiler, self.normaliser, self.tabulate = compiler, normaliser, tabulate
+        self.rows: RowAnswerer | None = None  # the row program, compiled when first needed
+        self.tabulated: Tabulated | None = None  # every answer, built when first needed
+        self.reused: Reusable | None = None  # the answerer of reuse (one of the two above), once chosen
+        self.at: Answer = self._first_call
+        if choose(compiler, tabulate, "first call") == TABULATED:
+            self.at = self.reusable().at
+
+    def _first_call(self, index: Sequence[int]) -> Distribution:
+        self.at = self._reuse
+        if choose(self.compiler, self.tabulate, "first call") == TABLES_ONCE:
+            return TablesOnce(self.compiler, self.normaliser).at(index)
+        return self.reusable("first call").at(index)  # (the row program)
+
+    def _reuse(self, index: Sequence[int]) -> Distribution:
+        self.at = self.reusable().at
+        return self.at(index)
+
+    def reusable(self, occasion: Occasion = "reuse") -> Reusable:
+        """The answerer of reuse: tabulated (built once) or the row program (compiled once); also the first
+        call's when that is the row program."""
+        if occasion == "reuse" and self.reused is not None:
+            return self.reused
+        found: Reusable
+        if choose(self.compiler, self.tabulate, occasion) == TABULATED:
+            found = self._table()
+        else:
+            if self.rows is None:
+                self.rows = RowAnswerer(self.compiler, self.normaliser)
+            found = self.rows
+        if occasion == "reuse":
+            self.reused = found
+        return found
+
+    def for_rows(self, soft: bool) -> Tabulated | Executor:
+        """The answerer of a batch (``soft``: with soft evidence): tabulated (built once) or the executor."""
+        if choose(self.compiler, self.tabulate, "soft evidence" if soft else "batch") == TABULATED:
+            return self._table()
+        return Executor(self.compiler, self.normaliser)
+
+    def _table(self) -> Tabulated:
+        if self.tabulated is None:
+            self.tabulated = Tabulated(self.compiler, self.normaliser)
+            self.at = self.tabulated.at  # every call from now on is a lookup
+        return self.tabulated
+
+    def table(self) -> AnswerTable | None:
+        """Every answer, if the rule tabulates (reading them is a reuse: the table is built now)."""
+        if self.tabulated is None and choose(self.compiler, self.tabulate, "reuse") == TABULATED:
+            self._table()
+        return self.tabulated.table if self.tabulated is not None else None
+
+    def describe(self) -> str:
+        """The rule's choices in words, and whether the table is built."""
+        return describe(self.compiler, self.tabulate) + ("; tabulated now" if self.tabulated is not None else "")
+
+    def value_at(self, flat: int) -> Value | tuple[Value, ...]:
+        """The searched value at a flat index of the answer (listed once for an answer of up to MAX_LISTED)."""
+        listed = self._listed
+        return listed[flat] if listed is not None else value_at(self.normaliser.search, flat)
+
+    @cached_property
+    def _listed(self) -> tuple[Value | tuple[Value, ...], ...] | None:
+        size = self.compiler.plan.answer_size
+        search = self.normaliser.search
+        return tuple(value_at(search, flat) for flat in range(size)) if size <= MAX_LISTED else None
