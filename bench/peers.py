@@ -405,9 +405,9 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
                    ratio(r.per_question.get("pyAgrum", float("nan")), r.per_question[bp]),
                    ratio(r.per_question.get("pgmpy", float("nan")), r.per_question[bp]),
                    f"{r.disagreement:.1e}"] for r in results]), "",
-           "bprog by default builds the table of all a question's answers when it compiles the question, if "
-           "the Known variables have few configurations (bprog.engine.tabulate), and looks answers up from then "
-           "on (compiling is timed in the next section); the median of each pass, µs:", "",
+           "bprog by default builds the table of all a question's answers when the question is reused (its second "
+           "call, or a batch), if the table is small (bprog.engine.answerers.choose), and looks answers up from then "
+           "on; the median of each pass, µs:", "",
            table(["network", *(f"pass {k + 1}" for k in range(ROUNDS * args.repeat))],
                  [[r.network, *(fmt(s, US) for s in r.per_pass.get(b, []))] for r in results]), "",
            "## First question (planning included), ms", "",
@@ -439,8 +439,9 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
            "bprog answers all rows in one `q.batch` call: its first call on a freshly compiled question (the median "
            f"over {FRESH} compilations), and its "
            "next call, as a controller loop asking the same question again makes it (best of 3); compiling is "
-           "timed apart (\"compile\"): by default it builds the question's answer table when that pays, so "
-           "the first call is then a lookup too; the peers loop over the rows "
+           "timed apart (\"compile\"): by default a batch is a reuse, so the first call builds the question's "
+           "answer table when that pays (it was built by the compile before the default became lazy: compare "
+           "compile + first call), and looks the rows up; the peers loop over the rows "
            "(pyAgrum changes the evidence on one engine). A peer cut by the time budget is extrapolated from "
            "the rows it did (count in brackets).", "",
            table(["network", "question", "plan cost", f"{b} compile", f"{b} first call", f"{b} next call",
@@ -484,7 +485,8 @@ def _batch_cell(r: Result, name: str) -> str:
 
 def targets_14(results: list[Result]) -> list[str]:
     """Issue 14's acceptance on this run: untabulated >= 10x pyAgrum, the first question faster than a fresh
-    pyAgrum engine, a batch of labels >= 200x pyAgrum's loop on the first call (compile excluded) and the next."""
+    pyAgrum engine, a batch of labels >= 200x pyAgrum's loop on the first call (compile excluded; by default the
+    first call builds the answer table) and the next."""
     lines = []
     for r in results:
         if "pyAgrum" not in r.per_question:

@@ -196,12 +196,13 @@ class Question:
         def evidence_of(row: int) -> dict[str, Value]:
             return {v.name: _item(np.asarray(columns[v.name]).reshape(-1)[row]) for v in self.known}
 
-        answerer = None if likelihood else self._schedule.for_rows(False)
+        answerer = None if likelihood else self._schedule.for_rows(False, _rows(columns, self.known))
         if isinstance(answerer, Tabulated) and answerer.labels is not None:  # labels straight to table rows
             flat = answerer.labels.rows([columns[v.name] for v in self.known])
             if flat is not None:
                 return answerer.rows(flat, evidence_of)
-        return self._batch({v.name: v.indices(columns[v.name]) for v in self.known}, likelihood, evidence_of)
+        indices = {v.name: v.indices(columns[v.name]) for v in self.known}
+        return self._batch(indices, likelihood, evidence_of, answerer)
 
     def batch_at(self, columns: Mapping[str, Any], likelihood: Likelihood | None = None) -> np.ndarray:
         """:meth:`batch` for evidence given as domain indices: an integer column per Known variable
@@ -221,11 +222,11 @@ class Question:
         return self._batch(indices, likelihood, evidence_of)
 
     def _batch(self, indices: dict[str, np.ndarray], likelihood: Likelihood | None,
-               evidence_of: Callable[[int], dict[str, Value]]) -> np.ndarray:
+               evidence_of: Callable[[int], dict[str, Value]], answerer: Tabulated | Executor | None = None) -> np.ndarray:
         """The answers for index columns (checked): a table lookup when tabulated, else the plan on all rows."""
         soft = self._evidence.soft(likelihood, None) if likelihood else None  # validated once; rows checked here
         rows = self._evidence.row_count(indices, soft)
-        answerer = self._schedule.for_rows(bool(soft))
+        answerer = answerer or self._schedule.for_rows(bool(soft), rows)
         if isinstance(answerer, Tabulated):
             return answerer.rows(answerer.table.rows_of(indices), evidence_of)
         return answerer.rows(indices, rows, soft, evidence_of)
@@ -302,6 +303,14 @@ def explain_plan(planned: Plan, program: "Program") -> str:
         f"largest intermediate table: {planned.largest} entries",
         f"cost per evidence row: about {planned.cost} operations",
     ])
+
+
+def _rows(columns: Mapping[str, Any], known: tuple[Variable, ...]) -> int:
+    """How many rows a batch's columns hold, as its first column says (0 if that has no length)."""
+    try:
+        return len(columns[known[0].name]) if known else 1
+    except TypeError:
+        return 0
 
 
 def _item(value: Any) -> Any:

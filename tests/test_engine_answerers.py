@@ -85,12 +85,30 @@ def test_the_default_tabulates_on_reuse_not_when_compiled(tmp_path):
     np.testing.assert_allclose(rows[0], second.probs, rtol=1e-12)
 
 
+def test_a_first_batch_smaller_than_the_table_runs_the_executor():
+    program = bprog.load("specs/examples/sprinkler.yaml")
+    q = bprog.Question(program, ["Cloudy"], ["Wet", "Rain"])  # a table of 4 rows
+    assert "(a first batch of fewer rows than the table's: executor)" in repr(q)
+    few = q.batch({"Wet": ["wet", "dry", "wet"], "Rain": ["yes", "no", "no"]})
+    assert q._schedule.tabulated is None  # three rows: the executor, no table
+    again = q.batch({"Wet": ["wet", "dry", "wet"], "Rain": ["yes", "no", "no"]})
+    assert q._schedule.tabulated is not None  # the second batch is reuse: the table is built
+    np.testing.assert_allclose(few, again, rtol=1e-12)
+    for row, (wet, rain) in enumerate([("wet", "yes"), ("dry", "no"), ("wet", "no")]):
+        expected = np.exp(enumerate_log_answer(program, ["Cloudy"], {"Wet": wet, "Rain": rain}))
+        np.testing.assert_allclose(few[row], expected.reshape(-1), rtol=0, atol=1e-12)
+    whole = bprog.Question(program, ["Cloudy"], ["Wet", "Rain"])
+    whole.batch({"Wet": ["wet", "dry", "wet", "dry"], "Rain": ["yes", "no", "no", "yes"]})
+    assert whole._schedule.tabulated is not None  # as many rows as the table: built at once
+
+
 def test_tabulate_false_never_tabulates_and_true_tabulates_when_compiled():
     program = bprog.load("specs/examples/sprinkler.yaml")
     never = bprog.Question(program, ["Rain"], ["Wet"], tabulate=False)
     never(Wet="wet"), never(Wet="dry"), never.batch({"Wet": ["wet"]}), never.draw_at((0,), np.random.default_rng(0))
     assert never._schedule.tabulated is None and never.answers is None and never._schedule.rows is not None
     assert repr(never).endswith("first call tables once, then row program, batches executor, soft evidence executor>")
+    assert "a first batch" not in repr(never)
     now = bprog.Question(program, ["Rain"], ["Wet"], tabulate=True)
     assert now._schedule.tabulated is not None and repr(now).endswith("first call tabulated, then tabulated, batches "
                                                              "tabulated, soft evidence executor; tabulated now>")

@@ -19,8 +19,9 @@ Every answerer takes evidence as checked domain indices (:mod:`bprog.engine.evid
 3. the first call: from the tables once when the plan is small enough (:func:`~bprog.engine.once.runs_once`)
    and linear or mixed space allowed (not ``log_space``), else the row program: so the first call on the
    default path costs what it costs with ``tabulate=False``;
-4. reuse — a second call, a batch, ``draw_at`` / ``best_at``, or reading ``answers``: with the default
-   ``tabulate`` (None), tabulated when the table is small (:data:`~bprog.engine.tabulate.MAX_ENTRIES`
+4. reuse — a second call, a batch (but a first batch of fewer rows than the table has: the executor answers
+   it, and the table waits for the next reuse), ``draw_at`` / ``best_at``, or reading ``answers``: with the
+   default ``tabulate`` (None), tabulated when the table is small (:data:`~bprog.engine.tabulate.MAX_ENTRIES`
    answers, within the budget) and cheap to build (:data:`~bprog.engine.tabulate.MAX_WORK` additions);
 5. otherwise the row program for calls and the executor for batches.
 """
@@ -50,7 +51,7 @@ if TYPE_CHECKING:
     from .rows import RowProgram
 
 Kind = Literal["tables once", "row program", "tabulated", "executor"]
-Occasion = Literal["first call", "reuse", "batch", "soft evidence"]
+Occasion = Literal["first call", "reuse", "batch", "small first batch", "soft evidence"]
 TABLES_ONCE: Kind = "tables once"
 ROW_PROGRAM: Kind = "row program"
 TABULATED: Kind = "tabulated"
@@ -67,23 +68,26 @@ def choose(compiler: Compiler, tabulate: bool | None, occasion: Occasion) -> Kin
         return TABULATED
     if occasion == "first call":
         return TABLES_ONCE if compiler.fits and not compiler.log_space and runs_once(compiler.plan) else ROW_PROGRAM
-    if tabulate is None and tabulates(compiler):
+    if occasion != "small first batch" and tabulate is None and tabulates(compiler):
         return TABULATED
     return ROW_PROGRAM if occasion == "reuse" else EXECUTOR
 
 
 def describe(compiler: Compiler, tabulate: bool | None) -> str:
     """The rule's choices for a question, in words (a Question's repr and explain say them)."""
-    kinds = [choose(compiler, tabulate, occasion) for occasion in ("first call", "reuse", "batch")]
-    return f"first call {kinds[0]}, then {kinds[1]}, batches {kinds[2]}, soft evidence {EXECUTOR}"
+    occasions: tuple[Occasion, ...] = ("first call", "reuse", "batch", "small first batch")
+    kinds = [choose(compiler, tabulate, occasion) for occasion in occasions]
+    small = f" (a first batch of fewer rows than the table's: {kinds[3]})" if kinds[3] != kinds[2] else ""
+    return f"first call {kinds[0]}, then {kinds[1]}, batches {kinds[2]}{small}, soft evidence {EXECUTOR}"
 
 
 def tabulates(compiler: Compiler) -> bool:
-    """Whether the default tabulates on reuse: a small table, within the budget, cheap to build."""
+    """Whether the default tabulates on reuse: a small table, within the budget, cheap to build (the joint's plan,
+    which may build it cheaper, is planned only when the answer plan on every configuration costs too much)."""
     planned = compiler.plan
     entries = planned.configurations * planned.answer_size
-    return (math.prod(compiler.model.cards[n] for n in compiler.search + compiler.known) <= MAX_ENTRIES
-            and compiler.fits and table_bytes(entries) <= compiler.memory and compiler.tabulation_work() <= MAX_WORK)
+    return (entries <= MAX_ENTRIES and compiler.fits and table_bytes(entries) <= compiler.memory
+            and (compiler.row_by_row_work <= MAX_WORK or compiler.tabulation_work() <= MAX_WORK))
 
 
 class Answerer(Protocol):
@@ -296,6 +300,7 @@ class Schedule:
         self.rows: RowAnswerer | None = None  # the row program, compiled when first needed
         self.tabulated: Tabulated | None = None  # every answer, built when first needed
         self.reused: Reusable | None = None  # the answerer of reuse (one of the two above), once chosen
+        self.batched = False  # whether a batch (without soft evidence) was asked
         self.at: Answer = self._first_call
         if choose(compiler, tabulate, "first call") == TABULATED:
             self.at = self.reusable().at
@@ -326,9 +331,14 @@ class Schedule:
             self.reused = found
         return found
 
-    def for_rows(self, soft: bool) -> Tabulated | Executor:
-        """The answerer of a batch (``soft``: with soft evidence): tabulated (built once) or the executor."""
-        if choose(self.compiler, self.tabulate, "soft evidence" if soft else "batch") == TABULATED:
+    def for_rows(self, soft: bool, rows: int) -> Tabulated | Executor:
+        """The answerer of a batch of ``rows`` (``soft``: with soft evidence): tabulated (built once) or the
+        executor; a first batch of fewer rows than the table has does not pay for the table."""
+        occasion: Occasion = "soft evidence" if soft else "batch"
+        if not (soft or self.batched or self.tabulated or rows >= self.compiler.plan.configurations):
+            occasion = "small first batch"
+        self.batched = self.batched or not soft
+        if choose(self.compiler, self.tabulate, occasion) == TABULATED:
             return self._table()
         return Executor(self.compiler, self.normaliser)
 
