@@ -205,7 +205,7 @@ class Result:
     batch_cost: int = 0
     compile_median: float = 0.0
     compile_default_median: float = 0.0  # the default strategy's construction (tabulates when worth it)
-    structure: float = 0.0  # seconds to index the program's structure (Program.structure), once per program
+    structure: float = 0.0  # seconds to index the program's structure (Program.model.structure), once per program
     costs: list[int] = field(default_factory=list)
     largest: list[int] = field(default_factory=list)
     disagreement: float = 0.0
@@ -418,7 +418,7 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
            "constructing every question of the first section with tabulate=False; \"bprog compile (default)\" with "
            "the default strategy, which also tabulates the answers when the Known variables have few configurations. "
            "bprog indexes a program's structure once, for all its questions (\"structure, once\": "
-           "Program.structure, built by the program's first question; not in the other columns). "
+           "Program.model.structure, built by the program's first question; not in the other columns). "
            "\"bprog (default)\" is the same first question asked with the default tabulate (no tabulate= given); "
            "\"default / bprog\" its time over bprog's (the default path must never be slower on a first call).", "",
            table(["network", "bprog", "bprog (default)", "default / bprog", "bprog compile", "bprog compile (default)",

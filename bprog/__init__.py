@@ -26,6 +26,7 @@ if TYPE_CHECKING:  # what a type checker sees: the names as __getattr__ gives th
                       Question, QuestionError, Scope, Score, SpecError, Variable, abstract, as_data, atomic_write,
                       compare, default_registry, iter_csv, lagged, learn, learning, load, load_any, load_yaml,
                       read_csv, read_spec, score, superpose)
+    from .api import StructureConfig, learn_structure, structure_score
     from .interop import example_network, from_pgmpy, from_pyagrum, to_pgmpy, to_pyagrum
 
 _INTEROP = ("example_network", "from_pgmpy", "from_pyagrum", "to_pgmpy", "to_pyagrum")
@@ -37,6 +38,7 @@ __all__ = [
     "default_registry", "load", "load_any", "read_spec",
     "Comparison", "Data", "Lag", "Learning", "NotLearnedError", "Score", "as_data", "compare", "iter_csv", "lagged",
     "learn", "learning", "BayesFilter", "BayesianMap", "abstract", "superpose", "read_csv", "score", "LMap", "load_yaml",
+    "StructureConfig", "learn_structure", "structure_score",
     *_INTEROP,
 ]
 _API = frozenset(__all__) - set(_INTEROP) - {"learn"}

@@ -14,6 +14,7 @@ import numpy as np
 
 from .distribution import Distribution
 from .engine.answerers import Approximate
+from .engine.budget import parse_memory
 from .engine.evidence import soft_weights
 
 if TYPE_CHECKING:
@@ -28,4 +29,7 @@ def ask_approximately(program: "Program", search: Sequence[str], bound: Mapping[
     evidence = {n: program.variable(n).index(v) for n, v in bound.items()}
     soft = {n: soft_weights(program.variable(n), w)[0] for n, w in (likelihood or {}).items()}
     known = {n: program.variable(n).values[i] for n, i in evidence.items()}
+    asked = (*search, *evidence, *soft)
+    program.model.check_tables(f"P({' '.join(search)} | {' '.join(known)}) by {method}", asked,
+                         parse_memory(program.memory))  # before any table is built
     return Approximate(program.model, search_vars, method, samples, rng).answer(evidence, soft, known)

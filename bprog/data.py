@@ -27,6 +27,7 @@ import numpy as np
 
 from .errors import DataError, EvidenceError, LimitError, shown, shown_name
 from .files import BOM, FilePolicy, decode_utf8
+from .headers import column_shown, columns_text, header_fits
 from .limits import Limits, over
 from .syntax import repeated
 from .variables import Variable
@@ -251,7 +252,7 @@ def iter_csv(path: str | Path, columns: Sequence[str] | None = None, chunk_lines
         header, header_line = _read_header(lines, name)
         if rename:
             header = [rename.get(c, c) for c in header]
-        wanted = _wanted_columns(header, columns, name, purpose)
+        wanted = _wanted_columns(header, columns, name, purpose, lambda: header_fits(header, lines.next))
         rows = 0
         while True:
             first = lines.number + 1
@@ -345,16 +346,6 @@ def _check_fields(cells: Sequence[str], name: str, line: int, limits: Limits) ->
                                   limits.csv_field_chars), name, line)
 
 
-def columns_text(names: Sequence[str], most: int = 12) -> str:
-    """Column names as a message lists them: the first few, and only names that look like names.
-
-    A first line that is not a header (a password file, an environment) is
-    not echoed: each cell that is not a plain name shows as its length.
-    """
-    shown_names = ", ".join(shown_name(n, quoted=False) for n in names[:most])
-    return (shown_names + (f" and {len(names) - most} more" if len(names) > most else "")) or "(none)"
-
-
 def _rename_hint(missing: str, header: list[str]) -> str:
     """A hint when the file names the column in another case (a koala log writes dir, the map says Dir)."""
     for column in header:
@@ -363,18 +354,20 @@ def _rename_hint(missing: str, header: list[str]) -> str:
     return ""
 
 
-def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str, purpose: str) -> dict[str, int]:
+def _wanted_columns(header: list[str], columns: Sequence[str] | None, name: str, purpose: str,
+                    fits: Callable[[], bool] = lambda: True) -> dict[str, int]:
     twice = repeated(header)
     if twice:
-        raise DataError(f"column {shown(twice[0])} appears twice in the header", name, 1)
+        raise DataError(f"column {column_shown(twice[0])} appears twice in the header", name, 1)
     if columns is None:
         return {c: i for i, c in enumerate(header)}
     position = {c: i for i, c in enumerate(header)}
     missing = [c for c in columns if c not in position]
     if missing:
         why = f" (needed by {purpose})" if purpose else ""
-        raise DataError(f"missing column {shown(missing[0])}{why}; columns: {columns_text(header)}"
-                        f"{_rename_hint(missing[0], header)}", name)
+        shown_header = fits()
+        raise DataError(f"missing column {shown(missing[0])}{why}; columns: {columns_text(header, fits=shown_header)}"
+                        f"{_rename_hint(missing[0], header) if shown_header else ''}", name)
     return {c: position[c] for c in columns}
 
 

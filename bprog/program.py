@@ -12,12 +12,12 @@ import numpy as np
 
 from .distribution import ConditionalTable, Distribution
 from .engine.budget import parse_memory
+from .engine.evidence import draw_request
 from .engine.model import Model
 from .errors import QuestionError
-from .files import atomic_write
+from .outputs import atomic_write
 from .forms import Form
 from .limits import DEFAULT_LIMITS
-from .engine.evidence import draw_request
 from .question import Question
 from .syntax import QuestionText, parse_question
 from .variables import Variable
@@ -226,6 +226,8 @@ class Program:
         :raises BprogError: if ``n`` is not a whole number within the limit, or ``rng`` is not a Generator.
         """
         from .engine.ancestral import ancestral_sample  # sampling: imported when a program first samples
+
+        self.model.check_tables(f"{n:,} draws of the program", tuple(self.variables), parse_memory(self.memory))
 
         drawn = ancestral_sample(self.model.term_shapes, [t.log_table for t in self.terms], draw_request(n, rng), rng)
         return {name: np.asarray(var.values, dtype=None if var.numeric else object)[drawn[name]]

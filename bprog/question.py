@@ -67,6 +67,7 @@ class Question:
         self.search: tuple[Variable, ...] = tuple(variables[:len(search)])
         self.known: tuple[Variable, ...] = tuple(variables[len(search):])
         self.memory = parse_memory(program.memory if memory is None else memory)
+        program.model.check_tables(self.text, search + known, self.memory)  # before planning reads any table
         self._evidence = EvidenceReader(self.known, program.variable, self.text)
         self._compiler = Compiler(program.model, search, known, self.memory, log_space, self.text)
         if self._compiler.fits:  # a term that cannot be used fails here, not on the first call; over the
@@ -130,6 +131,20 @@ class Question:
         :raises EvidenceError: if a Known value is missing, unknown, or not in its domain.
         """
         return tuple(self._evidence.indices_of(evidence))
+
+    def index_array(self, evidence: Mapping[str, Value]) -> np.ndarray:
+        """The domain indices of the Known values as one ``intp`` array, for :meth:`at`, :meth:`draw_at` and
+        :meth:`best_at`, which check an array in one comparison (a control loop's lookup).
+
+        When every Known variable is a range of consecutive integers and every value a Python int, each index is
+        the value less its range's lowest, in one vectorised step, and a value outside its domain is refused
+        where the index is used; otherwise the values are looked up and checked as :meth:`index_of` does.
+
+        :param evidence: a value for each Known variable, by name.
+        :returns: the indices, in the question's Known order.
+        :raises EvidenceError: if a value is looked up and is missing, unknown, or not in its domain.
+        """
+        return self._evidence.index_array(evidence)
 
     def at(self, index: Sequence[int] | np.ndarray) -> Distribution:
         """The answer for evidence given as domain indices, one per Known variable in order (see :meth:`index_of`).

@@ -24,7 +24,7 @@ nitpicky = True
 nitpick_ignore_regex = [
     (r"py:.*", r"(numpy|np|pathlib|os|collections\.abc|typing|argparse|io|abc)\..*"),
     # internal names the signatures show unqualified (type aliases, the classes of parameters)
-    (r"py:class", r"(DataLike|SourceLayout|TermLearning|Value|Path|Simulator|TextFiles)"),
+    (r"py:class", r"(DataLike|SourceLayout|TermLearning|Value|Path|Simulator|TextFiles|TextSink)"),
     (r"py:.*", r"(bprog|koala)\..*"),
 ]
 autoclass_content = "both"  # a class's docstring, then its __init__'s (the parameters, where the class has them)

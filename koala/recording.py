@@ -16,7 +16,7 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Protocol
@@ -24,6 +24,19 @@ from typing import IO, Protocol
 import numpy as np
 
 from koala.errors import LogError
+
+
+class TextSink(Protocol):
+    """What a CSV log writes to: an open text file, or bprog's output (``bprog.outputs.open_stream``)."""
+
+    def write(self, data: str, /) -> int: ...
+
+    def flush(self) -> None: ...
+
+    def close(self) -> None: ...
+
+    @property
+    def closed(self) -> bool: ...
 
 
 class Recorder(Protocol):
@@ -80,12 +93,17 @@ class CsvRecorder:
 
     :param target: a file path (opened, and closed by :meth:`close`) or an open text file (left open).
     :param fieldnames: the columns, in order (default: the first record's keys).
+    :param opener: opens a path given as ``target`` (the builtin ``open`` for writing if None).
     :raises OSError: if the path cannot be opened for writing.
     """
 
-    def __init__(self, target: str | Path | IO[str], fieldnames: Sequence[str] | None = None) -> None:
+    def __init__(self, target: str | Path | IO[str], fieldnames: Sequence[str] | None = None,
+                 opener: Callable[[str | Path], TextSink] | None = None) -> None:
+        """``opener`` opens a path given as ``target`` (the builtin ``open`` for writing if None); a caller
+        that may import bprog passes ``bprog.outputs.open_stream``, which never replaces a device by a file."""
         if isinstance(target, (str, Path)):
-            self._file: IO[str] = open(target, "w", newline="", encoding="utf-8")  # noqa: SIM115 - closed in close()
+            self._file: TextSink = opener(target) if opener is not None else \
+                open(target, "w", newline="", encoding="utf-8")  # noqa: SIM115 - closed in close()
             self._owned = True
         else:
             self._file = target

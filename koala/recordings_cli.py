@@ -17,6 +17,7 @@ from pathlib import Path
 
 import bprog
 from bprog.cli import add_file_options, file_policy
+from bprog.outputs import open_stream, output_target
 
 from koala.errors import CommandLineError
 from koala.recording import CsvRecorder, Run
@@ -54,9 +55,11 @@ def check_out(path: str | None) -> None:
 
 def open_recorder(path: str, arena: Arena | None = None, policy: object = None):
     """The recorder ``--out`` names: an MCAP recording (with the arena, and the belief and decision of a policy
-    that explains itself) for ``.mcap``, else the CSV log."""
+    that explains itself) for ``.mcap``, else the CSV log. The target is checked by bprog's writer first (a
+    folder, '', a file under /proc: one line); both write a device or a FIFO in place, never replacing it."""
+    output_target(path)
     if Path(path).suffix.lower() != ".mcap":
-        return CsvRecorder(path)
+        return CsvRecorder(path, opener=open_stream)
     from koala.mcap_log import McapRecorder
 
     explain = getattr(policy, "explanation", None)

@@ -136,7 +136,7 @@ class ProgramCache:
         if not make(folder):
             return
         try:
-            atomic_write(entry_path, pack(Entry(key, files, tree, arrays, named)))
+            atomic_write(entry_path, pack(Entry(key, files, tree, arrays, named)), own_file=True)  # never into a FIFO
             os.chmod(entry_path, 0o600)  # the user's alone, whatever the umask (an entry others can write is not read)
         except (OSError, BprogError):
             return  # a cache that cannot be written is no cache, not an error

@@ -18,6 +18,7 @@ from ..variables import Value, Variable
 Likelihood = Mapping[str, Any]  # variable -> {label: weight}, a weight vector, or (batch) a (rows, card) array
 MAX_DRAWS = 10_000_000  # joint samples drawn in one call
 _INTP, _UINTP = np.dtype(np.intp), np.dtype(np.uintp)
+_INT = {int}  # the one type of values that index_array subtracts in one step
 _maximum, _all = np.maximum.reduce, np.logical_and.reduce  # without the array methods' Python wrappers
 
 
@@ -47,6 +48,34 @@ class EvidenceReader:
         if None in index or bool in map(type, values):  # a value to convert (or refuse), or True/False (not 1/0)
             return [v.index(x) for v, x in zip(self.known, values)]
         return cast("list[int]", index)  # no None in it
+
+    def index_array(self, evidence: Mapping[str, Value]) -> np.ndarray:
+        """The domain indices of the Known values as one ``intp`` array: when every Known variable is a range of
+        consecutive integers and every value a Python int, each value less its range's lowest, in one step (a
+        value outside its domain is refused where the index is used); otherwise :meth:`indices_of`'s."""
+        integers, lowest = self._integer_ranges
+        if integers and len(evidence) == len(self.names):
+            values = list(map(evidence.get, self.names))
+            if set(map(type, values)) == _INT:  # not a float, a label, True (not 1), None or missing
+                try:
+                    index = np.fromiter(values, np.intp, len(values))
+                except OverflowError:  # too large for an index: in no domain (the lookup below says so)
+                    pass
+                else:
+                    return index if lowest is None else index - lowest
+        return np.array(self.indices_of(evidence), dtype=np.intp)
+
+    @cached_property
+    def _integer_ranges(self) -> tuple[bool, np.ndarray | None]:
+        """Whether every Known variable is a range of consecutive integers, and then their lowest values (None
+        when all start at 0: the values are the indices)."""
+        lowest = []
+        for var in self.known:
+            values = var.values
+            if not all(type(v) is int for v in values) or values != tuple(range(values[0], values[0] + len(values))):
+                return False, None
+            lowest.append(values[0])
+        return True, np.array(lowest, dtype=np.intp) if any(lowest) else None
 
     def checked(self, index: Sequence[int] | np.ndarray) -> Sequence[int]:
         """``index`` if it holds one domain index per Known variable, else the EvidenceError that says which not.

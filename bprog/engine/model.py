@@ -3,18 +3,21 @@
 A :class:`Model` holds the terms' shapes (names only, as planning sees them), each variable's number of values,
 the decomposition indexed as bit masks (:class:`~bprog.engine.structure.Decomposition`) and the terms' tables
 as questions bind them (:class:`~bprog.engine.tables.TermTables`). A program makes one (``Program.model``) and
-hands it to each :class:`bprog.Question`; each part is built when a question first needs it.
+hands it to each :class:`bprog.Question`; each part is built when a question first needs it. It also
+refuses, before any table is built, the tables a question would read when they cannot fit its budget.
 """
 
 from __future__ import annotations
 
+import math
 from functools import cached_property
 from types import MappingProxyType
 from typing import Mapping, Sequence
 
 from ..forms import Form
 from ..variables import Variable
-from .structure import Decomposition, TermShape, shapes_of
+from .budget import check_tables, table_bytes
+from .structure import Decomposition, TermShape, bits, shapes_of
 from .tables import TermTables
 
 
@@ -42,6 +45,30 @@ class Model:
     def structure(self) -> Decomposition:
         """The decomposition indexed once for planning (bit masks of variable ids and term indices)."""
         return Decomposition(self.term_shapes, self.variables)
+
+    @cached_property
+    def table_entries(self) -> tuple[int, ...]:
+        """The entries of each term's table (the tables themselves are built when a question first needs them)."""
+        return tuple(math.prod(t.scope.shape) for t in self.terms)
+
+    @cached_property
+    def all_entries(self) -> int:
+        """The entries of all the terms' tables."""
+        return sum(self.table_entries)
+
+    def check_tables(self, what: str, asked: Sequence[str], memory: int) -> None:
+        """Refuse, before any is built, the tables a question on ``asked`` reads when they do not fit ``memory``
+        together (those of ``asked`` and of the terms above them).
+
+        :param what: what reads the tables, as the message names it (``"P(A | B)"``, ``"sampling"``).
+        :param asked: the variables asked about.
+        :param memory: the memory budget, in bytes.
+        :raises bprog.engine.budget.MemoryBudgetError: if the tables do not fit the budget together.
+        """
+        if table_bytes(self.all_entries) <= memory:  # every program of a sane size: nothing to walk
+            return
+        kept = bits(self.structure.kept(asked))
+        check_tables(what, len(kept), sum(self.table_entries[i] for i in kept), memory)
 
     @cached_property
     def tables(self) -> TermTables:

@@ -4,7 +4,7 @@ A question binds the tables of the terms its plan keeps, in its semiring's numbe
 (probabilities in linear space), asks which tables have no zero (to drop parts the
 evidence cuts off) and how small their smallest entry is (whether linear space can
 underflow). Those answers depend on the program alone, so a program keeps one
-:class:`TermTables` (``Program.tables``) and every question reads from it.
+:class:`TermTables` (``Model.tables``, :mod:`bprog.engine.model`) and every question reads from it.
 """
 
 from __future__ import annotations
