@@ -102,6 +102,8 @@ class Answerer(Protocol):
 class Normaliser:
     """Answers from unnormalised weights (probabilities, or logs), raising on impossible evidence."""
 
+    __slots__ = ("search", "known", "evidence", "shape")  # (slots: what a call reads, in the object itself)
+
     def __init__(self, search: tuple[Variable, ...], evidence: EvidenceReader) -> None:
         self.search, self.known, self.evidence = search, evidence.known, evidence
         self.shape = tuple(v.card for v in search)
@@ -163,6 +165,7 @@ class RowAnswerer:
     """The bound answer plan compiled for one row of indices (compiled when made; raises over the budget)."""
 
     kind: Kind = ROW_PROGRAM
+    __slots__ = ("program", "normaliser", "_log", "_search", "_known")
 
     def __init__(self, compiler: Compiler, normaliser: Normaliser) -> None:
         from .rows import compile_row  # compiled on reuse: a question asked once never imports it
@@ -188,6 +191,8 @@ class Tabulated:
     """Every answer computed once, for every Known configuration; an answer is then a lookup."""
 
     kind: Kind = TABULATED
+    __slots__ = ("table", "_strides", "_possible", "_probs", "_log_probs", "_all_possible", "labels", "normaliser",
+                 "_search", "_known", "_cumulative")
 
     def __init__(self, compiler: Compiler, normaliser: Normaliser) -> None:
         planned, known = compiler.plan, normaliser.known
@@ -295,12 +300,17 @@ class Schedule:
     the table puts its lookup there too. So a call never asks the rule: it calls :attr:`at`.
     """
 
+    __slots__ = ("compiler", "normaliser", "tabulate", "rows", "tabulated", "reused", "batched", "batch_kind",
+                 "executor", "at", "__dict__")  # (__dict__: the values listed once)
+
     def __init__(self, compiler: Compiler, normaliser: Normaliser, tabulate: bool | None) -> None:
         self.compiler, self.normaliser, self.tabulate = compiler, normaliser, tabulate
         self.rows: RowAnswerer | None = None  # the row program, compiled when first needed
         self.tabulated: Tabulated | None = None  # every answer, built when first needed
         self.reused: Reusable | None = None  # the answerer of reuse (one of the two above), once chosen
         self.batched = False  # whether a batch (without soft evidence) was asked
+        self.batch_kind: Kind | None = None  # the answerer of the batches after the first, once decided
+        self.executor: Executor | None = None
         self.at: Answer = self._first_call
         if choose(compiler, tabulate, "first call") == TABULATED:
             self.at = self.reusable().at
@@ -334,13 +344,22 @@ class Schedule:
     def for_rows(self, soft: bool, rows: int) -> Tabulated | Executor:
         """The answerer of a batch of ``rows`` (``soft``: with soft evidence): tabulated (built once) or the
         executor; a first batch of fewer rows than the table has does not pay for the table."""
+        if not soft and self.tabulated is not None:  # the table answers every batch once it is built
+            return self.tabulated
+        if not soft and self.batched:  # a later batch: decided once, on the second
+            if self.batch_kind is None:
+                self.batch_kind = choose(self.compiler, self.tabulate, "batch")
+            return self._table() if self.batch_kind == TABULATED else self._executor()
         occasion: Occasion = "soft evidence" if soft else "batch"
-        if not (soft or self.batched or self.tabulated or rows >= self.compiler.plan.configurations):
+        if not soft and rows < self.compiler.plan.configurations:
             occasion = "small first batch"
         self.batched = self.batched or not soft
-        if choose(self.compiler, self.tabulate, occasion) == TABULATED:
-            return self._table()
-        return Executor(self.compiler, self.normaliser)
+        return self._table() if choose(self.compiler, self.tabulate, occasion) == TABULATED else self._executor()
+
+    def _executor(self) -> Executor:
+        if self.executor is None:
+            self.executor = Executor(self.compiler, self.normaliser)
+        return self.executor
 
     def _table(self) -> Tabulated:
         if self.tabulated is None:

@@ -25,6 +25,9 @@ _maximum, _all = np.maximum.reduce, np.logical_and.reduce  # without the array m
 class EvidenceReader:
     """The Known variables of a question (``text``), and how their values and indices are read and checked."""
 
+    __slots__ = ("known", "variable", "text", "names", "_name_set", "_lookups", "__dict__")  # (__dict__: the
+    # properties worked out once)
+
     def __init__(self, known: tuple[Variable, ...], variable: Callable[[str], Variable], text: str) -> None:
         """:param known: the Known variables, in the question's order.
         :param variable: the program's variable by name (raising its error for an unknown name).
