@@ -205,7 +205,7 @@ class Result:
     batch_cost: int = 0
     compile_median: float = 0.0
     compile_default_median: float = 0.0  # the default strategy's construction (tabulates when worth it)
-    structure: float = 0.0  # seconds to index the program's structure (Program.structure), once per program
+    structure: float = 0.0  # seconds to index the program's structure (Program.model.structure), once per program
     costs: list[int] = field(default_factory=list)
     largest: list[int] = field(default_factory=list)
     disagreement: float = 0.0
@@ -330,7 +330,7 @@ def run_network(name: str, args) -> Result:
         result = Result(name, len(raw.variables), args.queries)
         measure_loads(name, Path(folder), result)
     program = normalised(raw)
-    result.structure = timed(lambda: Decomposition(program.term_shapes, program.variables))[0]
+    result.structure = timed(lambda: Decomposition(program.model.term_shapes, program.variables))[0]
     queries = random_queries(program, args.queries, seed=args.seed)
     unseen = random_queries(program, args.first, seed=args.seed + 1)  # for the first question: none compiled before
     default = Bprog(program, None, "bprog")
@@ -350,8 +350,10 @@ def run_network(name: str, args) -> Result:
     answers: dict = {}
     per_question(engines, queries, args.repeat, args.budget, result, answers)
     check_agreement(answers, plan_only.name, result, queries)
-    first_questions(engines[1:], unseen, args.budget, result)
+    first_questions([plan_only, default, *engines[2:]], unseen, args.budget, result)
+    default_first = result.first.pop(default.name)  # the default tabulate ("bprog"): the same first answer
     result.first["bprog"] = result.first.pop(plan_only.name)  # one answer: planning, no table
+    result.first["bprog (default)"] = default_first
     batch_workload(program, engines, args.rows, args.seed, args.budget, result)
     result.peak_rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return result
@@ -403,9 +405,9 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
                    ratio(r.per_question.get("pyAgrum", float("nan")), r.per_question[bp]),
                    ratio(r.per_question.get("pgmpy", float("nan")), r.per_question[bp]),
                    f"{r.disagreement:.1e}"] for r in results]), "",
-           "bprog by default builds the table of all a question's answers when it compiles the question, if "
-           "the Known variables have few configurations (bprog.engine.tabulate), and looks answers up from then "
-           "on (compiling is timed in the next section); the median of each pass, µs:", "",
+           "bprog by default builds the table of all a question's answers when the question is reused (its second "
+           "call, or a batch), if the table is small (bprog.engine.answerers.choose), and looks answers up from then "
+           "on; the median of each pass, µs:", "",
            table(["network", *(f"pass {k + 1}" for k in range(ROUNDS * args.repeat))],
                  [[r.network, *(fmt(s, US) for s in r.per_pass.get(b, []))] for r in results]), "",
            "## First question (planning included), ms", "",
@@ -416,10 +418,13 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
            "constructing every question of the first section with tabulate=False; \"bprog compile (default)\" with "
            "the default strategy, which also tabulates the answers when the Known variables have few configurations. "
            "bprog indexes a program's structure once, for all its questions (\"structure, once\": "
-           "Program.structure, built by the program's first question; not in the other columns).", "",
-           table(["network", "bprog", "bprog compile", "bprog compile (default)", "structure, once", *peers,
-                  "pyAgrum / bprog", "pgmpy / bprog"],
-                 [[r.network, fmt(r.first["bprog"], MS, 2), fmt(r.compile_median, MS, 2),
+           "Program.model.structure, built by the program's first question; not in the other columns). "
+           "\"bprog (default)\" is the same first question asked with the default tabulate (no tabulate= given); "
+           "\"default / bprog\" its time over bprog's (the default path must never be slower on a first call).", "",
+           table(["network", "bprog", "bprog (default)", "default / bprog", "bprog compile", "bprog compile (default)",
+                  "structure, once", *peers, "pyAgrum / bprog", "pgmpy / bprog"],
+                 [[r.network, fmt(r.first["bprog"], MS, 2), fmt(r.first["bprog (default)"], MS, 2),
+                   f"{r.first['bprog (default)'] / r.first['bprog']:.2f}", fmt(r.compile_median, MS, 2),
                    fmt(r.compile_default_median, MS, 2), fmt(r.structure, MS, 2),
                    *(fmt(r.first.get(k, float("nan")), MS, 2) for k in peers),
                    ratio(r.first.get("pyAgrum", float("nan")), r.first["bprog"]),
@@ -434,8 +439,9 @@ def report(results: list[Result], args, profiles: str, versions: dict[str, str])
            "bprog answers all rows in one `q.batch` call: its first call on a freshly compiled question (the median "
            f"over {FRESH} compilations), and its "
            "next call, as a controller loop asking the same question again makes it (best of 3); compiling is "
-           "timed apart (\"compile\"): by default it builds the question's answer table when that pays, so "
-           "the first call is then a lookup too; the peers loop over the rows "
+           "timed apart (\"compile\"): by default a batch is a reuse, so the first call builds the question's "
+           "answer table when that pays (it was built by the compile before the default became lazy: compare "
+           "compile + first call), and looks the rows up; the peers loop over the rows "
            "(pyAgrum changes the evidence on one engine). A peer cut by the time budget is extrapolated from "
            "the rows it did (count in brackets).", "",
            table(["network", "question", "plan cost", f"{b} compile", f"{b} first call", f"{b} next call",
@@ -479,7 +485,8 @@ def _batch_cell(r: Result, name: str) -> str:
 
 def targets_14(results: list[Result]) -> list[str]:
     """Issue 14's acceptance on this run: untabulated >= 10x pyAgrum, the first question faster than a fresh
-    pyAgrum engine, a batch of labels >= 200x pyAgrum's loop on the first call (compile excluded) and the next."""
+    pyAgrum engine, a batch of labels >= 200x pyAgrum's loop on the first call (compile excluded; by default the
+    first call builds the answer table) and the next."""
     lines = []
     for r in results:
         if "pyAgrum" not in r.per_question:

@@ -2,25 +2,23 @@
 
 from __future__ import annotations
 
-import math
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
-from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
 from .distribution import ConditionalTable, Distribution
-from .engine.budget import check_tables, parse_memory, table_bytes
-from .engine.structure import Decomposition, TermShape, bits, shapes_of
-from .engine.tables import TermTables
+from .engine.budget import parse_memory
+from .engine.evidence import draw_request
+from .engine.model import Model
 from .errors import QuestionError
 from .outputs import atomic_write
 from .forms import Form
 from .limits import DEFAULT_LIMITS
-from .question import Question, draw_request
+from .question import Question
 from .syntax import QuestionText, parse_question
 from .variables import Variable
 
@@ -129,48 +127,10 @@ class Program:
         raise QuestionError(unknown_name_message(name, list(self.variables)))
 
     @cached_property
-    def tables(self) -> TermTables:
-        """Its terms' tables as questions bind them (encoded, positivity, smallest entry), each derived once."""
-        return TermTables(lambda i: self.terms[i].log_table)
-
-    @cached_property
-    def table_entries(self) -> tuple[int, ...]:
-        """The entries of each term's table (the tables themselves are built when a question first needs them)."""
-        return tuple(math.prod(t.scope.shape) for t in self.terms)
-
-    @cached_property
-    def all_entries(self) -> int:
-        return sum(self.table_entries)
-
-    def check_tables(self, what: str, asked: Sequence[str], memory: int) -> None:
-        """Refuse, before any is built, the tables a question on ``asked`` reads when they do not fit ``memory``
-        together (those of ``asked`` and of the terms above them).
-
-        :param what: what reads the tables, as the message names it (``"P(A | B)"``, ``"sampling"``).
-        :param asked: the variables asked about.
-        :param memory: the memory budget, in bytes.
-        :raises bprog.engine.budget.MemoryBudgetError: if the tables do not fit the budget together.
-        """
-        if table_bytes(self.all_entries) <= memory:  # every program of a sane size: nothing to walk
-            return
-        kept = bits(self.structure.kept(asked))
-        check_tables(what, len(kept), sum(self.table_entries[i] for i in kept), memory)
-
-    @cached_property
-    def term_shapes(self) -> tuple[TermShape, ...]:
-        """The decomposition's structure, as planning sees it (names only)."""
-        return shapes_of(self.terms)
-
-    @cached_property
-    def cards(self) -> Mapping[str, int]:
-        """Each variable's number of values, by name, read-only (plans keep it without a copy)."""
-        return MappingProxyType({n: v.card for n, v in self.variables.items()})
-
-    @cached_property
-    def structure(self) -> Decomposition:
-        """The decomposition's structure indexed once for planning its questions (names only; every variable has
-        an id, even one no term holds)."""
-        return Decomposition(self.term_shapes, self.variables)
+    def model(self) -> Model:
+        """What the engine derives from its terms (shapes, cardinalities, structure, tables), once for all its
+        questions (:class:`bprog.engine.model.Model`)."""
+        return Model(self.terms, self.variables)
 
     def question(self, search: Sequence[str], known: Sequence[str] = (), tabulate: bool | None = None,
                  log_space: bool = False, memory: int | str | None = None) -> Question:
@@ -267,8 +227,9 @@ class Program:
         """
         from .engine.ancestral import ancestral_sample  # sampling: imported when a program first samples
 
-        self.check_tables(f"{n:,} draws of the program", tuple(self.variables), parse_memory(self.memory))
-        drawn = ancestral_sample(self.term_shapes, [t.log_table for t in self.terms], draw_request(n, rng), rng)
+        self.model.check_tables(f"{n:,} draws of the program", tuple(self.variables), parse_memory(self.memory))
+
+        drawn = ancestral_sample(self.model.term_shapes, [t.log_table for t in self.terms], draw_request(n, rng), rng)
         return {name: np.asarray(var.values, dtype=None if var.numeric else object)[drawn[name]]
                 for name, var in self.variables.items()}
 

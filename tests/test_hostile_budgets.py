@@ -175,7 +175,7 @@ def test_a_question_whose_tables_do_not_fit_the_memory_together_is_refused_befor
         program.sample(10, np.random.default_rng(0))
     with pytest.raises(MemoryBudgetError, match=r"^3 term tables of 524,800 entries .*, for P\(V0 \| V2\) by lbp; "):
         program.ask("P(V0 | V2=5)", method="lbp")
-    assert program.tables._encoded == {} and program.tables._positive == {}  # nothing was built
+    assert program.model.tables._encoded == {} and program.model.tables._positive == {}  # nothing was built
     # P(V0 | V1) reads 2 tables (6.0 MiB): answered, as the discretised gaussian says by hand
     answer = program.question(["V0"], ["V1"])(V1=5)
     v = np.arange(512.0)
