@@ -272,10 +272,17 @@ def summary_lines(summary: Mapping[str, Any], main_dt: int, figures: Mapping[str
         "the mean; the interval of the mean is for claims about means. Every number of results.json is in "
         "summary.json.",
         "",
-        "| measurement | paper | mean | 95% interval of the mean | 95% prediction interval | min | max | "
-        "the paper against the prediction interval |",
-        "|---|---|---:|---|---|---:|---:|---|",
+        *headline_table(m, main_dt),
     ]
+    lines += ["", *_comparisons(m, main_dt), *_figure_lines(figures), "", *_all_measurements(m)]
+    return lines
+
+
+def headline_table(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[str]:
+    """The table summary.md leads with (docs/koala-experiment.md quotes it too): a row per headline measurement."""
+    lines = ["| measurement | paper | mean | 95% interval of the mean | 95% prediction interval | min | max | "
+             "the paper against the prediction interval |",
+             "|---|---|---:|---|---|---:|---:|---|"]
     for label, key, words, pct in headline_rows(m, main_dt):
         fmt = _pct if pct else _num
         e = m[key]
@@ -283,12 +290,16 @@ def summary_lines(summary: Mapping[str, Any], main_dt: int, figures: Mapping[str
         lines.append(f"| {label} | {words} | {fmt(e['mean'])} | {_interval(e, fmt)} | "
                      f"{_interval(e, fmt, 'prediction95')} | {fmt(e['min'])} | {fmt(e['max'])} | "
                      f"{against_paper(e, fmt, counted)} |")
-    lines += ["", *_comparisons(m, main_dt), *_figure_lines(figures), "", *_all_measurements(m)]
     return lines
 
 
 def _comparisons(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[str]:
-    """Paired differences across seeds (the same seed's goals and starts for both sides)."""
+    found = difference_lines(m, main_dt)
+    return ["## Differences, seed by seed", "", *found] if found else []
+
+
+def difference_lines(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[str]:
+    """Paired differences across seeds (the same seed's goals and starts for both sides), one bullet each."""
     pairs = [
         ("Dir circular minus Dir as in the paper, turn to goal", f"turn_to_goal.{main_dt}.success",
          f"turn_to_goal_circular.{main_dt}.success"),
@@ -299,8 +310,7 @@ def _comparisons(m: Mapping[str, Mapping[str, Any]], main_dt: int) -> list[str]:
         ("left minus right wall following, share of steps at the intended location",
          "behaviours.wall_following_right.at_intended_location", "behaviours.wall_following_left.at_intended_location"),
     ]
-    found = [f"- {difference_sentence(what, m[a], m[b])}" for what, a, b in pairs if a in m and b in m]
-    return ["## Differences, seed by seed", "", *found] if found else []
+    return [f"- {difference_sentence(what, m[a], m[b])}" for what, a, b in pairs if a in m and b in m]
 
 
 def _figure_lines(figures: Mapping[str, str]) -> list[str]:

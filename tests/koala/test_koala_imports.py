@@ -177,7 +177,7 @@ FLOORS = (
      "koala.experiment.summary_figures"),
     ("koala.experiment.reproduce", "koala.experiment"),
     ("koala.experiment.sweep",),
-    ("koala.experiment.sensitivity",),
+    ("koala.experiment.sensitivity", "koala.experiment.sweep_docs"),
     ("koala.cli", "koala.recordings_cli", "koala", "koala.__main__"),
 )
 
