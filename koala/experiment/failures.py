@@ -101,7 +101,8 @@ def sentence(failure: Failure, columns: Mapping[str, np.ndarray]) -> str:
         return (f"{who} was spinning: it turned {side} on {100 * failure.value:.0f}% of its steps, all within a "
                 f"{np.ptp(x):.2f} x {np.ptp(y):.2f} m patch.")
     if failure.kind == "collisions":
-        return f"{who} collided {failure.value:.0f} times, where the paper's ran without collision."
+        times = "once" if round(failure.value) == 1 else f"{failure.value:.0f} times"
+        return f"{who} collided {times}, where the paper's ran without collision."
     return (f"{who} was lost: it spent {100 * failure.value:.1f}% of its time at the location its rule aims at "
             f"(under {100 * LOST_SHARE:.0f}%); it turned left on {100 * np.mean(rot == -1):.0f}% of its steps, right "
             f"on {100 * np.mean(rot == 1):.0f}%, over a {np.ptp(x):.2f} x {np.ptp(y):.2f} m patch.")

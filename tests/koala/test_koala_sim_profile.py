@@ -128,7 +128,10 @@ def test_circling_in_a_small_patch_is_spinning_but_a_wide_circle_is_not():
 
 def test_a_collision_flags_only_the_behaviours_the_paper_ran_collision_free():
     line = crafted(np.linspace(0, 2, 100), np.zeros(100), np.zeros(100))
-    assert kinds(failures_of("wall_following_right", "plain", line, 7, 0.5)) == ["collisions"]
+    seven = failures_of("wall_following_right", "plain", line, 7, 0.5)
+    assert kinds(seven) == ["collisions"]
+    assert "collided 7 times, where" in sentence(seven[0], line)
+    assert "collided once, where" in sentence(failures_of("wall_following_right", "plain", line, 1, 0.5)[0], line)
     assert failures_of("ball_pushing", "plain", line, 7, 0.5) == []
     assert failures_of("obstacle_avoidance", "plain", line, 0, 0.5) == []
 
