@@ -125,9 +125,13 @@ class Compiler:
                     soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
         """Unnormalised log-weights (rows, searched size) for rows of evidence indices, in chunks within the
         budget (:mod:`bprog.engine.execute`)."""
+        return self._in_chunks(self.compiled(None, tuple(sorted(soft)) if soft else ()), indices, rows, soft)
+
+    def _in_chunks(self, compiled: Compiled, indices: Mapping[str, np.ndarray], rows: int,
+                   soft: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
+        """``compiled`` run on rows of evidence indices in log space, in chunks within the budget."""
         from .execute import run
 
-        compiled = self.compiled(None, tuple(sorted(soft)) if soft else ())
         bound = compiled.bound
         step = rows_per_chunk(compiled.plan.largest, self.memory)
         if rows <= step:
@@ -150,16 +154,7 @@ class Compiler:
     def log_evidence_rows(self, indices: Mapping[str, np.ndarray], rows: int) -> np.ndarray:
         """log P(known = row) for rows of Known indices (every other variable summed out), shape (rows,), in
         chunks within the budget."""
-        from .execute import run
-
-        compiled = self.compiled(SUM, (), evidence=True)
-        step = rows_per_chunk(compiled.plan.largest, self.memory)
-        parts = []
-        for start in range(0, max(rows, 1), step):
-            part = {n: ix[start:start + step] for n, ix in indices.items()}
-            out, _ = run(compiled.bound, part, min(step, rows - start))
-            parts.append(compiled.bound.semiring.to_log(out).reshape(-1))
-        return np.concatenate(parts)[:rows]
+        return self._in_chunks(self.compiled(SUM, (), evidence=True), indices, rows).reshape(rows)
 
     # -- tabulating ----------------------------------------------------------
     @property
